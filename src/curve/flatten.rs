@@ -1,0 +1,599 @@
+//! The one flattener: (rational) Bézier segments to polylines within a guaranteed tolerance, with
+//! segment counts close to the optimum.
+//!
+//! # Guarantee
+//!
+//! Every point of the exact curve lies within `tolerance` of the polyline, and every point of the
+//! polyline within `tolerance` of the curve; the polyline starts and ends exactly at the curve's end
+//! points, and its vertices lie on the curve. This holds because every chord is *verified* before it is
+//! emitted, against the piece of curve it replaces, with a rigorous bound:
+//!
+//! * The piece over `[a, b]` is re-expressed exactly as a Bézier curve `Q0 … Qn` (Hermite data for
+//!   polynomial pieces, de Casteljau subdivision for rational ones) and written in the chord's frame:
+//!   `p(t)` the signed distance from the chord's line and `s(t)` the position along it. Both are
+//!   (rational) Bernstein polynomials whose coefficients are those of the control points.
+//! * The distance from a curve point to the chord segment is at most `√(p² + o²)`, where `o` is how far
+//!   `s` leaves `[0, L]`. For cubics and quadratics `max |p|` and the overshoot are computed exactly
+//!   from the roots of the derivative; for conics `max |p| = w·|p1|/(1 + w)` in standard form; for any
+//!   other degree or weights a branch-and-bound on the Bernstein coefficients (the convex-hull property
+//!   bounds each subinterval from above, the end values from below) decides conservatively.
+//! * Because `s` runs continuously from 0 to `L`, every chord point has a curve point over it, so the
+//!   bound also holds from the polyline to the curve (the distance is Hausdorff in both directions).
+//!
+//! A chord that fails is split and both halves are verified again, so the guarantee does not depend on
+//! how well the points were placed.
+//!
+//! # Placement
+//!
+//! For a smooth arc of curvature `κ`, a chord of length `ℓ` deviates by `κℓ²/8`; equal deviations of
+//! `ε` need `N* = (1/√(8ε)) ∫ √κ ds` chords. The flattener integrates the density
+//! `√κ · |dB/dt| = √(|B' × B''| / |B'|)` over the parameter by adaptive Simpson quadrature, takes
+//! `N = ⌈∫ / (β√(8ε))⌉` chords and places their ends at equal steps of the integral — the idea of
+//! Levien's parabola method ("Flattening quadratic Béziers", 2019), applied to the exact density of the
+//! curve instead of a parabola approximation, so it works alike for every degree and for rational
+//! curves. `β < 1` leaves a small margin so that chords whose real deviation exceeds the leading-order
+//! estimate (near inflections, where `κ` changes fast) are rare; those are split by the verification.
+
+use super::bezier::de_casteljau;
+use super::rational::{de_casteljau3, split3};
+use super::{BezierPath, Segment};
+use crate::geom::{Point, Polyline};
+use glam::DVec3;
+
+/// Fraction of the leading-order chord length used for placement (see the module docs).
+const PLACEMENT_MARGIN: f64 = 1.0;
+/// Fraction of the predicted longest chord taken when a chord is moved.
+const STEP_SAFETY: f64 = 0.97;
+/// A chord deviating less than this fraction of the tolerance is tried longer.
+const GROW_BELOW: f64 = 0.8;
+/// Leaf accuracy of the density quadrature, in chords.
+const QUADRATURE_ACCURACY: f64 = 1.0;
+/// Relative slack against rounding when a bound is compared with the tolerance.
+const ROUNDING_SLACK: f64 = 1.0 - 1e-9;
+
+/// Flattens a path into one polyline within `tolerance` mm (see the module docs for the guarantee).
+///
+/// A tolerance that is not a positive finite number is replaced by the default 0.05 mm; the callers
+/// that take tolerances from users validate them first.
+pub fn flatten_path(path: &BezierPath, tolerance: f64) -> Polyline {
+    let tol = if tolerance.is_finite() && tolerance > 0.0 { tolerance } else { 0.05 };
+    let mut f = Flattener::new(tol);
+    let mut out = Polyline::default();
+    f.flatten_path_into(path, &mut out.points);
+    out
+}
+
+/// A reusable flattener: holds the tolerance and scratch buffers, so flattening many curves does not
+/// allocate per curve.
+#[derive(Clone, Debug)]
+pub struct Flattener {
+    tolerance: f64,
+    unit: f64,
+    ts: Vec<f64>,
+    cs: Vec<f64>,
+}
+
+impl Flattener {
+    /// A flattener for `tolerance` mm (must be positive and finite; see [`flatten_path`]).
+    pub fn new(tolerance: f64) -> Flattener {
+        Flattener {
+            tolerance,
+            unit: PLACEMENT_MARGIN * (8.0 * tolerance).sqrt(),
+            ts: Vec::new(),
+            cs: Vec::new(),
+        }
+    }
+
+    /// The tolerance in mm.
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+
+    /// Appends the flattened path to `out`: its start point (unless `out` already ends there), then
+    /// the vertices of every segment.
+    pub fn flatten_path_into(&mut self, path: &BezierPath, out: &mut Vec<Point>) {
+        for seg in &path.segments {
+            let start = seg.start();
+            if out.last() != Some(&start) {
+                out.push(start);
+            }
+            self.flatten_segment(seg, out);
+        }
+    }
+
+    /// Appends the vertices after the start point of one segment, ending exactly at its end point.
+    pub fn flatten_segment(&mut self, seg: &Segment, out: &mut Vec<Point>) {
+        match seg {
+            Segment::Poly(b) => match b.points.len() {
+                0 | 1 => {}
+                2 => out.push(b.points[1]),
+                3 => self.flatten_quad([b.points[0], b.points[1], b.points[2]], out),
+                4 => self.flatten_cubic([b.points[0], b.points[1], b.points[2], b.points[3]], out),
+                _ => {
+                    let h: Vec<DVec3> = b.points.iter().map(|p| p.extend(1.0)).collect();
+                    self.run(&General::new(h), out)
+                }
+            },
+            Segment::Rational(r) => {
+                self.run(&General::new(r.homogeneous()), out);
+            }
+        }
+    }
+
+    /// Flattens a cubic Bézier `p0 … p3`, appending every vertex after `p0`.
+    pub fn flatten_cubic(&mut self, p: [Point; 4], out: &mut Vec<Point>) {
+        self.run(&Cubic::new(p), out)
+    }
+
+    /// Flattens a quadratic Bézier `p0 … p2`, appending every vertex after `p0`.
+    pub fn flatten_quad(&mut self, p: [Point; 3], out: &mut Vec<Point>) {
+        self.run(&Quad::new(p), out)
+    }
+
+    /// Places chords along the curve: each next end is planned by the density integral (the rest of
+    /// the integral split evenly into the fewest chords of at most one unit), then checked with the
+    /// exact deviation and moved — back if the chord deviates too much, forward if it has room —
+    /// using that the deviation grows with the square of the chord's length.
+    fn run<P: Piece>(&mut self, piece: &P, out: &mut Vec<Point>) {
+        self.integrate(piece);
+        let total = *self.cs.last().unwrap_or(&0.0);
+        let tol = self.tolerance * ROUNDING_SLACK;
+        let mut ka = piece.at(0.0);
+        let mut ca = 0.0f64;
+        let mut hint = 0usize;
+        for _ in 0..10_000_000 {
+            let rem = total - ca;
+            let n = (rem / self.unit - 1e-9).ceil().max(1.0);
+            let mut b = if n <= 1.0 { 1.0 } else { self.invert(ca + rem / n, &mut hint) };
+            if b <= ka.t {
+                b = 1.0;
+            }
+            let mut kb = piece.at(b);
+            let mut e = piece.deviation(&ka, &kb, tol);
+            if e <= tol {
+                if b < 1.0 && e < GROW_BELOW * tol && e > 0.0 {
+                    let b2 = (ka.t + (b - ka.t) * (STEP_SAFETY * (tol / e).sqrt()).min(2.0)).min(1.0);
+                    let kb2 = piece.at(b2);
+                    if piece.deviation(&ka, &kb2, tol) <= tol {
+                        kb = kb2;
+                    }
+                }
+            } else {
+                while e > tol && kb.t - ka.t > 1e-15 {
+                    let f =
+                        if e.is_finite() { (STEP_SAFETY * (tol / e).sqrt()).clamp(0.2, 0.95) } else { 0.5 };
+                    kb = piece.at(ka.t + (kb.t - ka.t) * f);
+                    e = piece.deviation(&ka, &kb, tol);
+                }
+            }
+            out.push(kb.p);
+            if kb.t >= 1.0 {
+                return;
+            }
+            ca = self.measure(kb.t, &mut hint);
+            ka = kb;
+        }
+        out.push(piece.at(1.0).p);
+    }
+
+    /// Fills `ts`/`cs` with the cumulative density integral by adaptive Simpson quadrature.
+    fn integrate<P: Piece>(&mut self, piece: &P) {
+        self.ts.clear();
+        self.cs.clear();
+        self.ts.push(0.0);
+        self.cs.push(0.0);
+        let tol = QUADRATURE_ACCURACY * self.unit;
+        const START: usize = 4;
+        let mut fa = piece.density(0.0);
+        for i in 0..START {
+            let a = i as f64 / START as f64;
+            let b = (i + 1) as f64 / START as f64;
+            let m = 0.5 * (a + b);
+            let fm = piece.density(m);
+            let fb = piece.density(b);
+            let whole = (b - a) / 6.0 * (fa + 4.0 * fm + fb);
+            self.simpson(piece, a, b, fa, fm, fb, whole, tol, 10);
+            fa = fb;
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn simpson<P: Piece>(
+        &mut self,
+        piece: &P,
+        a: f64,
+        b: f64,
+        fa: f64,
+        fm: f64,
+        fb: f64,
+        whole: f64,
+        tol: f64,
+        depth: u32,
+    ) {
+        let m = 0.5 * (a + b);
+        let flm = piece.density(0.5 * (a + m));
+        let frm = piece.density(0.5 * (m + b));
+        let left = (m - a) / 6.0 * (fa + 4.0 * flm + fm);
+        let right = (b - m) / 6.0 * (fm + 4.0 * frm + fb);
+        let sum = left + right;
+        if depth == 0 || (sum - whole).abs() <= 15.0 * tol || !sum.is_finite() {
+            let c = *self.cs.last().unwrap_or(&0.0);
+            let (left, right) = if sum.is_finite() { (left, right) } else { (0.0, 0.0) };
+            self.ts.push(m);
+            self.cs.push(c + left);
+            self.ts.push(b);
+            self.cs.push(c + left + right);
+        } else {
+            self.simpson(piece, a, m, fa, flm, fm, left, tol, depth - 1);
+            self.simpson(piece, m, b, fm, frm, fb, right, tol, depth - 1);
+        }
+    }
+
+    /// The parameter where the cumulative integral reaches `c` (linear between samples). `k` is a
+    /// search hint: the index of a sample at or before the answer, moved forward as chords advance.
+    fn invert(&self, c: f64, k: &mut usize) -> f64 {
+        let cs = &self.cs;
+        if *k >= cs.len() || cs[*k] > c {
+            *k = 0;
+        }
+        while *k + 1 < cs.len() && cs[*k + 1] < c {
+            *k += 1;
+        }
+        if *k + 1 >= cs.len() {
+            return 1.0;
+        }
+        let (c0, c1) = (cs[*k], cs[*k + 1]);
+        let (t0, t1) = (self.ts[*k], self.ts[*k + 1]);
+        if c1 > c0 {
+            t0 + (t1 - t0) * ((c - c0) / (c1 - c0)).clamp(0.0, 1.0)
+        } else {
+            t1
+        }
+    }
+
+    /// The cumulative integral at parameter `t`; `k` as for [`Flattener::invert`].
+    fn measure(&self, t: f64, k: &mut usize) -> f64 {
+        let ts = &self.ts;
+        if *k >= ts.len() || ts[*k] > t {
+            *k = 0;
+        }
+        while *k + 1 < ts.len() && ts[*k + 1] < t {
+            *k += 1;
+        }
+        if *k + 1 >= ts.len() {
+            return *self.cs.last().unwrap_or(&0.0);
+        }
+        let (t0, t1) = (ts[*k], ts[*k + 1]);
+        let (c0, c1) = (self.cs[*k], self.cs[*k + 1]);
+        if t1 > t0 {
+            c0 + (c1 - c0) * ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
+        } else {
+            c1
+        }
+    }
+}
+
+/// A point of the curve with its parameter and (for polynomial pieces) its derivative.
+#[derive(Clone, Copy, Debug)]
+struct Knot {
+    t: f64,
+    p: Point,
+    d: Point,
+}
+
+/// What the flattener needs of a segment.
+trait Piece {
+    /// `√(|B' × B''| / |B'|)`, the density of `√κ ds` per unit parameter (0 where `B' = 0`).
+    fn density(&self, t: f64) -> f64;
+    /// The curve at `t` (exactly the end point for `t ≥ 1`).
+    fn at(&self, t: f64) -> Knot;
+    /// An upper bound on the distance between the curve over `[a.t, b.t]` and the chord from `a.p`
+    /// to `b.p`: exact where it can be computed, and in any case `≤ tol` only if the chord fits.
+    fn deviation(&self, a: &Knot, b: &Knot, tol: f64) -> f64;
+}
+
+fn density_of(d1: Point, d2: Point) -> f64 {
+    let len = d1.length();
+    if len <= 1e-300 {
+        return 0.0;
+    }
+    let v = (d1.perp_dot(d2).abs() / len).sqrt();
+    if v.is_finite() {
+        v
+    } else {
+        0.0
+    }
+}
+
+/// A cubic in power form `c0 + c1 t + c2 t² + c3 t³`.
+struct Cubic {
+    c: [Point; 4],
+    end: Point,
+}
+
+impl Cubic {
+    fn new(p: [Point; 4]) -> Cubic {
+        let c0 = p[0];
+        let c1 = (p[1] - p[0]) * 3.0;
+        let c2 = (p[2] - p[1] * 2.0 + p[0]) * 3.0;
+        let c3 = p[3] - p[0] + (p[1] - p[2]) * 3.0;
+        Cubic { c: [c0, c1, c2, c3], end: p[3] }
+    }
+    fn d1(&self, t: f64) -> Point {
+        self.c[1] + (self.c[2] * 2.0 + self.c[3] * (3.0 * t)) * t
+    }
+}
+
+impl Piece for Cubic {
+    fn density(&self, t: f64) -> f64 {
+        let d2 = self.c[2] * 2.0 + self.c[3] * (6.0 * t);
+        density_of(self.d1(t), d2)
+    }
+    fn at(&self, t: f64) -> Knot {
+        let t = t.min(1.0);
+        let p =
+            if t >= 1.0 { self.end } else { self.c[0] + (self.c[1] + (self.c[2] + self.c[3] * t) * t) * t };
+        Knot { t, p, d: self.d1(t) }
+    }
+    fn deviation(&self, a: &Knot, b: &Knot, _tol: f64) -> f64 {
+        // The piece over [a, b] in Bézier form from its Hermite data.
+        let h = (b.t - a.t) / 3.0;
+        cubic_deviation(a.p, a.p + a.d * h, b.p - b.d * h, b.p)
+    }
+}
+
+/// The largest distance between the cubic Bézier `q0 … q3` and its chord, exactly (up to rounding):
+/// `√(max|p|² + o²)` with `p` the distance from the chord's line and `o` the overshoot along it.
+fn cubic_deviation(q0: Point, q1: Point, q2: Point, q3: Point) -> f64 {
+    let v = q3 - q0;
+    let len = v.length();
+    let scale = (q1 - q0).length().max((q2 - q0).length()).max(len);
+    if len <= scale * 1e-9 {
+        // A chord of (nearly) no length: the curve lies in the hull of its control points.
+        return scale;
+    }
+    let u = v / len;
+    let (d1, d2) = (u.perp_dot(q1 - q0), u.perp_dot(q2 - q0));
+    // max |p| ≤ ¾·max(|d1|, |d2|) (as 3t(1−t) ≤ ¾), and for short pieces d1 ≈ d2 makes this nearly
+    // exact; when d1 and d2 share a sign the maximum is at the one root of p' in (0, 1).
+    let perp = if d1 * d2 >= 0.0 && (d1 - d2).abs() <= 0.02 * d1.abs().max(d2.abs()) {
+        0.75 * d1.abs().max(d2.abs())
+    } else {
+        let (pmin, pmax) = bernstein3_range(0.0, d1, d2, 0.0);
+        pmax.max(-pmin)
+    };
+    let (a1, a2) = (u.dot(q1 - q0), u.dot(q2 - q0));
+    let over = if a1 >= 0.0 && a1 <= len && a2 >= 0.0 && a2 <= len {
+        0.0
+    } else {
+        let (smin, smax) = bernstein3_range(0.0, a1, a2, len);
+        (-smin).max(smax - len).max(0.0)
+    };
+    (perp * perp + over * over).sqrt()
+}
+
+/// The range of the cubic Bernstein polynomial with coefficients `b0 … b3` over `[0, 1]`, from the
+/// end values and the roots of its derivative.
+fn bernstein3_range(b0: f64, b1: f64, b2: f64, b3: f64) -> (f64, f64) {
+    let eval = |t: f64| {
+        let s = 1.0 - t;
+        b0 * s * s * s + 3.0 * b1 * s * s * t + 3.0 * b2 * s * t * t + b3 * t * t * t
+    };
+    let (mut lo, mut hi) = (b0.min(b3), b0.max(b3));
+    let (e0, e1, e2) = (b1 - b0, b2 - b1, b3 - b2);
+    // derivative / 3 = e0 (1-t)² + 2 e1 (1-t) t + e2 t² = A t² + B t + C
+    let qa = e0 - 2.0 * e1 + e2;
+    let qb = 2.0 * (e1 - e0);
+    let qc = e0;
+    let mut consider = |t: f64| {
+        if t > 0.0 && t < 1.0 {
+            let v = eval(t);
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    };
+    let scale = qa.abs().max(qb.abs()).max(qc.abs());
+    if qa.abs() <= 1e-12 * scale {
+        if qb != 0.0 {
+            consider(-qc / qb);
+        }
+    } else {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc >= 0.0 {
+            let sq = disc.sqrt();
+            // Numerically stable pair of roots.
+            let q = -0.5 * (qb + qb.signum() * sq);
+            if q != 0.0 {
+                consider(q / qa);
+                consider(qc / q);
+            } else {
+                consider(-qb / (2.0 * qa));
+            }
+        }
+    }
+    (lo, hi)
+}
+
+/// A quadratic in power form `c0 + c1 t + c2 t²`.
+struct Quad {
+    c: [Point; 3],
+    end: Point,
+}
+
+impl Quad {
+    fn new(p: [Point; 3]) -> Quad {
+        Quad { c: [p[0], (p[1] - p[0]) * 2.0, p[2] - p[1] * 2.0 + p[0]], end: p[2] }
+    }
+    fn d1(&self, t: f64) -> Point {
+        self.c[1] + self.c[2] * (2.0 * t)
+    }
+}
+
+impl Piece for Quad {
+    fn density(&self, t: f64) -> f64 {
+        density_of(self.d1(t), self.c[2] * 2.0)
+    }
+    fn at(&self, t: f64) -> Knot {
+        let t = t.min(1.0);
+        let p = if t >= 1.0 { self.end } else { self.c[0] + (self.c[1] + self.c[2] * t) * t };
+        Knot { t, p, d: self.d1(t) }
+    }
+    fn deviation(&self, a: &Knot, b: &Knot, _tol: f64) -> f64 {
+        let (q0, q2) = (a.p, b.p);
+        let q1 = q0 + a.d * (0.5 * (b.t - a.t));
+        let v = q2 - q0;
+        let len = v.length();
+        let scale = (q1 - q0).length().max(len);
+        if len <= scale * 1e-9 {
+            return scale;
+        }
+        let u = v / len;
+        let perp = 0.5 * u.perp_dot(q1 - q0).abs();
+        let a1 = u.dot(q1 - q0);
+        let over = if (0.0..=len).contains(&a1) {
+            0.0
+        } else {
+            // s(t) = 2 a1 t (1 - t) + len t², extremum at t = a1 / (2 a1 - len)
+            let t = a1 / (2.0 * a1 - len);
+            let s = 2.0 * a1 * t * (1.0 - t) + len * t * t;
+            if t > 0.0 && t < 1.0 {
+                (-s).max(s - len).max(0.0)
+            } else {
+                0.0
+            }
+        };
+        (perp * perp + over * over).sqrt()
+    }
+}
+
+/// Any degree, polynomial or rational, in homogeneous form `(w·x, w·y, w)`.
+struct General {
+    h: Vec<DVec3>,
+    dh: Vec<DVec3>,
+    ddh: Vec<DVec3>,
+    end: Point,
+}
+
+impl General {
+    fn new(h: Vec<DVec3>) -> General {
+        let diff = |v: &[DVec3]| -> Vec<DVec3> {
+            let n = v.len().saturating_sub(1) as f64;
+            v.windows(2).map(|w| (w[1] - w[0]) * n).collect()
+        };
+        let dh = diff(&h);
+        let ddh = diff(&dh);
+        let last = h.last().copied().unwrap_or(DVec3::Z);
+        General { end: Point::new(last.x / last.z, last.y / last.z), h, dh, ddh }
+    }
+}
+
+fn project(v: DVec3) -> Point {
+    Point::new(v.x / v.z, v.y / v.z)
+}
+
+impl Piece for General {
+    fn density(&self, t: f64) -> f64 {
+        let n = de_casteljau3(&self.h, t);
+        let n1 = if self.dh.is_empty() { DVec3::ZERO } else { de_casteljau3(&self.dh, t) };
+        let n2 = if self.ddh.is_empty() { DVec3::ZERO } else { de_casteljau3(&self.ddh, t) };
+        let w = n.z;
+        let p = Point::new(n.x, n.y) / w;
+        let d1 = (Point::new(n1.x, n1.y) - p * n1.z) / w;
+        let d2 = (Point::new(n2.x, n2.y) - d1 * (2.0 * n1.z) - p * n2.z) / w;
+        density_of(d1, d2)
+    }
+    fn at(&self, t: f64) -> Knot {
+        let t = t.min(1.0);
+        let p = if t >= 1.0 { self.end } else { project(de_casteljau3(&self.h, t)) };
+        Knot { t, p, d: Point::ZERO }
+    }
+    fn deviation(&self, ka: &Knot, kb: &Knot, tol: f64) -> f64 {
+        let (a, b) = (ka.t, kb.t);
+        // The homogeneous control points of the piece over [a, b].
+        let (_, right) = split3(&self.h, a);
+        let sub = if a < 1.0 { split3(&right, ((b - a) / (1.0 - a)).clamp(0.0, 1.0)).0 } else { right };
+        let pts: Vec<Point> = sub.iter().map(|&v| project(v)).collect();
+        let ws: Vec<f64> = sub.iter().map(|v| v.z).collect();
+        let (q0, qn) = (pts[0], *pts.last().unwrap_or(&pts[0]));
+        let v = qn - q0;
+        let len = v.length();
+        let scale = pts.iter().fold(0.0f64, |m, p| m.max((*p - q0).length()));
+        if len <= scale * 1e-9 {
+            return scale;
+        }
+        let u = v / len;
+        let perp: Vec<f64> = pts.iter().map(|p| u.perp_dot(*p - q0)).collect();
+        let over = pts.iter().map(|p| u.dot(*p - q0)).fold(0.0f64, |o, s| o.max(-s).max(s - len));
+        if pts.len() == 3 && ws[0] > 0.0 && ws[2] > 0.0 {
+            // A conic: in standard form (end weights 1) the distance peaks at t = 1/2.
+            let w = ws[1] / (ws[0] * ws[2]).sqrt();
+            let p = w * perp[1].abs() / (1.0 + w);
+            return (p * p + over * over).sqrt();
+        }
+        // Any other degree or weights: decide against the tolerance by branch and bound; the value
+        // returned is only an upper bound (the hull bound) when the decision is "too far".
+        let hull = perp.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let bound = (hull * hull + over * over).sqrt();
+        if bound <= tol {
+            return bound;
+        }
+        if over >= tol || rational_exceeds(&perp, &ws, (tol * tol - over * over).sqrt(), 24) {
+            return bound.max(tol * 1.0001);
+        }
+        tol
+    }
+}
+
+/// Whether `max |Σ wᵢcᵢBᵢ / Σ wᵢBᵢ|` over `[0, 1]` may exceed `limit`, decided conservatively by
+/// branch and bound: the largest coefficient bounds the function from above (convex-hull property,
+/// positive weights), the end values are attained.
+fn rational_exceeds(c: &[f64], w: &[f64], limit: f64, depth: u32) -> bool {
+    let hull = c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if hull <= limit {
+        return false;
+    }
+    let n = c.len() - 1;
+    if c[0].abs() > limit || c[n].abs() > limit || depth == 0 {
+        return true;
+    }
+    let h: Vec<DVec3> = c.iter().zip(w).map(|(&ci, &wi)| DVec3::new(ci * wi, 0.0, wi)).collect();
+    let (l, r) = split3(&h, 0.5);
+    let unpack = |v: &[DVec3]| -> (Vec<f64>, Vec<f64>) {
+        (v.iter().map(|x| x.x / x.z).collect(), v.iter().map(|x| x.z).collect())
+    };
+    let (lc, lw) = unpack(&l);
+    let (rc, rw) = unpack(&r);
+    rational_exceeds(&lc, &lw, limit, depth - 1) || rational_exceeds(&rc, &rw, limit, depth - 1)
+}
+
+/// Evaluates a polynomial control polygon (re-exported for tests and benches that need it).
+pub fn eval_polygon(points: &[Point], t: f64) -> Point {
+    de_casteljau(points, t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bernstein_range_finds_interior_extrema() {
+        // 3t(1-t)² d1 + 3t²(1-t) d2 with d1 = d2 = 1: max 3/4 at t = 1/2.
+        let (lo, hi) = bernstein3_range(0.0, 1.0, 1.0, 0.0);
+        assert!((hi - 0.75).abs() < 1e-12 && lo.abs() < 1e-12);
+        let (lo, hi) = bernstein3_range(0.0, 1.0, -1.0, 0.0);
+        assert!(hi > 0.0 && lo < 0.0 && (hi + lo).abs() < 1e-12);
+    }
+
+    #[test]
+    fn quarter_circle_needs_the_sagitta_count() {
+        let arcs =
+            super::super::RationalBezier::circle_arc(Point::ZERO, 30.0, 0.0, std::f64::consts::FRAC_PI_2);
+        let path = BezierPath::new(arcs.into_iter().map(Segment::Rational).collect());
+        let pl = flatten_path(&path, 0.05);
+        // Sagitta r(1 - cos(θ/2)) ≤ ε gives θ ≤ 2 acos(1 - ε/r); the optimum count over 90°:
+        let theta = 2.0 * (1.0f64 - 0.05 / 30.0).acos();
+        let optimum = (std::f64::consts::FRAC_PI_2 / theta).ceil() as usize;
+        let n = pl.segment_count();
+        assert!(n >= optimum && n <= optimum + optimum / 8 + 1, "{n} vs {optimum}");
+    }
+}

@@ -1,0 +1,98 @@
+use super::{Affine, PageSize, Polyline, Rect};
+
+/// The strokes drawn with one pen, in plot order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Layer {
+    /// The pen (1-based) that draws this layer.
+    pub pen: u32,
+    /// A name for previews (Inkscape layer label); `None` gives "pen N".
+    pub name: Option<String>,
+    /// The strokes, in plot order.
+    pub paths: Vec<Polyline>,
+}
+
+impl Layer {
+    /// An empty layer for `pen`.
+    pub fn new(pen: u32) -> Layer {
+        Layer { pen, name: None, paths: Vec::new() }
+    }
+
+    /// The label shown for the layer.
+    pub fn label(&self) -> String {
+        self.name.clone().unwrap_or_else(|| format!("pen {}", self.pen))
+    }
+}
+
+/// What flows through the pipeline: a page and one layer per pen, in page millimetres.
+///
+/// Layers are kept in ascending pen order; strokes within a layer are in plot order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Drawing {
+    /// The page the drawing is laid out on.
+    pub page: PageSize,
+    /// One layer per pen, ascending by pen.
+    pub layers: Vec<Layer>,
+}
+
+impl Drawing {
+    /// An empty drawing on `page`.
+    pub fn new(page: PageSize) -> Drawing {
+        Drawing { page, layers: Vec::new() }
+    }
+
+    /// The layer for `pen`, created (in pen order) if it does not exist.
+    pub fn layer_mut(&mut self, pen: u32) -> &mut Layer {
+        let idx = match self.layers.binary_search_by_key(&pen, |l| l.pen) {
+            Ok(i) => i,
+            Err(i) => {
+                self.layers.insert(i, Layer::new(pen));
+                i
+            }
+        };
+        &mut self.layers[idx]
+    }
+
+    /// Adds a stroke to `pen`'s layer; strokes with fewer than two points are dropped.
+    pub fn add(&mut self, pen: u32, path: Polyline) {
+        if path.points.len() >= 2 {
+            self.layer_mut(pen).paths.push(path);
+        }
+    }
+
+    /// Every stroke of every layer, in plot order.
+    pub fn paths(&self) -> impl Iterator<Item = &Polyline> {
+        self.layers.iter().flat_map(|l| l.paths.iter())
+    }
+
+    /// Number of strokes.
+    pub fn path_count(&self) -> usize {
+        self.layers.iter().map(|l| l.paths.len()).sum()
+    }
+
+    /// Number of straight segments.
+    pub fn segment_count(&self) -> usize {
+        self.paths().map(Polyline::segment_count).sum()
+    }
+
+    /// Bounds of all vertices (empty for an empty drawing).
+    pub fn bounds(&self) -> Rect {
+        self.paths().fold(Rect::EMPTY, |r, p| r.union(&p.bounds()))
+    }
+
+    /// Applies an affine transform to every stroke.
+    pub fn transform(&mut self, t: &Affine) {
+        for l in &mut self.layers {
+            for p in &mut l.paths {
+                p.transform(t);
+            }
+        }
+    }
+
+    /// Drops empty layers.
+    pub fn prune(&mut self) {
+        for l in &mut self.layers {
+            l.paths.retain(|p| p.points.len() >= 2);
+        }
+        self.layers.retain(|l| !l.paths.is_empty());
+    }
+}
