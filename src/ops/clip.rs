@@ -1,0 +1,108 @@
+//! Clipping strokes to a rectangle (Liang–Barsky per segment).
+
+use crate::geom::{Drawing, Point, Polyline, Rect};
+
+/// Clips every stroke of `drawing` to `rect`, splitting strokes that leave and re-enter it.
+/// Returns how many segments were cut or dropped (0 when everything was inside).
+pub fn clip_drawing(drawing: &mut Drawing, rect: &Rect) -> usize {
+    let mut cut = 0;
+    for layer in &mut drawing.layers {
+        let mut out = Vec::with_capacity(layer.paths.len());
+        for path in layer.paths.drain(..) {
+            cut += clip_polyline(&path, rect, &mut out);
+        }
+        layer.paths = out;
+    }
+    drawing.prune();
+    cut
+}
+
+/// Clips one stroke to `rect`, pushing the pieces inside to `out`; returns the number of segments that
+/// were cut or dropped.
+pub fn clip_polyline(path: &Polyline, rect: &Rect, out: &mut Vec<Polyline>) -> usize {
+    if path.points.iter().all(|&p| rect.contains(p, 0.0)) {
+        out.push(path.clone());
+        return 0;
+    }
+    let mut cut = 0;
+    let mut current = Polyline::default();
+    for w in path.points.windows(2) {
+        match clip_segment(w[0], w[1], rect) {
+            Some((a, b, whole)) => {
+                if !whole {
+                    cut += 1;
+                }
+                if current.end() != Some(a) {
+                    if current.points.len() >= 2 {
+                        out.push(std::mem::take(&mut current));
+                    }
+                    current = Polyline::new(vec![a]);
+                }
+                current.push_dedup(b);
+            }
+            None => {
+                cut += 1;
+                if current.points.len() >= 2 {
+                    out.push(std::mem::take(&mut current));
+                }
+                current = Polyline::default();
+            }
+        }
+    }
+    if current.points.len() >= 2 {
+        out.push(current);
+    }
+    cut
+}
+
+/// Liang–Barsky: the part of segment `a → b` inside `r`, and whether that is the whole segment.
+pub fn clip_segment(a: Point, b: Point, r: &Rect) -> Option<(Point, Point, bool)> {
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [(-d.x, a.x - r.min.x), (d.x, r.max.x - a.x), (-d.y, a.y - r.min.y), (d.y, r.max.y - a.y)] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let t = q / p;
+            if p < 0.0 {
+                t0 = t0.max(t);
+            } else {
+                t1 = t1.min(t);
+            }
+        }
+    }
+    if t0 > t1 {
+        return None;
+    }
+    let pa = if t0 > 0.0 { a + d * t0 } else { a };
+    let pb = if t1 < 1.0 { a + d * t1 } else { b };
+    Some((pa, pb, t0 == 0.0 && t1 == 1.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clips_and_splits() {
+        let r = Rect::from_corners(Point::ZERO, Point::new(10.0, 10.0));
+        let path = Polyline::new(vec![
+            Point::new(-5.0, 5.0),
+            Point::new(5.0, 5.0),
+            Point::new(5.0, 15.0),
+            Point::new(8.0, 15.0),
+            Point::new(8.0, 5.0),
+        ]);
+        let mut out = Vec::new();
+        let cut = clip_polyline(&path, &r, &mut out);
+        assert_eq!(out.len(), 2);
+        assert_eq!(out[0].points, vec![Point::new(0.0, 5.0), Point::new(5.0, 5.0), Point::new(5.0, 10.0)]);
+        assert_eq!(out[1].points, vec![Point::new(8.0, 10.0), Point::new(8.0, 5.0)]);
+        assert_eq!(cut, 4);
+        for p in out.iter().flat_map(|p| &p.points) {
+            assert!(r.contains(*p, 1e-12));
+        }
+    }
+}

@@ -1,0 +1,80 @@
+//! The HP-GL writer: plotter units, relative coordinates with the rounding carried, pen selection and
+//! velocity from the profile.
+
+use super::PlotterMap;
+use crate::geom::{Drawing, Point};
+use crate::ops::clip::clip_drawing;
+use crate::profile::Profile;
+use std::fmt::Write;
+
+/// What the writer produced besides the bytes.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct HpglReport {
+    /// Segments cut or dropped because they left the paper's hard-clip area.
+    pub clipped_segments: usize,
+    /// Points written.
+    pub points: usize,
+}
+
+/// Writes `drawing` as HP-GL for `profile`, mapped by `map`.
+///
+/// The output is `IN;`, the velocity (`VS`), then per layer the pen (`SP`) and its strokes: a pen-up
+/// move to each stroke's start and one `PD` with all its points. After the first absolute move every
+/// coordinate is relative (`PR`), and each relative step is the difference of *absolutely rounded*
+/// positions, so rounding never accumulates: every vertex lands within half a unit of its exact place.
+/// Strokes are clipped to the hard-clip area first (reported, never sent outside). Ends with a pen
+/// lift and `SP0;` (pen put away).
+pub fn write_hpgl(drawing: &Drawing, profile: &Profile, map: &PlotterMap) -> (String, HpglReport) {
+    let mut d = drawing.clone();
+    let clipped = clip_drawing(&mut d, &map.clip_rect());
+    let mut out = String::with_capacity(d.segment_count() * 10 + 64);
+    out.push_str("IN;");
+    let _ = write!(out, "VS{};", trim(profile.speed.pen_down_mm_s / 10.0));
+    let (xr, yr) = map.ranges();
+    let clamp = |p: Point| -> (i64, i64) {
+        let q = map.to_device(p);
+        ((q.x.round() as i64).clamp(xr[0], xr[1]), (q.y.round() as i64).clamp(yr[0], yr[1]))
+    };
+    let mut pos: Option<(i64, i64)> = None;
+    let mut points = 0;
+    for layer in &d.layers {
+        let _ = write!(out, "SP{};", layer.pen);
+        for path in &layer.paths {
+            let Some(&first) = path.points.first() else { continue };
+            let start = clamp(first);
+            match pos {
+                None => {
+                    let _ = write!(out, "PU{},{};PR;", start.0, start.1);
+                }
+                Some(p) => {
+                    if p != start {
+                        let _ = write!(out, "PU{},{};", start.0 - p.0, start.1 - p.1);
+                    }
+                }
+            }
+            let mut cur = start;
+            out.push_str("PD");
+            let mut first_coord = true;
+            for &pt in &path.points[1..] {
+                let q = clamp(pt);
+                if !first_coord {
+                    out.push(',');
+                }
+                first_coord = false;
+                let _ = write!(out, "{},{}", q.0 - cur.0, q.1 - cur.1);
+                cur = q;
+            }
+            out.push(';');
+            points += path.points.len();
+            pos = Some(cur);
+        }
+    }
+    out.push_str("PU;SP0;");
+    (out, HpglReport { clipped_segments: clipped, points })
+}
+
+/// A number without a trailing `.0`.
+fn trim(v: f64) -> String {
+    let s = format!("{:.2}", v);
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}

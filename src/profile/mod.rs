@@ -1,0 +1,227 @@
+//! Device profiles as data (DESIGN §6): plotter language, unit, papers with their hard-clip ranges,
+//! speeds, serial settings. Shipped profiles are compiled in from `profiles/`; users add their own in
+//! the platform config directory (`~/.config/penplot/profiles/` on Linux) or pass a path.
+
+use crate::error::{Error, Result};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// The profiles shipped with penplot, compiled in so the binary works from any directory.
+pub const SHIPPED: &[(&str, &str)] = &[("hp7475a", include_str!("../../profiles/hp7475a.toml"))];
+
+/// The plotter language a device speaks.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Language {
+    /// HP-GL (HP 7470A/7475A/7550A, Roland DXY).
+    Hpgl,
+    /// HP-GL/2.
+    Hpgl2,
+    /// G-code (Grbl, Marlin).
+    Gcode,
+}
+
+/// Where plotter (0, 0) is.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Origin {
+    /// At the lower-left corner of the hard-clip area (flatbed plotters).
+    Corner,
+    /// At the centre of the paper (drum plotters such as the 7585B).
+    Center,
+}
+
+/// A paper the device takes, with its hard-clip range in plotter units, as loaded.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Paper {
+    /// Name used with `--paper`.
+    pub name: String,
+    /// Physical size in mm, as loaded (x along the plotter's x axis).
+    pub size_mm: [f64; 2],
+    /// Hard-clip range along x, plotter units.
+    pub x_range: [i64; 2],
+    /// Hard-clip range along y, plotter units.
+    pub y_range: [i64; 2],
+}
+
+/// Speeds and times for the plot-time model.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Speed {
+    /// Pen-down speed, mm/s.
+    pub pen_down_mm_s: f64,
+    /// Pen-up speed, mm/s.
+    pub pen_up_mm_s: f64,
+    /// Acceleration, mm/s².
+    pub accel_mm_s2: f64,
+    /// Time to lift or drop the pen, s.
+    pub pen_lift_s: f64,
+    /// Time to change pens, s.
+    pub pen_change_s: f64,
+}
+
+/// Serial-line settings.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Serial {
+    /// Baud rate.
+    pub baud: u32,
+    /// Flow control: `xonxoff`, `hardware`, `buffer-query`, `enq-ack`, `grbl`, `marlin`.
+    pub flow: String,
+    /// Device buffer size in bytes.
+    pub buffer: usize,
+    /// Bytes kept free in the buffer.
+    pub reserve: usize,
+}
+
+/// A device profile.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Profile {
+    /// Short name (`hp7475a`).
+    pub name: String,
+    /// One line for `penplot devices`.
+    pub description: String,
+    /// The language it speaks.
+    pub language: Language,
+    /// One plotter unit in mm.
+    pub unit_mm: f64,
+    /// Number of pens.
+    pub pens: u32,
+    /// Where plotter (0, 0) is.
+    pub origin: Origin,
+    /// Whether plotter y points up (away from the user) — the page's y points down.
+    pub y_up: bool,
+    /// Speeds for the plot-time model.
+    pub speed: Speed,
+    /// Serial settings.
+    pub serial: Serial,
+    /// Papers, the first being the default.
+    #[serde(rename = "paper")]
+    pub papers: Vec<Paper>,
+}
+
+impl Profile {
+    /// Parses a profile from TOML text; `origin` names the file for error messages.
+    pub fn parse(text: &str, origin: &str) -> Result<Profile> {
+        let p: Profile = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| line_of(text, s.start)).unwrap_or(1);
+            Error::at(origin, line, e.message().trim())
+        })?;
+        if !(p.unit_mm.is_finite() && p.unit_mm > 0.0) {
+            return Err(Error::input(format!("{origin}: unit_mm must be a positive number")));
+        }
+        if p.papers.is_empty() {
+            return Err(Error::input(format!("{origin}: a profile needs at least one [[paper]]")));
+        }
+        for paper in &p.papers {
+            if paper.x_range[1] <= paper.x_range[0] || paper.y_range[1] <= paper.y_range[0] {
+                return Err(Error::input(format!(
+                    "{origin}: paper `{}` has an empty hard-clip range",
+                    paper.name
+                )));
+            }
+        }
+        Ok(p)
+    }
+
+    /// Finds a profile: a path (containing `/` or ending in `.toml`), else a user profile of that
+    /// name, else a shipped one.
+    pub fn find(name: &str) -> Result<Profile> {
+        if name.contains('/') || name.ends_with(".toml") {
+            let text = std::fs::read_to_string(name).map_err(|e| Error::io(name, &e))?;
+            return Profile::parse(&text, name);
+        }
+        if let Some(dir) = user_dir() {
+            let path = dir.join(format!("{name}.toml"));
+            if let Ok(text) = std::fs::read_to_string(&path) {
+                return Profile::parse(&text, &path.display().to_string());
+            }
+        }
+        if let Some((_, text)) = SHIPPED.iter().find(|(n, _)| *n == name) {
+            return Profile::parse(text, &format!("profiles/{name}.toml"));
+        }
+        let known: Vec<&str> = SHIPPED.iter().map(|(n, _)| *n).collect();
+        Err(Error::input(format!(
+            "unknown device `{name}`: use one of {} (see `penplot devices`) or a path to a profile .toml",
+            known.join(", ")
+        )))
+    }
+
+    /// Every profile: shipped ones, then the user's (a user profile of the same name replaces the
+    /// shipped one). Profiles that fail to parse are returned as errors so they can be reported.
+    pub fn all() -> Vec<(String, Result<Profile>)> {
+        let mut out: Vec<(String, Result<Profile>)> = SHIPPED
+            .iter()
+            .map(|(n, t)| (format!("shipped: {n}"), Profile::parse(t, &format!("profiles/{n}.toml"))))
+            .collect();
+        if let Some(dir) = user_dir() {
+            if let Ok(entries) = std::fs::read_dir(&dir) {
+                let mut paths: Vec<PathBuf> = entries.flatten().map(|e| e.path()).collect();
+                paths.sort();
+                for path in paths.into_iter().filter(|p| p.extension().is_some_and(|e| e == "toml")) {
+                    let shown = path.display().to_string();
+                    let r = std::fs::read_to_string(&path)
+                        .map_err(|e| Error::io(&shown, &e))
+                        .and_then(|t| Profile::parse(&t, &shown));
+                    if let Some(stem) = path.file_stem().and_then(|s| s.to_str()) {
+                        out.retain(|(n, _)| n != &format!("shipped: {stem}"));
+                    }
+                    out.push((format!("user: {shown}"), r));
+                }
+            }
+        }
+        out
+    }
+
+    /// The paper called `name`, or the first paper when `None`.
+    pub fn paper(&self, name: Option<&str>) -> Result<&Paper> {
+        match name {
+            None => Ok(&self.papers[0]),
+            Some(n) => self.papers.iter().find(|p| p.name.eq_ignore_ascii_case(n)).ok_or_else(|| {
+                let names: Vec<&str> = self.papers.iter().map(|p| p.name.as_str()).collect();
+                Error::usage(format!(
+                    "device `{}` has no paper `{n}`: use one of {}",
+                    self.name,
+                    names.join(", ")
+                ))
+            }),
+        }
+    }
+}
+
+/// The user's profile directory (`$XDG_CONFIG_HOME/penplot/profiles` or `~/.config/penplot/profiles`).
+pub fn user_dir() -> Option<PathBuf> {
+    let base = std::env::var_os("XDG_CONFIG_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| Path::new(&h).join(".config")))?;
+    Some(base.join("penplot").join("profiles"))
+}
+
+/// The 1-based line of byte offset `pos` in `text`.
+pub fn line_of(text: &str, pos: usize) -> usize {
+    text.as_bytes()[..pos.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_profiles_parse() {
+        for (name, text) in SHIPPED {
+            let p = Profile::parse(text, name).unwrap();
+            assert_eq!(&p.name, name);
+        }
+        let p = Profile::find("hp7475a").unwrap();
+        assert_eq!(p.paper(Some("A3")).unwrap().x_range, [0, 16158]);
+        assert!(Profile::find("hp9999").unwrap_err().message.contains("unknown device"));
+    }
+
+    #[test]
+    fn bad_profiles_name_the_line() {
+        let e = Profile::parse("name = \"x\"\nbogus = 1\n", "p.toml").unwrap_err();
+        assert!(e.message.starts_with("p.toml:"), "{}", e.message);
+    }
+}
