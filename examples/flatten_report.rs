@@ -1,110 +1,16 @@
-//! Flattening quality against kurbo and lyon on random cubics (the table in BENCHMARKS.md).
+//! Flattening quality and speed against kurbo and lyon on random cubics (the table in BENCHMARKS.md).
 //!
-//! `cargo run --release --example flatten_report -- [curves] [samples]`
+//! `cargo run --release --example flatten_report -- [curves] [samples]` (defaults: 100000, 400)
 //!
 //! For each library and tolerance: total segments, segments / N* (N* = (1/√(8ε))∫√κ ds, integrated
-//! numerically here), the largest deviation / ε measured by dense sampling of the exact curve against
-//! each library's polyline, and how many curves exceed ε. The measurement is independent of penplot's
-//! flattener: it samples the cubic's Bernstein form and measures point-to-polyline distances.
+//! numerically), the largest deviation / ε measured by dense sampling of the exact curve against each
+//! library's polyline, how many curves exceed ε, and the wall time per curve of the flattening alone.
 
-use glam::DVec2;
+#[path = "../benches/common/flatten_quality.rs"]
+mod quality;
+
+use quality::*;
 use std::time::Instant;
-
-/// SplitMix64: a small seeded generator so the curves are the same on every machine.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
-fn cubics(n: usize, seed: u64) -> Vec<[DVec2; 4]> {
-    let mut r = Rng(seed);
-    (0..n).map(|_| [(); 4].map(|_| DVec2::new(r.next() * 100.0, r.next() * 100.0))).collect()
-}
-
-fn eval(c: &[DVec2; 4], t: f64) -> DVec2 {
-    let s = 1.0 - t;
-    c[0] * (s * s * s) + c[1] * (3.0 * s * s * t) + c[2] * (3.0 * s * t * t) + c[3] * (t * t * t)
-}
-
-/// N* by composite Simpson on 4096 intervals of √(|B'×B''|/|B'|).
-fn n_star(c: &[DVec2; 4], eps: f64) -> f64 {
-    let d1 = |t: f64| {
-        let s = 1.0 - t;
-        (c[1] - c[0]) * (3.0 * s * s) + (c[2] - c[1]) * (6.0 * s * t) + (c[3] - c[2]) * (3.0 * t * t)
-    };
-    let d2 = |t: f64| (c[2] - c[1] * 2.0 + c[0]) * (6.0 * (1.0 - t)) + (c[3] - c[2] * 2.0 + c[1]) * (6.0 * t);
-    let f = |t: f64| {
-        let a = d1(t);
-        let l = a.length();
-        if l < 1e-300 {
-            0.0
-        } else {
-            (a.perp_dot(d2(t)).abs() / l).sqrt()
-        }
-    };
-    let m = 4096;
-    let h = 1.0 / m as f64;
-    let mut sum = f(0.0) + f(1.0);
-    for i in 1..m {
-        sum += f(i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
-    }
-    sum * h / 3.0 / (8.0 * eps).sqrt()
-}
-
-fn dist_to_polyline(p: DVec2, poly: &[DVec2]) -> f64 {
-    let mut best = f64::INFINITY;
-    for w in poly.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        let ab = b - a;
-        let l2 = ab.length_squared();
-        let t = if l2 > 0.0 { ((p - a).dot(ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
-        best = best.min((a + ab * t - p).length_squared());
-    }
-    best.sqrt()
-}
-
-fn max_dev(c: &[DVec2; 4], poly: &[DVec2], samples: usize) -> f64 {
-    (0..=samples).map(|i| dist_to_polyline(eval(c, i as f64 / samples as f64), poly)).fold(0.0, f64::max)
-}
-
-fn penplot(c: &[DVec2; 4], f: &mut penplot::curve::Flattener, out: &mut Vec<DVec2>) {
-    out.clear();
-    out.push(c[0]);
-    f.flatten_cubic(*c, out);
-}
-
-fn kurbo_flat(c: &[DVec2; 4], eps: f64, out: &mut Vec<DVec2>) {
-    use kurbo::{BezPath, CubicBez, PathEl, Point};
-    out.clear();
-    let p = |v: DVec2| Point::new(v.x, v.y);
-    let mut path = BezPath::new();
-    path.move_to(p(c[0]));
-    let cb = CubicBez::new(p(c[0]), p(c[1]), p(c[2]), p(c[3]));
-    path.curve_to(cb.p1, cb.p2, cb.p3);
-    kurbo::flatten(path, eps, |el| match el {
-        PathEl::MoveTo(q) | PathEl::LineTo(q) => out.push(DVec2::new(q.x, q.y)),
-        _ => {}
-    });
-}
-
-fn lyon_flat(c: &[DVec2; 4], eps: f64, out: &mut Vec<DVec2>) {
-    use lyon_geom::{point, CubicBezierSegment};
-    out.clear();
-    let seg = CubicBezierSegment {
-        from: point(c[0].x, c[0].y),
-        ctrl1: point(c[1].x, c[1].y),
-        ctrl2: point(c[2].x, c[2].y),
-        to: point(c[3].x, c[3].y),
-    };
-    out.push(c[0]);
-    seg.for_each_flattened(eps, &mut |l| out.push(DVec2::new(l.to.x, l.to.y)));
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -117,39 +23,17 @@ fn main() {
     );
     println!("| --- | --- | ---: | ---: | ---: | ---: | ---: |");
     for eps in [0.01, 0.05, 0.1] {
-        let nstar: f64 = curves.iter().map(|c| n_star(c, eps)).sum();
-        for lib in ["penplot", "kurbo", "lyon"] {
-            let mut out = Vec::new();
+        for lib in LIBS {
             let mut f = penplot::curve::Flattener::new(eps);
-            let mut segs = 0usize;
+            let mut out = Vec::new();
             let t0 = Instant::now();
             for c in &curves {
-                match lib {
-                    "penplot" => penplot(c, &mut f, &mut out),
-                    "kurbo" => kurbo_flat(c, eps, &mut out),
-                    _ => lyon_flat(c, eps, &mut out),
-                }
-                segs += out.len() - 1;
+                flatten_with(lib, c, eps, &mut f, &mut out);
             }
             let ns = t0.elapsed().as_nanos() as f64 / n as f64;
-            let mut worst = 0.0f64;
-            let mut over = 0usize;
-            for c in &curves {
-                match lib {
-                    "penplot" => penplot(c, &mut f, &mut out),
-                    "kurbo" => kurbo_flat(c, eps, &mut out),
-                    _ => lyon_flat(c, eps, &mut out),
-                }
-                let d = max_dev(c, &out, samples);
-                worst = worst.max(d / eps);
-                if d > eps * (1.0 + 1e-9) {
-                    over += 1;
-                }
-            }
+            let (segs, ratio, worst, over) = quality(lib, &curves, eps, samples);
             println!(
-                "| {eps} | {lib} | {segs} | {:.3} | {:.3} | {over} ({:.1} %) | {ns:.0} |",
-                segs as f64 / nstar,
-                worst,
+                "| {eps} | {lib} | {segs} | {ratio:.3} | {worst:.3} | {over} ({:.1} %) | {ns:.0} |",
                 100.0 * over as f64 / n as f64
             );
         }

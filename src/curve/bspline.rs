@@ -116,6 +116,26 @@ impl BSpline {
                         k[i]
                     ));
                 }
+                // A knot repeated more than `degree` times inside (more than `degree + 1` at the ends)
+                // would break the curve apart or leave a blending function identically zero.
+                let mut i = 0;
+                while i < m {
+                    let mut j = i;
+                    while j + 1 < m && k[j + 1] == k[i] {
+                        j += 1;
+                    }
+                    let mult = j - i + 1;
+                    let at_end = i == 0 || j == m - 1;
+                    let limit = if at_end { degree + 1 } else { degree };
+                    if mult > limit {
+                        return Err(format!(
+                            "knot {} appears {mult} times: at most {limit} times {} for degree {degree}",
+                            k[i],
+                            if at_end { "at an end" } else { "inside the vector" }
+                        ));
+                    }
+                    i = j + 1;
+                }
                 if k[degree] >= k[count] {
                     return Err(format!("the knots leave an empty domain [{}, {}]", k[degree], k[count]));
                 }

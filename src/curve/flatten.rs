@@ -138,32 +138,43 @@ impl Flattener {
         self.integrate(piece);
         let total = *self.cs.last().unwrap_or(&0.0);
         let tol = self.tolerance * ROUNDING_SLACK;
+        let tol2 = tol * tol;
         let mut ka = piece.at(0.0);
         let mut ca = 0.0f64;
         let mut hint = 0usize;
         for _ in 0..10_000_000 {
             let rem = total - ca;
-            let n = (rem / self.unit - 1e-9).ceil().max(1.0);
-            let mut b = if n <= 1.0 { 1.0 } else { self.invert(ca + rem / n, &mut hint) };
+            let chords = rem / self.unit - 1e-9;
+            let mut b = if chords <= 1.0 {
+                1.0
+            } else {
+                let n = (chords as u64 + 1) as f64; // ⌈chords⌉ for non-integers
+                self.invert(ca + rem / n, &mut hint)
+            };
             if b <= ka.t {
                 b = 1.0;
             }
             let mut kb = piece.at(b);
-            let mut e = piece.deviation(&ka, &kb, tol);
-            if e <= tol {
-                if b < 1.0 && e < GROW_BELOW * tol && e > 0.0 {
-                    let b2 = (ka.t + (b - ka.t) * (STEP_SAFETY * (tol / e).sqrt()).min(2.0)).min(1.0);
+            let mut e2 = piece.deviation_sq(&ka, &kb, tol);
+            if e2 <= tol2 {
+                if b < 1.0 && e2 < GROW_BELOW * GROW_BELOW * tol2 && e2 > 0.0 {
+                    // Deviation grows with the square of the length: (tol/e)^½ = (tol²/e²)^¼.
+                    let f = STEP_SAFETY * (tol2 / e2).sqrt().sqrt();
+                    let b2 = (ka.t + (b - ka.t) * f.min(2.0)).min(1.0);
                     let kb2 = piece.at(b2);
-                    if piece.deviation(&ka, &kb2, tol) <= tol {
+                    if piece.deviation_sq(&ka, &kb2, tol) <= tol2 {
                         kb = kb2;
                     }
                 }
             } else {
-                while e > tol && kb.t - ka.t > 1e-15 {
-                    let f =
-                        if e.is_finite() { (STEP_SAFETY * (tol / e).sqrt()).clamp(0.2, 0.95) } else { 0.5 };
+                while e2 > tol2 && kb.t - ka.t > 1e-15 {
+                    let f = if e2.is_finite() {
+                        (STEP_SAFETY * (tol2 / e2).sqrt().sqrt()).clamp(0.2, 0.95)
+                    } else {
+                        0.5
+                    };
                     kb = piece.at(ka.t + (kb.t - ka.t) * f);
-                    e = piece.deviation(&ka, &kb, tol);
+                    e2 = piece.deviation_sq(&ka, &kb, tol);
                 }
             }
             out.push(kb.p);
@@ -287,9 +298,10 @@ trait Piece {
     fn density(&self, t: f64) -> f64;
     /// The curve at `t` (exactly the end point for `t ≥ 1`).
     fn at(&self, t: f64) -> Knot;
-    /// An upper bound on the distance between the curve over `[a.t, b.t]` and the chord from `a.p`
-    /// to `b.p`: exact where it can be computed, and in any case `≤ tol` only if the chord fits.
-    fn deviation(&self, a: &Knot, b: &Knot, tol: f64) -> f64;
+    /// The square of an upper bound on the distance between the curve over `[a.t, b.t]` and the
+    /// chord from `a.p` to `b.p`: exact where it can be computed, and in any case `≤ tol²` only if
+    /// the chord fits.
+    fn deviation_sq(&self, a: &Knot, b: &Knot, tol: f64) -> f64;
 }
 
 fn density_of(d1: Point, d2: Point) -> f64 {
@@ -335,41 +347,45 @@ impl Piece for Cubic {
             if t >= 1.0 { self.end } else { self.c[0] + (self.c[1] + (self.c[2] + self.c[3] * t) * t) * t };
         Knot { t, p, d: self.d1(t) }
     }
-    fn deviation(&self, a: &Knot, b: &Knot, _tol: f64) -> f64 {
+    fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> f64 {
         // The piece over [a, b] in Bézier form from its Hermite data.
         let h = (b.t - a.t) / 3.0;
-        cubic_deviation(a.p, a.p + a.d * h, b.p - b.d * h, b.p)
+        cubic_deviation_sq(a.p, a.p + a.d * h, b.p - b.d * h, b.p)
     }
 }
 
-/// The largest distance between the cubic Bézier `q0 … q3` and its chord, exactly (up to rounding):
-/// `√(max|p|² + o²)` with `p` the distance from the chord's line and `o` the overshoot along it.
-fn cubic_deviation(q0: Point, q1: Point, q2: Point, q3: Point) -> f64 {
+/// The square of the largest distance between the cubic Bézier `q0 … q3` and its chord, exactly (up
+/// to rounding): `max|p|² + o²` with `p` the distance from the chord's line and `o` the overshoot
+/// along it. Works on coordinates scaled by the chord length `L` (cross and dot products with the
+/// chord vector), so the common case costs one division and no square root.
+fn cubic_deviation_sq(q0: Point, q1: Point, q2: Point, q3: Point) -> f64 {
     let v = q3 - q0;
-    let len = v.length();
-    let scale = (q1 - q0).length().max((q2 - q0).length()).max(len);
-    if len <= scale * 1e-9 {
+    let (e1, e2) = (q1 - q0, q2 - q0);
+    let l2 = v.length_squared();
+    let scale2 = e1.length_squared().max(e2.length_squared()).max(l2);
+    if l2 <= scale2 * 1e-18 {
         // A chord of (nearly) no length: the curve lies in the hull of its control points.
-        return scale;
+        return scale2;
     }
-    let u = v / len;
-    let (d1, d2) = (u.perp_dot(q1 - q0), u.perp_dot(q2 - q0));
-    // max |p| ≤ ¾·max(|d1|, |d2|) (as 3t(1−t) ≤ ¾), and for short pieces d1 ≈ d2 makes this nearly
-    // exact; when d1 and d2 share a sign the maximum is at the one root of p' in (0, 1).
-    let perp = if d1 * d2 >= 0.0 && (d1 - d2).abs() <= 0.02 * d1.abs().max(d2.abs()) {
-        0.75 * d1.abs().max(d2.abs())
+    // L·(distance from the chord's line) and L·(position along it) of the inner control points.
+    let (c1, c2) = (v.perp_dot(e1), v.perp_dot(e2));
+    // max |p| ≤ ¾·max(|d1|, |d2|) as 3t(1−t) ≤ ¾, which is exact for d1 = d2 and nearly so for the
+    // short, nearly parabolic pieces flattening produces; otherwise the roots of p' decide.
+    let m = c1.abs().max(c2.abs());
+    let perp = if c1 * c2 >= 0.0 && (c1 - c2).abs() <= 0.02 * m {
+        0.75 * m
     } else {
-        let (pmin, pmax) = bernstein3_range(0.0, d1, d2, 0.0);
+        let (pmin, pmax) = bernstein3_range(0.0, c1, c2, 0.0);
         pmax.max(-pmin)
     };
-    let (a1, a2) = (u.dot(q1 - q0), u.dot(q2 - q0));
-    let over = if a1 >= 0.0 && a1 <= len && a2 >= 0.0 && a2 <= len {
+    let (s1, s2) = (v.dot(e1), v.dot(e2));
+    let over = if s1 >= 0.0 && s1 <= l2 && s2 >= 0.0 && s2 <= l2 {
         0.0
     } else {
-        let (smin, smax) = bernstein3_range(0.0, a1, a2, len);
-        (-smin).max(smax - len).max(0.0)
+        let (smin, smax) = bernstein3_range(0.0, s1, s2, l2);
+        (-smin).max(smax - l2).max(0.0)
     };
-    (perp * perp + over * over).sqrt()
+    (perp * perp + over * over) / l2
 }
 
 /// The range of the cubic Bernstein polynomial with coefficients `b0 … b3` over `[0, 1]`, from the
@@ -438,31 +454,32 @@ impl Piece for Quad {
         let p = if t >= 1.0 { self.end } else { self.c[0] + (self.c[1] + self.c[2] * t) * t };
         Knot { t, p, d: self.d1(t) }
     }
-    fn deviation(&self, a: &Knot, b: &Knot, _tol: f64) -> f64 {
+    fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> f64 {
         let (q0, q2) = (a.p, b.p);
         let q1 = q0 + a.d * (0.5 * (b.t - a.t));
         let v = q2 - q0;
-        let len = v.length();
-        let scale = (q1 - q0).length().max(len);
-        if len <= scale * 1e-9 {
-            return scale;
+        let l2 = v.length_squared();
+        let e = q1 - q0;
+        let scale2 = e.length_squared().max(l2);
+        if l2 <= scale2 * 1e-18 {
+            return scale2;
         }
-        let u = v / len;
-        let perp = 0.5 * u.perp_dot(q1 - q0).abs();
-        let a1 = u.dot(q1 - q0);
-        let over = if (0.0..=len).contains(&a1) {
+        // p(t) = 2t(1−t)·d1 peaks at d1/2; scaled by L as for cubics.
+        let perp = 0.5 * v.perp_dot(e).abs();
+        let s1 = v.dot(e);
+        let over = if (0.0..=l2).contains(&s1) {
             0.0
         } else {
-            // s(t) = 2 a1 t (1 - t) + len t², extremum at t = a1 / (2 a1 - len)
-            let t = a1 / (2.0 * a1 - len);
-            let s = 2.0 * a1 * t * (1.0 - t) + len * t * t;
+            // s(t) = 2 s1 t (1 − t) + L² t², extremum at t = s1 / (2 s1 − L²)
+            let t = s1 / (2.0 * s1 - l2);
+            let s = 2.0 * s1 * t * (1.0 - t) + l2 * t * t;
             if t > 0.0 && t < 1.0 {
-                (-s).max(s - len).max(0.0)
+                (-s).max(s - l2).max(0.0)
             } else {
                 0.0
             }
         };
-        (perp * perp + over * over).sqrt()
+        (perp * perp + over * over) / l2
     }
 }
 
@@ -507,6 +524,12 @@ impl Piece for General {
         let p = if t >= 1.0 { self.end } else { project(de_casteljau3(&self.h, t)) };
         Knot { t, p, d: Point::ZERO }
     }
+    fn deviation_sq(&self, ka: &Knot, kb: &Knot, tol: f64) -> f64 {
+        self.deviation(ka, kb, tol).powi(2)
+    }
+}
+
+impl General {
     fn deviation(&self, ka: &Knot, kb: &Knot, tol: f64) -> f64 {
         let (a, b) = (ka.t, kb.t);
         // The homogeneous control points of the piece over [a, b].

@@ -51,8 +51,9 @@ fn bernstein_interpolate(p: &[Point]) -> Vec<Point> {
         for row in col + 1..=n {
             let f = m[row][col] / m[col][col];
             if f != 0.0 {
-                for k in col..=n {
-                    m[row][k] -= f * m[col][k];
+                let pivot_row = m[col].clone();
+                for (v, pv) in m[row][col..].iter_mut().zip(&pivot_row[col..]) {
+                    *v -= f * pv;
                 }
                 r[row] = r[row] - r[col] * f;
             }

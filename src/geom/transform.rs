@@ -45,7 +45,7 @@ pub fn parse_svg_transform(s: &str) -> Result<Affine, String> {
             ("matrix" | "translate" | "scale" | "rotate" | "skewX" | "skewY", _) => return Err(bad()),
             _ => return Err(format!("unknown transform `{name}` in `{s}`")),
         };
-        result = result * t;
+        result *= t;
         rest = rest[close + 1..].trim_start();
     }
     Ok(result)

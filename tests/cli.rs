@@ -1,0 +1,261 @@
+//! The real binary, run as a user runs it: the README's commands, the rectangle-and-circle check of
+//! issue #2 through stats, SVG and HP-GL, and bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_penplot"))
+}
+
+fn run(args: &[&str], dir: &Path) -> Output {
+    bin().args(args).current_dir(dir).output().expect("run penplot")
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().expect("temp dir")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+const RECT_AND_CIRCLE: &str = r#"
+[page]
+size = "a4"
+landscape = true
+
+[[curve]]
+type = "polyline"
+points = [[50, 50], [150, 50], [150, 100], [50, 100]]
+closed = true
+pen = 1
+
+[[curve]]
+type = "circle"
+center = [220, 100]
+radius = 30
+pen = 2
+"#;
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Total length of every `<polyline points="…">` in an SVG, parsed independently of the writer.
+fn svg_length(svg: &str) -> (f64, usize) {
+    let mut total = 0.0;
+    let mut count = 0;
+    for chunk in svg.split("<polyline points=\"").skip(1) {
+        let pts: Vec<(f64, f64)> = chunk[..chunk.find('"').unwrap()]
+            .split_whitespace()
+            .map(|xy| {
+                let (x, y) = xy.split_once(',').unwrap();
+                (x.parse().unwrap(), y.parse().unwrap())
+            })
+            .collect();
+        total += pts
+            .windows(2)
+            .map(|w| ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt())
+            .sum::<f64>();
+        count += 1;
+    }
+    (total, count)
+}
+
+#[test]
+fn readme_main_command_renders_the_demo() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tmp();
+    let out = dir.path().join("demo.svg");
+    let o = run(&["render", "examples/demo.toml", "-o", out.to_str().unwrap()], root);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(&out).unwrap();
+    assert!(svg.contains("width=\"297mm\" height=\"210mm\" viewBox=\"0 0 297 210\""));
+    assert_eq!(svg.matches("inkscape:groupmode=\"layer\"").count(), 3);
+    assert_eq!(svg_length(&svg).1, 12);
+}
+
+#[test]
+fn rectangle_and_circle_pen_down_length_everywhere() {
+    let dir = tmp();
+    let d = dir.path();
+    write(d, "rc.toml", RECT_AND_CIRCLE);
+    let expect = 300.0 + 60.0 * std::f64::consts::PI;
+
+    // stats --json
+    let o = run(&["stats", "rc.toml", "--json"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let pen_down = v["pen_down_mm"].as_f64().unwrap();
+    assert!((pen_down / expect - 1.0).abs() < 1e-3, "{pen_down} vs {expect}");
+    assert_eq!(v["paths"], 2);
+    for key in ["segments", "pen_up_mm", "pen_lifts", "pen_changes", "bounds_mm"] {
+        assert!(v.get(key).is_some(), "stats --json lacks {key}");
+    }
+    assert_eq!(v["pen_changes"], 1);
+    let b: Vec<f64> = v["bounds_mm"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!(
+        (b[0] - 50.0).abs() < 1e-9
+            && (b[2] - 250.0).abs() < 0.06
+            && (b[1] - 50.0).abs() < 1e-9
+            && (b[3] - 130.0).abs() < 0.06
+    );
+
+    // SVG preview
+    let o = run(&["render", "rc.toml", "-o", "rc.svg"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (len, n) = svg_length(&std::fs::read_to_string(d.join("rc.svg")).unwrap());
+    assert_eq!(n, 2);
+    assert!((len / expect - 1.0).abs() < 1e-3, "{len}");
+
+    // HP-GL, read back independently in plotter units of 0.02488 mm
+    let o = run(&["render", "rc.toml", "-o", "rc.hpgl", "--device", "hp7475a", "--paper", "a4"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let hpgl = std::fs::read_to_string(d.join("rc.hpgl")).unwrap();
+    let plot = penplot::input::parse_hpgl(hpgl.as_bytes());
+    let mut per_pen = std::collections::BTreeMap::new();
+    let mut total_units = 0.0;
+    for (pen, pts) in &plot.strokes {
+        *per_pen.entry(*pen).or_insert(0) += 1;
+        for p in pts {
+            assert!(
+                p.x >= 0.0 && p.x <= 11040.0 && p.y >= 0.0 && p.y <= 7721.0,
+                "{p:?} outside A4 hard clip"
+            );
+        }
+        total_units += pts.windows(2).map(|w| w[0].distance(w[1])).sum::<f64>();
+    }
+    assert_eq!(per_pen.keys().copied().collect::<Vec<_>>(), vec![1, 2]);
+    let mm = total_units * 0.02488;
+    assert!((mm / expect - 1.0).abs() < 1e-3, "{mm}");
+    assert!(hpgl.starts_with("IN;") && hpgl.ends_with("PU;SP0;"));
+    assert!(hpgl.contains("SP1;") && hpgl.contains("SP2;") && hpgl.contains("VS38.1;"));
+}
+
+#[test]
+fn clipping_at_the_paper_edge_warns_and_never_sends_outside() {
+    let dir = tmp();
+    let d = dir.path();
+    write(
+        d,
+        "wide.toml",
+        "[page]\nsize = \"a4\"\nlandscape = true\n[[curve]]\ntype = \"polyline\"\npoints = [[-50, 105], [350, 105]]\n",
+    );
+    let o = run(&["render", "wide.toml", "-o", "wide.hpgl"], d);
+    assert!(o.status.success());
+    assert!(stderr(&o).contains("clipped"), "{}", stderr(&o));
+    let plot = penplot::input::parse_hpgl(&std::fs::read(d.join("wide.hpgl")).unwrap());
+    assert_eq!(plot.strokes.len(), 1);
+    let xs: Vec<f64> = plot.strokes[0].1.iter().map(|p| p.x).collect();
+    assert_eq!(xs, vec![0.0, 11040.0]);
+}
+
+fn assert_bad(args: &[&str], dir: &Path, code: i32, needle: &str, output: &str) {
+    let o = run(args, dir);
+    assert_eq!(o.status.code(), Some(code), "{args:?}: {}", stderr(&o));
+    let err = stderr(&o);
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(needle), "{args:?}: `{err}` lacks `{needle}`");
+    assert!(!dir.join(output).exists(), "{output} left behind");
+    let leftovers: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left behind");
+}
+
+#[test]
+fn bad_input_gives_one_line_exit_1_and_no_output() {
+    let dir = tmp();
+    let d = dir.path();
+    let cases: &[(&str, &str, &str)] = &[
+        ("malformed.toml", "[page\nsize = 1\n", "malformed.toml:1:"),
+        (
+            "unknown.toml",
+            "[[curve]]\ntype = \"circle\"\ncenter = [1, 2]\nradius = 3\ncolour = \"red\"\n",
+            "unknown.toml:5: curve #1 (circle): unknown key `colour`",
+        ),
+        (
+            "wrongtype.toml",
+            "[[curve]]\ntype = \"circle\"\ncenter = [1, 2]\nradius = \"big\"\n",
+            "wrongtype.toml:4: curve #1 (circle): key `radius`: expected a number",
+        ),
+        (
+            "missing.toml",
+            "\n[[curve]]\ntype = \"bezier\"\n",
+            "missing.toml:2: curve #1 (bezier): missing key `points`",
+        ),
+        (
+            "nan.toml",
+            "[[curve]]\ntype = \"polyline\"\npoints = [[0, 0], [nan, 1]]\n",
+            "nan.toml:3: curve #1 (polyline): key `points`: point 2",
+        ),
+        (
+            "huge.toml",
+            "[[curve]]\ntype = \"polyline\"\npoints = [[0, 0], [1e300, 1]]\n",
+            "huge.toml:3: curve #1 (polyline): key `points`: point 2 is out of range",
+        ),
+        (
+            "badtype.toml",
+            "[[curve]]\ntype = \"spiral\"\npoints = [[0, 0], [1, 1]]\n",
+            "badtype.toml:2: curve #1 (spiral): key `type`: unknown curve type",
+        ),
+        ("tol.toml", "tolerance = -1\n", "tol.toml:1: scene: key `tolerance`"),
+        ("page.toml", "[page]\nsize = \"a11\"\n", "page.toml:2: scene page: key `size`: unknown paper"),
+    ];
+    for (file, text, needle) in cases {
+        write(d, file, text);
+        assert_bad(&["render", file, "-o", "out.svg"], d, 1, needle, "out.svg");
+    }
+    assert_bad(&["render", "nothere.toml", "-o", "out.svg"], d, 1, "nothere.toml", "out.svg");
+    write(d, "ok.toml", RECT_AND_CIRCLE);
+    assert_bad(
+        &["render", "ok.toml", "-o", "out.hpgl", "--device", "hp9999"],
+        d,
+        1,
+        "unknown device `hp9999`",
+        "out.hpgl",
+    );
+    assert_bad(&["render", "ok.toml", "-o", "out.xyz"], d, 2, "unknown output format", "out.xyz");
+    assert_bad(&["render", "ok.toml", "-o", "out.hpgl", "--paper", "a0"], d, 2, "no paper `a0`", "out.hpgl");
+    assert_bad(&["render", "ok.toml", "-o", "out.svg", "--tolerance", "0"], d, 2, "--tolerance", "out.svg");
+    // An existing output survives a failed run untouched.
+    std::fs::write(d.join("keep.svg"), "old").unwrap();
+    let o = run(&["render", "missing.toml", "-o", "keep.svg"], d);
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(std::fs::read_to_string(d.join("keep.svg")).unwrap(), "old");
+}
+
+#[test]
+fn preview_of_hpgl_and_png() {
+    let dir = tmp();
+    let d = dir.path();
+    write(d, "rc.toml", RECT_AND_CIRCLE);
+    assert!(run(&["render", "rc.toml", "-o", "rc.plt"], d).status.success());
+    let o = run(&["preview", "rc.plt", "-o", "rc.svg", "--travel"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(d.join("rc.svg")).unwrap();
+    assert!(svg.contains("id=\"travel\""));
+    let (len, n) = svg_length(&svg);
+    assert_eq!(n, 2);
+    assert!((len / (300.0 + 60.0 * std::f64::consts::PI) - 1.0).abs() < 1e-3);
+    let o = run(&["preview", "rc.toml", "-o", "rc.png", "--dpi", "50"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let png = std::fs::read(d.join("rc.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    // 297 mm at 50 dpi is 585 px wide.
+    let w = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
+    assert_eq!(w, 585);
+}
+
+#[test]
+fn devices_lists_the_shipped_profile() {
+    let o = run(&["devices"], Path::new("."));
+    assert!(o.status.success());
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("hp7475a") && s.contains("a4 (0–11040 × 0–7721)"), "{s}");
+}
