@@ -63,17 +63,36 @@ fn read_input(path: &str) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| Error::io(path, &e))
 }
 
+/// What loading an input gives.
+#[derive(Clone, Debug, Default)]
+pub struct Loaded {
+    /// The drawing, in page millimetres.
+    pub drawing: Drawing,
+    /// Warnings for the user (unsupported instructions and the like).
+    pub warnings: Vec<String>,
+    /// Similarity dimensions of the scene's self-similar items: `(item, D)`.
+    pub dimensions: Vec<(String, f64)>,
+}
+
 /// Loads an input into a drawing in page millimetres, optimised unless the options say not.
 /// Warnings (such as unsupported HP-GL instructions) are returned for the caller to show.
 pub fn load(path: &str, opts: &Options) -> Result<(Drawing, Vec<String>)> {
+    load_full(path, opts).map(|l| (l.drawing, l.warnings))
+}
+
+/// [`load`], with the scene's similarity dimensions.
+pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
     let kind = input_kind(path)?;
     let bytes = read_input(path)?;
     let mut warnings = Vec::new();
+    let mut dimensions = Vec::new();
     let mut drawing = match kind {
         InputKind::Scene => {
             let text = String::from_utf8(bytes)
                 .map_err(|_| Error::input(format!("{path}: not a text file (a scene is UTF-8 TOML)")))?;
-            Scene::parse(&text, path)?.render(opts.tolerance)?
+            let scene = Scene::parse(&text, path)?;
+            dimensions = scene.items.iter().filter_map(|i| i.dimension.map(|d| (i.label.clone(), d))).collect();
+            scene.render(opts.tolerance)?
         }
         InputKind::Hpgl => {
             let plot = parse_hpgl(&bytes);
@@ -101,7 +120,7 @@ pub fn load(path: &str, opts: &Options) -> Result<(Drawing, Vec<String>)> {
     if opts.optimize && kind == InputKind::Scene {
         ops::sort_drawing(&mut drawing);
     }
-    Ok((drawing, warnings))
+    Ok(Loaded { drawing, warnings, dimensions })
 }
 
 /// HP-GL for a drawing on a device (default [`DEFAULT_DEVICE`]), with warnings about clipping.

@@ -10,6 +10,7 @@
 
 pub mod curve;
 pub mod error;
+pub mod fractal;
 pub mod geom;
 pub mod input;
 pub mod job;

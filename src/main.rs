@@ -65,6 +65,9 @@ enum Command {
         /// Keep the items in file order (as `render --no-optimize`).
         #[arg(long)]
         no_optimize: bool,
+        /// Also estimate the drawing's box-counting dimension.
+        #[arg(long)]
+        dimension: bool,
     },
     /// List the device profiles (shipped and your own) with their papers.
     Devices,
@@ -121,11 +124,19 @@ fn run(cli: Cli) -> Result<()> {
             let (bytes, _) = job::emit(&drawing, &output, &opts, travel, dpi)?;
             penplot::output::write_atomic(&output, &bytes)
         }
-        Command::Stats { input, dev, json, no_optimize } => {
+        Command::Stats { input, dev, json, no_optimize, dimension } => {
             let opts = options(dev, None, no_optimize);
-            let (drawing, w) = job::load(&input, &opts)?;
-            warn(&w);
-            let s = job::stats(&drawing, &opts)?;
+            let loaded = job::load_full(&input, &opts)?;
+            warn(&loaded.warnings);
+            let mut s = job::stats(&loaded.drawing, &opts)?;
+            s.similarity_dimensions = loaded
+                .dimensions
+                .iter()
+                .map(|(item, d)| penplot::ops::stats::ItemDimension { item: item.clone(), dimension: *d })
+                .collect();
+            if dimension {
+                s.box_dimension = penplot::ops::dimension::box_counting_dimension(&loaded.drawing);
+            }
             if json {
                 println!("{}", serde_json::to_string(&s).map_err(|e| Error::input(e.to_string()))?);
             } else {
@@ -142,6 +153,12 @@ fn run(cli: Cli) -> Result<()> {
                 }
                 if let Some(n) = s.bytes {
                     println!("plotter file {n} bytes");
+                }
+                for d in &s.similarity_dimensions {
+                    println!("dimension    {:.4}  (similarity, {})", d.dimension, d.item);
+                }
+                if let Some(d) = s.box_dimension {
+                    println!("dimension    {d:.4}  (box counting, whole drawing)");
                 }
             }
             Ok(())

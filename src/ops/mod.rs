@@ -2,6 +2,8 @@
 //! Every operation is a plain function on [`crate::geom::Drawing`]s; none knows about file formats.
 
 pub mod clip;
+pub mod dimension;
+pub mod merge;
 pub mod sort;
 pub mod stats;
 

@@ -27,6 +27,21 @@ pub struct Stats {
     /// Bytes of the device's plotter file.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bytes: Option<usize>,
+    /// Similarity dimensions `D = log N / log(1/s)` of the scene's self-similar items.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub similarity_dimensions: Vec<ItemDimension>,
+    /// Box-counting dimension estimate of the whole drawing (`--dimension`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub box_dimension: Option<f64>,
+}
+
+/// One item's similarity dimension.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ItemDimension {
+    /// The item, as messages name it (`fractal #1 (koch)`).
+    pub item: String,
+    /// Its similarity dimension.
+    pub dimension: f64,
 }
 
 impl Stats {
@@ -59,6 +74,8 @@ impl Stats {
             bounds_mm: if b.is_empty() { [0.0; 4] } else { b.to_array() },
             plot_time_s: None,
             bytes: None,
+            similarity_dimensions: Vec::new(),
+            box_dimension: None,
         }
     }
 }

@@ -179,6 +179,11 @@ impl<'a, 'i> Item<'a, 'i> {
         Ok(Some(Item::new(self.src, t, format!("{} {key}", self.label), v.span().start)))
     }
 
+    /// The keys of this table, in file order.
+    pub fn keys(&self) -> Vec<String> {
+        self.table.iter().map(|(k, _)| k.get_ref().to_string()).collect()
+    }
+
     /// Fails on the first key that was never read, listing the keys this item accepts.
     pub fn finish(&self, accepted: &[&str]) -> Result<()> {
         let used = self.used.borrow();
