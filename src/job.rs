@@ -24,7 +24,20 @@ pub struct Options {
     pub tolerance: Option<f64>,
     /// Whether to reorder strokes (on by default; `--no-optimize` turns it off).
     pub optimize: bool,
+    /// How SVG input is sorted into layers.
+    pub layers: crate::input::LayerMode,
+    /// Fit the drawing to the device's paper (or the page) within `margin`.
+    pub fit: bool,
+    /// Margin in mm for `fit`.
+    pub margin: f64,
+    /// Fit G2/G3 arcs in G-code where the dialect allows.
+    pub arcs: bool,
+    /// Write HP-GL/2 `PE` in base 32 (7-bit) rather than base 64.
+    pub pe_base32: bool,
 }
+
+/// The default device for G-code output.
+pub const DEFAULT_GCODE_DEVICE: &str = "grbl-servo";
 
 /// The kinds of input, by extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -33,6 +46,10 @@ pub enum InputKind {
     Scene,
     /// HP-GL (`.hpgl`, `.plt`, `.hp`, `.hpg`).
     Hpgl,
+    /// SVG (`.svg`, `.svgz`).
+    Svg,
+    /// G-code (`.gcode`, `.nc`).
+    Gcode,
 }
 
 /// The input kind of a path.
@@ -41,11 +58,12 @@ pub fn input_kind(path: &str) -> Result<InputKind> {
     match ext.as_str() {
         "toml" => Ok(InputKind::Scene),
         "hpgl" | "plt" | "hp" | "hpg" => Ok(InputKind::Hpgl),
+        "svg" | "svgz" => Ok(InputKind::Svg),
+        "gcode" | "nc" | "ngc" => Ok(InputKind::Gcode),
         _ if path == "-" => Ok(InputKind::Scene),
-        "svg" | "gcode" | "nc" => Err(Error::usage(format!(
-            "{path}: reading .{ext} files is not supported by this version yet: give a scene (.toml) or HP-GL (.hpgl, .plt)"
+        _ => Err(Error::usage(format!(
+            "{path}: unknown input type `.{ext}`: give a scene (.toml), SVG (.svg) or HP-GL (.hpgl, .plt)"
         ))),
-        _ => Err(Error::usage(format!("{path}: unknown input type `.{ext}`: give a scene (.toml) or HP-GL (.hpgl, .plt)"))),
     }
 }
 
@@ -91,8 +109,37 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
             let text = String::from_utf8(bytes)
                 .map_err(|_| Error::input(format!("{path}: not a text file (a scene is UTF-8 TOML)")))?;
             let scene = Scene::parse(&text, path)?;
-            dimensions = scene.items.iter().filter_map(|i| i.dimension.map(|d| (i.label.clone(), d))).collect();
+            dimensions =
+                scene.items.iter().filter_map(|i| i.dimension.map(|d| (i.label.clone(), d))).collect();
             scene.render(opts.tolerance)?
+        }
+        InputKind::Svg => {
+            let tol = match opts.tolerance {
+                Some(t) if t.is_finite() && t > 0.0 => t,
+                Some(t) => {
+                    return Err(Error::usage(format!("--tolerance {t}: give a positive number of mm")))
+                }
+                None => crate::scene::DEFAULT_TOLERANCE,
+            };
+            let svg_opts = crate::input::SvgOptions { tolerance: tol, layers: opts.layers };
+            let base = Path::new(path).parent();
+            let (d, report) = crate::input::read_svg(&bytes, path, base, &svg_opts)?;
+            warnings.extend(report.warnings);
+            d
+        }
+        InputKind::Gcode => {
+            let text = String::from_utf8_lossy(&bytes);
+            let profile = device(opts)?;
+            let plot = crate::input::parse_gcode(&text, profile.as_ref().and_then(|p| p.gcode.as_ref()));
+            if plot.bad_count > 0 {
+                let (ln, l) = &plot.bad_lines[0];
+                warnings.push(format!(
+                    "{path}:{ln}: {} line(s) could not be read, the first: `{}`",
+                    plot.bad_count,
+                    l.trim()
+                ));
+            }
+            gcode_drawing(&plot, profile.as_ref(), opts)?
         }
         InputKind::Hpgl => {
             let plot = parse_hpgl(&bytes);
@@ -117,32 +164,127 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
             }
         }
     };
-    if opts.optimize && kind == InputKind::Scene {
+    if opts.fit {
+        let page = match device(opts)? {
+            // On a device, the page is the paper's plottable (hard-clip) area, so nothing fitted
+            // to it is clipped.
+            Some(p) => {
+                let paper = p.paper(opts.paper.as_deref())?;
+                crate::geom::PageSize::new(
+                    (paper.x_range[1] - paper.x_range[0]) as f64 * p.unit_mm,
+                    (paper.y_range[1] - paper.y_range[0]) as f64 * p.unit_mm,
+                )
+            }
+            None => drawing.page,
+        };
+        if 2.0 * opts.margin >= page.width.min(page.height) || opts.margin < 0.0 {
+            return Err(Error::usage(format!(
+                "--margin {} mm does not fit the {} × {} mm page",
+                opts.margin, page.width, page.height
+            )));
+        }
+        ops::layout::fit(&mut drawing, page, opts.margin, true);
+    }
+    if opts.optimize && !matches!(kind, InputKind::Hpgl | InputKind::Gcode) {
         ops::sort_drawing(&mut drawing);
     }
     Ok(Loaded { drawing, warnings, dimensions })
 }
 
-/// HP-GL for a drawing on a device (default [`DEFAULT_DEVICE`]), with warnings about clipping.
-pub fn to_hpgl(drawing: &Drawing, opts: &Options) -> Result<(String, Vec<String>)> {
+fn clip_warning(clipped: usize, paper: &str, device: &str) -> Vec<String> {
+    if clipped == 0 {
+        return Vec::new();
+    }
+    vec![format!(
+        "{clipped} segment(s) lie outside the {paper} paper's plottable area of {device} and were clipped"
+    )]
+}
+
+/// A G-code plot on a page: through the device's mapping when one is given, else flipped (machine y
+/// up, page y down) on a page that fits it with a 10 mm margin.
+fn gcode_drawing(
+    plot: &crate::input::GcodePlot,
+    profile: Option<&Profile>,
+    opts: &Options,
+) -> Result<Drawing> {
+    use crate::geom::{Point, Polyline};
+    match profile {
+        Some(p) => {
+            let paper = p.paper(opts.paper.as_deref())?;
+            let page = crate::geom::PageSize::new(
+                (paper.x_range[1] - paper.x_range[0]) as f64 * p.unit_mm,
+                (paper.y_range[1] - paper.y_range[0]) as f64 * p.unit_mm,
+            );
+            let map = PlotterMap::new(p, paper, page);
+            let mut d = Drawing::new(page);
+            for s in &plot.strokes {
+                d.add(1, Polyline::new(s.iter().map(|q| map.to_page(*q / p.unit_mm)).collect()));
+            }
+            Ok(d)
+        }
+        None => {
+            let mut b = crate::geom::Rect::EMPTY;
+            for s in &plot.strokes {
+                for q in s {
+                    b.include(*q);
+                }
+            }
+            if b.is_empty() {
+                b = crate::geom::Rect::from_corners(Point::ZERO, Point::ZERO);
+            }
+            let m = 10.0;
+            let mut d = Drawing::new(crate::geom::PageSize::new(b.width() + 2.0 * m, b.height() + 2.0 * m));
+            for s in &plot.strokes {
+                d.add(
+                    1,
+                    Polyline::new(
+                        s.iter().map(|q| Point::new(q.x - b.min.x + m, b.max.y - q.y + m)).collect(),
+                    ),
+                );
+            }
+            Ok(d)
+        }
+    }
+}
+
+/// HP-GL (HP-GL/2 with `PE` for HP-GL/2 devices) for a drawing on a device (default
+/// [`DEFAULT_DEVICE`]), with warnings about clipping.
+pub fn to_hpgl(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<String>)> {
     let profile = match device(opts)? {
         Some(p) => p,
         None => Profile::find(DEFAULT_DEVICE)?,
     };
-    if profile.language == Language::Gcode {
-        return Err(Error::usage(format!("device `{}` speaks G-code: write a .gcode file", profile.name)));
+    let paper = profile.paper(opts.paper.as_deref())?;
+    let map = PlotterMap::new(&profile, paper, drawing.page);
+    match profile.language {
+        Language::Gcode => {
+            Err(Error::usage(format!("device `{}` speaks G-code: write a .gcode file", profile.name)))
+        }
+        Language::Hpgl2 => {
+            let base = if opts.pe_base32 { output::PeBase::B32 } else { output::PeBase::B64 };
+            let (bytes, clipped) = output::write_hpgl2(drawing, &map, base);
+            Ok((bytes, clip_warning(clipped, &paper.name, &profile.name)))
+        }
+        Language::Hpgl => {
+            let (text, report) = output::write_hpgl(drawing, &profile, &map);
+            Ok((text.into_bytes(), clip_warning(report.clipped_segments, &paper.name, &profile.name)))
+        }
+    }
+}
+
+/// G-code for a drawing on a G-code device (default [`DEFAULT_GCODE_DEVICE`]).
+pub fn to_gcode(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<String>)> {
+    let profile = match device(opts)? {
+        Some(p) => p,
+        None => Profile::find(DEFAULT_GCODE_DEVICE)?,
+    };
+    if profile.language != Language::Gcode {
+        return Err(Error::usage(format!("device `{}` speaks HP-GL: write a .hpgl file", profile.name)));
     }
     let paper = profile.paper(opts.paper.as_deref())?;
     let map = PlotterMap::new(&profile, paper, drawing.page);
-    let (text, report) = output::write_hpgl(drawing, &profile, &map);
-    let mut warnings = Vec::new();
-    if report.clipped_segments > 0 {
-        warnings.push(format!(
-            "{} segment(s) lie outside the {} paper's plottable area of {} and were clipped",
-            report.clipped_segments, paper.name, profile.name
-        ));
-    }
-    Ok((text, warnings))
+    let (text, clipped) = output::write_gcode(drawing, &profile, &map, opts.arcs);
+    Ok((text.into_bytes(), clip_warning(clipped, &paper.name, &profile.name)))
 }
 
 /// Renders a drawing into the bytes of the format `out` names.
@@ -153,13 +295,22 @@ pub fn emit(
     travel: bool,
     dpi: f64,
 ) -> Result<(Vec<u8>, Vec<String>)> {
-    match Format::from_path(out)? {
+    emit_format(drawing, Format::from_path(out)?, opts, travel, dpi)
+}
+
+/// Renders a drawing into the bytes of `format`.
+pub fn emit_format(
+    drawing: &Drawing,
+    format: Format,
+    opts: &Options,
+    travel: bool,
+    dpi: f64,
+) -> Result<(Vec<u8>, Vec<String>)> {
+    match format {
         Format::Svg => Ok((output::write_svg(drawing, travel).into_bytes(), Vec::new())),
         Format::Png => Ok((output::write_png(drawing, dpi, travel)?, Vec::new())),
-        Format::Hpgl => to_hpgl(drawing, opts).map(|(t, w)| (t.into_bytes(), w)),
-        Format::Gcode => Err(Error::usage(format!(
-            "{out}: G-code output is not supported by this version yet: write .hpgl, .svg or .png"
-        ))),
+        Format::Hpgl => to_hpgl(drawing, opts),
+        Format::Gcode => to_gcode(drawing, opts),
     }
 }
 
@@ -168,8 +319,9 @@ pub fn stats(drawing: &Drawing, opts: &Options) -> Result<Stats> {
     let mut s = Stats::of(drawing);
     if let Some(p) = device(opts)? {
         s.plot_time_s = Some(ops::plot_time(drawing, &p.speed));
-        let (text, _) = to_hpgl(drawing, opts)?;
-        s.bytes = Some(text.len());
+        let (bytes, _) =
+            if p.language == Language::Gcode { to_gcode(drawing, opts)? } else { to_hpgl(drawing, opts)? };
+        s.bytes = Some(bytes.len());
     }
     Ok(s)
 }

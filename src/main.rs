@@ -35,8 +35,39 @@ enum Command {
         /// PNG resolution in dots per inch.
         #[arg(long, default_value_t = 150.0, value_name = "N")]
         dpi: f64,
+        #[command(flatten)]
+        fmt: RenderFormatArgs,
     },
-    /// Preview a scene or an HP-GL file as SVG or PNG.
+    /// Convert SVG, HP-GL or scene files into plotter files or previews; many inputs go into a
+    /// directory, converted in parallel.
+    Convert {
+        /// Input files (.svg, .hpgl/.plt, .toml).
+        #[arg(required = true)]
+        inputs: Vec<String>,
+        /// Output file, or a directory (ending in / or existing) for several inputs.
+        #[arg(short, long)]
+        output: String,
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// Output format in directory mode: svg, png, hpgl, gcode (default: the device's language).
+        #[arg(long, value_name = "F")]
+        format: Option<String>,
+        /// Scale and centre each drawing onto the device's paper (or its own page).
+        #[arg(long)]
+        fit: bool,
+        /// Margin for --fit, mm.
+        #[arg(long, default_value_t = 10.0, value_name = "MM")]
+        margin: f64,
+        /// Parallel conversions (default: one per core).
+        #[arg(long, short = 'j', value_name = "N")]
+        jobs: Option<usize>,
+        /// Keep strokes in input order and direction.
+        #[arg(long)]
+        no_optimize: bool,
+        #[command(flatten)]
+        fmt: FormatArgs,
+    },
+    /// Preview a scene, SVG or HP-GL file as SVG or PNG.
     Preview {
         /// A scene (.toml) or HP-GL file (.hpgl, .plt, .hp, .hpg).
         input: String,
@@ -74,6 +105,55 @@ enum Command {
 }
 
 #[derive(clap::Args)]
+struct RenderFormatArgs {
+    /// G-code: fit G2/G3 arcs where the device's dialect understands them.
+    #[arg(long)]
+    arcs: bool,
+    /// HP-GL/2: encode PE in base 32 (7-bit safe) instead of base 64.
+    #[arg(long)]
+    pe_base32: bool,
+}
+
+impl RenderFormatArgs {
+    fn apply(&self, o: &mut Options) -> Result<()> {
+        o.arcs = self.arcs;
+        o.pe_base32 = self.pe_base32;
+        Ok(())
+    }
+}
+
+#[derive(clap::Args)]
+struct FormatArgs {
+    /// SVG layers: inkscape (top-level Inkscape layers), color (by stroke colour), single.
+    #[arg(long, default_value = "inkscape", value_name = "MODE")]
+    layers: String,
+    /// Flattening tolerance for SVG and scene curves, mm.
+    #[arg(long, value_name = "MM")]
+    tolerance: Option<f64>,
+    /// G-code: fit G2/G3 arcs where the device's dialect understands them.
+    #[arg(long)]
+    arcs: bool,
+    /// HP-GL/2: encode PE in base 32 (7-bit safe) instead of base 64.
+    #[arg(long)]
+    pe_base32: bool,
+}
+
+impl FormatArgs {
+    fn apply(&self, o: &mut Options) -> Result<()> {
+        o.layers = match self.layers.as_str() {
+            "inkscape" => penplot::input::LayerMode::Inkscape,
+            "color" | "colour" => penplot::input::LayerMode::Color,
+            "single" => penplot::input::LayerMode::Single,
+            other => return Err(Error::usage(format!("--layers {other}: use inkscape, color or single"))),
+        };
+        o.tolerance = self.tolerance;
+        o.arcs = self.arcs;
+        o.pe_base32 = self.pe_base32;
+        Ok(())
+    }
+}
+
+#[derive(clap::Args)]
 struct DeviceArgs {
     /// Device profile: a name from `penplot devices` or a path to a .toml profile.
     #[arg(long, short = 'd', value_name = "D")]
@@ -84,7 +164,7 @@ struct DeviceArgs {
 }
 
 fn options(dev: DeviceArgs, tolerance: Option<f64>, no_optimize: bool) -> Options {
-    Options { device: dev.device, paper: dev.paper, tolerance, optimize: !no_optimize }
+    Options { device: dev.device, paper: dev.paper, tolerance, optimize: !no_optimize, ..Options::default() }
 }
 
 fn warn(warnings: &[String]) {
@@ -95,19 +175,27 @@ fn warn(warnings: &[String]) {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Render { scene, output, dev, tolerance, no_optimize, dpi } => {
+        Command::Render { scene, output, dev, tolerance, no_optimize, dpi, fmt } => {
             if penplot::job::input_kind(&scene)? != penplot::job::InputKind::Scene {
                 return Err(Error::usage(format!(
                     "{scene}: `render` takes a scene (.toml); use `preview` for HP-GL files"
                 )));
             }
-            let opts = options(dev, tolerance, no_optimize);
+            let mut opts = options(dev, tolerance, no_optimize);
+            fmt.apply(&mut opts)?;
             let (drawing, w) = job::load(&scene, &opts)?;
             warn(&w);
             let out = if output == "-" { "-.svg" } else { output.as_str() };
             let (bytes, w) = job::emit(&drawing, out, &opts, false, dpi)?;
             warn(&w);
             penplot::output::write_atomic(&output, &bytes)
+        }
+        Command::Convert { inputs, output, dev, format, fit, margin, jobs, no_optimize, fmt } => {
+            let mut opts = options(dev, None, no_optimize);
+            fmt.apply(&mut opts)?;
+            opts.fit = fit;
+            opts.margin = margin;
+            convert(&inputs, &output, &opts, format.as_deref(), jobs)
         }
         Command::Preview { input, output, travel, dpi, dev } => {
             let opts = options(dev, None, false);
@@ -188,8 +276,142 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// `penplot convert`: one output file, or a directory of them converted in parallel with a progress
+/// bar; each file's error is reported as it happens and the batch goes on.
+fn convert(
+    inputs: &[String],
+    output: &str,
+    opts: &Options,
+    format: Option<&str>,
+    jobs: Option<usize>,
+) -> Result<()> {
+    use indicatif::{ProgressBar, ProgressStyle};
+    use penplot::output::Format;
+    use rayon::prelude::*;
+    use std::path::Path;
+    let dir_mode = inputs.len() > 1 || output.ends_with('/') || Path::new(output).is_dir();
+    let device_format = || -> Result<Format> {
+        Ok(match job::device(opts)?.map(|p| p.language) {
+            Some(penplot::profile::Language::Gcode) => Format::Gcode,
+            _ => Format::Hpgl,
+        })
+    };
+    let format = match format {
+        Some("svg") => Format::Svg,
+        Some("png") => Format::Png,
+        Some("hpgl") | Some("plt") => Format::Hpgl,
+        Some("gcode") => Format::Gcode,
+        Some(other) => return Err(Error::usage(format!("--format {other}: use svg, png, hpgl or gcode"))),
+        None if dir_mode => device_format()?,
+        None => Format::from_path(output)?,
+    };
+    let ext = match format {
+        Format::Svg => "svg",
+        Format::Png => "png",
+        Format::Hpgl => "hpgl",
+        Format::Gcode => "gcode",
+    };
+    if dir_mode {
+        std::fs::create_dir_all(output).map_err(|e| Error::io(output, &e))?;
+    }
+    // Output names: the input's stem; inputs with the same stem (from different folders) get their
+    // parent folder's name in front, then a number, so no output overwrites another.
+    let mut names: Vec<String> = Vec::with_capacity(inputs.len());
+    if dir_mode {
+        let stem = |p: &str| Path::new(p).file_stem().and_then(|s| s.to_str()).unwrap_or("out").to_string();
+        let mut count: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+        for i in inputs {
+            *count.entry(stem(i)).or_insert(0) += 1;
+        }
+        let mut taken = std::collections::HashSet::new();
+        for i in inputs {
+            let s = stem(i);
+            let mut name = if count[&s] > 1 {
+                let parent =
+                    Path::new(i).parent().and_then(|p| p.file_name()).and_then(|p| p.to_str()).unwrap_or("");
+                if parent.is_empty() {
+                    s.clone()
+                } else {
+                    format!("{parent}_{s}")
+                }
+            } else {
+                s.clone()
+            };
+            let base = name.clone();
+            let mut k = 2;
+            while !taken.insert(name.clone()) {
+                name = format!("{base}-{k}");
+                k += 1;
+            }
+            names.push(Path::new(output).join(format!("{name}.{ext}")).display().to_string());
+        }
+    } else {
+        names.push(output.to_string());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.unwrap_or(0))
+        .build()
+        .map_err(|e| Error::usage(format!("--jobs: {e}")))?;
+    let bar = ProgressBar::new(inputs.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} files  {elapsed} elapsed, {eta} left  {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let failures: Vec<String> = pool.install(|| {
+        inputs
+            .par_iter()
+            .zip(names.par_iter())
+            .filter_map(|(input, out)| {
+                let result = job::load(input, opts)
+                    .and_then(|(d, w)| {
+                        job::emit_format(&d, format, opts, false, 150.0).map(|(b, w2)| (b, w, w2))
+                    })
+                    .and_then(|(bytes, w, w2)| penplot::output::write_atomic(out, &bytes).map(|_| (w, w2)));
+                bar.inc(1);
+                match result {
+                    Ok((w, w2)) => {
+                        for m in w.iter().chain(&w2) {
+                            bar.suspend(|| eprintln!("penplot: warning: {m}"));
+                        }
+                        None
+                    }
+                    Err(e) => {
+                        let msg = if e.message.contains(input.as_str()) {
+                            e.message.clone()
+                        } else {
+                            format!("{input}: {}", e.message)
+                        };
+                        bar.suspend(|| eprintln!("penplot: error: {msg}"));
+                        Some(msg)
+                    }
+                }
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    if inputs.len() > 1 {
+        eprintln!(
+            "penplot: converted {} of {} files{}",
+            inputs.len() - failures.len(),
+            inputs.len(),
+            if failures.is_empty() { String::new() } else { format!(", {} failed", failures.len()) }
+        );
+    }
+    if failures.is_empty() {
+        Ok(())
+    } else if inputs.len() == 1 {
+        Err(Error::input(failures[0].clone()))
+    } else {
+        Err(Error::input(format!(
+            "{} of {} files could not be converted (see above)",
+            failures.len(),
+            inputs.len()
+        )))
+    }
+}
+
 fn main() -> ExitCode {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("error")).init();
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

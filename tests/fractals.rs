@@ -168,7 +168,10 @@ fn box_counting_dimensions() {
     eprintln!("box-counting: Sierpinski {sier}");
     assert!((sier - 3f64.ln() / 2f64.ln()).abs() <= 0.05, "Sierpinski {sier}");
     // A straight line and a filled-in Hilbert curve bracket them.
-    let line = box_counting_dimension(&drawing_of(vec![Polyline::new((0..=1000).map(|i| Point::new(i as f64 / 1000.0, 0.3)).collect())])).unwrap();
+    let line = box_counting_dimension(&drawing_of(vec![Polyline::new(
+        (0..=1000).map(|i| Point::new(i as f64 / 1000.0, 0.3)).collect(),
+    )]))
+    .unwrap();
     assert!((line - 1.0).abs() < 0.05, "line {line}");
     let hil = box_counting_dimension(&drawing_of(gen("hilbert", 8))).unwrap();
     assert!(hil > 1.85, "Hilbert {hil}");
@@ -245,7 +248,11 @@ fn same_seed_same_bytes_and_scene_errors() {
 fn stats_reports_similarity_and_box_dimensions() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    std::fs::write(d.join("k.toml"), "[[fractal]]\ntype = \"koch\"\ndepth = 6\nat = [100, 100]\nsize = 150\n").unwrap();
+    std::fs::write(
+        d.join("k.toml"),
+        "[[fractal]]\ntype = \"koch\"\ndepth = 6\nat = [100, 100]\nsize = 150\n",
+    )
+    .unwrap();
     let o = penplot(&["stats", "k.toml", "--json", "--dimension"], d);
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

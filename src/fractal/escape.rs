@@ -52,7 +52,10 @@ impl EscapeTime {
             .map(|(i, j)| {
                 let u = i as f64 / n as f64;
                 let v = j as f64 / n as f64;
-                self.field(Point::new(self.center.x + (u - 0.5) * self.extent, self.center.y - (v - 0.5) * self.extent))
+                self.field(Point::new(
+                    self.center.x + (u - 0.5) * self.extent,
+                    self.center.y - (v - 0.5) * self.extent,
+                ))
             })
             .collect();
         let at = |i: usize, j: usize| grid[j * (n + 1) + i];
@@ -91,7 +94,8 @@ impl EscapeTime {
                         7 | 8 => seg(e(2), e(3)),
                         5 | 10 => {
                             // Saddle: decide by the centre value.
-                            let centre = 0.25 * (at(i, j) + at(i + 1, j) + at(i + 1, j + 1) + at(i, j + 1)) >= level;
+                            let centre =
+                                0.25 * (at(i, j) + at(i + 1, j) + at(i + 1, j + 1) + at(i, j + 1)) >= level;
                             if (case == 5) == centre {
                                 seg(e(3), e(0));
                                 seg(e(1), e(2));

@@ -11,7 +11,8 @@ use crate::geom::Point;
 /// is within a few ulps of the exact construction. The result has
 /// `(initiator segments)·(generator segments)^depth` segments.
 pub fn initiator_generator(initiator: &[Point], generator: &[Point], depth: u32) -> Vec<Point> {
-    let mut out = Vec::with_capacity(count(initiator.len(), generator.len(), depth).min(1 << 26) as usize + 1);
+    let mut out =
+        Vec::with_capacity(count(initiator.len(), generator.len(), depth).min(1 << 26) as usize + 1);
     if initiator.is_empty() {
         return out;
     }

@@ -63,7 +63,10 @@ impl LSystem {
     /// counted without expanding: `steps(c, d) = Σ steps(s, d − 1)` over the longest successor of `c`.
     pub fn max_steps(&self) -> u128 {
         let mut memo: HashMap<(char, u32), u128> = HashMap::new();
-        self.axiom.chars().map(|c| self.steps(c, self.depth, &mut memo)).fold(0u128, |a, b| a.saturating_add(b))
+        self.axiom
+            .chars()
+            .map(|c| self.steps(c, self.depth, &mut memo))
+            .fold(0u128, |a, b| a.saturating_add(b))
     }
 
     fn steps(&self, c: char, d: u32, memo: &mut HashMap<(char, u32), u128>) -> u128 {
@@ -73,7 +76,9 @@ impl LSystem {
         let v = match self.rules.get(&c) {
             Some(succ) if d > 0 => succ
                 .iter()
-                .map(|(_, w)| w.chars().map(|s| self.steps(s, d - 1, memo)).fold(0u128, |a, b| a.saturating_add(b)))
+                .map(|(_, w)| {
+                    w.chars().map(|s| self.steps(s, d - 1, memo)).fold(0u128, |a, b| a.saturating_add(b))
+                })
                 .max()
                 .unwrap_or(0),
             _ => u128::from(moves(c)),
@@ -90,15 +95,24 @@ impl LSystem {
         let turn = self.angle.to_radians();
         // Exact headings when the angle divides the full turn.
         let k = 360.0 / self.angle;
-        let table: Option<Vec<Point>> = (k.fract().abs() < 1e-12 && k.abs() <= 3600.0 && k != 0.0).then(|| {
-            let n = k.abs() as usize;
-            (0..n).map(|i| {
-                let a = -(i as f64) * std::f64::consts::TAU / n as f64;
-                // Snap 0, ±½ and ±1 so lattice positions stay exact.
-                let snap = |v: f64| if (v * 2.0 - (v * 2.0).round()).abs() < 1e-12 { (v * 2.0).round() / 2.0 } else { v };
-                Point::new(snap(a.cos()), snap(a.sin()))
-            }).collect()
-        });
+        let table: Option<Vec<Point>> =
+            (k.fract().abs() < 1e-12 && k.abs() <= 3600.0 && k != 0.0).then(|| {
+                let n = k.abs() as usize;
+                (0..n)
+                    .map(|i| {
+                        let a = -(i as f64) * std::f64::consts::TAU / n as f64;
+                        // Snap 0, ±½ and ±1 so lattice positions stay exact.
+                        let snap = |v: f64| {
+                            if (v * 2.0 - (v * 2.0).round()).abs() < 1e-12 {
+                                (v * 2.0).round() / 2.0
+                            } else {
+                                v
+                            }
+                        };
+                        Point::new(snap(a.cos()), snap(a.sin()))
+                    })
+                    .collect()
+            });
         let n_dirs = table.as_ref().map(|t| t.len() as i64).unwrap_or(0);
         let sign = if self.angle < 0.0 { -1 } else { 1 };
         let mut pos = Point::ZERO;
@@ -114,8 +128,11 @@ impl LSystem {
             }
         };
         // Successors as character slices, and a stack of cursors (word, index, remaining depth).
-        let succ: HashMap<char, Vec<(f64, Vec<char>)>> =
-            self.rules.iter().map(|(k, v)| (*k, v.iter().map(|(w, s)| (*w, s.chars().collect())).collect())).collect();
+        let succ: HashMap<char, Vec<(f64, Vec<char>)>> = self
+            .rules
+            .iter()
+            .map(|(k, v)| (*k, v.iter().map(|(w, s)| (*w, s.chars().collect())).collect()))
+            .collect();
         let axiom: Vec<char> = self.axiom.chars().collect();
         let mut cursors: Vec<(&[char], usize, u32)> = vec![(&axiom, 0, self.depth)];
         while let Some(top) = cursors.last_mut() {

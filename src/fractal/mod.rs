@@ -13,7 +13,6 @@ pub use escape::EscapeTime;
 pub use lsystem::{LSystem, Rng};
 
 use crate::geom::{Point, Polyline};
-use std::collections::HashMap;
 
 /// The default segment budget.
 pub const DEFAULT_BUDGET: u128 = 10_000_000;
@@ -102,7 +101,13 @@ impl Fractal {
     /// (`lsystem`, `ifs`, `terrain`, `mandelbrot`, `julia`).
     pub fn named(name: &str, depth: u32) -> Option<Fractal> {
         let h = 3f64.sqrt() / 6.0;
-        let koch_gen = vec![Point::new(0.0, 0.0), Point::new(1.0 / 3.0, 0.0), Point::new(0.5, -h), Point::new(2.0 / 3.0, 0.0), Point::new(1.0, 0.0)];
+        let koch_gen = vec![
+            Point::new(0.0, 0.0),
+            Point::new(1.0 / 3.0, 0.0),
+            Point::new(0.5, -h),
+            Point::new(2.0 / 3.0, 0.0),
+            Point::new(1.0, 0.0),
+        ];
         let koch_dim = Some(4f64.ln() / 3f64.ln());
         Some(match name {
             "koch" => Fractal::InitiatorGenerator {
@@ -116,7 +121,12 @@ impl Fractal {
                 // point outward.
                 let s = 3f64.sqrt() / 2.0;
                 Fractal::InitiatorGenerator {
-                    initiator: vec![Point::new(0.0, s), Point::new(0.5, 0.0), Point::new(1.0, s), Point::new(0.0, s)],
+                    initiator: vec![
+                        Point::new(0.0, s),
+                        Point::new(0.5, 0.0),
+                        Point::new(1.0, s),
+                        Point::new(0.0, s),
+                    ],
                     generator: koch_gen,
                     depth,
                     dimension: koch_dim,
@@ -124,29 +134,54 @@ impl Fractal {
             }
             "quadratic-koch" => Fractal::InitiatorGenerator {
                 initiator: vec![Point::new(0.0, 0.0), Point::new(1.0, 0.0)],
-                generator: [(0.0, 0.0), (0.25, 0.0), (0.25, -0.25), (0.5, -0.25), (0.5, 0.0), (0.5, 0.25), (0.75, 0.25), (0.75, 0.0), (1.0, 0.0)]
-                    .iter()
-                    .map(|&(x, y)| Point::new(x, y))
-                    .collect(),
+                generator: [
+                    (0.0, 0.0),
+                    (0.25, 0.0),
+                    (0.25, -0.25),
+                    (0.5, -0.25),
+                    (0.5, 0.0),
+                    (0.5, 0.25),
+                    (0.75, 0.25),
+                    (0.75, 0.0),
+                    (1.0, 0.0),
+                ]
+                .iter()
+                .map(|&(x, y)| Point::new(x, y))
+                .collect(),
                 depth,
                 dimension: Some(1.5),
             },
             "sierpinski" => Fractal::Sierpinski { depth },
             "sierpinski-arrowhead" => Fractal::LSystem {
-                system: lsys(if depth % 2 == 0 { "F" } else { "G" }, &[('F', "G-F-G"), ('G', "F+G+F")], 60.0, depth),
+                system: lsys(
+                    if depth % 2 == 0 { "F" } else { "G" },
+                    &[('F', "G-F-G"), ('G', "F+G+F")],
+                    60.0,
+                    depth,
+                ),
                 dimension: Some(3f64.ln() / 2f64.ln()),
             },
             "hilbert" => Fractal::Hilbert { order: depth },
             "peano" => Fractal::LSystem {
-                system: lsys("X", &[('X', "XFYFX+F+YFXFY-F-XFYFX"), ('Y', "YFXFY-F-XFYFX+F+YFXFY")], 90.0, depth),
+                system: lsys(
+                    "X",
+                    &[('X', "XFYFX+F+YFXFY-F-XFYFX"), ('Y', "YFXFY-F-XFYFX+F+YFXFY")],
+                    90.0,
+                    depth,
+                ),
                 dimension: Some(2.0),
             },
-            "dragon" => Fractal::LSystem { system: lsys("FX", &[('X', "X+YF+"), ('Y', "-FX-Y")], 90.0, depth), dimension: Some(2.0) },
+            "dragon" => Fractal::LSystem {
+                system: lsys("FX", &[('X', "X+YF+"), ('Y', "-FX-Y")], 90.0, depth),
+                dimension: Some(2.0),
+            },
             "gosper" => Fractal::LSystem {
                 system: lsys("F", &[('F', "F-G--G+F++FF+G-"), ('G', "+F-GG--G-F++F+G")], 60.0, depth),
                 dimension: Some(2.0),
             },
-            "levy" => Fractal::LSystem { system: lsys("F", &[('F', "+F--F+")], 45.0, depth), dimension: Some(2.0) },
+            "levy" => {
+                Fractal::LSystem { system: lsys("F", &[('F', "+F--F+")], 45.0, depth), dimension: Some(2.0) }
+            }
             "cantor" => Fractal::Cantor { depth },
             _ => return None,
         })
@@ -157,7 +192,9 @@ impl Fractal {
     pub fn segment_count(&self) -> u128 {
         let pow = |b: u128, e: u32| (0..e).fold(1u128, |a, _| a.saturating_mul(b));
         match self {
-            Fractal::InitiatorGenerator { initiator, generator, depth, .. } => ifs::count(initiator.len(), generator.len(), *depth),
+            Fractal::InitiatorGenerator { initiator, generator, depth, .. } => {
+                ifs::count(initiator.len(), generator.len(), *depth)
+            }
             Fractal::LSystem { system, .. } => system.max_steps(),
             Fractal::Sierpinski { depth } => pow(3, *depth).saturating_mul(3),
             Fractal::Hilbert { order } => pow(4, *order).saturating_sub(1),
@@ -306,14 +343,15 @@ pub fn terrain(depth: u32, roughness: f64, seed: u64) -> Polyline {
 /// is removed.
 pub fn dedupe_segments(paths: Vec<Polyline>) -> Vec<Polyline> {
     let key = |p: Point| (p.x.to_bits(), p.y.to_bits());
-    let mut seen: HashMap<((u64, u64), (u64, u64)), ()> = HashMap::new();
+    type Key = (u64, u64);
+    let mut seen: std::collections::HashSet<(Key, Key)> = std::collections::HashSet::new();
     let mut out = Vec::new();
     for path in paths {
         let mut cur = Polyline::default();
         for w in path.points.windows(2) {
             let (a, b) = (key(norm(w[0])), key(norm(w[1])));
             let k = if a <= b { (a, b) } else { (b, a) };
-            if seen.insert(k, ()).is_some() || w[0] == w[1] {
+            if !seen.insert(k) || w[0] == w[1] {
                 if cur.points.len() >= 2 {
                     out.push(std::mem::take(&mut cur));
                 }

@@ -1,5 +1,9 @@
-//! Readers of drawings made elsewhere: HP-GL (SVG and G-code come with the formats work).
+//! Readers of drawings made elsewhere: SVG (through usvg), HP-GL and G-code.
 
+pub mod gcode;
 pub mod hpgl;
+pub mod svg;
 
+pub use gcode::{parse_gcode, GcodePlot};
 pub use hpgl::{parse_hpgl, HpglPlot};
+pub use svg::{read_svg, LayerMode, SvgOptions};

@@ -14,11 +14,14 @@ use std::collections::HashSet;
 pub fn box_counting_dimension(drawing: &Drawing) -> Option<f64> {
     let bounds = drawing.bounds();
     let extent = bounds.width().max(bounds.height());
-    if !(extent > 0.0) {
+    if extent.is_nan() || extent <= 0.0 {
         return None;
     }
-    let mut lengths: Vec<f64> =
-        drawing.paths().flat_map(|p| p.points.windows(2).map(|w| w[0].distance(w[1]))).filter(|l| *l > 0.0).collect();
+    let mut lengths: Vec<f64> = drawing
+        .paths()
+        .flat_map(|p| p.points.windows(2).map(|w| w[0].distance(w[1])))
+        .filter(|l| *l > 0.0)
+        .collect();
     if lengths.is_empty() {
         return None;
     }
@@ -48,7 +51,8 @@ pub fn box_counting_dimension(drawing: &Drawing) -> Option<f64> {
     let m = pts.len() as f64;
     let (sx, sy) = pts.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
     let (mx, my) = (sx / m, sy / m);
-    let (num, den) = pts.iter().fold((0.0, 0.0), |(n, d), p| (n + (p.0 - mx) * (p.1 - my), d + (p.0 - mx).powi(2)));
+    let (num, den) =
+        pts.iter().fold((0.0, 0.0), |(n, d), p| (n + (p.0 - mx) * (p.1 - my), d + (p.0 - mx).powi(2)));
     (den > 0.0).then(|| num / den)
 }
 

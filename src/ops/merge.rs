@@ -27,7 +27,11 @@ pub fn merge_strokes(paths: Vec<Polyline>, tol: f64) -> Vec<Polyline> {
     let mut grid: HashMap<(i64, i64), Vec<u32>> = HashMap::with_capacity(2 * n);
     let end_of = |paths: &[Polyline], e: u32| -> Point {
         let p = &paths[(e / 2) as usize];
-        if e % 2 == 0 { p.points[0] } else { p.points[p.points.len() - 1] }
+        if e % 2 == 0 {
+            p.points[0]
+        } else {
+            p.points[p.points.len() - 1]
+        }
     };
     for (i, p) in paths.iter().enumerate() {
         if p.is_closed() {
@@ -37,22 +41,23 @@ pub fn merge_strokes(paths: Vec<Polyline>, tol: f64) -> Vec<Polyline> {
         grid.entry(key(p.points[p.points.len() - 1])).or_default().push((2 * i + 1) as u32);
     }
     let mut used = vec![false; n];
-    let find = |grid: &HashMap<(i64, i64), Vec<u32>>, used: &[bool], at: Point, paths: &[Polyline]| -> Option<u32> {
-        let (kx, ky) = key(at);
-        let range: &[i64] = if cell > 0.0 { &[-1, 0, 1] } else { &[0] };
-        for &dx in range {
-            for &dy in range {
-                if let Some(list) = grid.get(&(kx + dx, ky + dy)) {
-                    for &e in list {
-                        if !used[(e / 2) as usize] && end_of(paths, e).distance(at) <= tol {
-                            return Some(e);
+    let find =
+        |grid: &HashMap<(i64, i64), Vec<u32>>, used: &[bool], at: Point, paths: &[Polyline]| -> Option<u32> {
+            let (kx, ky) = key(at);
+            let range: &[i64] = if cell > 0.0 { &[-1, 0, 1] } else { &[0] };
+            for &dx in range {
+                for &dy in range {
+                    if let Some(list) = grid.get(&(kx + dx, ky + dy)) {
+                        for &e in list {
+                            if !used[(e / 2) as usize] && end_of(paths, e).distance(at) <= tol {
+                                return Some(e);
+                            }
                         }
                     }
                 }
             }
-        }
-        None
-    };
+            None
+        };
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         if used[i] {

@@ -3,6 +3,7 @@
 
 pub mod clip;
 pub mod dimension;
+pub mod layout;
 pub mod merge;
 pub mod sort;
 pub mod stats;

@@ -67,7 +67,7 @@ impl Stats {
         Stats {
             paths: drawing.path_count(),
             segments: drawing.segment_count(),
-            pen_down_mm: drawing.paths().map(|p| p.length()).sum(),
+            pen_down_mm: drawing.paths().map(|p| p.length()).sum::<f64>() + 0.0,
             pen_up_mm: pen_up,
             pen_lifts: drawing.path_count(),
             pen_changes: changes,

@@ -18,6 +18,10 @@ pub struct HpglReport {
 
 /// Writes `drawing` as HP-GL for `profile`, mapped by `map`.
 ///
+/// The encoding is the shortest HP-GL allows: an instruction with parameters needs no `;` when the
+/// next mnemonic follows directly (the terminator is optional in HP-GL except after `LB`), so only
+/// parameterless instructions (`IN;`, `PR;`, the final `PU;`) carry one.
+///
 /// The output is `IN;`, the velocity (`VS`), then per layer the pen (`SP`) and its strokes: a pen-up
 /// move to each stroke's start and one `PD` with all its points. After the first absolute move every
 /// coordinate is relative (`PR`), and each relative step is the difference of *absolutely rounded*
@@ -30,6 +34,14 @@ pub fn write_hpgl(drawing: &Drawing, profile: &Profile, map: &PlotterMap) -> (St
     let mut out = String::with_capacity(d.segment_count() * 10 + 64);
     out.push_str("IN;");
     let _ = write!(out, "VS{};", trim(profile.speed.pen_down_mm_s / 10.0));
+    for ps in &profile.pen_settings {
+        if let Some(v) = ps.velocity_cm_s {
+            let _ = write!(out, "VS{},{};", trim(v), ps.pen);
+        }
+        if let Some(f) = ps.force {
+            let _ = write!(out, "FS{},{};", f, ps.pen);
+        }
+    }
     let (xr, yr) = map.ranges();
     let clamp = |p: Point| -> (i64, i64) {
         let q = map.to_device(p);
@@ -48,7 +60,7 @@ pub fn write_hpgl(drawing: &Drawing, profile: &Profile, map: &PlotterMap) -> (St
                 }
                 Some(p) => {
                     if p != start {
-                        let _ = write!(out, "PU{},{};", start.0 - p.0, start.1 - p.1);
+                        let _ = write!(out, "PU{},{}", start.0 - p.0, start.1 - p.1);
                     }
                 }
             }
@@ -64,7 +76,6 @@ pub fn write_hpgl(drawing: &Drawing, profile: &Profile, map: &PlotterMap) -> (St
                 let _ = write!(out, "{},{}", q.0 - cur.0, q.1 - cur.1);
                 cur = q;
             }
-            out.push(';');
             points += path.points.len();
             pos = Some(cur);
         }

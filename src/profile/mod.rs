@@ -7,7 +7,17 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// The profiles shipped with penplot, compiled in so the binary works from any directory.
-pub const SHIPPED: &[(&str, &str)] = &[("hp7475a", include_str!("../../profiles/hp7475a.toml"))];
+pub const SHIPPED: &[(&str, &str)] = &[
+    ("hp7475a", include_str!("../../profiles/hp7475a.toml")),
+    ("hp7550a", include_str!("../../profiles/hp7550a.toml")),
+    ("hp7440a", include_str!("../../profiles/hp7440a.toml")),
+    ("hp7585b", include_str!("../../profiles/hp7585b.toml")),
+    ("draftmaster", include_str!("../../profiles/draftmaster.toml")),
+    ("roland-dxy", include_str!("../../profiles/roland-dxy.toml")),
+    ("grbl-servo", include_str!("../../profiles/grbl-servo.toml")),
+    ("grbl-z", include_str!("../../profiles/grbl-z.toml")),
+    ("marlin", include_str!("../../profiles/marlin.toml")),
+];
 
 /// The plotter language a device speaks.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
@@ -75,6 +85,47 @@ pub struct Serial {
     pub reserve: usize,
 }
 
+/// Per-pen settings (HP-GL `VS` and `FS`).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PenSetting {
+    /// Pen number.
+    pub pen: u32,
+    /// Velocity in cm/s (`VS v,pen`).
+    pub velocity_cm_s: Option<f64>,
+    /// Force (`FS f,pen`, 1–8 on the 7550A) where the device has it.
+    pub force: Option<u32>,
+}
+
+/// A G-code dialect: how the pen goes up and down and what frames a job.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GcodeDialect {
+    /// Lines that lift the pen (`M5`, `M280 P0 S90`, `G0 Z5`).
+    pub pen_up: Vec<String>,
+    /// Lines that lower the pen (`M3 S30`, `M280 P0 S30`, `G1 Z0 F500`).
+    pub pen_down: Vec<String>,
+    /// Dwell after each pen move, seconds (`G4 P…`; Grbl takes seconds, Marlin milliseconds).
+    pub dwell_s: f64,
+    /// Whether `G4 P` counts milliseconds (Marlin) rather than seconds (Grbl).
+    #[serde(default)]
+    pub dwell_in_ms: bool,
+    /// Lines before the job (units, absolute mode, homing).
+    pub header: Vec<String>,
+    /// Lines after the job.
+    pub footer: Vec<String>,
+    /// Whether G2/G3 arcs are understood.
+    #[serde(default)]
+    pub arcs: bool,
+    /// Decimals written per coordinate.
+    #[serde(default = "default_decimals")]
+    pub decimals: usize,
+}
+
+fn default_decimals() -> usize {
+    3
+}
+
 /// A device profile.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -100,6 +151,12 @@ pub struct Profile {
     /// Papers, the first being the default.
     #[serde(rename = "paper")]
     pub papers: Vec<Paper>,
+    /// Per-pen velocity and force.
+    #[serde(default, rename = "pen")]
+    pub pen_settings: Vec<PenSetting>,
+    /// The G-code dialect (G-code devices only).
+    #[serde(default)]
+    pub gcode: Option<GcodeDialect>,
 }
 
 impl Profile {
@@ -111,6 +168,9 @@ impl Profile {
         })?;
         if !(p.unit_mm.is_finite() && p.unit_mm > 0.0) {
             return Err(Error::input(format!("{origin}: unit_mm must be a positive number")));
+        }
+        if p.language == Language::Gcode && p.gcode.is_none() {
+            return Err(Error::input(format!("{origin}: a G-code profile needs a [gcode] table (pen_up, pen_down, header, footer, dwell_s)")));
         }
         if p.papers.is_empty() {
             return Err(Error::input(format!("{origin}: a profile needs at least one [[paper]]")));

@@ -122,7 +122,9 @@ impl Scene {
             }
         }
         if let Some(fr) = top.raw("fractal") {
-            let arr = as_tables(fr.get_ref()).ok_or_else(|| src.error(fr.span().start, "`fractal` must be written as [[fractal]] tables"))?;
+            let arr = as_tables(fr.get_ref()).ok_or_else(|| {
+                src.error(fr.span().start, "`fractal` must be written as [[fractal]] tables")
+            })?;
             for (i, t) in arr.into_iter().enumerate() {
                 let start = table_start(text, "fractal", i).unwrap_or(t.1);
                 let mut item = Item::new(&src, t.0, format!("fractal #{}", i + 1), start);
@@ -167,13 +169,16 @@ impl Scene {
                     drawing.add(item.pen, pl);
                 }
                 Geometry::Strokes(strokes) => {
-                    let t = item.placement.affine(|| strokes.iter().fold(Rect::EMPTY, |r, p| r.union(&p.bounds())), |a| {
-                        strokes.iter().fold(Rect::EMPTY, |r, p| {
-                            let mut q = p.clone();
-                            q.transform(&a);
-                            r.union(&q.bounds())
-                        })
-                    });
+                    let t = item.placement.affine(
+                        || strokes.iter().fold(Rect::EMPTY, |r, p| r.union(&p.bounds())),
+                        |a| {
+                            strokes.iter().fold(Rect::EMPTY, |r, p| {
+                                let mut q = p.clone();
+                                q.transform(&a);
+                                r.union(&q.bounds())
+                            })
+                        },
+                    );
                     for s in strokes {
                         let mut s = s.clone();
                         s.transform(&t);
@@ -229,7 +234,10 @@ impl Placement {
             _ => 1.0,
         };
         let target = self.at.unwrap_or(c);
-        Affine::from_translation(target) * Affine::from_scale(Point::splat(scale)) * Affine::from_translation(-c) * t
+        Affine::from_translation(target)
+            * Affine::from_scale(Point::splat(scale))
+            * Affine::from_translation(-c)
+            * t
     }
 }
 
@@ -515,7 +523,9 @@ fn common(item: &Item) -> Result<(u32, Placement)> {
 /// centre) and `size` (its width, default 100 mm).
 pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
     use crate::fractal::{EscapeTime, Fractal, LSystem, FRACTAL_TYPES};
-    let ty = item.str("type")?.ok_or_else(|| item.error(format!("missing key `type` (one of {})", FRACTAL_TYPES.join(", "))))?;
+    let ty = item
+        .str("type")?
+        .ok_or_else(|| item.error(format!("missing key `type` (one of {})", FRACTAL_TYPES.join(", "))))?;
     item.label = format!("{} ({ty})", item.label);
     let label = item.label.clone();
     let item = &*item;
@@ -524,7 +534,9 @@ pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
             None => Err(item.error("missing key `depth` (a whole number ≥ 0)")),
             Some(_) => match item.f64("depth")? {
                 Some(d) if d >= 0.0 && d.fract() == 0.0 && d <= 64.0 => Ok(d as u32),
-                Some(d) => Err(item.key_error("depth", format!("depth {d}: give a whole number from 0 to 64"))),
+                Some(d) => {
+                    Err(item.key_error("depth", format!("depth {d}: give a whole number from 0 to 64")))
+                }
                 None => Err(item.key_error("depth", "expected a number")),
             },
         }
@@ -533,18 +545,23 @@ pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
     let budget = item.uint("max_segments")?.map(u128::from).unwrap_or(crate::fractal::DEFAULT_BUDGET);
     let (fractal, keys): (Fractal, &[&str]) = match ty {
         "lsystem" => {
-            let axiom = item.str("axiom")?.ok_or_else(|| item.error("missing key `axiom` (the starting word)"))?;
+            let axiom =
+                item.str("axiom")?.ok_or_else(|| item.error("missing key `axiom` (the starting word)"))?;
             crate::fractal::lsystem::check_word(axiom).map_err(|m| item.key_error("axiom", m))?;
-            let rules_item = item.table("rules")?.ok_or_else(|| item.error("missing key `rules` (a table such as { F = \"F+F-F\" })"))?;
+            let rules_item = item
+                .table("rules")?
+                .ok_or_else(|| item.error("missing key `rules` (a table such as { F = \"F+F-F\" })"))?;
             let mut rules = std::collections::HashMap::new();
             for (k, v) in rules_item_entries(&rules_item)? {
                 let mut chars = k.chars();
                 let (Some(c), None) = (chars.next(), chars.next()) else {
                     return Err(item.key_error("rules", format!("rule `{k}`: a rule rewrites one symbol")));
                 };
-                crate::fractal::lsystem::check_word(&c.to_string()).map_err(|m| item.key_error("rules", m))?;
+                crate::fractal::lsystem::check_word(&c.to_string())
+                    .map_err(|m| item.key_error("rules", m))?;
                 for (_, w) in &v {
-                    crate::fractal::lsystem::check_word(w).map_err(|m| item.key_error("rules", format!("rule `{k}`: {m}")))?;
+                    crate::fractal::lsystem::check_word(w)
+                        .map_err(|m| item.key_error("rules", format!("rule `{k}`: {m}")))?;
                 }
                 rules.insert(c, v);
             }
@@ -552,7 +569,13 @@ pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
             if angle == 0.0 {
                 return Err(item.key_error("angle", "the turning angle must not be 0"));
             }
-            (Fractal::LSystem { system: LSystem { axiom: axiom.into(), rules, angle, depth: depth()?, seed }, dimension: None }, &["axiom", "rules", "angle", "depth", "seed", "max_segments"])
+            (
+                Fractal::LSystem {
+                    system: LSystem { axiom: axiom.into(), rules, angle, depth: depth()?, seed },
+                    dimension: None,
+                },
+                &["axiom", "rules", "angle", "depth", "seed", "max_segments"],
+            )
         }
         "ifs" => {
             let initiator = points(item, "initiator")?;
@@ -577,18 +600,32 @@ pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
             let lens: Vec<f64> = gen.windows(2).map(|w| w[0].distance(w[1])).collect();
             let dimension = (lens.iter().all(|l| (l - lens[0]).abs() < 1e-12 && *l > 0.0) && lens[0] < 1.0)
                 .then(|| (lens.len() as f64).ln() / (1.0 / lens[0]).ln());
-            (Fractal::InitiatorGenerator { initiator, generator: gen, depth: depth()?, dimension }, &["initiator", "generator", "depth", "max_segments"])
+            (
+                Fractal::InitiatorGenerator { initiator, generator: gen, depth: depth()?, dimension },
+                &["initiator", "generator", "depth", "max_segments"],
+            )
         }
         "terrain" => {
             let h = item.f64("roughness")?.unwrap_or(0.5);
             if !(h > 0.0 && h < 1.0) {
-                return Err(item.key_error("roughness", format!("roughness {h}: give a number between 0 and 1 (dimension 2 − roughness)")));
+                return Err(item.key_error(
+                    "roughness",
+                    format!("roughness {h}: give a number between 0 and 1 (dimension 2 − roughness)"),
+                ));
             }
-            (Fractal::Terrain { depth: depth()?, roughness: h, seed }, &["depth", "roughness", "seed", "max_segments"])
+            (
+                Fractal::Terrain { depth: depth()?, roughness: h, seed },
+                &["depth", "roughness", "seed", "max_segments"],
+            )
         }
         "mandelbrot" | "julia" => {
-            let julia = if ty == "julia" { Some(item.point("c")?.unwrap_or(Point::new(-0.8, 0.156))) } else { None };
-            let center = item.point("center")?.unwrap_or(if julia.is_some() { Point::ZERO } else { Point::new(-0.5, 0.0) });
+            let julia =
+                if ty == "julia" { Some(item.point("c")?.unwrap_or(Point::new(-0.8, 0.156))) } else { None };
+            let center = item.point("center")?.unwrap_or(if julia.is_some() {
+                Point::ZERO
+            } else {
+                Point::new(-0.5, 0.0)
+            });
             let extent = item.f64("extent")?.unwrap_or(3.0);
             if !(extent > 0.0 && extent < 1e3) {
                 return Err(item.key_error("extent", "the window width must be a positive number"));
@@ -608,8 +645,16 @@ pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
             )
         }
         name => match Fractal::named(name, 0) {
-            Some(_) => (Fractal::named(name, depth()?).unwrap_or(Fractal::Cantor { depth: 0 }), &["depth", "max_segments"]),
-            None => return Err(item.key_error("type", format!("unknown fractal type `{name}`: use one of {}", FRACTAL_TYPES.join(", ")))),
+            Some(_) => (
+                Fractal::named(name, depth()?).unwrap_or(Fractal::Cantor { depth: 0 }),
+                &["depth", "max_segments"],
+            ),
+            None => {
+                return Err(item.key_error(
+                    "type",
+                    format!("unknown fractal type `{name}`: use one of {}", FRACTAL_TYPES.join(", ")),
+                ))
+            }
         },
     };
     let (pen, mut placement) = common(item)?;
@@ -618,16 +663,26 @@ pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
     let strokes = fractal.generate(budget).map_err(|m| item.key_error("depth", m))?;
     placement.size = placement.size.or(Some(100.0));
     placement.at = placement.at.or(Some(Point::new(page.width / 2.0, page.height / 2.0)));
-    Ok(SceneItem { label, pen, geometry: Geometry::Strokes(strokes), dimension: fractal.dimension(), placement })
+    Ok(SceneItem {
+        label,
+        pen,
+        geometry: Geometry::Strokes(strokes),
+        dimension: fractal.dimension(),
+        placement,
+    })
 }
 
 /// The entries of an L-system `rules` table: `F = "word"` or, for stochastic rules,
 /// `F = ["word", "word"]` (equal weights) or `F = [[0.7, "word"], [0.3, "word"]]`.
-fn rules_item_entries(rules: &Item) -> Result<Vec<(String, Vec<(f64, String)>)>> {
+/// One L-system rule: the symbol and its weighted successors.
+type Rule = (String, Vec<(f64, String)>);
+
+fn rules_item_entries(rules: &Item) -> Result<Vec<Rule>> {
     let mut out = Vec::new();
     for key in rules.keys() {
         let v = rules.raw(&key).map(|v| v.get_ref());
-        let bad = || rules.key_error(&key, "expected a word, a list of words, or a list of [weight, word] pairs");
+        let bad =
+            || rules.key_error(&key, "expected a word, a list of words, or a list of [weight, word] pairs");
         let alts: Vec<(f64, String)> = match v {
             Some(DeValue::String(s)) => vec![(1.0, s.to_string())],
             Some(DeValue::Array(arr)) if !arr.is_empty() => arr

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Side-by-side timings against vpype (not part of the tests). Installs vpype from PyPI into its own
+# virtual environment under target/vpype-venv on first use. Usage: scripts/bench_vs_vpype.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+venv=${VPYPE_VENV:-target/vpype-venv}
+if [ ! -x "$venv/bin/vpype" ]; then
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install -q vpype
+fi
+cargo build --release -q
+bin=target/release/penplot
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+best() { # best wall time of 3 runs, in seconds
+  python3 - "$@" <<'PY'
+import subprocess, sys, time
+best = min((lambda t0: (subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True), time.perf_counter() - t0)[1])(time.perf_counter()) for _ in range(3))
+print(f"{best:.3f}")
+PY
+}
+
+echo "## Hilbert curve of order 10 (1,048,575 segments)"
+printf '[[fractal]]\ntype = "hilbert"\ndepth = 10\nat = [105, 148.5]\nsize = 190\n' > "$work/hilbert10.toml"
+t_render=$(best "$bin" render "$work/hilbert10.toml" -o "$work/hilbert10.svg")
+t_read=$(best "$venv/bin/vpype" read "$work/hilbert10.svg")
+echo "penplot render (generate + write SVG): ${t_render} s"
+echo "vpype read of that SVG:                ${t_read} s"

@@ -1,0 +1,290 @@
+//! SVG input through usvg: the full SVG model (nested `svg`, viewBox and preserveAspectRatio, units,
+//! transforms, `use`/`symbol`/`defs`, CSS, every shape, text as outlines where fonts are found)
+//! resolved into paths, which are flattened into page millimetres with the curve flattener.
+//!
+//! Every visible shape's outline is drawn, whether it is stroked or filled (as vpype does); hidden
+//! elements are not; what lies outside the outermost viewport is clipped, as a browser shows it.
+//! Layers come from Inkscape layers (`<g inkscape:groupmode="layer">`) or, as an option, from stroke
+//! colour; pens are numbered in order of first appearance.
+
+use crate::curve::{Bezier, Flattener, Segment};
+use crate::error::{Error, Result};
+use crate::geom::{Drawing, PageSize, Point, Polyline};
+use crate::ops::clip::clip_drawing;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// How strokes are sorted into layers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LayerMode {
+    /// By Inkscape layer (top-level `<g inkscape:groupmode="layer">`); the rest on layer 1.
+    #[default]
+    Inkscape,
+    /// By stroke colour (fill colour where there is no stroke), in order of first appearance.
+    Color,
+    /// Everything on layer 1.
+    Single,
+}
+
+/// Options for reading SVG.
+#[derive(Clone, Debug)]
+pub struct SvgOptions {
+    /// Flattening tolerance in mm on the page.
+    pub tolerance: f64,
+    /// How layers are assigned.
+    pub layers: LayerMode,
+}
+
+impl Default for SvgOptions {
+    fn default() -> Self {
+        SvgOptions { tolerance: 0.05, layers: LayerMode::Inkscape }
+    }
+}
+
+/// CSS pixels per millimetre (SVG user units are CSS pixels, 96 per inch).
+pub const PX_PER_MM: f64 = 96.0 / 25.4;
+
+const INKSCAPE_NS: &str = "http://www.inkscape.org/namespaces/inkscape";
+const LAYER_ID_PREFIX: &str = "__penplot_layer_";
+
+/// What reading an SVG gives, besides the drawing.
+#[derive(Clone, Debug, Default)]
+pub struct SvgReport {
+    /// Warnings for the user.
+    pub warnings: Vec<String>,
+    /// Closed, filled shapes (outlines in page mm) with their pen, for hatching.
+    pub filled: Vec<(u32, Vec<Polyline>)>,
+}
+
+/// Reads an SVG document. `name` is used in messages; `base` resolves relative references.
+pub fn read_svg(
+    data: &[u8],
+    name: &str,
+    base: Option<&Path>,
+    opts: &SvgOptions,
+) -> Result<(Drawing, SvgReport)> {
+    let mut report = SvgReport::default();
+    let gz = data.starts_with(&[0x1f, 0x8b]);
+    let (text_owned, layers) = if gz {
+        (None, Vec::new())
+    } else {
+        let text = std::str::from_utf8(data).map_err(|e| {
+            Error::input(format!("{name}: not UTF-8 text at byte {} (is it an SVG file?)", e.valid_up_to()))
+        })?;
+        let (t, l) = mark_layers(text, name)?;
+        (Some(t), l)
+    };
+    let mut uopt = usvg::Options::default();
+    if let Some(b) = base {
+        uopt.resources_dir = Some(b.to_path_buf());
+    }
+    let has_text = gz || text_owned.as_deref().is_some_and(|t| t.contains("<text") || t.contains(":text"));
+    if has_text {
+        uopt.fontdb_mut().load_system_fonts();
+    }
+    let tree = match &text_owned {
+        Some(t) => usvg::Tree::from_str(t, &uopt),
+        None => usvg::Tree::from_data(data, &uopt),
+    }
+    .map_err(|e| Error::input(format!("{name}: {e}")))?;
+    let size = tree.size();
+    let page = PageSize::new(size.width() as f64 / PX_PER_MM, size.height() as f64 / PX_PER_MM);
+    if !(page.width > 0.0 && page.height > 0.0 && page.width < 1e6 && page.height < 1e6) {
+        return Err(Error::input(format!("{name}: absurd page size {} × {} mm", page.width, page.height)));
+    }
+    let mut drawing = Drawing::new(page);
+    let mut ctx = Walk {
+        flattener: Flattener::new(opts.tolerance),
+        opts,
+        layer_pen: layers
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (l.id.clone(), (i as u32 + 1, l.label.clone())))
+            .collect(),
+        colors: HashMap::new(),
+        report: &mut report,
+        texts_without_glyphs: 0,
+        images: 0,
+    };
+    ctx.group(tree.root(), 1, usvg::Transform::identity(), &mut drawing);
+    let (texts, images) = (ctx.texts_without_glyphs, ctx.images);
+    // Layer names from Inkscape labels.
+    for (id, (pen, label)) in &ctx.layer_pen {
+        let _ = id;
+        if let Some(l) = drawing.layers.iter_mut().find(|l| l.pen == *pen) {
+            l.name = label.clone();
+        }
+    }
+    if texts > 0 {
+        report.warnings.push(format!("{name}: {texts} text element(s) not drawn: no font found for them (install fonts, or convert text to paths)"));
+    }
+    if images > 0 {
+        report
+            .warnings
+            .push(format!("{name}: {images} raster image(s) skipped (a plotter draws lines only)"));
+    }
+    let cut = clip_drawing(&mut drawing, &page.rect());
+    if cut > 0 {
+        report.warnings.push(format!("{name}: {cut} segment(s) outside the SVG's viewport were clipped"));
+    }
+    Ok((drawing, report))
+}
+
+struct LayerGroup {
+    id: String,
+    label: Option<String>,
+}
+
+/// Finds the top-level Inkscape layers and gives each an id usvg will keep (usvg keeps every `<g>`
+/// with its id), returning the edited text.
+fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>)> {
+    let doc = roxmltree::Document::parse_with_options(
+        text,
+        roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() },
+    )
+    .map_err(|e| Error::input(format!("{name}: broken XML: {e}")))?;
+    let root = doc.root_element();
+    let mut layers = Vec::new();
+    let mut inserts: Vec<(usize, String)> = Vec::new();
+    for g in root.children().filter(|n| n.is_element() && n.tag_name().name() == "g") {
+        if g.attribute((INKSCAPE_NS, "groupmode")) != Some("layer") {
+            continue;
+        }
+        let label = g.attribute((INKSCAPE_NS, "label")).map(str::to_string);
+        let id = match g.attribute("id") {
+            Some(id) => id.to_string(),
+            None => {
+                let id = format!("{LAYER_ID_PREFIX}{}", layers.len());
+                // After "<g" at the element's start.
+                inserts.push((g.range().start + 2, format!(" id=\"{id}\"")));
+                id
+            }
+        };
+        layers.push(LayerGroup { id, label });
+    }
+    let mut out = String::with_capacity(text.len() + inserts.len() * 32);
+    let mut last = 0;
+    for (pos, s) in inserts {
+        out.push_str(&text[last..pos]);
+        out.push_str(&s);
+        last = pos;
+    }
+    out.push_str(&text[last..]);
+    Ok((out, layers))
+}
+
+struct Walk<'a> {
+    flattener: Flattener,
+    opts: &'a SvgOptions,
+    layer_pen: HashMap<String, (u32, Option<String>)>,
+    colors: HashMap<(u8, u8, u8), u32>,
+    report: &'a mut SvgReport,
+    texts_without_glyphs: usize,
+    images: usize,
+}
+
+impl Walk<'_> {
+    /// Walks a group, composing the groups' own transforms from the root (as resvg renders; usvg's
+    /// precomputed absolute transforms count a `use` element's transform twice).
+    fn group(&mut self, g: &usvg::Group, pen: u32, parent: usvg::Transform, out: &mut Drawing) {
+        let pen = match (self.opts.layers, self.layer_pen.get(g.id())) {
+            (LayerMode::Inkscape, Some((p, _))) => *p,
+            _ => pen,
+        };
+        let t = parent.pre_concat(g.transform());
+        for node in g.children() {
+            match node {
+                usvg::Node::Group(child) => self.group(child, pen, t, out),
+                usvg::Node::Path(p) => self.path(p, pen, t, out),
+                usvg::Node::Text(text) => {
+                    let flat = text.flattened();
+                    if flat.children().is_empty() {
+                        self.texts_without_glyphs += 1;
+                    } else {
+                        self.group(flat, pen, t, out);
+                    }
+                }
+                usvg::Node::Image(_) => self.images += 1,
+            }
+        }
+    }
+
+    fn path(&mut self, p: &usvg::Path, pen: u32, t: usvg::Transform, out: &mut Drawing) {
+        if !p.is_visible() || (p.fill().is_none() && p.stroke().is_none()) {
+            return;
+        }
+        let pen = match self.opts.layers {
+            LayerMode::Color => {
+                let paint = p.stroke().map(|s| s.paint()).or_else(|| p.fill().map(|f| f.paint()));
+                let key = match paint {
+                    Some(usvg::Paint::Color(c)) => (c.red, c.green, c.blue),
+                    _ => (0, 0, 0),
+                };
+                let next = self.colors.len() as u32 + 1;
+                *self.colors.entry(key).or_insert(next)
+            }
+            LayerMode::Single => 1,
+            LayerMode::Inkscape => pen,
+        };
+        let s = 1.0 / PX_PER_MM;
+        let map = |q: usvg::tiny_skia_path::Point| -> Point {
+            let (x, y) = (q.x as f64, q.y as f64);
+            Point::new(
+                (t.sx as f64 * x + t.kx as f64 * y + t.tx as f64) * s,
+                (t.ky as f64 * x + t.sy as f64 * y + t.ty as f64) * s,
+            )
+        };
+        let mut subpaths: Vec<Polyline> = Vec::new();
+        let mut cur: Vec<Point> = Vec::new();
+        let mut start = Point::ZERO;
+        for seg in p.data().segments() {
+            use usvg::tiny_skia_path::PathSegment as S;
+            match seg {
+                S::MoveTo(q) => {
+                    if cur.len() >= 2 {
+                        subpaths.push(Polyline::new(std::mem::take(&mut cur)));
+                    }
+                    start = map(q);
+                    cur = vec![start];
+                }
+                S::LineTo(q) => cur.push(map(q)),
+                S::QuadTo(c, q) => {
+                    let a = *cur.last().unwrap_or(&start);
+                    self.flattener.flatten_segment(
+                        &Segment::Poly(Bezier { points: vec![a, map(c), map(q)] }),
+                        &mut cur,
+                    );
+                }
+                S::CubicTo(c1, c2, q) => {
+                    let a = *cur.last().unwrap_or(&start);
+                    self.flattener.flatten_segment(
+                        &Segment::Poly(Bezier { points: vec![a, map(c1), map(c2), map(q)] }),
+                        &mut cur,
+                    );
+                }
+                S::Close => {
+                    if cur.last() != Some(&start) {
+                        cur.push(start);
+                    }
+                    if cur.len() >= 2 {
+                        subpaths.push(Polyline::new(std::mem::take(&mut cur)));
+                    }
+                    cur = vec![start];
+                }
+            }
+        }
+        if cur.len() >= 2 {
+            subpaths.push(Polyline::new(cur));
+        }
+        subpaths.retain(|s| s.is_finite());
+        if p.fill().is_some() {
+            let closed: Vec<Polyline> = subpaths.iter().filter(|s| s.points.len() >= 3).cloned().collect();
+            if !closed.is_empty() {
+                self.report.filled.push((pen, closed));
+            }
+        }
+        for sp in subpaths {
+            out.add(pen, sp);
+        }
+    }
+}

@@ -1,0 +1,113 @@
+//! The HP-GL/2 writer with Polyline Encoded (`PE`) coordinates.
+//!
+//! `PE` packs each coordinate as a sign-folded integer (`2|v|`, plus 1 when negative) written in
+//! base 64 or base 32 digits, least significant first: non-final digits are `63 + d`, the final digit
+//! is `191 + d` (base 64, 8-bit bytes) or `95 + d` (base 32, 7-bit safe). Inside one `PE`, `<` makes
+//! the next point a pen-up move and `:` selects a pen, so a whole layer is one instruction. Points are
+//! relative, each step the difference of absolutely rounded positions (no accumulated rounding).
+
+use super::PlotterMap;
+use crate::geom::{Drawing, Point};
+use crate::ops::clip::clip_drawing;
+
+/// The digit base of `PE` numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PeBase {
+    /// Base 64 (the default): final digits are bytes 191–254.
+    B64,
+    /// Base 32 (flag `7`): every byte is 7-bit ASCII, for 7-bit serial lines.
+    B32,
+}
+
+/// Appends one `PE` number.
+pub fn encode_number(v: i64, base: PeBase, out: &mut Vec<u8>) {
+    let mut n: u64 = if v < 0 { (v.unsigned_abs() << 1) | 1 } else { (v as u64) << 1 };
+    let (bits, last_off) = match base {
+        PeBase::B64 => (6, 191u8),
+        PeBase::B32 => (5, 95u8),
+    };
+    let mask = (1u64 << bits) - 1;
+    loop {
+        let d = (n & mask) as u8;
+        n >>= bits;
+        if n == 0 {
+            out.push(last_off + d);
+            return;
+        }
+        out.push(63 + d);
+    }
+}
+
+/// Writes `drawing` as HP-GL/2 with `PE` coordinates: `IN;`, then one `PE` per layer (its pen selected
+/// inside), and a final `PU;SP0;`. Strokes are clipped to the hard-clip area first; returns the bytes
+/// and how many segments were clipped.
+pub fn write_hpgl2(drawing: &Drawing, map: &PlotterMap, base: PeBase) -> (Vec<u8>, usize) {
+    let mut d = drawing.clone();
+    let clipped = clip_drawing(&mut d, &map.clip_rect());
+    let mut out = Vec::with_capacity(d.segment_count() * 4 + 64);
+    out.extend_from_slice(b"IN;");
+    let (xr, yr) = map.ranges();
+    let round = |p: Point| -> (i64, i64) {
+        let q = map.to_device(p);
+        ((q.x.round() as i64).clamp(xr[0], xr[1]), (q.y.round() as i64).clamp(yr[0], yr[1]))
+    };
+    let mut pos = (0i64, 0i64);
+    let mut first = true;
+    for layer in &d.layers {
+        out.extend_from_slice(format!("SP{};PE", layer.pen).as_bytes());
+        if base == PeBase::B32 {
+            out.push(b'7');
+        }
+        for path in &layer.paths {
+            let Some(&start) = path.points.first() else { continue };
+            let s = round(start);
+            if first {
+                // The first move is absolute: `<` (pen up) and `=` (absolute).
+                out.extend_from_slice(b"<=");
+                encode_number(s.0, base, &mut out);
+                encode_number(s.1, base, &mut out);
+                first = false;
+            } else if s != pos {
+                out.push(b'<');
+                encode_number(s.0 - pos.0, base, &mut out);
+                encode_number(s.1 - pos.1, base, &mut out);
+            }
+            pos = s;
+            for &p in &path.points[1..] {
+                let q = round(p);
+                encode_number(q.0 - pos.0, base, &mut out);
+                encode_number(q.1 - pos.1, base, &mut out);
+                pos = q;
+            }
+        }
+        out.push(b';');
+    }
+    out.extend_from_slice(b"PU;SP0;");
+    (out, clipped)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_encode_as_the_standard_shows() {
+        let enc = |v: i64, b: PeBase| {
+            let mut o = Vec::new();
+            encode_number(v, b, &mut o);
+            o
+        };
+        // 0 → folded 0 → one final digit.
+        assert_eq!(enc(0, PeBase::B64), vec![191]);
+        assert_eq!(enc(0, PeBase::B32), vec![95]);
+        // 1 → 2; −1 → 3.
+        assert_eq!(enc(1, PeBase::B64), vec![193]);
+        assert_eq!(enc(-1, PeBase::B32), vec![98]);
+        // 100 → 200 = 8 + 3·64 → digits 8 (non-final 71) then 3 (final 194).
+        assert_eq!(enc(100, PeBase::B64), vec![71, 194]);
+        // Base 32 stays 7-bit.
+        for v in [-100000i64, -33, 0, 15, 16, 999999] {
+            assert!(enc(v, PeBase::B32).iter().all(|b| *b < 128));
+        }
+    }
+}
