@@ -79,7 +79,7 @@ fn svg_lengths_by_hand() {
     assert!(close(
         length_of(&svg(r#"<line x1="-50" y1="25" x2="150" y2="25" stroke="black"/>"#, mm)),
         100.0,
-        1e-6
+        1e-5
     ));
     // A nested svg: 10 units into 50 mm, so a 10 × 10 rect is a 50 mm square.
     assert!(close(

@@ -123,7 +123,12 @@ pub fn read_svg(
             .warnings
             .push(format!("{name}: {images} raster image(s) skipped (a plotter draws lines only)"));
     }
-    let cut = clip_drawing(&mut drawing, &page.rect());
+    // The viewport, with a slack of a tenth of a micrometre for the single-precision rounding usvg's
+    // geometry carries (an edge lying on the page border must not be clipped away).
+    let mut view = page.rect();
+    view.min -= Point::splat(1e-4);
+    view.max += Point::splat(1e-4);
+    let cut = clip_drawing(&mut drawing, &view);
     if cut > 0 {
         report.warnings.push(format!("{name}: {cut} segment(s) outside the SVG's viewport were clipped"));
     }
