@@ -34,6 +34,10 @@ pub struct Options {
     pub arcs: bool,
     /// Write HP-GL/2 `PE` in base 32 (7-bit) rather than base 64.
     pub pe_base32: bool,
+    /// Which optimisations run when `optimize` is set.
+    pub ops: ops::Optimize,
+    /// Hatch the filled shapes of SVG input with these settings (`--fill hatch`).
+    pub fill_hatch: Option<ops::hatch::Hatch>,
 }
 
 /// The default device for G-code output.
@@ -123,8 +127,15 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
             };
             let svg_opts = crate::input::SvgOptions { tolerance: tol, layers: opts.layers };
             let base = Path::new(path).parent();
-            let (d, report) = crate::input::read_svg(&bytes, path, base, &svg_opts)?;
+            let (mut d, report) = crate::input::read_svg(&bytes, path, base, &svg_opts)?;
             warnings.extend(report.warnings);
+            if let Some(h) = &opts.fill_hatch {
+                for (pen, rings) in &report.filled {
+                    for s in ops::hatch::hatch(rings, h) {
+                        d.add(*pen, s);
+                    }
+                }
+            }
             d
         }
         InputKind::Gcode => {
@@ -186,7 +197,12 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
         ops::layout::fit(&mut drawing, page, opts.margin, true);
     }
     if opts.optimize && !matches!(kind, InputKind::Hpgl | InputKind::Gcode) {
-        ops::sort_drawing(&mut drawing);
+        let mut o = opts.ops.clone();
+        // With a device, sort by what the plotter spends: the time of the pen-up moves.
+        if o.speed.is_none() {
+            o.speed = device(opts)?.map(|p| p.speed);
+        }
+        ops::optimize(&mut drawing, &o);
     }
     Ok(Loaded { drawing, warnings, dimensions })
 }

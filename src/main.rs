@@ -37,6 +37,8 @@ enum Command {
         dpi: f64,
         #[command(flatten)]
         fmt: RenderFormatArgs,
+        #[command(flatten)]
+        ops: OpsArgs,
     },
     /// Convert SVG, HP-GL or scene files into plotter files or previews; many inputs go into a
     /// directory, converted in parallel.
@@ -66,6 +68,8 @@ enum Command {
         no_optimize: bool,
         #[command(flatten)]
         fmt: FormatArgs,
+        #[command(flatten)]
+        ops: OpsArgs,
     },
     /// Preview a scene, SVG or HP-GL file as SVG or PNG.
     Preview {
@@ -99,9 +103,62 @@ enum Command {
         /// Also estimate the drawing's box-counting dimension.
         #[arg(long)]
         dimension: bool,
+        #[command(flatten)]
+        ops: OpsArgs,
     },
     /// List the device profiles (shipped and your own) with their papers.
     Devices,
+}
+
+/// The toolpath operations (all but the last three on by default).
+#[derive(clap::Args, Clone)]
+struct OpsArgs {
+    /// Do not join strokes whose ends are within 0.05 mm.
+    #[arg(long)]
+    no_merge: bool,
+    /// Do not reorder strokes (keep file order; directions may still change by merging).
+    #[arg(long)]
+    no_sort: bool,
+    /// Do not move the seams of closed strokes.
+    #[arg(long)]
+    no_reloop: bool,
+    /// Improvement passes of the sort (2-opt and Or-opt); 0 keeps the greedy order.
+    #[arg(long, value_name = "N")]
+    passes: Option<usize>,
+    /// Simplify strokes (Douglas–Peucker) within this many mm.
+    #[arg(long, value_name = "MM")]
+    simplify: Option<f64>,
+    /// Draw overlapping collinear segments only once.
+    #[arg(long)]
+    dedupe: bool,
+    /// Draw every stroke N times, alternating direction.
+    #[arg(long, value_name = "N")]
+    multipass: Option<usize>,
+}
+
+impl OpsArgs {
+    fn apply(&self, o: &mut Options) -> Result<()> {
+        o.ops.merge = !self.no_merge;
+        o.ops.sort = !self.no_sort;
+        o.ops.reloop = !self.no_reloop;
+        if let Some(p) = self.passes {
+            o.ops.passes = p;
+        }
+        if let Some(t) = self.simplify {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(Error::usage(format!("--simplify {t}: give a positive number of mm")));
+            }
+            o.ops.simplify = Some(t);
+        }
+        o.ops.dedupe = self.dedupe;
+        if let Some(n) = self.multipass {
+            if n == 0 || n > 100 {
+                return Err(Error::usage(format!("--multipass {n}: give 1 to 100 passes")));
+            }
+            o.ops.multipass = n;
+        }
+        Ok(())
+    }
 }
 
 #[derive(clap::Args)]
@@ -136,6 +193,21 @@ struct FormatArgs {
     /// HP-GL/2: encode PE in base 32 (7-bit safe) instead of base 64.
     #[arg(long)]
     pe_base32: bool,
+    /// SVG filled shapes: `outline` (default, as vpype) or `hatch` (outline and hatch lines).
+    #[arg(long, default_value = "outline", value_name = "MODE")]
+    fill: String,
+    /// Hatch line spacing, mm.
+    #[arg(long, default_value_t = 0.5, value_name = "MM")]
+    hatch_spacing: f64,
+    /// Hatch angle, degrees.
+    #[arg(long, default_value_t = 45.0, value_name = "DEG")]
+    hatch_angle: f64,
+    /// Cross-hatch (a second set at +90°).
+    #[arg(long)]
+    cross_hatch: bool,
+    /// Fill rule for hatching: evenodd or nonzero.
+    #[arg(long, default_value = "evenodd", value_name = "RULE")]
+    fill_rule: String,
 }
 
 impl FormatArgs {
@@ -149,6 +221,30 @@ impl FormatArgs {
         o.tolerance = self.tolerance;
         o.arcs = self.arcs;
         o.pe_base32 = self.pe_base32;
+        let rule = match self.fill_rule.as_str() {
+            "evenodd" | "even-odd" => penplot::ops::hatch::FillRule::EvenOdd,
+            "nonzero" | "non-zero" => penplot::ops::hatch::FillRule::NonZero,
+            other => return Err(Error::usage(format!("--fill-rule {other}: use evenodd or nonzero"))),
+        };
+        o.fill_hatch = match self.fill.as_str() {
+            "outline" => None,
+            "hatch" => {
+                if !(self.hatch_spacing.is_finite() && self.hatch_spacing >= 0.05) {
+                    return Err(Error::usage(format!(
+                        "--hatch-spacing {}: give at least 0.05 mm",
+                        self.hatch_spacing
+                    )));
+                }
+                Some(penplot::ops::hatch::Hatch {
+                    spacing: self.hatch_spacing,
+                    angle: self.hatch_angle,
+                    cross: self.cross_hatch,
+                    rule,
+                    link: true,
+                })
+            }
+            other => return Err(Error::usage(format!("--fill {other}: use outline or hatch"))),
+        };
         Ok(())
     }
 }
@@ -175,7 +271,7 @@ fn warn(warnings: &[String]) {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Render { scene, output, dev, tolerance, no_optimize, dpi, fmt } => {
+        Command::Render { scene, output, dev, tolerance, no_optimize, dpi, fmt, ops } => {
             if penplot::job::input_kind(&scene)? != penplot::job::InputKind::Scene {
                 return Err(Error::usage(format!(
                     "{scene}: `render` takes a scene (.toml); use `preview` for HP-GL files"
@@ -183,6 +279,7 @@ fn run(cli: Cli) -> Result<()> {
             }
             let mut opts = options(dev, tolerance, no_optimize);
             fmt.apply(&mut opts)?;
+            ops.apply(&mut opts)?;
             let (drawing, w) = job::load(&scene, &opts)?;
             warn(&w);
             let out = if output == "-" { "-.svg" } else { output.as_str() };
@@ -190,9 +287,10 @@ fn run(cli: Cli) -> Result<()> {
             warn(&w);
             penplot::output::write_atomic(&output, &bytes)
         }
-        Command::Convert { inputs, output, dev, format, fit, margin, jobs, no_optimize, fmt } => {
+        Command::Convert { inputs, output, dev, format, fit, margin, jobs, no_optimize, fmt, ops } => {
             let mut opts = options(dev, None, no_optimize);
             fmt.apply(&mut opts)?;
+            ops.apply(&mut opts)?;
             opts.fit = fit;
             opts.margin = margin;
             convert(&inputs, &output, &opts, format.as_deref(), jobs)
@@ -212,8 +310,9 @@ fn run(cli: Cli) -> Result<()> {
             let (bytes, _) = job::emit(&drawing, &output, &opts, travel, dpi)?;
             penplot::output::write_atomic(&output, &bytes)
         }
-        Command::Stats { input, dev, json, no_optimize, dimension } => {
-            let opts = options(dev, None, no_optimize);
+        Command::Stats { input, dev, json, no_optimize, dimension, ops } => {
+            let mut opts = options(dev, None, no_optimize);
+            ops.apply(&mut opts)?;
             let loaded = job::load_full(&input, &opts)?;
             warn(&loaded.warnings);
             let mut s = job::stats(&loaded.drawing, &opts)?;

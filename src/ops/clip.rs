@@ -81,6 +81,71 @@ pub fn clip_segment(a: Point, b: Point, r: &Rect) -> Option<(Point, Point, bool)
     Some((pa, pb, t0 == 0.0 && t1 == 1.0))
 }
 
+/// Clips strokes to the region bounded by `rings` under `rule` (any polygons, holes included):
+/// each segment is cut where it crosses an edge, and the pieces whose midpoints lie inside are kept
+/// (`inside = false` keeps the outside instead).
+pub fn clip_to_polygon(
+    paths: &[Polyline],
+    rings: &[Polyline],
+    rule: crate::ops::hatch::FillRule,
+    inside: bool,
+) -> Vec<Polyline> {
+    let edges: Vec<(Point, Point)> = rings
+        .iter()
+        .flat_map(|r| {
+            let n = r.points.len();
+            (0..n).map(move |i| (r.points[i], r.points[(i + 1) % n]))
+        })
+        .filter(|(a, b)| a != b)
+        .collect();
+    let mut out = Vec::new();
+    for path in paths {
+        let mut cur: Vec<Point> = Vec::new();
+        for w in path.points.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let d = b - a;
+            let mut ts: Vec<f64> = vec![0.0, 1.0];
+            for &(p, q) in &edges {
+                let e = q - p;
+                let den = d.perp_dot(e);
+                if den.abs() < 1e-300 {
+                    continue;
+                }
+                let t = (p - a).perp_dot(e) / den;
+                let u = (p - a).perp_dot(d) / den;
+                if t > 0.0 && t < 1.0 && (0.0..=1.0).contains(&u) {
+                    ts.push(t);
+                }
+            }
+            ts.sort_by(|x, y| x.total_cmp(y));
+            for tw in ts.windows(2) {
+                if tw[1] - tw[0] <= 1e-15 {
+                    continue;
+                }
+                let (p0, p1) = (a + d * tw[0], a + d * tw[1]);
+                let keep = crate::ops::hatch::inside(rings, (p0 + p1) * 0.5, rule) == inside;
+                if keep {
+                    if cur.last() != Some(&p0) {
+                        if cur.len() >= 2 {
+                            out.push(Polyline::new(std::mem::take(&mut cur)));
+                        }
+                        cur = vec![p0];
+                    }
+                    cur.push(p1);
+                } else if cur.len() >= 2 {
+                    out.push(Polyline::new(std::mem::take(&mut cur)));
+                } else {
+                    cur.clear();
+                }
+            }
+        }
+        if cur.len() >= 2 {
+            out.push(Polyline::new(cur));
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

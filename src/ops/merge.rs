@@ -74,10 +74,14 @@ pub fn merge_strokes(paths: Vec<Polyline>, tol: f64) -> Vec<Polyline> {
                     let j = (e / 2) as usize;
                     used[j] = true;
                     let pts = &paths[j].points;
+                    // Joined ends that are not exactly equal keep both points: the gap becomes a
+                    // short connector, and every segment of both strokes stays as it was.
                     if e % 2 == 0 {
-                        cur.extend_from_slice(&pts[1..]);
+                        let skip = usize::from(pts[0] == at);
+                        cur.extend_from_slice(&pts[skip..]);
                     } else {
-                        cur.extend(pts[..pts.len() - 1].iter().rev());
+                        let skip = usize::from(pts[pts.len() - 1] == at);
+                        cur.extend(pts[..pts.len() - skip].iter().rev());
                     }
                 }
                 if side == 0 {

@@ -2,11 +2,101 @@
 //! Every operation is a plain function on [`crate::geom::Drawing`]s; none knows about file formats.
 
 pub mod clip;
+pub mod dedupe;
 pub mod dimension;
+pub mod hatch;
 pub mod layout;
 pub mod merge;
+pub mod multipass;
+pub mod reloop;
+pub mod simplify;
 pub mod sort;
 pub mod stats;
+pub mod tour;
 
 pub use sort::sort_drawing;
 pub use stats::{plot_time, Stats};
+
+use crate::geom::{Drawing, Point};
+
+/// Which toolpath operations `optimize` runs (all on by default).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Optimize {
+    /// Join strokes whose ends are within `merge_tolerance` mm.
+    pub merge: bool,
+    /// Largest gap `merge` closes, mm (drawn as a pen-down connector, so keep it within the
+    /// flattening tolerance).
+    pub merge_tolerance: f64,
+    /// Reorder strokes (greedy, then 2-opt/Or-opt).
+    pub sort: bool,
+    /// Improvement passes for `sort`.
+    pub passes: usize,
+    /// Move the seams of closed strokes to where the pen arrives.
+    pub reloop: bool,
+    /// Douglas–Peucker tolerance, mm (`None`: no simplification).
+    pub simplify: Option<f64>,
+    /// Draw overlapping collinear segments once.
+    pub dedupe: bool,
+    /// Draw every stroke this many times (1: once).
+    pub multipass: usize,
+    /// Sort by plot time with these speeds instead of by distance.
+    pub speed: Option<crate::profile::Speed>,
+}
+
+impl Default for Optimize {
+    fn default() -> Self {
+        Optimize {
+            merge: true,
+            merge_tolerance: 0.05,
+            sort: true,
+            passes: sort::DEFAULT_PASSES,
+            reloop: true,
+            simplify: None,
+            dedupe: false,
+            multipass: 1,
+            speed: None,
+        }
+    }
+}
+
+/// Runs the chosen operations on every layer: dedupe, simplify, merge, sort, reloop, multipass.
+pub fn optimize(drawing: &mut Drawing, opts: &Optimize) {
+    for l in &mut drawing.layers {
+        l.paths.retain(|p| p.points.len() >= 2 && p.is_finite());
+        if opts.dedupe {
+            l.paths = dedupe::dedupe(&l.paths, 1e-6);
+        }
+        if let Some(tol) = opts.simplify {
+            l.paths = l.paths.iter().map(|p| simplify::simplify(p, tol)).collect();
+        }
+    }
+    if opts.merge {
+        for l in &mut drawing.layers {
+            let paths = std::mem::take(&mut l.paths);
+            l.paths = merge::merge_strokes(paths, opts.merge_tolerance.max(0.0));
+        }
+    }
+    if opts.sort {
+        match &opts.speed {
+            Some(sp) => {
+                let (v, a) = (sp.pen_up_mm_s, sp.accel_mm_s2);
+                sort::sort_drawing_by(drawing, opts.passes, move |l| stats::move_time(l, v, a));
+            }
+            None => sort::sort_drawing_with(drawing, opts.passes),
+        }
+    }
+    if opts.reloop {
+        let mut pos = Point::ZERO;
+        for l in &mut drawing.layers {
+            reloop::reloop(&mut l.paths, pos);
+            if let Some(e) = l.paths.last().and_then(|p| p.end()) {
+                pos = e;
+            }
+        }
+    }
+    if opts.multipass > 1 {
+        for l in &mut drawing.layers {
+            l.paths = multipass::multipass(&l.paths, opts.multipass);
+        }
+    }
+}

@@ -4,17 +4,31 @@
 use crate::geom::{Drawing, Point, Polyline, Rect};
 
 /// Orders every layer's strokes to shorten pen-up travel, starting from the pen's home (the page
-/// origin) and continuing from where the previous layer ended. Layer order is kept.
-pub fn sort_drawing(drawing: &mut Drawing) {
+/// origin) and continuing from where the previous layer ended. Layer order is kept: greedy nearest
+/// neighbour, then [`crate::ops::tour::improve`] (2-opt and Or-opt) for up to `passes` passes.
+pub fn sort_drawing_with(drawing: &mut Drawing, passes: usize) {
+    sort_drawing_by(drawing, passes, |l| l)
+}
+
+/// [`sort_drawing_with`] minimising `Σ cost(pen-up length)` (for example the plot time of the moves).
+pub fn sort_drawing_by(drawing: &mut Drawing, passes: usize, cost: impl Fn(f64) -> f64 + Copy) {
     let mut pos = Point::ZERO;
     for layer in &mut drawing.layers {
         let paths = std::mem::take(&mut layer.paths);
-        layer.paths = sort_greedy(paths, pos);
+        layer.paths = crate::ops::tour::improve_by(sort_greedy(paths, pos), pos, passes, cost);
         if let Some(e) = layer.paths.last().and_then(Polyline::end) {
             pos = e;
         }
     }
 }
+
+/// [`sort_drawing_with`] with the default number of improvement passes.
+pub fn sort_drawing(drawing: &mut Drawing) {
+    sort_drawing_with(drawing, DEFAULT_PASSES);
+}
+
+/// Improvement passes by default (passes stop early once no move improves).
+pub const DEFAULT_PASSES: usize = 30;
 
 /// Greedy nearest-neighbour order: from `start`, repeatedly draws the stroke with the nearest end
 /// (either end; a stroke taken by its far end is reversed). Ends are kept in a uniform grid of about

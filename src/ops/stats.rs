@@ -96,8 +96,38 @@ pub fn move_time(len: f64, v: f64, a: f64) -> f64 {
     }
 }
 
+/// Time of a straight rest-to-rest move by `d` (mm) with top speed `v` and acceleration `a` along
+/// the path, each further limited by the per-axis limits: moving along `(dx, dy)` of length `L`, the
+/// x axis runs at `v·|dx|/L`, so the path speed may not exceed `vx·L/|dx|` (likewise for y and for
+/// the accelerations).
+pub fn move_time_xy(d: Point, v: f64, a: f64, speed: &Speed) -> f64 {
+    let len = d.length();
+    if len <= 0.0 {
+        return 0.0;
+    }
+    let (mut v, mut a) = (v, a);
+    if let Some([vx, vy]) = speed.axis_mm_s {
+        if d.x != 0.0 {
+            v = v.min(vx * len / d.x.abs());
+        }
+        if d.y != 0.0 {
+            v = v.min(vy * len / d.y.abs());
+        }
+    }
+    if let Some([ax, ay]) = speed.axis_accel_mm_s2 {
+        if d.x != 0.0 {
+            a = a.min(ax * len / d.x.abs());
+        }
+        if d.y != 0.0 {
+            a = a.min(ay * len / d.y.abs());
+        }
+    }
+    move_time(len, v, a)
+}
+
 /// Estimated plot time: every segment and pen-up move as a rest-to-rest trapezoid (the HP 7475A class
-/// has no look-ahead), a lift and a drop per stroke, and the pen-change time per change of pen.
+/// has no look-ahead) within the per-axis limits, a lift and a drop per stroke, and the pen-change time
+/// per change of pen.
 pub fn plot_time(drawing: &Drawing, speed: &Speed) -> f64 {
     let mut t = 0.0;
     let mut pos = Point::ZERO;
@@ -109,11 +139,11 @@ pub fn plot_time(drawing: &Drawing, speed: &Speed) -> f64 {
                 pen = Some(layer.pen);
             }
             if let Some(s) = path.start() {
-                t += move_time(pos.distance(s), speed.pen_up_mm_s, speed.accel_mm_s2);
+                t += move_time_xy(s - pos, speed.pen_up_mm_s, speed.accel_mm_s2, speed);
             }
             t += 2.0 * speed.pen_lift_s;
             for w in path.points.windows(2) {
-                t += move_time(w[0].distance(w[1]), speed.pen_down_mm_s, speed.accel_mm_s2);
+                t += move_time_xy(w[1] - w[0], speed.pen_down_mm_s, speed.accel_mm_s2, speed);
             }
             if let Some(e) = path.end() {
                 pos = e;

@@ -69,6 +69,12 @@ pub struct Speed {
     pub pen_lift_s: f64,
     /// Time to change pens, s.
     pub pen_change_s: f64,
+    /// Per-axis speed limits `[x, y]`, mm/s (a drum plotter's paper axis may be slower).
+    #[serde(default)]
+    pub axis_mm_s: Option<[f64; 2]>,
+    /// Per-axis acceleration limits `[x, y]`, mm/s².
+    #[serde(default)]
+    pub axis_accel_mm_s2: Option<[f64; 2]>,
 }
 
 /// Serial-line settings.
