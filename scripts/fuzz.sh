@@ -2,7 +2,7 @@
 # Runs every fuzz target for SECONDS each (default 600), seeding the corpora from ../shared/corpus.
 # Needs cargo-fuzz (`cargo install cargo-fuzz`); on a stable toolchain RUSTC_BOOTSTRAP=1 lets it use
 # the sanitizer flags. Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
-set -euo pipefail
+set -uo pipefail
 cd "$(dirname "$0")/../fuzz"
 secs=${1:-600}
 shift || true
@@ -14,7 +14,15 @@ cp "$shared"/hpgl/*/*.hp* "$shared"/hpgl/*/*.plt corpus/hpgl/ 2>/dev/null || tru
 cp ../examples/*.toml corpus/scene/
 cp ../profiles/*.toml corpus/profile/
 printf 'G21\nG90\nG0 X10 Y10\nM3 S30\nG1 X20 Y10 F3000\nG2 X30 Y20 I0 J10\nG3 X10 Y20 R10\nM5\n' > corpus/gcode/seed.gcode
+status=0
 for t in $targets; do
   echo "== $t ($secs s)"
-  RUSTC_BOOTSTRAP=1 cargo fuzz run -O "$t" "corpus/$t" -- -max_total_time="$secs" -rss_limit_mb=4096 -timeout=20 2>&1 | tail -4
+  if RUSTC_BOOTSTRAP=1 cargo fuzz run -O "$t" "corpus/$t" -- -max_total_time="$secs" -rss_limit_mb=4096 -timeout=20 > "fuzz-$t.log" 2>&1; then
+    grep -E "^#[0-9]+ +DONE|Done [0-9]+ runs" "fuzz-$t.log" | tail -1
+  else
+    status=1
+    echo "$t: FAILED, see fuzz/fuzz-$t.log and fuzz/artifacts/$t/"
+    grep -E "panicked|ERROR|SUMMARY" "fuzz-$t.log" | head -3
+  fi
 done
+exit $status

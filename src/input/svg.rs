@@ -95,6 +95,7 @@ pub fn read_svg(
     let mut drawing = Drawing::new(page);
     let mut ctx = Walk {
         flattener: Flattener::new(opts.tolerance),
+        viewport: page.rect(),
         opts,
         layer_pen: layers
             .iter()
@@ -180,6 +181,7 @@ fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>)> {
 
 struct Walk<'a> {
     flattener: Flattener,
+    viewport: crate::geom::Rect,
     opts: &'a SvgOptions,
     layer_pen: HashMap<String, (u32, Option<String>)>,
     colors: HashMap<(u8, u8, u8), u32>,
@@ -212,6 +214,31 @@ impl Walk<'_> {
                 usvg::Node::Image(_) => self.images += 1,
             }
         }
+    }
+
+    /// Flattens a curve, but only where it can reach the viewport: a piece whose control points all
+    /// lie outside it (so the whole piece does, by the convex-hull property) is replaced by its
+    /// chord, which clipping then removes; a piece far larger than the viewport is split first. A
+    /// huge curve passing through the page therefore costs segments only on the page.
+    fn flatten_visible(&mut self, b: Bezier, out: &mut Vec<Point>, depth: u32) {
+        let mut bb = crate::geom::Rect::EMPTY;
+        for p in &b.points {
+            bb.include(*p);
+        }
+        let v = self.viewport;
+        let outside = bb.max.x < v.min.x || bb.min.x > v.max.x || bb.max.y < v.min.y || bb.min.y > v.max.y;
+        if outside || !bb.min.is_finite() || !bb.max.is_finite() {
+            out.push(*b.points.last().unwrap_or(&Point::ZERO));
+            return;
+        }
+        let big = bb.width().max(bb.height()) > 4.0 * v.width().max(v.height());
+        if big && depth < 64 {
+            let (l, r) = b.split(0.5);
+            self.flatten_visible(l, out, depth + 1);
+            self.flatten_visible(r, out, depth + 1);
+            return;
+        }
+        self.flattener.flatten_segment(&Segment::Poly(b), out);
     }
 
     fn path(&mut self, p: &usvg::Path, pen: u32, t: usvg::Transform, out: &mut Drawing) {
@@ -255,17 +282,11 @@ impl Walk<'_> {
                 S::LineTo(q) => cur.push(map(q)),
                 S::QuadTo(c, q) => {
                     let a = *cur.last().unwrap_or(&start);
-                    self.flattener.flatten_segment(
-                        &Segment::Poly(Bezier { points: vec![a, map(c), map(q)] }),
-                        &mut cur,
-                    );
+                    self.flatten_visible(Bezier { points: vec![a, map(c), map(q)] }, &mut cur, 0);
                 }
                 S::CubicTo(c1, c2, q) => {
                     let a = *cur.last().unwrap_or(&start);
-                    self.flattener.flatten_segment(
-                        &Segment::Poly(Bezier { points: vec![a, map(c1), map(c2), map(q)] }),
-                        &mut cur,
-                    );
+                    self.flatten_visible(Bezier { points: vec![a, map(c1), map(c2), map(q)] }, &mut cur, 0);
                 }
                 S::Close => {
                     if cur.last() != Some(&start) {
