@@ -15,11 +15,46 @@ pub fn sort_drawing_by(drawing: &mut Drawing, passes: usize, cost: impl Fn(f64) 
     let mut pos = Point::ZERO;
     for layer in &mut drawing.layers {
         let paths = std::mem::take(&mut layer.paths);
-        layer.paths = crate::ops::tour::improve_by(sort_greedy(paths, pos), pos, passes, cost);
+        layer.paths = improve_windows(sort_greedy(paths, pos), pos, passes, cost);
         if let Some(e) = layer.paths.last().and_then(Polyline::end) {
             pos = e;
         }
     }
+}
+
+/// Strokes per improvement window on large drawings.
+pub const WINDOW: usize = usize::MAX;
+
+/// Runs [`crate::ops::tour::improve_by`] on the whole tour when it is small, else on consecutive
+/// windows of [`WINDOW`] strokes of the greedy tour (which is spatially coherent), twice, the second
+/// time with the windows shifted by half, so moves across the first round's boundaries are found too.
+/// Each window's moves cost at most its own length, so the whole improvement is linear in the number
+/// of strokes instead of quadratic.
+fn improve_windows(
+    mut paths: Vec<Polyline>,
+    home: Point,
+    passes: usize,
+    cost: impl Fn(f64) -> f64 + Copy,
+) -> Vec<Polyline> {
+    let n = paths.len();
+    if n <= WINDOW.saturating_mul(2) {
+        return crate::ops::tour::improve_by(paths, home, passes, cost);
+    }
+    for offset in [0, WINDOW / 2] {
+        // Window boundaries: offset, offset + WINDOW, … (the first window may be shorter).
+        let mut start = 0;
+        while start < n {
+            let end = if start == 0 && offset > 0 { offset } else { start + WINDOW }.min(n);
+            let from = if start == 0 { home } else { paths[start - 1].end().unwrap_or(home) };
+            let window: Vec<Polyline> = paths[start..end].to_vec();
+            let better = crate::ops::tour::improve_by(window, from, passes, cost);
+            for (k, p) in better.into_iter().enumerate() {
+                paths[start + k] = p;
+            }
+            start = end;
+        }
+    }
+    paths
 }
 
 /// [`sort_drawing_with`] with the default number of improvement passes.

@@ -12,6 +12,10 @@ use crate::geom::{Point, Polyline};
 
 /// Neighbours considered per endpoint.
 const K: usize = 16;
+/// Longest block a move may reverse or shift: moves cost their span in array work, so this bounds a
+/// pass at `O(n·MAX_SPAN)` in the worst case; on real drawings almost all improving moves are far
+/// shorter.
+const MAX_SPAN: usize = 20_000;
 
 struct Tour<'a> {
     paths: &'a [Polyline],
@@ -219,7 +223,7 @@ pub fn improve_by(
                         break;
                     }
                     let j = t.pos[(c / 2) as usize] as usize;
-                    if t.is_entry(c) || j < i {
+                    if t.is_entry(c) || j < i || j - i > MAX_SPAN {
                         continue;
                     }
                     let after =
@@ -247,7 +251,7 @@ pub fn improve_by(
                     break;
                 }
                 let m = t.pos[(c / 2) as usize] as usize;
-                if !t.is_entry(c) || m <= i {
+                if !t.is_entry(c) || m <= i || m - i > MAX_SPAN {
                     continue;
                 }
                 let j = m - 1;
@@ -287,7 +291,10 @@ pub fn improve_by(
                     let m = t.pos[(c / 2) as usize] as isize;
                     // Insert so that the stroke touches c with its endpoint e.
                     let (after, entry_is_e) = if t.is_entry(c) { (m - 1, false) } else { (m, true) };
-                    if after == k as isize || after == k as isize - 1 {
+                    if after == k as isize
+                        || after == k as isize - 1
+                        || (after - k as isize).unsigned_abs() > MAX_SPAN
+                    {
                         continue;
                     }
                     let left = t.b(after);
