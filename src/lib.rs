@@ -18,5 +18,6 @@ pub mod ops;
 pub mod output;
 pub mod profile;
 pub mod scene;
+pub mod wire;
 
 pub use error::{Error, ErrorKind, Result};

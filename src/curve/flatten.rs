@@ -369,11 +369,14 @@ fn cubic_deviation_sq(q0: Point, q1: Point, q2: Point, q3: Point) -> f64 {
     }
     // L·(distance from the chord's line) and L·(position along it) of the inner control points.
     let (c1, c2) = (v.perp_dot(e1), v.perp_dot(e2));
-    // max |p| ≤ ¾·max(|d1|, |d2|) as 3t(1−t) ≤ ¾, which is exact for d1 = d2 and nearly so for the
-    // short, nearly parabolic pieces flattening produces; otherwise the roots of p' decide.
-    let m = c1.abs().max(c2.abs());
-    let perp = if c1 * c2 >= 0.0 && (c1 - c2).abs() <= 0.02 * m {
-        0.75 * m
+    // With d1, d2 of one sign, write them c ∓ δ and s = 2t − 1: p = ¾(1 − s²)(c + δs), and
+    // (1 − s²)(c + |δ||s|) ≤ c + |δ||s| − c s² ≤ c + δ²/(4c). So max|p| ≤ ¾(c + δ²/(4c)), which is
+    // exact to third order in δ/c — the short, nearly parabolic pieces flattening produces — and needs
+    // no square root. Opposite signs (an inflection inside) take the exact roots of p'.
+    let perp = if c1 * c2 > 0.0 {
+        let c = 0.5 * (c1.abs() + c2.abs());
+        let d = 0.5 * (c1.abs() - c2.abs());
+        0.75 * (c + d * d / (4.0 * c))
     } else {
         let (pmin, pmax) = bernstein3_range(0.0, c1, c2, 0.0);
         pmax.max(-pmin)

@@ -131,7 +131,17 @@ impl Scene {
                 items.push(build_fractal(&mut item, page)?);
             }
         }
-        for kind in ["wireframe", "svg"] {
+        if let Some(wf) = top.raw("wireframe") {
+            let arr = as_tables(wf.get_ref()).ok_or_else(|| {
+                src.error(wf.span().start, "`wireframe` must be written as [[wireframe]] tables")
+            })?;
+            for (i, t) in arr.into_iter().enumerate() {
+                let start = table_start(text, "wireframe", i).unwrap_or(t.1);
+                let mut item = Item::new(&src, t.0, format!("wireframe #{}", i + 1), start);
+                items.extend(build_wireframe(&mut item, page)?);
+            }
+        }
+        for kind in ["svg"] {
             if let Some(v) = top.raw(kind) {
                 return Err(src.error(
                     table_start(text, kind, 0).unwrap_or(v.span().start),
@@ -506,7 +516,11 @@ fn common(item: &Item) -> Result<(u32, Placement)> {
             None => None,
             Some(s) => Some(parse_svg_transform(s).map_err(|m| item.key_error("transform", m))?),
         },
-        rotate: item.f64("rotate")?,
+        // A list is a 3D rotation (wireframes read it themselves); a number turns the 2D result.
+        rotate: match item.raw("rotate").map(|v| v.get_ref()) {
+            Some(DeValue::Array(_)) => None,
+            _ => item.f64("rotate")?,
+        },
         size: match item.f64("size")? {
             None => None,
             Some(s) => Some(positive(item, "size", s)?),
@@ -708,4 +722,318 @@ fn rules_item_entries(rules: &Item) -> Result<Vec<Rule>> {
         out.push((key, alts));
     }
     Ok(out)
+}
+
+/// Reads one 3D object of a wireframe item: a model with parameters, rotated, scaled and translated.
+fn wire_object(item: &Item) -> Result<crate::wire::Mesh> {
+    use crate::wire::{primitives as pr, transform as tf};
+    use glam::DVec3;
+    let model = item.str("model")?.ok_or_else(|| item.error("missing key `model` (cube, box, pyramid, cylinder, cone, sphere, torus, ellipsoid, superellipsoid)"))?;
+    let params = item.table("params")?;
+    let num = |k: &str, d: f64| -> Result<f64> {
+        match &params {
+            Some(p) => Ok(p.f64(k)?.unwrap_or(d)),
+            None => Ok(d),
+        }
+    };
+    let vec3 = |k: &str, d: DVec3| -> Result<DVec3> {
+        match &params {
+            Some(p) => match p.numbers(k)? {
+                Some(v) if v.len() == 3 => Ok(DVec3::new(v[0], v[1], v[2])),
+                Some(_) => Err(p.key_error(k, "expected [x, y, z]")),
+                None => Ok(d),
+            },
+            None => Ok(d),
+        }
+    };
+    let count = |k: &str, d: f64| -> Result<usize> {
+        let v = num(k, d)?;
+        if !(3.0..=2000.0).contains(&v) {
+            return Err(item.key_error("params", format!("`{k}` {v}: give 3 to 2000")));
+        }
+        Ok(v as usize)
+    };
+    let pos = |k: &str, d: f64| -> Result<f64> {
+        let v = num(k, d)?;
+        if !(v > 0.0 && v <= COORDINATE_LIMIT) {
+            return Err(item.key_error("params", format!("`{k}` {v}: give a positive size")));
+        }
+        Ok(v)
+    };
+    let mut mesh = match model {
+        "cube" => pr::cuboid(DVec3::splat(pos("size", 1.0)?)),
+        "box" => {
+            let s = vec3("size", DVec3::ONE)?;
+            if s.min_element() <= 0.0 {
+                return Err(item.key_error("params", "box sizes must be positive"));
+            }
+            pr::cuboid(s)
+        }
+        "pyramid" => pr::pyramid(pos("base", 1.0)?, pos("height", 1.0)?),
+        "cylinder" => pr::cylinder(pos("radius", 1.0)?, pos("height", 2.0)?, count("segments", 32.0)?),
+        "cone" => pr::cone(pos("radius", 1.0)?, pos("height", 2.0)?, count("segments", 32.0)?),
+        "sphere" => pr::sphere(pos("radius", 1.0)?, count("segments", 24.0)?, count("rings", 12.0)?),
+        "torus" => {
+            pr::torus(pos("radius", 2.0)?, pos("tube", 0.5)?, count("segments", 32.0)?, count("rings", 16.0)?)
+        }
+        "ellipsoid" => {
+            let r = vec3("radii", DVec3::ONE)?;
+            let mut m = pr::sphere(1.0, count("segments", 24.0)?, count("rings", 12.0)?);
+            m.transform(&glam::DMat4::from_scale(r));
+            m
+        }
+        "superellipsoid" => pr::superellipsoid(
+            vec3("radii", DVec3::ONE)?,
+            pos("e1", 1.0)?,
+            pos("e2", 1.0)?,
+            count("segments", 24.0)?,
+            count("rings", 12.0)?,
+        ),
+        other => return Err(item.key_error(
+            "model",
+            format!(
+                "unknown model `{other}` (OBJ, STL and patch files are not supported by this version yet)"
+            ),
+        )),
+    };
+    if let Some(p) = &params {
+        p.finish(&["size", "base", "height", "radius", "tube", "radii", "segments", "rings", "e1", "e2"])?;
+    }
+    let v3 = |k: &str| -> Result<Option<DVec3>> {
+        match item.numbers(k)? {
+            Some(v) if v.len() == 3 => Ok(Some(DVec3::new(v[0], v[1], v[2]))),
+            Some(_) => Err(item.key_error(k, "expected [x, y, z]")),
+            None => Ok(None),
+        }
+    };
+    if let Some(r) = v3("rotate")? {
+        mesh.transform(&(tf::rotate_z(r.z) * tf::rotate_y(r.y) * tf::rotate_x(r.x)));
+    }
+    match item.raw("scale").map(|v| v.get_ref()) {
+        None => {}
+        Some(DeValue::Array(_)) => {
+            if let Some(s) = v3("scale")? {
+                mesh.transform(&glam::DMat4::from_scale(s));
+            }
+        }
+        Some(_) => {
+            let s = item.req_f64("scale")?;
+            mesh.transform(&glam::DMat4::from_scale(DVec3::splat(s)));
+        }
+    }
+    if let Some(t) = v3("translate")? {
+        mesh.transform(&tf::translate(t));
+    }
+    if mesh.vertices.iter().any(|v| !v.is_finite()) {
+        return Err(item.error("the transformed model is not finite"));
+    }
+    Ok(mesh)
+}
+
+/// Builds a `[[wireframe]]` item: one object (`model` …) or several (`objects = [{ model … }, …]`)
+/// under one projection, hidden lines removed together, placed on the page by `at` (default the
+/// page centre) and `size` (width, default 100 mm). Dashed hidden lines go on the next pen.
+pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<Vec<SceneItem>> {
+    use crate::wire::{hidden_lines, projection as pj, Hidden};
+    use glam::DVec3;
+    let label = item.label.clone();
+    let item = &*item;
+    let mut meshes = Vec::new();
+    if let Some(objs) = item.raw("objects") {
+        let arr = objs
+            .get_ref()
+            .as_array()
+            .ok_or_else(|| item.key_error("objects", "expected a list of { model = …, … } tables"))?;
+        for (k, o) in arr.iter().enumerate() {
+            let t = o
+                .get_ref()
+                .as_table()
+                .ok_or_else(|| item.key_error("objects", format!("object {} is not a table", k + 1)))?;
+            let sub = Item::new(item.src(), t, format!("{label} object {}", k + 1), o.span().start);
+            meshes.push(wire_object(&sub)?);
+            sub.finish(&["model", "params", "rotate", "scale", "translate"])?;
+        }
+    } else {
+        meshes.push(wire_object(item)?);
+    }
+    let projection = item.str("projection")?.unwrap_or("isometric");
+    let proj = match projection {
+        "front" => pj::front(),
+        "top" => pj::top(),
+        "side" => pj::side(),
+        "isometric" => pj::isometric(),
+        "dimetric" => pj::dimetric(),
+        "trimetric" => pj::trimetric(item.f64("turn")?.unwrap_or(30.0), item.f64("tilt")?.unwrap_or(20.0)),
+        "cavalier" => pj::cavalier(item.f64("angle")?.unwrap_or(45.0)),
+        "cabinet" => pj::cabinet(item.f64("angle")?.unwrap_or(45.0)),
+        "oblique" => pj::oblique(item.f64("angle")?.unwrap_or(45.0), item.f64("factor")?.unwrap_or(0.5)),
+        "perspective" => {
+            let cam = item.table("camera")?.ok_or_else(|| item.error("a perspective needs `camera = { eye = [x, y, z], target = [x, y, z], up = [0, 0, 1], fov = 40 }`"))?;
+            let v = |k: &str, d: Option<DVec3>| -> Result<DVec3> {
+                match cam.numbers(k)? {
+                    Some(v) if v.len() == 3 => Ok(DVec3::new(v[0], v[1], v[2])),
+                    Some(_) => Err(cam.key_error(k, "expected [x, y, z]")),
+                    None => d.ok_or_else(|| cam.error(format!("missing key `{k}`"))),
+                }
+            };
+            let eye = v("eye", None)?;
+            let target = v("target", Some(DVec3::ZERO))?;
+            let up = v("up", Some(DVec3::Z))?;
+            let fov = cam.f64("fov")?.unwrap_or(40.0);
+            cam.finish(&["eye", "target", "up", "fov"])?;
+            let p = pj::perspective(eye, target, up, fov).map_err(|m| item.key_error("camera", m))?;
+            // The eye inside an object sees nothing sensible: refuse with a clear message.
+            for m in &meshes {
+                if inside_closed(m, eye) {
+                    return Err(item.key_error("camera", "the eye is inside an object: move it outside"));
+                }
+            }
+            p
+        }
+        "multiview" => {
+            return Err(item.key_error(
+                "projection",
+                "`multiview` is not supported by this version yet: use front, top or side",
+            ))
+        }
+        other => return Err(item.key_error("projection", format!("unknown projection `{other}`"))),
+    };
+    let hidden = match item.str("hidden")?.unwrap_or("remove") {
+        "show" => Hidden::Show,
+        "remove" => Hidden::Remove,
+        "dashed" => Hidden::Dashed,
+        other => return Err(item.key_error("hidden", format!("`{other}`: use show, remove or dashed"))),
+    };
+    let (pen, mut placement) = common(item)?;
+    item.finish(&[
+        "model",
+        "params",
+        "rotate",
+        "scale",
+        "translate",
+        "objects",
+        "projection",
+        "camera",
+        "hidden",
+        "pen",
+        "at",
+        "size",
+        "transform",
+        "turn",
+        "tilt",
+        "angle",
+        "factor",
+    ])?;
+    let lines = hidden_lines(&meshes, &proj, hidden);
+    // Dashes of 1 mm on the page: the image's width maps to `size` mm.
+    let image_width = lines
+        .visible
+        .iter()
+        .chain(&lines.hidden)
+        .flat_map(|s| [s[0].x, s[1].x])
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    let dash_len = (image_width.1 - image_width.0).max(1e-9) / placement.size.unwrap_or(100.0);
+    let to_strokes = |segs: &[[glam::DVec2; 2]], dashed: bool| -> Vec<Polyline> {
+        let mut v: Vec<Polyline> = segs
+            .iter()
+            .map(|s| Polyline::new(vec![Point::new(s[0].x, -s[0].y), Point::new(s[1].x, -s[1].y)]))
+            .collect();
+        v = crate::ops::merge::merge_strokes(v, 0.0);
+        if dashed {
+            v = v.iter().flat_map(|p| dash(p, dash_len)).collect();
+        }
+        v
+    };
+    let visible = to_strokes(&lines.visible, false);
+    let hidden_strokes = to_strokes(&lines.hidden, true);
+    placement.size = placement.size.or(Some(100.0));
+    placement.at = placement.at.or(Some(Point::new(page.width / 2.0, page.height / 2.0)));
+    // One placement for both (the hidden lines use the visible ones' bounds, or their own if none).
+    let all: Vec<Polyline> = visible.iter().chain(hidden_strokes.iter()).cloned().collect();
+    let t = placement.affine(
+        || all.iter().fold(Rect::EMPTY, |r, p| r.union(&p.bounds())),
+        |a| {
+            all.iter().fold(Rect::EMPTY, |r, p| {
+                let mut q = p.clone();
+                q.transform(&a);
+                r.union(&q.bounds())
+            })
+        },
+    );
+    let fixed = Placement { transform: Some(t), rotate: None, size: None, at: None };
+    let mut out = vec![SceneItem {
+        label: label.clone(),
+        pen,
+        geometry: Geometry::Strokes(visible),
+        dimension: None,
+        placement: fixed.clone(),
+    }];
+    if !hidden_strokes.is_empty() {
+        out.push(SceneItem {
+            label: format!("{label} hidden"),
+            pen: pen + 1,
+            geometry: Geometry::Strokes(hidden_strokes),
+            dimension: None,
+            placement: fixed,
+        });
+    }
+    Ok(out)
+}
+
+/// Dashes a stroke: pieces of `dash` (in the stroke's own units) with equal gaps.
+fn dash(p: &Polyline, dash: f64) -> Vec<Polyline> {
+    let total = p.length();
+    if total <= 0.0 {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    let mut s = 0.0;
+    while s < total {
+        let e = (s + dash).min(total);
+        out.push(Polyline::new(vec![point_at(p, s), point_at(p, e)]));
+        s += 2.0 * dash;
+    }
+    out
+}
+
+fn point_at(p: &Polyline, s: f64) -> Point {
+    let mut acc = 0.0;
+    for w in p.points.windows(2) {
+        let l = w[0].distance(w[1]);
+        if acc + l >= s {
+            return w[0].lerp(w[1], if l > 0.0 { (s - acc) / l } else { 0.0 });
+        }
+        acc += l;
+    }
+    *p.points.last().unwrap_or(&Point::ZERO)
+}
+
+/// Whether `p` is inside a closed mesh (ray parity along a skewed direction).
+fn inside_closed(m: &crate::wire::Mesh, p: glam::DVec3) -> bool {
+    if m.check().boundary_edges != 0 {
+        return false;
+    }
+    let dir = glam::DVec3::new(0.5773, 0.5774, 0.5771).normalize();
+    let mut hits = 0;
+    for f in &m.faces {
+        for k in 1..f.len().saturating_sub(1) {
+            let (a, b, c) =
+                (m.vertices[f[0] as usize], m.vertices[f[k] as usize], m.vertices[f[k + 1] as usize]);
+            let (e1, e2) = (b - a, c - a);
+            let h = dir.cross(e2);
+            let det = e1.dot(h);
+            if det.abs() < 1e-15 {
+                continue;
+            }
+            let s = p - a;
+            let u = s.dot(h) / det;
+            let q = s.cross(e1);
+            let v = dir.dot(q) / det;
+            let t = e2.dot(q) / det;
+            if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0 {
+                hits += 1;
+            }
+        }
+    }
+    hits % 2 == 1
 }

@@ -40,6 +40,11 @@ impl<'a, 'i> Item<'a, 'i> {
         Item { src, table, label, pos, used: RefCell::new(Vec::new()) }
     }
 
+    /// The source, for sub-items.
+    pub fn src(&self) -> &'a Source<'a> {
+        self.src
+    }
+
     /// An error about this item at its start.
     pub fn error(&self, msg: impl std::fmt::Display) -> Error {
         self.src.error(self.pos, format!("{}: {msg}", self.label))

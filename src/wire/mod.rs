@@ -1,0 +1,12 @@
+//! 3D wireframes: meshes with vertex, edge and face tables, primitives, transforms, every projection
+//! of the course material, near-plane clipping and exact hidden-line removal.
+
+pub mod hidden;
+mod mesh;
+pub mod primitives;
+pub mod projection;
+pub mod transform;
+
+pub use hidden::{hidden_lines, Hidden, Lines};
+pub use mesh::{Edge, Mesh, MeshReport};
+pub use projection::Projection;
