@@ -349,3 +349,63 @@ fn bad_wireframe_input_is_a_clear_error() {
     );
     let _ = hidden_lines(&[m], &pj::isometric(), Hidden::Remove);
 }
+
+#[test]
+fn corpus_models_read_and_render_with_hidden_lines_removed() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/corpus/models");
+    for name in ["suzanne.obj", "beetle.obj", "teapot.obj", "cow.obj"] {
+        let text = std::fs::read_to_string(format!("{dir}/{name}")).unwrap();
+        let m = penplot::wire::io::read_obj(&text).unwrap();
+        assert!(m.faces.len() > 400, "{name}");
+        let c = m.vertices.iter().sum::<DVec3>() / m.vertices.len() as f64;
+        let r = m.vertices.iter().map(|v| v.distance(c)).fold(0.0, f64::max);
+        let eye = c + DVec3::new(2.0, -3.0, 1.5) * r * 2.0;
+        let p = pj::perspective(eye, c, DVec3::Z, 35.0).unwrap();
+        let shown = hidden_lines(std::slice::from_ref(&m), &p, Hidden::Show).visible.len();
+        let removed = hidden_lines(std::slice::from_ref(&m), &p, Hidden::Remove).visible.len();
+        assert!(removed > 0 && removed < shown, "{name}: {removed} of {shown}");
+    }
+    let bpt = std::fs::read_to_string(format!("{dir}/teapot.bpt")).unwrap();
+    let t = penplot::wire::io::read_bpt(&bpt, 4).unwrap();
+    // 32 patches of 4 × 4 quads, welded along shared patch borders.
+    assert_eq!(t.faces.len(), 32 * 16);
+    assert!(t.vertices.len() < 32 * 25);
+}
+
+#[test]
+fn stl_ascii_and_binary_read_the_same_tetrahedron() {
+    let tri = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let faces = [[0usize, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
+    let mut ascii = String::from("solid t\n");
+    let mut bin = vec![0u8; 80];
+    bin.extend_from_slice(&(faces.len() as u32).to_le_bytes());
+    for f in faces {
+        ascii.push_str("facet normal 0 0 0\nouter loop\n");
+        bin.extend_from_slice(&[0u8; 12]);
+        for &i in &f {
+            ascii.push_str(&format!("vertex {} {} {}\n", tri[i][0], tri[i][1], tri[i][2]));
+            for c in tri[i] {
+                bin.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        ascii.push_str("endloop\nendfacet\n");
+        bin.extend_from_slice(&[0u8; 2]);
+    }
+    ascii.push_str("endsolid t\n");
+    let a = penplot::wire::io::read_stl(ascii.as_bytes()).unwrap();
+    let b = penplot::wire::io::read_stl(&bin).unwrap();
+    for m in [&a, &b] {
+        assert_eq!((m.vertices.len(), m.faces.len(), m.edges().len()), (4, 4, 6));
+        assert_eq!(m.check().boundary_edges, 0);
+    }
+    // Truncated binary, NaN, bad OBJ indices: one-line errors.
+    assert!(penplot::wire::io::read_stl(&bin[..bin.len() - 10]).unwrap_err().contains("truncated"));
+    let mut nan = bin.clone();
+    nan[84 + 12..84 + 16].copy_from_slice(&f32::NAN.to_le_bytes());
+    assert!(penplot::wire::io::read_stl(&nan).unwrap_err().contains("finite"));
+    assert!(penplot::wire::io::read_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n")
+        .unwrap_err()
+        .contains("line 4"));
+    assert!(penplot::wire::io::read_obj("v 0 0 nan\nf 1 1 1\n").unwrap_err().contains("line 1"));
+    assert!(penplot::wire::io::read_bpt("2\n3 3\n1 2\n", 4).is_err());
+}

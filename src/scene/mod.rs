@@ -725,7 +725,7 @@ fn rules_item_entries(rules: &Item) -> Result<Vec<Rule>> {
 }
 
 /// Reads one 3D object of a wireframe item: a model with parameters, rotated, scaled and translated.
-fn wire_object(item: &Item) -> Result<crate::wire::Mesh> {
+fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<crate::wire::Mesh> {
     use crate::wire::{primitives as pr, transform as tf};
     use glam::DVec3;
     let model = item.str("model")?.ok_or_else(|| item.error("missing key `model` (cube, box, pyramid, cylinder, cone, sphere, torus, ellipsoid, superellipsoid)"))?;
@@ -789,12 +789,27 @@ fn wire_object(item: &Item) -> Result<crate::wire::Mesh> {
             count("segments", 24.0)?,
             count("rings", 12.0)?,
         ),
-        other => return Err(item.key_error(
-            "model",
-            format!(
-                "unknown model `{other}` (OBJ, STL and patch files are not supported by this version yet)"
-            ),
-        )),
+        "teapot" => crate::wire::io::read_bpt(TEAPOT, count("segments", 8.0)?)
+            .map_err(|m| item.key_error("model", m))?,
+        path if path.ends_with(".obj") || path.ends_with(".stl") || path.ends_with(".bpt") => {
+            let full = base_dir.join(path);
+            let shown = full.display().to_string();
+            let data = std::fs::read(&full).map_err(|e| item.key_error("model", format!("{shown}: {e}")))?;
+            let r = if path.ends_with(".obj") {
+                crate::wire::io::read_obj(&String::from_utf8_lossy(&data))
+            } else if path.ends_with(".stl") {
+                crate::wire::io::read_stl(&data)
+            } else {
+                crate::wire::io::read_bpt(&String::from_utf8_lossy(&data), count("segments", 8.0)?)
+            };
+            r.map_err(|m| item.key_error("model", format!("{shown}: {m}")))?
+        }
+        other => {
+            return Err(item.key_error(
+                "model",
+                format!("unknown model `{other}`: use a primitive, teapot, or a path to .obj, .stl or .bpt"),
+            ))
+        }
     };
     if let Some(p) = &params {
         p.finish(&["size", "base", "height", "radius", "tube", "radii", "segments", "rings", "e1", "e2"])?;
@@ -838,6 +853,8 @@ pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<Vec<SceneItem>
     use glam::DVec3;
     let label = item.label.clone();
     let item = &*item;
+    let base_dir =
+        std::path::Path::new(item.src().name).parent().map(|p| p.to_path_buf()).unwrap_or_default();
     let mut meshes = Vec::new();
     if let Some(objs) = item.raw("objects") {
         let arr = objs
@@ -850,11 +867,11 @@ pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<Vec<SceneItem>
                 .as_table()
                 .ok_or_else(|| item.key_error("objects", format!("object {} is not a table", k + 1)))?;
             let sub = Item::new(item.src(), t, format!("{label} object {}", k + 1), o.span().start);
-            meshes.push(wire_object(&sub)?);
+            meshes.push(wire_object(&sub, &base_dir)?);
             sub.finish(&["model", "params", "rotate", "scale", "translate"])?;
         }
     } else {
-        meshes.push(wire_object(item)?);
+        meshes.push(wire_object(item, &base_dir)?);
     }
     let projection = item.str("projection")?.unwrap_or("isometric");
     let proj = match projection {
@@ -979,6 +996,9 @@ pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<Vec<SceneItem>
     }
     Ok(out)
 }
+
+/// The Utah teapot's 32 bicubic patches (Newell's data), shipped so `model = "teapot"` works anywhere.
+const TEAPOT: &str = include_str!("../../examples/teapot.bpt");
 
 /// Dashes a stroke: pieces of `dash` (in the stroke's own units) with equal gaps.
 fn dash(p: &Polyline, dash: f64) -> Vec<Polyline> {

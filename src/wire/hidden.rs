@@ -98,13 +98,17 @@ pub fn hidden_lines(meshes: &[Mesh], proj: &Projection, mode: Hidden) -> Lines {
                 [f] => !closed || front[*f],
                 [f, g, ..] => {
                     let coplanar = match (planes[*f], planes[*g]) {
+                        // Coplanar either way round (an open surface may join faces of either winding).
                         (Some((n1, d1)), Some((n2, d2))) => {
-                            n1.dot(n2) > 1.0 - 1e-12 && (d1 - d2).abs() < 1e-9 * (1.0 + d1.abs())
+                            let c = n1.dot(n2);
+                            (c > 1.0 - 1e-12 && (d1 - d2).abs() < 1e-9 * (1.0 + d1.abs()))
+                                || (c < -1.0 + 1e-12 && (d1 + d2).abs() < 1e-9 * (1.0 + d1.abs()))
                         }
                         _ => false,
                     };
-                    // Edges between two back faces are culled, unless hidden lines are drawn (dashed).
-                    !coplanar && (mode != Hidden::Remove || front[*f] || front[*g])
+                    // Edges between two back faces of a closed surface are culled, unless hidden
+                    // lines are drawn (dashed); an open surface can be seen from both sides.
+                    !coplanar && (mode != Hidden::Remove || !closed || front[*f] || front[*g])
                 }
             };
             if draw {

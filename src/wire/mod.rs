@@ -2,6 +2,7 @@
 //! of the course material, near-plane clipping and exact hidden-line removal.
 
 pub mod hidden;
+pub mod io;
 mod mesh;
 pub mod primitives;
 pub mod projection;
