@@ -146,7 +146,7 @@ pub fn read_bpt(text: &str, steps: usize) -> Result<Mesh, String> {
             .ok_or_else(|| format!("token {}: `{tok}` is not a number ({what})", i + 1))
     };
     let count = next("the patch count")?;
-    if !(count >= 1.0 && count <= 100_000.0 && count.fract() == 0.0) {
+    if !((1.0..=100_000.0).contains(&count) && count.fract() == 0.0) {
         return Err(format!("bad patch count {count}"));
     }
     let steps = steps.clamp(1, 64);
