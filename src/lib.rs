@@ -6,6 +6,21 @@
 //! command line. The library never prints and never exits: it returns values and [`Error`]s, and the
 //! binary talks to the terminal.
 
+//!
+//! ```
+//! // A scene with a circle of radius 30 mm, flattened within 0.05 mm and written as an SVG preview.
+//! let scene = penplot::scene::Scene::parse(
+//!     "[[curve]]\ntype = \"circle\"\ncenter = [100, 100]\nradius = 30\n",
+//!     "example.toml",
+//! )?;
+//! let drawing = scene.render(None)?;
+//! let stats = penplot::ops::Stats::of(&drawing);
+//! assert!((stats.pen_down_mm - 60.0 * std::f64::consts::PI).abs() < 0.06 * 2.0 * std::f64::consts::PI);
+//! let svg = penplot::output::write_svg(&drawing, false);
+//! assert!(svg.contains("<polyline"));
+//! # Ok::<(), penplot::Error>(())
+//! ```
+
 #![warn(missing_docs)]
 
 pub mod curve;
