@@ -907,12 +907,7 @@ pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<Vec<SceneItem>
             }
             p
         }
-        "multiview" => {
-            return Err(item.key_error(
-                "projection",
-                "`multiview` is not supported by this version yet: use front, top or side",
-            ))
-        }
+        "multiview" => pj::front(),
         other => return Err(item.key_error("projection", format!("unknown projection `{other}`"))),
     };
     let hidden = match item.str("hidden")?.unwrap_or("remove") {
@@ -941,7 +936,11 @@ pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<Vec<SceneItem>
         "angle",
         "factor",
     ])?;
-    let lines = hidden_lines(&meshes, &proj, hidden);
+    let lines = if projection == "multiview" {
+        multiview(&meshes, hidden)
+    } else {
+        hidden_lines(&meshes, &proj, hidden)
+    };
     // Dashes of 1 mm on the page: the image's width maps to `size` mm.
     let image_width = lines
         .visible
@@ -999,6 +998,32 @@ pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<Vec<SceneItem>
 
 /// The Utah teapot's 32 bicubic patches (Newell's data), shipped so `model = "teapot"` works anywhere.
 const TEAPOT: &str = include_str!("../../examples/teapot.bpt");
+
+/// The engineering sheet of third-angle projection: the front view, the top view above it and the
+/// right side view to its right, each with its own hidden-line removal, 10 % of the object's size
+/// apart.
+fn multiview(meshes: &[crate::wire::Mesh], hidden: crate::wire::Hidden) -> crate::wire::Lines {
+    use crate::wire::projection as pj;
+    use glam::DVec2;
+    let views = [pj::front(), pj::top(), pj::side()];
+    let results: Vec<crate::wire::Lines> = views.iter().map(|p| crate::wire::hidden_lines(meshes, p, hidden)).collect();
+    let bounds = |l: &crate::wire::Lines| {
+        l.visible.iter().chain(&l.hidden).flat_map(|s| s.iter()).fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+    };
+    let (f_lo, f_hi) = bounds(&results[0]);
+    let (t_lo, _) = bounds(&results[1]);
+    let (s_lo, _) = bounds(&results[2]);
+    let gap = 0.1 * (f_hi - f_lo).max_element().max(1e-9);
+    // Top view above the front view (same x), side view right of it (same y).
+    let offsets = [DVec2::ZERO, DVec2::new(0.0, f_hi.y + gap - t_lo.y), DVec2::new(f_hi.x + gap - s_lo.x, 0.0)];
+    let mut out = crate::wire::Lines::default();
+    for (l, o) in results.iter().zip(offsets) {
+        out.visible.extend(l.visible.iter().map(|s| [s[0] + o, s[1] + o]));
+        out.hidden.extend(l.hidden.iter().map(|s| [s[0] + o, s[1] + o]));
+        out.edges_considered += l.edges_considered;
+    }
+    out
+}
 
 /// Dashes a stroke: pieces of `dash` (in the stroke's own units) with equal gaps.
 fn dash(p: &Polyline, dash: f64) -> Vec<Polyline> {
