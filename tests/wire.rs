@@ -409,3 +409,51 @@ fn stl_ascii_and_binary_read_the_same_tetrahedron() {
     assert!(penplot::wire::io::read_obj("v 0 0 nan\nf 1 1 1\n").unwrap_err().contains("line 1"));
     assert!(penplot::wire::io::read_bpt("2\n3 3\n1 2\n", 4).is_err());
 }
+
+#[test]
+fn teapot_iso_curves_are_exact_projected_curves_within_tolerance() {
+    use penplot::wire::patch::{iso_curves, read_patches};
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/corpus/models");
+    let patches = read_patches(&std::fs::read_to_string(format!("{dir}/teapot.bpt")).unwrap()).unwrap();
+    assert_eq!(patches.len(), 32);
+    let proj =
+        pj::perspective(DVec3::new(6.0, -8.0, 6.0), DVec3::new(0.0, 0.0, 1.2), DVec3::Z, 35.0).unwrap();
+    let tol = 0.002;
+    let curves = iso_curves(&patches, &proj, 4, tol, 0.0);
+    assert_eq!(curves.len(), 32 * 5 * 2);
+    let img = |p: DVec3| {
+        let (x, y, _) = proj.project(p).unwrap();
+        DVec2::new(x, y)
+    };
+    for (ci, c) in curves.iter().enumerate().step_by(7) {
+        // The exact iso-curve, densely sampled: same patch, same parameter.
+        let p = &patches[ci / 10];
+        let k = (ci % 10) / 2;
+        let t = k as f64 / 4.0;
+        let ctrl = if ci % 2 == 0 { p.iso_u(t) } else { p.iso_v(t) };
+        let poly: Vec<DVec2> = c.points.iter().map(|q| img(*q)).collect();
+        for s in 0..=400 {
+            let u = s as f64 / 400.0;
+            let mut w = ctrl.clone();
+            for level in (1..w.len()).rev() {
+                for i in 0..level {
+                    w[i] = w[i].lerp(w[i + 1], u);
+                }
+            }
+            let q = img(w[0]);
+            let d = poly
+                .windows(2)
+                .map(|seg| {
+                    let e = seg[1] - seg[0];
+                    let tt = if e.length_squared() > 0.0 {
+                        ((q - seg[0]).dot(e) / e.length_squared()).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    (seg[0] + e * tt).distance(q)
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(d <= tol * (1.0 + 1e-6), "curve {ci}: {d} > {tol}");
+        }
+    }
+}

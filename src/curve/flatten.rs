@@ -71,6 +71,8 @@ pub struct Flattener {
     unit: f64,
     ts: Vec<f64>,
     cs: Vec<f64>,
+    /// When recording, the parameter of every vertex emitted (see [`Flattener::flatten_segment_params`]).
+    params: Option<Vec<f64>>,
 }
 
 impl Flattener {
@@ -81,6 +83,7 @@ impl Flattener {
             unit: PLACEMENT_MARGIN * (8.0 * tolerance).sqrt(),
             ts: Vec::new(),
             cs: Vec::new(),
+            params: None,
         }
     }
 
@@ -118,6 +121,19 @@ impl Flattener {
                 self.run(&General::new(r.homogeneous()), out);
             }
         }
+    }
+
+    /// As [`Flattener::flatten_segment`], also returning the curve parameter of every appended vertex
+    /// (so a caller can find the vertex's preimage, such as the 3D point of a projected curve).
+    pub fn flatten_segment_params(&mut self, seg: &Segment, out: &mut Vec<Point>) -> Vec<f64> {
+        self.params = Some(Vec::new());
+        self.flatten_segment(seg, out);
+        let p = self.params.take().unwrap_or_default();
+        // Segments of degree 1 emit their end point without the walk.
+        if p.is_empty() && matches!(seg, Segment::Poly(b) if b.points.len() == 2) {
+            return vec![1.0];
+        }
+        p
     }
 
     /// Flattens a cubic Bézier `p0 … p3`, appending every vertex after `p0`.
@@ -178,6 +194,9 @@ impl Flattener {
                 }
             }
             out.push(kb.p);
+            if let Some(p) = self.params.as_mut() {
+                p.push(kb.t);
+            }
             if kb.t >= 1.0 {
                 return;
             }
@@ -185,6 +204,9 @@ impl Flattener {
             ka = kb;
         }
         out.push(piece.at(1.0).p);
+        if let Some(p) = self.params.as_mut() {
+            p.push(1.0);
+        }
     }
 
     /// Fills `ts`/`cs` with the cumulative density integral by adaptive Simpson quadrature.

@@ -138,7 +138,7 @@ impl Scene {
             for (i, t) in arr.into_iter().enumerate() {
                 let start = table_start(text, "wireframe", i).unwrap_or(t.1);
                 let mut item = Item::new(&src, t.0, format!("wireframe #{}", i + 1), start);
-                items.extend(build_wireframe(&mut item, page)?);
+                items.extend(build_wireframe(&mut item, page, tolerance)?);
             }
         }
         for kind in ["svg"] {
@@ -725,7 +725,14 @@ fn rules_item_entries(rules: &Item) -> Result<Vec<Rule>> {
 }
 
 /// Reads one 3D object of a wireframe item: a model with parameters, rotated, scaled and translated.
-fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<crate::wire::Mesh> {
+/// One 3D object: its mesh, and for patch models the patches whose iso-curves are drawn instead of
+/// the mesh's edges (the mesh then only hides).
+struct WireObject {
+    mesh: crate::wire::Mesh,
+    patches: Option<(Vec<crate::wire::patch::Patch>, usize, f64)>,
+}
+
+fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<WireObject> {
     use crate::wire::{primitives as pr, transform as tf};
     use glam::DVec3;
     let model = item.str("model")?.ok_or_else(|| item.error("missing key `model` (cube, box, pyramid, cylinder, cone, sphere, torus, ellipsoid, superellipsoid)"))?;
@@ -760,6 +767,7 @@ fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<crate::wire::M
         }
         Ok(v)
     };
+    let mut patches: Option<(Vec<crate::wire::patch::Patch>, usize)> = None;
     let mut mesh = match model {
         "cube" => pr::cuboid(DVec3::splat(pos("size", 1.0)?)),
         "box" => {
@@ -800,7 +808,13 @@ fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<crate::wire::M
             } else if path.ends_with(".stl") {
                 crate::wire::io::read_stl(&data)
             } else {
-                crate::wire::io::read_bpt(&String::from_utf8_lossy(&data), count("segments", 8.0)?)
+                match crate::wire::patch::read_patches(&String::from_utf8_lossy(&data)) {
+                    Ok(p) => {
+                        patches = Some((p, count("segments", 8.0)?));
+                        Ok(crate::wire::Mesh::default())
+                    }
+                    Err(e) => Err(e),
+                }
             };
             r.map_err(|m| item.key_error("model", format!("{shown}: {m}")))?
         }
@@ -821,41 +835,58 @@ fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<crate::wire::M
             None => Ok(None),
         }
     };
+    let mut m = glam::DMat4::IDENTITY;
     if let Some(r) = v3("rotate")? {
-        mesh.transform(&(tf::rotate_z(r.z) * tf::rotate_y(r.y) * tf::rotate_x(r.x)));
+        m = tf::rotate_z(r.z) * tf::rotate_y(r.y) * tf::rotate_x(r.x);
     }
     match item.raw("scale").map(|v| v.get_ref()) {
         None => {}
         Some(DeValue::Array(_)) => {
             if let Some(s) = v3("scale")? {
-                mesh.transform(&glam::DMat4::from_scale(s));
+                m = glam::DMat4::from_scale(s) * m;
             }
         }
         Some(_) => {
             let s = item.req_f64("scale")?;
-            mesh.transform(&glam::DMat4::from_scale(DVec3::splat(s)));
+            m = glam::DMat4::from_scale(DVec3::splat(s)) * m;
         }
     }
     if let Some(t) = v3("translate")? {
-        mesh.transform(&tf::translate(t));
+        m = tf::translate(t) * m;
     }
+    let patches = match patches {
+        Some((mut ps, steps)) => {
+            for p in &mut ps {
+                for c in &mut p.ctrl {
+                    *c = m.transform_point3(*c);
+                }
+            }
+            let (tess, chord) = crate::wire::patch::tessellate(&ps, (steps * 2).min(64));
+            mesh = tess;
+            Some((ps, steps, chord))
+        }
+        None => {
+            mesh.transform(&m);
+            None
+        }
+    };
     if mesh.vertices.iter().any(|v| !v.is_finite()) {
         return Err(item.error("the transformed model is not finite"));
     }
-    Ok(mesh)
+    Ok(WireObject { mesh, patches })
 }
 
 /// Builds a `[[wireframe]]` item: one object (`model` …) or several (`objects = [{ model … }, …]`)
 /// under one projection, hidden lines removed together, placed on the page by `at` (default the
 /// page centre) and `size` (width, default 100 mm). Dashed hidden lines go on the next pen.
-pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<Vec<SceneItem>> {
-    use crate::wire::{hidden_lines, projection as pj, Hidden};
+pub fn build_wireframe(item: &mut Item, page: PageSize, tolerance: f64) -> Result<Vec<SceneItem>> {
+    use crate::wire::{projection as pj, Hidden};
     use glam::DVec3;
     let label = item.label.clone();
     let item = &*item;
     let base_dir =
         std::path::Path::new(item.src().name).parent().map(|p| p.to_path_buf()).unwrap_or_default();
-    let mut meshes = Vec::new();
+    let mut objects: Vec<WireObject> = Vec::new();
     if let Some(objs) = item.raw("objects") {
         let arr = objs
             .get_ref()
@@ -867,11 +898,11 @@ pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<Vec<SceneItem>
                 .as_table()
                 .ok_or_else(|| item.key_error("objects", format!("object {} is not a table", k + 1)))?;
             let sub = Item::new(item.src(), t, format!("{label} object {}", k + 1), o.span().start);
-            meshes.push(wire_object(&sub, &base_dir)?);
+            objects.push(wire_object(&sub, &base_dir)?);
             sub.finish(&["model", "params", "rotate", "scale", "translate"])?;
         }
     } else {
-        meshes.push(wire_object(item, &base_dir)?);
+        objects.push(wire_object(item, &base_dir)?);
     }
     let projection = item.str("projection")?.unwrap_or("isometric");
     let proj = match projection {
@@ -900,8 +931,8 @@ pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<Vec<SceneItem>
             cam.finish(&["eye", "target", "up", "fov"])?;
             let p = pj::perspective(eye, target, up, fov).map_err(|m| item.key_error("camera", m))?;
             // The eye inside an object sees nothing sensible: refuse with a clear message.
-            for m in &meshes {
-                if inside_closed(m, eye) {
+            for m in &objects {
+                if inside_closed(&m.mesh, eye) {
                     return Err(item.key_error("camera", "the eye is inside an object: move it outside"));
                 }
             }
@@ -936,11 +967,27 @@ pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<Vec<SceneItem>
         "angle",
         "factor",
     ])?;
-    let lines = if projection == "multiview" {
-        multiview(&meshes, hidden)
-    } else {
-        hidden_lines(&meshes, &proj, hidden)
+    let size_mm = placement.size.unwrap_or(100.0);
+    let view = |p: &crate::wire::Projection| -> crate::wire::Lines {
+        let meshes: Vec<crate::wire::Mesh> = objects.iter().map(|o| o.mesh.clone()).collect();
+        let draw: Vec<bool> = objects.iter().map(|o| o.patches.is_none()).collect();
+        // Iso-curves within the page tolerance: the image's width maps to `size` mm.
+        let (lo, hi) = meshes
+            .iter()
+            .flat_map(|m| m.vertices.iter())
+            .filter_map(|v| p.project(*v))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.0), b.max(q.0)));
+        let tol_img = tolerance * ((hi - lo).max(1e-12) / size_mm);
+        let curves: Vec<crate::wire::Curve3> = objects
+            .iter()
+            .filter_map(|o| o.patches.as_ref())
+            .flat_map(|(ps, lines, chord)| {
+                crate::wire::patch::iso_curves(ps, p, *lines, tol_img, 2.0 * chord)
+            })
+            .collect();
+        crate::wire::hidden_lines_with(&meshes, &draw, &curves, p, hidden)
     };
+    let lines = if projection == "multiview" { multiview(&view) } else { view(&proj) };
     // Dashes of 1 mm on the page: the image's width maps to `size` mm.
     let image_width = lines
         .visible
@@ -1002,20 +1049,27 @@ const TEAPOT: &str = include_str!("../../examples/teapot.bpt");
 /// The engineering sheet of third-angle projection: the front view, the top view above it and the
 /// right side view to its right, each with its own hidden-line removal, 10 % of the object's size
 /// apart.
-fn multiview(meshes: &[crate::wire::Mesh], hidden: crate::wire::Hidden) -> crate::wire::Lines {
+fn multiview(view: &dyn Fn(&crate::wire::Projection) -> crate::wire::Lines) -> crate::wire::Lines {
     use crate::wire::projection as pj;
     use glam::DVec2;
     let views = [pj::front(), pj::top(), pj::side()];
-    let results: Vec<crate::wire::Lines> = views.iter().map(|p| crate::wire::hidden_lines(meshes, p, hidden)).collect();
+    let results: Vec<crate::wire::Lines> = views.iter().map(view).collect();
     let bounds = |l: &crate::wire::Lines| {
-        l.visible.iter().chain(&l.hidden).flat_map(|s| s.iter()).fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+        l.visible
+            .iter()
+            .chain(&l.hidden)
+            .flat_map(|s| s.iter())
+            .fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
+                (lo.min(*p), hi.max(*p))
+            })
     };
     let (f_lo, f_hi) = bounds(&results[0]);
     let (t_lo, _) = bounds(&results[1]);
     let (s_lo, _) = bounds(&results[2]);
     let gap = 0.1 * (f_hi - f_lo).max_element().max(1e-9);
     // Top view above the front view (same x), side view right of it (same y).
-    let offsets = [DVec2::ZERO, DVec2::new(0.0, f_hi.y + gap - t_lo.y), DVec2::new(f_hi.x + gap - s_lo.x, 0.0)];
+    let offsets =
+        [DVec2::ZERO, DVec2::new(0.0, f_hi.y + gap - t_lo.y), DVec2::new(f_hi.x + gap - s_lo.x, 0.0)];
     let mut out = crate::wire::Lines::default();
     for (l, o) in results.iter().zip(offsets) {
         out.visible.extend(l.visible.iter().map(|s| [s[0] + o, s[1] + o]));

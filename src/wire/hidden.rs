@@ -45,13 +45,36 @@ struct Tri {
 /// Near-plane distance for perspective views, in `w`.
 const NEAR_W: f64 = 1e-6;
 
+/// A 3D polyline drawn on its own (an iso-parametric curve of a patch), hidden by the meshes'
+/// faces but not by itself; `slack` is how far (world units) it may lie behind the faces it is drawn
+/// on, such as the chordal error of a patch's tessellation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Curve3 {
+    /// The points, in world coordinates.
+    pub points: Vec<DVec3>,
+    /// Depth slack in world units.
+    pub slack: f64,
+}
+
 /// Removes hidden lines of `meshes` (already in world coordinates) under `proj`.
+pub fn hidden_lines(meshes: &[Mesh], proj: &Projection, mode: Hidden) -> Lines {
+    hidden_lines_with(meshes, &vec![true; meshes.len()], &[], proj, mode)
+}
+
+/// [`hidden_lines`] where only the meshes flagged in `draw_edges` draw their edges (the others only
+/// hide), and `curves` are drawn too, hidden by every mesh.
 ///
 /// Edges between two back faces are culled; edges between two faces in one plane (a quad split into
 /// triangles) are not drawn; silhouette edges (one face toward the viewer, one away) are. Parts of
 /// edges behind the eye are clipped at the near plane first. An open mesh (with boundary edges)
 /// occludes with all its faces, a closed one only with those facing the viewer.
-pub fn hidden_lines(meshes: &[Mesh], proj: &Projection, mode: Hidden) -> Lines {
+pub fn hidden_lines_with(
+    meshes: &[Mesh],
+    draw_edges: &[bool],
+    curves: &[Curve3],
+    proj: &Projection,
+    mode: Hidden,
+) -> Lines {
     let mut lines = Lines::default();
     let mut tris: Vec<Tri> = Vec::new();
     struct EdgeJob {
@@ -59,10 +82,12 @@ pub fn hidden_lines(meshes: &[Mesh], proj: &Projection, mode: Hidden) -> Lines {
         b: DVec3,
         va: u32,
         vb: u32,
+        slack: f64,
     }
     let mut jobs: Vec<EdgeJob> = Vec::new();
     let mut base = 0u32;
-    for mesh in meshes {
+    for (mi, mesh) in meshes.iter().enumerate() {
+        let draw_these = draw_edges.get(mi).copied().unwrap_or(true);
         let closed = mesh.check().boundary_edges == 0;
         let planes: Vec<Option<(DVec3, f64)>> = (0..mesh.faces.len()).map(|f| mesh.face_plane(f)).collect();
         let front: Vec<bool> = (0..mesh.faces.len())
@@ -111,16 +136,22 @@ pub fn hidden_lines(meshes: &[Mesh], proj: &Projection, mode: Hidden) -> Lines {
                     !coplanar && (mode != Hidden::Remove || !closed || front[*f] || front[*g])
                 }
             };
-            if draw {
+            if draw && draw_these {
                 jobs.push(EdgeJob {
                     a: mesh.vertices[e.a as usize],
                     b: mesh.vertices[e.b as usize],
                     va: base + e.a,
                     vb: base + e.b,
+                    slack: 0.0,
                 });
             }
         }
         base += mesh.vertices.len() as u32;
+    }
+    for c in curves {
+        for w in c.points.windows(2) {
+            jobs.push(EdgeJob { a: w[0], b: w[1], va: u32::MAX, vb: u32::MAX, slack: c.slack.max(0.0) });
+        }
     }
     // Grid over the occluders' image.
     let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
@@ -161,6 +192,18 @@ pub fn hidden_lines(meshes: &[Mesh], proj: &Projection, mode: Hidden) -> Lines {
             continue;
         }
         hidden_iv.clear();
+        // The curve's slack in depth units: the view distance for parallel views; for perspective
+        // ones depth is 1/w, which moves by about δ/w² for δ along the view (w at its nearest).
+        let slack_depth = if job.slack > 0.0 {
+            if proj.perspective {
+                let w = 1.0 / p0.z.max(p1.z).max(1e-300);
+                job.slack / (w * w)
+            } else {
+                job.slack
+            }
+        } else {
+            0.0
+        };
         let (elo, ehi) = (p0.truncate().min(p1.truncate()), p0.truncate().max(p1.truncate()));
         let (x0, y0) = cell(elo);
         let (x1, y1) = cell(ehi);
@@ -179,7 +222,7 @@ pub fn hidden_lines(meshes: &[Mesh], proj: &Projection, mode: Hidden) -> Lines {
                     if t.verts.contains(&job.va) && t.verts.contains(&job.vb) {
                         continue;
                     }
-                    if let Some(iv) = occluded(t, p0, p1, eps) {
+                    if let Some(iv) = occluded(t, p0, p1, eps + slack_depth) {
                         hidden_iv.push(iv);
                     }
                 }

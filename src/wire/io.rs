@@ -137,63 +137,6 @@ pub fn read_stl(data: &[u8]) -> Result<Mesh, String> {
 /// and tessellates each patch into a `steps × steps` grid of quads (whose edges are iso-parametric
 /// lines of the patch), welded so that patches share their boundary vertices.
 pub fn read_bpt(text: &str, steps: usize) -> Result<Mesh, String> {
-    let mut nums = text.split_whitespace().enumerate();
-    let mut next = |what: &str| -> Result<f64, String> {
-        let (i, tok) = nums.next().ok_or_else(|| format!("the file ends where {what} was expected"))?;
-        tok.parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("token {}: `{tok}` is not a number ({what})", i + 1))
-    };
-    let count = next("the patch count")?;
-    if !((1.0..=100_000.0).contains(&count) && count.fract() == 0.0) {
-        return Err(format!("bad patch count {count}"));
-    }
-    let steps = steps.clamp(1, 64);
-    let mut quads: Vec<[DVec3; 4]> = Vec::new();
-    for _ in 0..count as usize {
-        let (du, dv) = (next("a degree")?, next("a degree")?);
-        if !(du >= 1.0 && dv >= 1.0 && du <= 10.0 && dv <= 10.0 && du.fract() == 0.0 && dv.fract() == 0.0) {
-            return Err(format!("bad patch degrees {du} {dv}"));
-        }
-        let (nu, nv) = (du as usize + 1, dv as usize + 1);
-        let mut ctrl = Vec::with_capacity(nu * nv);
-        for _ in 0..nu * nv {
-            ctrl.push(DVec3::new(next("x")?, next("y")?, next("z")?));
-        }
-        let eval = |u: f64, v: f64| -> DVec3 {
-            let row = |i: usize| -> DVec3 { de_casteljau(&ctrl[i * nv..(i + 1) * nv], v) };
-            let col: Vec<DVec3> = (0..nu).map(row).collect();
-            de_casteljau(&col, u)
-        };
-        let grid: Vec<Vec<DVec3>> = (0..=steps)
-            .map(|i| (0..=steps).map(|j| eval(i as f64 / steps as f64, j as f64 / steps as f64)).collect())
-            .collect();
-        for i in 0..steps {
-            for j in 0..steps {
-                let (a, b, c, d) = (grid[i][j], grid[i + 1][j], grid[i + 1][j + 1], grid[i][j + 1]);
-                quads.push([a, b, c, d]);
-            }
-        }
-    }
-    // Weld; quads collapsed at patch poles become triangles, fully degenerate ones go.
-    let mut m = weld(&quads);
-    for f in &mut m.faces {
-        f.dedup();
-        if f.len() > 1 && f.first() == f.last() {
-            f.pop();
-        }
-    }
-    m.faces.retain(|f| f.len() >= 3);
-    Ok(m)
-}
-
-fn de_casteljau(p: &[DVec3], t: f64) -> DVec3 {
-    let mut w = p.to_vec();
-    for level in (1..w.len()).rev() {
-        for i in 0..level {
-            w[i] = w[i].lerp(w[i + 1], t);
-        }
-    }
-    w[0]
+    let patches = super::patch::read_patches(text)?;
+    Ok(super::patch::tessellate(&patches, steps).0)
 }

@@ -4,10 +4,11 @@
 pub mod hidden;
 pub mod io;
 mod mesh;
+pub mod patch;
 pub mod primitives;
 pub mod projection;
 pub mod transform;
 
-pub use hidden::{hidden_lines, Hidden, Lines};
+pub use hidden::{hidden_lines, hidden_lines_with, Curve3, Hidden, Lines};
 pub use mesh::{Edge, Mesh, MeshReport};
 pub use projection::Projection;

@@ -1,0 +1,161 @@
+//! Bézier surface patches: evaluation, tessellation (for hiding), and iso-parametric curves drawn as
+//! exact curves — the perspective image of a polynomial Bézier curve is the rational Bézier curve of
+//! its projected control points with their `w` as weights, so iso-curves flatten on the page with the
+//! curve flattener and its guaranteed tolerance.
+
+use super::{Curve3, Mesh, Projection};
+use crate::curve::{Bezier, Flattener, RationalBezier, Segment};
+use crate::geom::Point;
+use glam::DVec3;
+
+/// A tensor-product Bézier patch of degree `(nu − 1, nv − 1)`, control points row-major (`u` rows).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Patch {
+    /// Control points per `u` row.
+    pub nu: usize,
+    /// Control points per `v` column.
+    pub nv: usize,
+    /// `nu × nv` control points, row-major.
+    pub ctrl: Vec<DVec3>,
+}
+
+fn de_casteljau(p: &[DVec3], t: f64) -> DVec3 {
+    let mut w = p.to_vec();
+    for level in (1..w.len()).rev() {
+        for i in 0..level {
+            w[i] = w[i].lerp(w[i + 1], t);
+        }
+    }
+    w[0]
+}
+
+impl Patch {
+    /// The surface point at `(u, v)`.
+    pub fn eval(&self, u: f64, v: f64) -> DVec3 {
+        de_casteljau(&self.iso_u(u), v)
+    }
+
+    /// Control points of the curve `u = const` (a Bézier curve in `v`).
+    pub fn iso_u(&self, u: f64) -> Vec<DVec3> {
+        (0..self.nv)
+            .map(|j| de_casteljau(&(0..self.nu).map(|i| self.ctrl[i * self.nv + j]).collect::<Vec<_>>(), u))
+            .collect()
+    }
+
+    /// Control points of the curve `v = const` (a Bézier curve in `u`).
+    pub fn iso_v(&self, v: f64) -> Vec<DVec3> {
+        (0..self.nu).map(|i| de_casteljau(&self.ctrl[i * self.nv..(i + 1) * self.nv], v)).collect()
+    }
+}
+
+/// Reads a patch file: the count, then per patch its two degrees and `(du+1)(dv+1)` points.
+pub fn read_patches(text: &str) -> Result<Vec<Patch>, String> {
+    let mut nums = text.split_whitespace().enumerate();
+    let mut next = |what: &str| -> Result<f64, String> {
+        let (i, tok) = nums.next().ok_or_else(|| format!("the file ends where {what} was expected"))?;
+        tok.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("token {}: `{tok}` is not a number ({what})", i + 1))
+    };
+    let count = next("the patch count")?;
+    if !((1.0..=100_000.0).contains(&count) && count.fract() == 0.0) {
+        return Err(format!("bad patch count {count}"));
+    }
+    let mut out = Vec::with_capacity(count as usize);
+    for _ in 0..count as usize {
+        let (du, dv) = (next("a degree")?, next("a degree")?);
+        if !((1.0..=10.0).contains(&du)
+            && (1.0..=10.0).contains(&dv)
+            && du.fract() == 0.0
+            && dv.fract() == 0.0)
+        {
+            return Err(format!("bad patch degrees {du} {dv}"));
+        }
+        let (nu, nv) = (du as usize + 1, dv as usize + 1);
+        let mut ctrl = Vec::with_capacity(nu * nv);
+        for _ in 0..nu * nv {
+            ctrl.push(DVec3::new(next("x")?, next("y")?, next("z")?));
+        }
+        out.push(Patch { nu, nv, ctrl });
+    }
+    Ok(out)
+}
+
+/// The patches tessellated into `steps × steps` quads each, welded along shared borders, and the
+/// largest distance found between a cell's true centre and its quad's centre (a measure of how far
+/// the surface can lie from its tessellation).
+pub fn tessellate(patches: &[Patch], steps: usize) -> (Mesh, f64) {
+    let steps = steps.clamp(1, 64);
+    let mut mesh = Mesh::default();
+    let mut map: std::collections::HashMap<(u64, u64, u64), u32> = std::collections::HashMap::new();
+    let mut id = |p: DVec3, mesh: &mut Mesh| -> u32 {
+        *map.entry((p.x.to_bits(), p.y.to_bits(), p.z.to_bits())).or_insert_with(|| {
+            mesh.vertices.push(p);
+            (mesh.vertices.len() - 1) as u32
+        })
+    };
+    let mut chord = 0.0f64;
+    for p in patches {
+        let g: Vec<Vec<DVec3>> = (0..=steps)
+            .map(|i| (0..=steps).map(|j| p.eval(i as f64 / steps as f64, j as f64 / steps as f64)).collect())
+            .collect();
+        for i in 0..steps {
+            for j in 0..steps {
+                let c = p.eval((i as f64 + 0.5) / steps as f64, (j as f64 + 0.5) / steps as f64);
+                let q = (g[i][j] + g[i + 1][j] + g[i + 1][j + 1] + g[i][j + 1]) / 4.0;
+                chord = chord.max(c.distance(q));
+                let mut f = vec![
+                    id(g[i][j], &mut mesh),
+                    id(g[i + 1][j], &mut mesh),
+                    id(g[i + 1][j + 1], &mut mesh),
+                    id(g[i][j + 1], &mut mesh),
+                ];
+                f.dedup();
+                if f.len() > 1 && f.first() == f.last() {
+                    f.pop();
+                }
+                if f.len() >= 3 {
+                    mesh.faces.push(f);
+                }
+            }
+        }
+    }
+    (mesh, chord)
+}
+
+/// Iso-curves `u = k/lines` and `v = k/lines` (k = 0 … lines) of every patch, flattened as exact
+/// projected curves within `tol` image units, returned in 3D (each vertex the preimage of the
+/// flattened vertex) with `slack` for the hiding test. Curves reaching behind the eye are skipped.
+pub fn iso_curves(patches: &[Patch], proj: &Projection, lines: usize, tol: f64, slack: f64) -> Vec<Curve3> {
+    let lines = lines.clamp(1, 64);
+    let mut f = Flattener::new(tol.max(1e-12));
+    let mut out = Vec::new();
+    for p in patches {
+        for k in 0..=lines {
+            let t = k as f64 / lines as f64;
+            for ctrl in [p.iso_u(t), p.iso_v(t)] {
+                let h: Vec<glam::DVec4> = ctrl.iter().map(|c| proj.matrix * c.extend(1.0)).collect();
+                let seg = if proj.perspective {
+                    if h.iter().any(|v| v.w <= 1e-9) {
+                        continue;
+                    }
+                    Segment::Rational(RationalBezier {
+                        points: h.iter().map(|v| Point::new(v.x / v.w, v.y / v.w)).collect(),
+                        weights: h.iter().map(|v| v.w).collect(),
+                    })
+                } else {
+                    Segment::Poly(Bezier { points: h.iter().map(|v| Point::new(v.x, v.y)).collect() })
+                };
+                let mut pts = vec![seg.start()];
+                let params = f.flatten_segment_params(&seg, &mut pts);
+                let mut p3 = vec![ctrl[0]];
+                p3.extend(params.iter().map(|&s| de_casteljau(&ctrl, s)));
+                if p3.len() >= 2 {
+                    out.push(Curve3 { points: p3, slack });
+                }
+            }
+        }
+    }
+    out
+}
