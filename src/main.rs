@@ -134,6 +134,9 @@ struct OpsArgs {
     /// Draw every stroke N times, alternating direction.
     #[arg(long, value_name = "N")]
     multipass: Option<usize>,
+    /// Plot back to front: strokes in reverse order, each reversed.
+    #[arg(long)]
+    reverse: bool,
 }
 
 impl OpsArgs {
@@ -151,6 +154,7 @@ impl OpsArgs {
             o.ops.simplify = Some(t);
         }
         o.ops.dedupe = self.dedupe;
+        o.ops.reverse = self.reverse;
         if let Some(n) = self.multipass {
             if n == 0 || n > 100 {
                 return Err(Error::usage(format!("--multipass {n}: give 1 to 100 passes")));
@@ -263,6 +267,19 @@ fn options(dev: DeviceArgs, tolerance: Option<f64>, no_optimize: bool) -> Option
     Options { device: dev.device, paper: dev.paper, tolerance, optimize: !no_optimize, ..Options::default() }
 }
 
+/// Prints a line on standard output; a closed pipe (`penplot stats … | head`) ends quietly instead
+/// of panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+        }
+    }};
+}
+
 fn warn(warnings: &[String]) {
     for w in warnings {
         eprintln!("penplot: warning: {w}");
@@ -325,27 +342,27 @@ fn run(cli: Cli) -> Result<()> {
                 s.box_dimension = penplot::ops::dimension::box_counting_dimension(&loaded.drawing);
             }
             if json {
-                println!("{}", serde_json::to_string(&s).map_err(|e| Error::input(e.to_string()))?);
+                out!("{}", serde_json::to_string(&s).map_err(|e| Error::input(e.to_string()))?);
             } else {
-                println!("paths        {}", s.paths);
-                println!("segments     {}", s.segments);
-                println!("pen down     {:.3} mm", s.pen_down_mm);
-                println!("pen up       {:.3} mm", s.pen_up_mm);
-                println!("pen lifts    {}", s.pen_lifts);
-                println!("pen changes  {}", s.pen_changes);
+                out!("paths        {}", s.paths);
+                out!("segments     {}", s.segments);
+                out!("pen down     {:.3} mm", s.pen_down_mm);
+                out!("pen up       {:.3} mm", s.pen_up_mm);
+                out!("pen lifts    {}", s.pen_lifts);
+                out!("pen changes  {}", s.pen_changes);
                 let b = s.bounds_mm;
-                println!("bounds       [{:.3}, {:.3}] – [{:.3}, {:.3}] mm", b[0], b[1], b[2], b[3]);
+                out!("bounds       [{:.3}, {:.3}] – [{:.3}, {:.3}] mm", b[0], b[1], b[2], b[3]);
                 if let Some(t) = s.plot_time_s {
-                    println!("plot time    {:.1} s ({:.1} min)", t, t / 60.0);
+                    out!("plot time    {:.1} s ({:.1} min)", t, t / 60.0);
                 }
                 if let Some(n) = s.bytes {
-                    println!("plotter file {n} bytes");
+                    out!("plotter file {n} bytes");
                 }
                 for d in &s.similarity_dimensions {
-                    println!("dimension    {:.4}  (similarity, {})", d.dimension, d.item);
+                    out!("dimension    {:.4}  (similarity, {})", d.dimension, d.item);
                 }
                 if let Some(d) = s.box_dimension {
-                    println!("dimension    {d:.4}  (box counting, whole drawing)");
+                    out!("dimension    {d:.4}  (box counting, whole drawing)");
                 }
             }
             Ok(())
@@ -364,8 +381,8 @@ fn run(cli: Cli) -> Result<()> {
                                 )
                             })
                             .collect();
-                        println!("{:<12} {:?}  {}", p.name, p.language, p.description);
-                        println!("{:<12} papers: {}   [{origin}]", "", papers.join(", "));
+                        out!("{:<12} {:?}  {}", p.name, p.language, p.description);
+                        out!("{:<12} papers: {}   [{origin}]", "", papers.join(", "));
                     }
                     Err(e) => eprintln!("penplot: warning: {origin}: {e}"),
                 }

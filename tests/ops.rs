@@ -206,6 +206,14 @@ fn simplify_dedupe_reloop_multipass() {
     penplot::ops::reloop::reloop(&mut paths, Point::new(16.0, 16.0));
     assert_eq!(paths[0].points[0], Point::new(15.0, 15.0));
     assert!(paths[0].is_closed() && (paths[0].length() - 20.0).abs() < 1e-12);
+    // Reverse: the same segments, last stroke first and backwards.
+    let mut d = Drawing::new(PageSize::new(10.0, 10.0));
+    d.add(1, Polyline::new(vec![Point::ZERO, Point::new(1.0, 0.0)]));
+    d.add(1, Polyline::new(vec![Point::new(2.0, 0.0), Point::new(3.0, 1.0)]));
+    let before = d.clone();
+    penplot::ops::reverse(&mut d);
+    assert_eq!(d.layers[0].paths[0].points, vec![Point::new(3.0, 1.0), Point::new(2.0, 0.0)]);
+    same_drawing(&before, &d, 0.0);
     // Multipass: three passes of an open stroke go there, back and there again.
     let m = penplot::ops::multipass::multipass(&[Polyline::new(vec![Point::ZERO, Point::new(1.0, 0.0)])], 3);
     assert_eq!(m[0].points, vec![Point::ZERO, Point::new(1.0, 0.0), Point::ZERO, Point::new(1.0, 0.0)]);

@@ -457,3 +457,46 @@ fn teapot_iso_curves_are_exact_projected_curves_within_tolerance() {
         }
     }
 }
+
+#[test]
+fn scene_wireframes_render_every_model_kind() {
+    use penplot::scene::Scene;
+    let text = r#"
+[[wireframe]]
+model = "teapot"
+params = { segments = 4 }
+projection = "perspective"
+camera = { eye = [6, -8, 6], target = [0, 0, 1.2], up = [0, 0, 1], fov = 35 }
+
+[[wireframe]]
+model = "lathe"
+params = { profile = [[0, 0], [1, 0], [1.2, 1], [0.6, 2], [0, 2]], segments = 24 }
+projection = "dimetric"
+at = [50, 50]
+size = 40
+
+[[wireframe]]
+model = "extrude"
+params = { outline = [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], height = 0.5 }
+projection = "cabinet"
+hidden = "dashed"
+at = [150, 50]
+size = 40
+pen = 3
+
+[[wireframe]]
+model = "cylinder"
+projection = "multiview"
+at = [100, 200]
+size = 120
+"#;
+    let scene = Scene::parse(text, "w.toml").unwrap();
+    let d = scene.render(None).unwrap();
+    // Pens 1 and 3, and the dashed hidden edges of the extrusion on pen 4.
+    let pens: Vec<u32> = d.layers.iter().map(|l| l.pen).collect();
+    assert_eq!(pens, vec![1, 3, 4]);
+    assert!(d.path_count() > 50);
+    for p in d.paths() {
+        assert!(p.is_finite());
+    }
+}

@@ -41,6 +41,8 @@ pub struct Optimize {
     pub multipass: usize,
     /// Sort by plot time with these speeds instead of by distance.
     pub speed: Option<crate::profile::Speed>,
+    /// Finally reverse the plot order (see [`reverse`]).
+    pub reverse: bool,
 }
 
 impl Default for Optimize {
@@ -55,6 +57,18 @@ impl Default for Optimize {
             dedupe: false,
             multipass: 1,
             speed: None,
+            reverse: false,
+        }
+    }
+}
+
+/// Reverse: every layer's strokes in the opposite order, each drawn the other way (the same drawing,
+/// plotted back to front, as vpype's `reverse`).
+pub fn reverse(drawing: &mut Drawing) {
+    for l in &mut drawing.layers {
+        l.paths.reverse();
+        for p in &mut l.paths {
+            p.reverse();
         }
     }
 }
@@ -98,5 +112,8 @@ pub fn optimize(drawing: &mut Drawing, opts: &Optimize) {
         for l in &mut drawing.layers {
             l.paths = multipass::multipass(&l.paths, opts.multipass);
         }
+    }
+    if opts.reverse {
+        reverse(drawing);
     }
 }

@@ -797,8 +797,54 @@ fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<WireObject> {
             count("segments", 24.0)?,
             count("rings", 12.0)?,
         ),
-        "teapot" => crate::wire::io::read_bpt(TEAPOT, count("segments", 8.0)?)
-            .map_err(|m| item.key_error("model", m))?,
+        "teapot" => {
+            let p = crate::wire::patch::read_patches(TEAPOT).map_err(|m| item.key_error("model", m))?;
+            patches = Some((p, count("segments", 8.0)?));
+            crate::wire::Mesh::default()
+        }
+        "lathe" | "extrude" => {
+            let Some(p) = &params else {
+                return Err(item.error(format!(
+                    "a {model} needs params = {{ {} }}",
+                    if model == "lathe" {
+                        "profile = [[r, z], …], segments = 32"
+                    } else {
+                        "outline = [[x, y], …], height = 1"
+                    }
+                )));
+            };
+            if model == "lathe" {
+                let prof = p
+                    .points("profile")?
+                    .ok_or_else(|| p.error("missing key `profile` (a list of [r, z] points, r ≥ 0)"))?;
+                if prof.len() < 2 || prof.iter().any(|q| q.x < 0.0 || !q.is_finite()) {
+                    return Err(p.key_error("profile", "give at least two [r, z] points with r ≥ 0"));
+                }
+                let closed = p.bool("closed")?.unwrap_or(false);
+                pr::lathe(
+                    &prof.iter().map(|q| glam::DVec2::new(q.x, q.y)).collect::<Vec<_>>(),
+                    count("segments", 32.0)?,
+                    closed,
+                )
+            } else {
+                let out = p
+                    .points("outline")?
+                    .ok_or_else(|| p.error("missing key `outline` (a closed list of [x, y] points)"))?;
+                if out.len() < 3 || out.iter().any(|q| !q.is_finite()) {
+                    return Err(p.key_error("outline", "give at least three [x, y] points"));
+                }
+                // Counter-clockwise outlines make outward faces.
+                let area: f64 = (0..out.len()).map(|i| out[i].perp_dot(out[(i + 1) % out.len()])).sum();
+                let mut o: Vec<glam::DVec2> = out.iter().map(|q| glam::DVec2::new(q.x, q.y)).collect();
+                if area < 0.0 {
+                    o.reverse();
+                }
+                let h = pos("height", 1.0)?;
+                let mut m = pr::extrude(&o, h);
+                m.transform(&tf::translate(DVec3::new(0.0, 0.0, -h / 2.0)));
+                m
+            }
+        }
         path if path.ends_with(".obj") || path.ends_with(".stl") || path.ends_with(".bpt") => {
             let full = base_dir.join(path);
             let shown = full.display().to_string();
@@ -826,7 +872,10 @@ fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<WireObject> {
         }
     };
     if let Some(p) = &params {
-        p.finish(&["size", "base", "height", "radius", "tube", "radii", "segments", "rings", "e1", "e2"])?;
+        p.finish(&[
+            "size", "base", "height", "radius", "tube", "radii", "segments", "rings", "e1", "e2", "profile",
+            "closed", "outline",
+        ])?;
     }
     let v3 = |k: &str| -> Result<Option<DVec3>> {
         match item.numbers(k)? {
