@@ -24,6 +24,7 @@
 #![warn(missing_docs)]
 
 pub mod curve;
+pub mod device;
 pub mod error;
 pub mod fractal;
 pub mod geom;

@@ -106,6 +106,28 @@ enum Command {
         #[command(flatten)]
         ops: OpsArgs,
     },
+    /// Plot on an HP-GL plotter over a serial port, or on the simulated plotter (`--simulate OUT.svg`),
+    /// streaming by buffer query with a progress bar.
+    Plot {
+        /// A scene, SVG or HP-GL file.
+        input: String,
+        /// Serial port of the plotter (see `penplot ports`).
+        #[arg(long, value_name = "PATH", conflicts_with = "simulate", required_unless_present = "simulate")]
+        port: Option<String>,
+        /// Stream to a simulated plotter on a pseudo-terminal instead, and write what it plotted.
+        #[arg(long, value_name = "OUT.svg")]
+        simulate: Option<String>,
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// Baud rate (default: the profile's).
+        #[arg(long, value_name = "N")]
+        baud: Option<u32>,
+        /// Simulator speed-up over the real byte rate (1 = as fast as the plotter would take it).
+        #[arg(long, default_value_t = 1.0, value_name = "X")]
+        speed: f64,
+    },
+    /// List serial ports.
+    Ports,
     /// List the device profiles (shipped and your own) with their papers.
     Devices,
 }
@@ -367,6 +389,28 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Plot { input, port, simulate, dev, baud, speed } => {
+            plot(&input, port.as_deref(), simulate.as_deref(), dev, baud, speed)
+        }
+        Command::Ports => {
+            let ports = serialport::available_ports()
+                .map_err(|e| Error::device(format!("cannot list serial ports: {e}")))?;
+            if ports.is_empty() {
+                out!("no serial ports found");
+            }
+            for p in ports {
+                let kind = match p.port_type {
+                    serialport::SerialPortType::UsbPort(u) => {
+                        format!("USB {:04x}:{:04x} {}", u.vid, u.pid, u.product.unwrap_or_default())
+                    }
+                    serialport::SerialPortType::PciPort => "PCI".into(),
+                    serialport::SerialPortType::BluetoothPort => "Bluetooth".into(),
+                    serialport::SerialPortType::Unknown => "unknown".into(),
+                };
+                out!("{:<24} {kind}", p.port_name);
+            }
+            Ok(())
+        }
         Command::Devices => {
             for (origin, p) in Profile::all() {
                 match p {
@@ -389,6 +433,93 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+    }
+}
+
+/// `penplot plot`: HP-GL streamed by buffer query to a serial port or to the simulated plotter.
+fn plot(
+    input: &str,
+    port: Option<&str>,
+    simulate: Option<&str>,
+    dev: DeviceArgs,
+    baud: Option<u32>,
+    speed: f64,
+) -> Result<()> {
+    use indicatif::{ProgressBar, ProgressStyle};
+    use penplot::device::{stream_hpgl, SimConfig, Simulator, StreamOptions};
+    use serialport::SerialPort;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    use std::time::Duration;
+    if dev.device.is_none() {
+        return Err(Error::usage("plot needs --device (see `penplot devices`)"));
+    }
+    let opts = options(dev, None, false);
+    let profile = job::device(&opts)?.ok_or_else(|| Error::usage("plot needs --device"))?;
+    if profile.language == penplot::profile::Language::Gcode {
+        return Err(Error::usage(format!(
+            "streaming G-code to `{}` is not supported by this version yet",
+            profile.name
+        )));
+    }
+    let (drawing, w) = job::load(input, &opts)?;
+    warn(&w);
+    let (data, w) = job::to_hpgl(&drawing, &opts)?;
+    warn(&w);
+    let baud = baud.unwrap_or(profile.serial.baud);
+    let bar = ProgressBar::new(data.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {bytes}/{total_bytes}  {elapsed} elapsed, {eta} left")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let stream_opts = StreamOptions { reserve: profile.serial.reserve, ..StreamOptions::default() };
+    match (port, simulate) {
+        (Some(path), _) => {
+            let mut p = serialport::new(path, baud)
+                .timeout(Duration::from_millis(100))
+                .open_native()
+                .map_err(|e| Error::device(format!("{path}: cannot open the port: {e}")))?;
+            let r = stream_hpgl(&mut p, &data, &stream_opts, |sent, _| bar.set_position(sent as u64));
+            bar.finish_and_clear();
+            let r = r.map_err(|e| e.context(path))?;
+            eprintln!("penplot: sent {} bytes to {path} ({} buffer queries)", r.bytes, r.queries);
+            Ok(())
+        }
+        (None, Some(out)) => {
+            let (mut master, mut slave) = serialport::TTYPort::pair()
+                .map_err(|e| Error::device(format!("cannot open a pseudo-terminal: {e}")))?;
+            master.set_timeout(Duration::from_millis(5)).map_err(|e| Error::device(e.to_string()))?;
+            slave.set_timeout(Duration::from_millis(50)).map_err(|e| Error::device(e.to_string()))?;
+            let done = Arc::new(AtomicBool::new(false));
+            let d2 = done.clone();
+            // The plotter takes about a tenth of the baud rate in bytes per second (8N1).
+            let rate = baud as f64 / 10.0 * speed.max(0.01);
+            let cfg = SimConfig { buffer: profile.serial.buffer, rate, model: profile.name.clone() };
+            let sim = std::thread::spawn(move || {
+                Simulator::new(cfg).run(&mut master, || d2.load(Ordering::SeqCst))
+            });
+            let r = stream_hpgl(&mut slave, &data, &stream_opts, |sent, _| bar.set_position(sent as u64));
+            done.store(true, Ordering::SeqCst);
+            bar.finish_and_clear();
+            let rep = sim.join().map_err(|_| Error::device("the simulated plotter failed"))?;
+            r?;
+            let paper = profile.paper(opts.paper.as_deref())?;
+            let map = penplot::output::PlotterMap::new(&profile, paper, drawing.page);
+            let plotted = penplot::input::parse_hpgl(&rep.plotted)
+                .to_drawing(Some((&map, drawing.page)), profile.unit_mm);
+            penplot::output::write_atomic(out, penplot::output::write_svg(&plotted, false).as_bytes())?;
+            eprintln!(
+                "penplot: the simulated {} plotted {} strokes ({} bytes, buffer peak {} of {} bytes{})",
+                profile.name,
+                plotted.path_count(),
+                rep.plotted.len(),
+                rep.max_fill,
+                profile.serial.buffer,
+                if rep.overflowed { ", OVERFLOWED" } else { "" }
+            );
+            Ok(())
+        }
+        (None, None) => Err(Error::usage("give --port PATH or --simulate OUT.svg")),
     }
 }
 

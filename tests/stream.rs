@@ -1,0 +1,95 @@
+//! Streaming HP-GL over a real pseudo-terminal to the simulated plotter.
+
+use penplot::device::{stream_hpgl, SimConfig, Simulator, StreamOptions};
+use penplot::input::parse_hpgl;
+use serialport::{SerialPort, TTYPort};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+fn demo_hpgl() -> Vec<u8> {
+    let opts = penplot::job::Options { optimize: true, ..Default::default() };
+    let (d, _) =
+        penplot::job::load(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml"), &opts).unwrap();
+    penplot::job::to_hpgl(&d, &opts).unwrap().0
+}
+
+fn run(
+    data: &[u8],
+    buffer: usize,
+    rate: f64,
+    reserve: usize,
+) -> (penplot::device::StreamReport, penplot::device::SimReport) {
+    let (mut master, mut slave) = TTYPort::pair().expect("a pseudo-terminal");
+    master.set_timeout(Duration::from_millis(5)).unwrap();
+    slave.set_timeout(Duration::from_millis(20)).unwrap();
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let sim = std::thread::spawn(move || {
+        Simulator::new(SimConfig { buffer, rate, model: "7475A".into() })
+            .run(&mut master, || d2.load(Ordering::SeqCst))
+    });
+    let opts = StreamOptions { reserve, ..StreamOptions::default() };
+    let rep = stream_hpgl(&mut slave, data, &opts, |_, _| {}).unwrap();
+    done.store(true, Ordering::SeqCst);
+    let simrep = sim.join().unwrap();
+    (rep, simrep)
+}
+
+#[test]
+fn buffer_query_streaming_draws_exactly_what_was_sent() {
+    let data = demo_hpgl();
+    // A plotter consuming 20 kB/s (fast, for the test) with the 7475A's 1024-byte buffer.
+    let (rep, sim) = run(&data, 1024, 20_000.0, 128);
+    assert!(!sim.overflowed);
+    assert!(sim.max_fill <= 1024 - 128 + 1, "{}", sim.max_fill);
+    assert!(rep.queries > 1);
+    let sent = parse_hpgl(&data);
+    let plotted = parse_hpgl(&sim.plotted);
+    assert_eq!(sent.strokes, plotted.strokes);
+}
+
+#[test]
+fn long_instructions_are_split_at_coordinate_pairs() {
+    let mut data = b"IN;SP1;PU0,0;PR;PD".to_vec();
+    for i in 0..2000 {
+        data.extend_from_slice(format!("{},{},", i % 7, -(i % 5)).as_bytes());
+    }
+    data.extend_from_slice(b"1,1PU;SP0;");
+    let (_, sim) = run(&data, 256, 50_000.0, 64);
+    assert!(!sim.overflowed);
+    assert_eq!(parse_hpgl(&data).strokes, parse_hpgl(&sim.plotted).strokes);
+}
+
+#[test]
+fn plot_to_the_simulator_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("plotted.svg");
+    let root = env!("CARGO_MANIFEST_DIR");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args([
+            "plot",
+            "examples/demo.toml",
+            "--device",
+            "hp7475a",
+            "--simulate",
+            out.to_str().unwrap(),
+            "--speed",
+            "50",
+        ])
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(svg.matches("<polyline").count(), 12);
+    // A wrong port is a device failure: one line naming the port, exit code 3.
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args(["plot", "examples/demo.toml", "--device", "hp7475a", "--port", "/dev/penplot-no-such-port"])
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("/dev/penplot-no-such-port") && err.trim_end().lines().count() == 1, "{err}");
+}
