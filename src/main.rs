@@ -457,10 +457,7 @@ fn plot(
     let opts = options(dev, None, false);
     let profile = job::device(&opts)?.ok_or_else(|| Error::usage("plot needs --device"))?;
     if profile.language == penplot::profile::Language::Gcode {
-        return Err(Error::usage(format!(
-            "streaming G-code to `{}` is not supported by this version yet",
-            profile.name
-        )));
+        return plot_grbl(input, port, simulate, &opts, &profile, baud, speed);
     }
     let (drawing, w) = job::load(input, &opts)?;
     warn(&w);
@@ -516,6 +513,86 @@ fn plot(
                 rep.max_fill,
                 profile.serial.buffer,
                 if rep.overflowed { ", OVERFLOWED" } else { "" }
+            );
+            Ok(())
+        }
+        (None, None) => Err(Error::usage("give --port PATH or --simulate OUT.svg")),
+    }
+}
+
+/// `penplot plot` for Grbl: character counting to a port or to the simulated Grbl controller.
+fn plot_grbl(
+    input: &str,
+    port: Option<&str>,
+    simulate: Option<&str>,
+    opts: &Options,
+    profile: &penplot::profile::Profile,
+    baud: Option<u32>,
+    speed: f64,
+) -> Result<()> {
+    use penplot::device::{stream_grbl, GrblSim};
+    use serialport::SerialPort;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    use std::time::Duration;
+    if profile.serial.flow != "grbl" {
+        return Err(Error::usage(format!(
+            "streaming with `{}` flow control is not supported by this version yet",
+            profile.serial.flow
+        )));
+    }
+    let (drawing, w) = job::load(input, opts)?;
+    warn(&w);
+    let (code, w) = job::to_gcode(&drawing, opts)?;
+    warn(&w);
+    let code = String::from_utf8_lossy(&code).into_owned();
+    let baud = baud.unwrap_or(profile.serial.baud);
+    let bar = indicatif::ProgressBar::new(code.len() as u64);
+    let timeout = Duration::from_secs(10);
+    match (port, simulate) {
+        (Some(path), _) => {
+            let mut p = serialport::new(path, baud)
+                .timeout(Duration::from_millis(50))
+                .open_native()
+                .map_err(|e| Error::device(format!("{path}: cannot open the port: {e}")))?;
+            let r = stream_grbl(&mut p, &code, timeout, |done, _| bar.set_position(done as u64));
+            bar.finish_and_clear();
+            let r = r.map_err(|e| e.context(path))?;
+            eprintln!("penplot: sent {} lines to {path}", r.lines);
+            Ok(())
+        }
+        (None, Some(out)) => {
+            let (mut master, mut slave) = serialport::TTYPort::pair()
+                .map_err(|e| Error::device(format!("cannot open a pseudo-terminal: {e}")))?;
+            master.set_timeout(Duration::from_millis(5)).map_err(|e| Error::device(e.to_string()))?;
+            slave.set_timeout(Duration::from_millis(20)).map_err(|e| Error::device(e.to_string()))?;
+            let done = Arc::new(AtomicBool::new(false));
+            let d2 = done.clone();
+            let rate = baud as f64 / 10.0 * speed.max(0.01);
+            let sim =
+                std::thread::spawn(move || GrblSim { rate }.run(&mut master, || d2.load(Ordering::SeqCst)));
+            let r = stream_grbl(&mut slave, &code, timeout, |d, _| bar.set_position(d as u64));
+            done.store(true, Ordering::SeqCst);
+            bar.finish_and_clear();
+            let rep = sim.join().map_err(|_| Error::device("the simulated controller failed"))?;
+            r?;
+            let plot = penplot::input::parse_gcode(&rep.executed.join("\n"), profile.gcode.as_ref());
+            let paper = profile.paper(opts.paper.as_deref())?;
+            let map = penplot::output::PlotterMap::new(profile, paper, drawing.page);
+            let mut d = penplot::geom::Drawing::new(drawing.page);
+            for s in &plot.strokes {
+                d.add(
+                    1,
+                    penplot::geom::Polyline::new(
+                        s.iter().map(|q| map.to_page(*q / profile.unit_mm)).collect(),
+                    ),
+                );
+            }
+            penplot::output::write_atomic(out, penplot::output::write_svg(&d, false).as_bytes())?;
+            eprintln!(
+                "penplot: the simulated Grbl ran {} lines{}",
+                rep.executed.len(),
+                if rep.overflowed { " (its buffer OVERFLOWED)" } else { "" }
             );
             Ok(())
         }

@@ -93,3 +93,33 @@ fn plot_to_the_simulator_from_the_command_line() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("/dev/penplot-no-such-port") && err.trim_end().lines().count() == 1, "{err}");
 }
+
+#[test]
+fn grbl_character_counting_never_overflows_and_draws_what_was_sent() {
+    use penplot::device::{stream_grbl, GrblSim};
+    let opts =
+        penplot::job::Options { optimize: true, device: Some("grbl-servo".into()), ..Default::default() };
+    let (d, _) =
+        penplot::job::load(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml"), &opts).unwrap();
+    let code = String::from_utf8(penplot::job::to_gcode(&d, &opts).unwrap().0).unwrap();
+    let (mut master, mut slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(5)).unwrap();
+    slave.set_timeout(Duration::from_millis(10)).unwrap();
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let sim = std::thread::spawn(move || {
+        GrblSim { rate: 100_000.0 }.run(&mut master, || d2.load(Ordering::SeqCst))
+    });
+    let rep = stream_grbl(&mut slave, &code, Duration::from_secs(5), |_, _| {}).unwrap();
+    done.store(true, Ordering::SeqCst);
+    let s = sim.join().unwrap();
+    assert!(!s.overflowed);
+    let sent: Vec<&str> =
+        code.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with(';')).collect();
+    assert_eq!(s.executed, sent);
+    assert_eq!(rep.lines, sent.len());
+    let profile = penplot::profile::Profile::find("grbl-servo").unwrap();
+    let a = penplot::input::parse_gcode(&code, profile.gcode.as_ref());
+    let b = penplot::input::parse_gcode(&s.executed.join("\n"), profile.gcode.as_ref());
+    assert_eq!(a.strokes, b.strokes);
+}
