@@ -99,7 +99,8 @@ pub fn stream_grbl(
     let mut rep = GrblReport::default();
     let mut last_reply = Instant::now();
     while next < lines.len() || !inflight.is_empty() {
-        while next < lines.len() && used + lines[next].len() + 1 <= GRBL_RX - 1 {
+        // The line and its newline must fit in the buffer, one byte kept spare: ≤ 127 bytes in flight.
+        while next < lines.len() && used + lines[next].len() < GRBL_RX - 1 {
             let l = format!("{}\n", lines[next]);
             port.write_all(l.as_bytes())
                 .map_err(|e| Error::device(format!("writing to Grbl failed: {e}")))?;
