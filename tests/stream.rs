@@ -123,3 +123,30 @@ fn grbl_character_counting_never_overflows_and_draws_what_was_sent() {
     let b = penplot::input::parse_gcode(&s.executed.join("\n"), profile.gcode.as_ref());
     assert_eq!(a.strokes, b.strokes);
 }
+
+#[test]
+fn marlin_resends_corrupted_lines_over_fifty_seeded_runs() {
+    use penplot::device::{numbered, stream_marlin, MarlinSim};
+    // The checksum is the XOR of every byte before `*`.
+    assert_eq!(numbered(3, "G1 X1"), format!("N3 G1 X1*{}\n", b"N3 G1 X1".iter().fold(0u8, |a, b| a ^ b)));
+    let code: String = (0..60).map(|i| format!("G1 X{} Y{}\n", i, i * 2)).collect();
+    let expect: Vec<String> = code.lines().map(str::to_string).collect();
+    let mut resent_total = 0;
+    for seed in 0..50u64 {
+        let (mut master, mut slave) = TTYPort::pair().unwrap();
+        master.set_timeout(Duration::from_millis(2)).unwrap();
+        slave.set_timeout(Duration::from_millis(5)).unwrap();
+        let done = Arc::new(AtomicBool::new(false));
+        let d2 = done.clone();
+        let sim = std::thread::spawn(move || {
+            MarlinSim { corrupt_every: 8, seed }.run(&mut master, || d2.load(Ordering::SeqCst))
+        });
+        let rep = stream_marlin(&mut slave, &code, Duration::from_secs(5), |_, _| {}).unwrap();
+        done.store(true, Ordering::SeqCst);
+        let executed = sim.join().unwrap();
+        // Nothing lost, nothing done twice.
+        assert_eq!(executed, expect, "seed {seed}");
+        resent_total += rep.resent;
+    }
+    assert!(resent_total > 50, "corruption exercised the resend path ({resent_total} resends)");
+}
