@@ -73,6 +73,12 @@ fn readme_main_command_renders_the_demo() {
     let o = run(&["render", "examples/demo.toml", "-o", out.to_str().unwrap()], root);
     assert!(o.status.success(), "{}", stderr(&o));
     let svg = std::fs::read_to_string(&out).unwrap();
+    // Written through a private temporary file, but the result has the usual permissions.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        assert_eq!(std::fs::metadata(&out).unwrap().permissions().mode() & 0o777, 0o644);
+    }
     assert!(svg.contains("width=\"297mm\" height=\"210mm\" viewBox=\"0 0 297 210\""));
     assert_eq!(svg.matches("inkscape:groupmode=\"layer\"").count(), 3);
     assert_eq!(svg_length(&svg).1, 12);

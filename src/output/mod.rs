@@ -63,6 +63,14 @@ pub fn write_atomic(path: &str, bytes: &[u8]) -> Result<()> {
     let mut tmp =
         tempfile::NamedTempFile::new_in(dir).map_err(|e| Error::io(&dir.display().to_string(), &e))?;
     tmp.write_all(bytes).and_then(|_| tmp.flush()).map_err(|e| Error::io(path, &e))?;
+    // Temporary files are private (0600); the output gets the usual mode, or the mode of the file
+    // it replaces.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(target).map(|m| m.permissions().mode() & 0o7777).unwrap_or(0o644);
+        let _ = std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(mode));
+    }
     tmp.persist(target).map_err(|e| Error::io(path, &e.error))?;
     Ok(())
 }
