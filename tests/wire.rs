@@ -500,3 +500,91 @@ size = 120
         assert!(p.is_finite());
     }
 }
+
+#[test]
+fn bspline_surfaces_convert_exactly_to_bezier_patches() {
+    use penplot::curve::bspline::basis_function;
+    use penplot::wire::patch::BSplineSurface;
+    let (rows, cols) = (6usize, 5usize);
+    let ctrl: Vec<DVec3> = (0..rows * cols)
+        .map(|k| {
+            let (i, j) = (k / cols, k % cols);
+            DVec3::new(i as f64, j as f64, ((i * 7 + j * 3) % 5) as f64 * 0.3)
+        })
+        .collect();
+    for (p, q) in [(3usize, 3usize), (2, 3), (3, 1)] {
+        let s = BSplineSurface { degree: (p, q), ctrl: ctrl.clone(), rows, cols };
+        let patches = s.to_patches();
+        let (su, sv) = (rows - p, cols - q); // spans along u and v
+        assert_eq!(patches.len(), su * sv);
+        let knots = |count: usize, d: usize| -> Vec<f64> {
+            (0..count + d + 1)
+                .map(|i| {
+                    if i <= d {
+                        0.0
+                    } else if i >= count {
+                        (count - d) as f64
+                    } else {
+                        (i - d) as f64
+                    }
+                })
+                .collect()
+        };
+        let (ku, kv) = (knots(rows, p), knots(cols, q));
+        for (idx, patch) in patches.iter().enumerate() {
+            // Patches come v-piece major, then u-piece.
+            let (pv, pu) = (idx / su, idx % su);
+            for a in 0..=4 {
+                for b in 0..=4 {
+                    let (u, v) = (pu as f64 + a as f64 / 4.0, pv as f64 + b as f64 / 4.0);
+                    let mut exact = DVec3::ZERO;
+                    for i in 0..rows {
+                        for j in 0..cols {
+                            exact += ctrl[i * cols + j]
+                                * basis_function(&ku, i, p, u)
+                                * basis_function(&kv, j, q, v);
+                        }
+                    }
+                    let got = patch.eval(a as f64 / 4.0, b as f64 / 4.0);
+                    assert!(
+                        (got - exact).length() < 1e-9,
+                        "({p},{q}) patch {idx} at ({u},{v}): {got:?} vs {exact:?}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn perspective_presets_have_one_two_and_three_vanishing_points() {
+    use penplot::scene::Scene;
+    // Count the directions of the cube's edge images that stay parallel: a family of parallel 3D
+    // edges stays parallel in the image unless its direction converges to a vanishing point.
+    for (k, converging) in [(1, 1usize), (2, 2), (3, 3)] {
+        let text = format!("[[wireframe]]\nmodel = \"cube\"\nprojection = \"perspective\"\nhidden = \"show\"\ncamera = {{ vanishing = {k} }}\n");
+        let d = Scene::parse(&text, "v.toml").unwrap().render(None).unwrap();
+        let segs: Vec<(glam::DVec2, glam::DVec2)> =
+            d.paths().flat_map(|p| p.points.windows(2).map(|w| (w[0], w[1])).collect::<Vec<_>>()).collect();
+        assert_eq!(segs.len(), 12);
+        // Group the 12 edges by 3D axis through their image directions: parallel families have all
+        // four images parallel.
+        let dirs: Vec<glam::DVec2> = segs.iter().map(|(a, b)| (*b - *a).normalize()).collect();
+        let mut parallel_families = 0;
+        let mut used = [false; 12];
+        for i in 0..12 {
+            if used[i] {
+                continue;
+            }
+            let fam: Vec<usize> =
+                (0..12).filter(|&j| !used[j] && dirs[i].perp_dot(dirs[j]).abs() < 1e-9).collect();
+            if fam.len() == 4 {
+                parallel_families += 1;
+                for j in fam {
+                    used[j] = true;
+                }
+            }
+        }
+        assert_eq!(3 - parallel_families, converging, "vanishing = {k}");
+    }
+}

@@ -68,6 +68,8 @@ pub struct SceneItem {
     pub dimension: Option<f64>,
     /// Where it goes on the page.
     pub placement: Placement,
+    /// Clip the placed strokes to the page (the view window of a projection).
+    pub clip: bool,
 }
 
 /// An item's geometry before placement.
@@ -189,10 +191,19 @@ impl Scene {
                             })
                         },
                     );
+                    let page_rect = self.page.rect();
                     for s in strokes {
                         let mut s = s.clone();
                         s.transform(&t);
-                        drawing.add(item.pen, s);
+                        if item.clip {
+                            let mut pieces = Vec::new();
+                            crate::ops::clip::clip_polyline(&s, &page_rect, &mut pieces);
+                            for p in pieces {
+                                drawing.add(item.pen, p);
+                            }
+                        } else {
+                            drawing.add(item.pen, s);
+                        }
                     }
                 }
             }
@@ -502,7 +513,7 @@ pub fn build_curve(item: &mut Item) -> Result<SceneItem> {
     let (pen, placement) = common(item)?;
     let accepted: Vec<&str> = COMMON.iter().chain(keys.iter()).copied().collect();
     item.finish(&accepted)?;
-    Ok(SceneItem { label, pen, geometry: Geometry::Curve(path), dimension: None, placement })
+    Ok(SceneItem { label, pen, geometry: Geometry::Curve(path), dimension: None, placement, clip: false })
 }
 
 /// Reads `pen` and the placement keys shared by every item.
@@ -683,6 +694,7 @@ pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
         geometry: Geometry::Strokes(strokes),
         dimension: fractal.dimension(),
         placement,
+        clip: false,
     })
 }
 
@@ -802,6 +814,57 @@ fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<WireObject> {
             patches = Some((p, count("segments", 8.0)?));
             crate::wire::Mesh::default()
         }
+        "bspline-surface" => {
+            let Some(pi) = &params else {
+                return Err(item
+                    .error("a bspline-surface needs params = { degree = 3, points = [[[x, y, z], …], …] }"));
+            };
+            let raw = pi
+                .raw("points")
+                .ok_or_else(|| pi.error("missing key `points` (rows of [x, y, z] control points)"))?;
+            let bad =
+                || pi.key_error("points", "expected rows of [x, y, z] control points, all rows as long");
+            let rows_v = raw.get_ref().as_array().ok_or_else(bad)?;
+            let mut grid: Vec<Vec<DVec3>> = Vec::new();
+            for row in rows_v.iter() {
+                let r = row.get_ref().as_array().ok_or_else(bad)?;
+                let mut out = Vec::new();
+                for q in r.iter() {
+                    let c = q.get_ref().as_array().ok_or_else(bad)?;
+                    let nums: Vec<f64> = c
+                        .iter()
+                        .filter_map(|x| match x.get_ref() {
+                            DeValue::Integer(i) => i.as_str().parse::<f64>().ok(),
+                            DeValue::Float(f) => f.as_str().parse::<f64>().ok(),
+                            _ => None,
+                        })
+                        .filter(|v| v.is_finite())
+                        .collect();
+                    if nums.len() != 3 {
+                        return Err(bad());
+                    }
+                    out.push(DVec3::new(nums[0], nums[1], nums[2]));
+                }
+                grid.push(out);
+            }
+            let cols = grid.first().map(|r| r.len()).unwrap_or(0);
+            if grid.len() < 2 || cols < 2 || grid.iter().any(|r| r.len() != cols) {
+                return Err(bad());
+            }
+            let d = pi.f64("degree")?.unwrap_or(3.0);
+            if !(1.0..=9.0).contains(&d) || d.fract() != 0.0 {
+                return Err(pi.key_error("degree", "give a whole degree from 1 to 9"));
+            }
+            let (dp, dq) = ((d as usize).min(grid.len() - 1), (d as usize).min(cols - 1));
+            let surf = crate::wire::patch::BSplineSurface {
+                degree: (dp, dq),
+                rows: grid.len(),
+                cols,
+                ctrl: grid.concat(),
+            };
+            patches = Some((surf.to_patches(), count("segments", 4.0)?));
+            crate::wire::Mesh::default()
+        }
         "lathe" | "extrude" => {
             let Some(p) = &params else {
                 return Err(item.error(format!(
@@ -874,7 +937,7 @@ fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<WireObject> {
     if let Some(p) = &params {
         p.finish(&[
             "size", "base", "height", "radius", "tube", "radii", "segments", "rings", "e1", "e2", "profile",
-            "closed", "outline",
+            "closed", "outline", "points", "degree",
         ])?;
     }
     let v3 = |k: &str| -> Result<Option<DVec3>> {
@@ -973,11 +1036,32 @@ pub fn build_wireframe(item: &mut Item, page: PageSize, tolerance: f64) -> Resul
                     None => d.ok_or_else(|| cam.error(format!("missing key `{k}`"))),
                 }
             };
-            let eye = v("eye", None)?;
-            let target = v("target", Some(DVec3::ZERO))?;
+            // `vanishing = 1 | 2 | 3` places the camera for a one-, two- or three-point perspective
+            // of the objects' bounding box (looking along y; level at a vertical edge; from above a
+            // corner), `distance` away (default three times the box's radius).
+            let (eye, target) = match cam.f64("vanishing")? {
+                Some(k) => {
+                    let (lo, hi) =
+                        objects.iter().flat_map(|o| o.mesh.vertices.iter()).fold(
+                            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                            |(a, b), v| (a.min(*v), b.max(*v)),
+                        );
+                    let c = (lo + hi) / 2.0;
+                    let r = ((hi - lo).length() / 2.0).max(1e-9);
+                    let d = cam.f64("distance")?.unwrap_or(3.0 * r);
+                    let dir = match k as i64 {
+                        1 => DVec3::new(0.0, -1.0, 0.0),
+                        2 => DVec3::new(1.0, -1.0, 0.0).normalize(),
+                        3 => DVec3::new(1.0, -1.0, 1.0).normalize(),
+                        _ => return Err(cam.key_error("vanishing", "give 1, 2 or 3 vanishing points")),
+                    };
+                    (c + dir * d, c)
+                }
+                None => (v("eye", None)?, v("target", Some(DVec3::ZERO))?),
+            };
             let up = v("up", Some(DVec3::Z))?;
             let fov = cam.f64("fov")?.unwrap_or(40.0);
-            cam.finish(&["eye", "target", "up", "fov"])?;
+            cam.finish(&["eye", "target", "up", "fov", "vanishing", "distance"])?;
             let p = pj::perspective(eye, target, up, fov).map_err(|m| item.key_error("camera", m))?;
             // The eye inside an object sees nothing sensible: refuse with a clear message.
             for m in &objects {
@@ -1079,6 +1163,7 @@ pub fn build_wireframe(item: &mut Item, page: PageSize, tolerance: f64) -> Resul
         geometry: Geometry::Strokes(visible),
         dimension: None,
         placement: fixed.clone(),
+        clip: true,
     }];
     if !hidden_strokes.is_empty() {
         out.push(SceneItem {
@@ -1087,6 +1172,7 @@ pub fn build_wireframe(item: &mut Item, page: PageSize, tolerance: f64) -> Resul
             geometry: Geometry::Strokes(hidden_strokes),
             dimension: None,
             placement: fixed,
+            clip: true,
         });
     }
     Ok(out)

@@ -159,3 +159,104 @@ pub fn iso_curves(patches: &[Patch], proj: &Projection, lines: usize, tol: f64, 
     }
     out
 }
+
+/// A tensor-product B-spline surface with clamped (open uniform) knots, degree `(p, q)` over an
+/// `m × n` control grid (rows along `u`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BSplineSurface {
+    /// Degrees in `u` and `v`.
+    pub degree: (usize, usize),
+    /// Control points, `rows × cols`, row-major.
+    pub ctrl: Vec<DVec3>,
+    /// Rows (along `u`).
+    pub rows: usize,
+    /// Columns (along `v`).
+    pub cols: usize,
+}
+
+/// Open uniform knots for `count` points of degree `p`.
+fn open_knots(count: usize, p: usize) -> Vec<f64> {
+    let m = count + p + 1;
+    (0..m)
+        .map(|i| {
+            if i <= p {
+                0.0
+            } else if i >= count {
+                (count - p) as f64
+            } else {
+                (i - p) as f64
+            }
+        })
+        .collect()
+}
+
+/// The Bézier control points (3D) of every non-empty span of a clamped B-spline curve, by blossoming:
+/// control point `k` of span `[t_j, t_{j+1}]` is the blossom at `(t_j × (p − k), t_{j+1} × k)`.
+pub fn bspline_bezier_pieces(points: &[DVec3], p: usize) -> Vec<Vec<DVec3>> {
+    let n = points.len();
+    if n < p + 1 || p == 0 {
+        return vec![points.to_vec()];
+    }
+    let knots = open_knots(n, p);
+    let blossom = |j: usize, args: &[f64]| -> DVec3 {
+        let mut d: Vec<DVec3> = points[j - p..=j].to_vec();
+        for r in 1..=p {
+            let u = args[r - 1];
+            for i in (r..=p).rev() {
+                let k = j - p + i;
+                let (lo, hi) = (knots[k], knots[k + p + 1 - r]);
+                let a = if hi > lo { (u - lo) / (hi - lo) } else { 0.0 };
+                d[i] = d[i - 1] * (1.0 - a) + d[i] * a;
+            }
+        }
+        d[p]
+    };
+    let mut out = Vec::new();
+    for j in p..n {
+        let (a, b) = (knots[j], knots[j + 1]);
+        if b <= a {
+            continue;
+        }
+        out.push(
+            (0..=p)
+                .map(|k| blossom(j, &(0..p).map(|r| if r < p - k { a } else { b }).collect::<Vec<_>>()))
+                .collect(),
+        );
+    }
+    out
+}
+
+impl BSplineSurface {
+    /// The surface as Bézier patches: each row converted to Bézier pieces along `v`, then each
+    /// column of the result along `u` (knot insertion in both directions, done by blossoming).
+    pub fn to_patches(&self) -> Vec<Patch> {
+        let (p, q) = self.degree;
+        // Along v, row by row: rows × (pieces_v × (q+1)).
+        let rows_v: Vec<Vec<Vec<DVec3>>> = (0..self.rows)
+            .map(|r| bspline_bezier_pieces(&self.ctrl[r * self.cols..(r + 1) * self.cols], q))
+            .collect();
+        let pieces_v = rows_v.first().map(|r| r.len()).unwrap_or(0);
+        let mut patches = Vec::new();
+        for pv in 0..pieces_v {
+            let nv = rows_v[0][pv].len();
+            // Each column k of this v-piece, converted along u.
+            let cols_u: Vec<Vec<Vec<DVec3>>> = (0..nv)
+                .map(|k| {
+                    bspline_bezier_pieces(&(0..self.rows).map(|r| rows_v[r][pv][k]).collect::<Vec<_>>(), p)
+                })
+                .collect();
+            let pieces_u = cols_u[0].len();
+            for pu in 0..pieces_u {
+                let nu = cols_u[0][pu].len();
+                let mut ctrl = Vec::with_capacity(nu * nv);
+                for i in 0..nu {
+                    for col in cols_u.iter().take(nv) {
+                        ctrl.push(col[pu][i]);
+                    }
+                }
+                patches.push(Patch { nu, nv, ctrl });
+            }
+        }
+        patches
+    }
+}
