@@ -235,10 +235,10 @@ impl BSplineSurface {
         let rows_v: Vec<Vec<Vec<DVec3>>> = (0..self.rows)
             .map(|r| bspline_bezier_pieces(&self.ctrl[r * self.cols..(r + 1) * self.cols], q))
             .collect();
-        let pieces_v = rows_v.first().map(|r| r.len()).unwrap_or(0);
         let mut patches = Vec::new();
-        for pv in 0..pieces_v {
-            let nv = rows_v[0][pv].len();
+        let Some(first_row) = rows_v.first() else { return patches };
+        for (pv, piece) in first_row.iter().enumerate() {
+            let nv = piece.len();
             // Each column k of this v-piece, converted along u.
             let cols_u: Vec<Vec<Vec<DVec3>>> = (0..nv)
                 .map(|k| {
