@@ -588,3 +588,47 @@ fn perspective_presets_have_one_two_and_three_vanishing_points() {
         assert_eq!(3 - parallel_families, converging, "vanishing = {k}");
     }
 }
+
+#[test]
+fn lathe_parallels_are_exact_projected_circles() {
+    use penplot::wire::patch::lathe_curves;
+    let profile = [
+        glam::DVec2::new(0.0, 0.0),
+        glam::DVec2::new(1.0, 0.0),
+        glam::DVec2::new(0.5, 2.0),
+        glam::DVec2::new(0.0, 2.0),
+    ];
+    let proj =
+        pj::perspective(DVec3::new(4.0, -5.0, 3.0), DVec3::new(0.0, 0.0, 1.0), DVec3::Z, 40.0).unwrap();
+    let tol = 0.001;
+    let curves = lathe_curves(&profile, 8, &DMat4::IDENTITY, &proj, tol, 0.0);
+    // Two parallels of four arcs each, and eight meridians.
+    assert_eq!(curves.len(), 2 * 4 + 8);
+    let img = |p: DVec3| {
+        let (x, y, _) = proj.project(p).unwrap();
+        DVec2::new(x, y)
+    };
+    for c in &curves[..8] {
+        let r = DVec2::new(c.points[0].x, c.points[0].y).length();
+        for q in &c.points {
+            // Every vertex on its circle, exactly.
+            assert!((DVec2::new(q.x, q.y).length() - r).abs() < 1e-12 && (q.z - c.points[0].z).abs() < 1e-12);
+        }
+        // And the image polyline within tolerance of the projected circle (sampled).
+        let poly: Vec<DVec2> = c.points.iter().map(|q| img(*q)).collect();
+        let a0 = c.points[0].y.atan2(c.points[0].x);
+        for s in 0..=200 {
+            let a = a0 + std::f64::consts::FRAC_PI_2 * s as f64 / 200.0;
+            let q = img(DVec3::new(r * a.cos(), r * a.sin(), c.points[0].z));
+            let d = poly
+                .windows(2)
+                .map(|w| {
+                    let e = w[1] - w[0];
+                    let t = ((q - w[0]).dot(e) / e.length_squared()).clamp(0.0, 1.0);
+                    (w[0] + e * t).distance(q)
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(d <= tol * (1.0 + 1e-6), "{d}");
+        }
+    }
+}

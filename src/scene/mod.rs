@@ -742,6 +742,9 @@ fn rules_item_entries(rules: &Item) -> Result<Vec<Rule>> {
 struct WireObject {
     mesh: crate::wire::Mesh,
     patches: Option<(Vec<crate::wire::patch::Patch>, usize, f64)>,
+    /// A surface of revolution drawn as exact parallels and meridians: profile, meridians, the
+    /// object's transform, and the occluding tessellation's chordal slack.
+    lathe: Option<(Vec<glam::DVec2>, usize, glam::DMat4, f64)>,
 }
 
 fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<WireObject> {
@@ -780,6 +783,7 @@ fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<WireObject> {
         Ok(v)
     };
     let mut patches: Option<(Vec<crate::wire::patch::Patch>, usize)> = None;
+    let mut lathe: Option<(Vec<glam::DVec2>, usize, f64)> = None;
     let mut mesh = match model {
         "cube" => pr::cuboid(DVec3::splat(pos("size", 1.0)?)),
         "box" => {
@@ -884,11 +888,22 @@ fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<WireObject> {
                     return Err(p.key_error("profile", "give at least two [r, z] points with r ≥ 0"));
                 }
                 let closed = p.bool("closed")?.unwrap_or(false);
-                pr::lathe(
-                    &prof.iter().map(|q| glam::DVec2::new(q.x, q.y)).collect::<Vec<_>>(),
-                    count("segments", 32.0)?,
-                    closed,
-                )
+                let profile: Vec<glam::DVec2> = prof.iter().map(|q| glam::DVec2::new(q.x, q.y)).collect();
+                let meridians = count("segments", 32.0)?;
+                if closed {
+                    // A closed profile (a torus-like ring) is drawn from its mesh.
+                    pr::lathe(&profile, meridians, true)
+                } else {
+                    // Drawn as exact curves; the mesh, four times finer, only hides.
+                    let fine = (meridians * 4).max(64);
+                    let rmax = profile.iter().fold(0.0f64, |m, q| m.max(q.x));
+                    lathe = Some((
+                        profile.clone(),
+                        meridians,
+                        rmax * (1.0 - (std::f64::consts::PI / fine as f64).cos()) * 8.0,
+                    ));
+                    pr::lathe(&profile, fine, false)
+                }
             } else {
                 let out = p
                     .points("outline")?
@@ -985,7 +1000,8 @@ fn wire_object(item: &Item, base_dir: &std::path::Path) -> Result<WireObject> {
     if mesh.vertices.iter().any(|v| !v.is_finite()) {
         return Err(item.error("the transformed model is not finite"));
     }
-    Ok(WireObject { mesh, patches })
+    let lathe = lathe.map(|(p, n, slack)| (p, n, m, slack));
+    Ok(WireObject { mesh, patches, lathe })
 }
 
 /// Builds a `[[wireframe]]` item: one object (`model` …) or several (`objects = [{ model … }, …]`)
@@ -1103,7 +1119,7 @@ pub fn build_wireframe(item: &mut Item, page: PageSize, tolerance: f64) -> Resul
     let size_mm = placement.size.unwrap_or(100.0);
     let view = |p: &crate::wire::Projection| -> crate::wire::Lines {
         let meshes: Vec<crate::wire::Mesh> = objects.iter().map(|o| o.mesh.clone()).collect();
-        let draw: Vec<bool> = objects.iter().map(|o| o.patches.is_none()).collect();
+        let draw: Vec<bool> = objects.iter().map(|o| o.patches.is_none() && o.lathe.is_none()).collect();
         // Iso-curves within the page tolerance: the image's width maps to `size` mm.
         let (lo, hi) = meshes
             .iter()
@@ -1117,6 +1133,9 @@ pub fn build_wireframe(item: &mut Item, page: PageSize, tolerance: f64) -> Resul
             .flat_map(|(ps, lines, chord)| {
                 crate::wire::patch::iso_curves(ps, p, *lines, tol_img, 2.0 * chord)
             })
+            .chain(objects.iter().filter_map(|o| o.lathe.as_ref()).flat_map(|(prof, n, xf, slack)| {
+                crate::wire::patch::lathe_curves(prof, *n, xf, p, tol_img, *slack)
+            }))
             .collect();
         crate::wire::hidden_lines_with(&meshes, &draw, &curves, p, hidden)
     };

@@ -260,3 +260,97 @@ impl BSplineSurface {
         patches
     }
 }
+
+/// Flattens a 3D rational Bézier curve (homogeneous control points `(w·x, w·y, w·z, w)`) as its exact
+/// projection within `tol` image units, returning the 3D preimages of the flattened vertices.
+pub fn project_rational(h: &[glam::DVec4], proj: &Projection, tol: f64, slack: f64) -> Option<Curve3> {
+    let img: Vec<glam::DVec4> = h
+        .iter()
+        .map(|c| {
+            let p = DVec3::new(c.x / c.w, c.y / c.w, c.z / c.w);
+            proj.matrix * p.extend(1.0) * c.w
+        })
+        .collect();
+    let seg = if proj.perspective {
+        if img.iter().any(|v| v.w <= 1e-12) {
+            return None;
+        }
+        Segment::Rational(RationalBezier {
+            points: img.iter().map(|v| Point::new(v.x / v.w, v.y / v.w)).collect(),
+            weights: img.iter().map(|v| v.w).collect(),
+        })
+    } else {
+        // Parallel projections keep the curve's own weights.
+        Segment::Rational(RationalBezier {
+            points: img.iter().map(|v| Point::new(v.x / v.w, v.y / v.w)).collect(),
+            weights: h.iter().map(|c| c.w).collect(),
+        })
+    };
+    let mut f = Flattener::new(tol.max(1e-12));
+    let mut pts = vec![seg.start()];
+    let params = f.flatten_segment_params(&seg, &mut pts);
+    let eval = |t: f64| -> DVec3 {
+        let mut w = h.to_vec();
+        for level in (1..w.len()).rev() {
+            for i in 0..level {
+                w[i] = w[i].lerp(w[i + 1], t);
+            }
+        }
+        DVec3::new(w[0].x / w[0].w, w[0].y / w[0].w, w[0].z / w[0].w)
+    };
+    let mut p3 = vec![eval(0.0)];
+    p3.extend(params.iter().map(|&t| eval(t)));
+    Some(Curve3 { points: p3, slack })
+}
+
+/// The exact curves of a surface of revolution of the polyline `profile` `(r, z)` about z: every
+/// parallel (circle at a profile vertex, as four rational quadratic arcs) and `meridians` meridians
+/// (the profile itself, straight between its vertices, turned), projected and flattened within `tol`.
+pub fn lathe_curves(
+    profile: &[glam::DVec2],
+    meridians: usize,
+    xf: &glam::DMat4,
+    proj: &Projection,
+    tol: f64,
+    slack: f64,
+) -> Vec<Curve3> {
+    let mut out = Vec::new();
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    for p in profile {
+        if p.x <= 1e-12 {
+            continue;
+        }
+        let (r, z) = (p.x, p.y);
+        let corners = [
+            (1.0, 0.0),
+            (1.0, 1.0),
+            (0.0, 1.0),
+            (-1.0, 1.0),
+            (-1.0, 0.0),
+            (-1.0, -1.0),
+            (0.0, -1.0),
+            (1.0, -1.0),
+            (1.0, 0.0),
+        ];
+        for q in 0..4 {
+            let h: Vec<glam::DVec4> = (0..3)
+                .map(|k| {
+                    let (cx, cy) = corners[2 * q + k];
+                    let w = if k == 1 { s } else { 1.0 };
+                    let pt = xf.transform_point3(DVec3::new(cx * r, cy * r, z));
+                    (pt * w).extend(w)
+                })
+                .collect();
+            out.extend(project_rational(&h, proj, tol, slack));
+        }
+    }
+    for m in 0..meridians.max(1) {
+        let a = std::f64::consts::TAU * m as f64 / meridians.max(1) as f64;
+        let pts: Vec<DVec3> = profile
+            .iter()
+            .map(|p| xf.transform_point3(DVec3::new(p.x * a.cos(), p.x * a.sin(), p.y)))
+            .collect();
+        out.push(Curve3 { points: pts, slack });
+    }
+    out
+}
