@@ -126,6 +126,24 @@ enum Command {
         #[arg(long, default_value_t = 1.0, value_name = "X")]
         speed: f64,
     },
+    /// Run a simulated plotter on a pseudo-terminal: prints the port to plot to (or links it at
+    /// --pty), plots what arrives, and writes the drawing when the link has been idle for --idle s.
+    Simulate {
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// Also make a symbolic link to the port at this path.
+        #[arg(long, value_name = "LINK")]
+        pty: Option<String>,
+        /// Where to write what was plotted (SVG).
+        #[arg(long, value_name = "OUT.svg")]
+        render: String,
+        /// Seconds without data, after the first byte, that end the session.
+        #[arg(long, default_value_t = 5.0, value_name = "S")]
+        idle: f64,
+        /// Speed-up over the real byte rate.
+        #[arg(long, default_value_t = 1.0, value_name = "X")]
+        speed: f64,
+    },
     /// List serial ports.
     Ports,
     /// List the device profiles (shipped and your own) with their papers.
@@ -392,6 +410,9 @@ fn run(cli: Cli) -> Result<()> {
         Command::Plot { input, port, simulate, dev, baud, speed } => {
             plot(&input, port.as_deref(), simulate.as_deref(), dev, baud, speed)
         }
+        Command::Simulate { dev, pty, render, idle, speed } => {
+            simulate(dev, pty.as_deref(), &render, idle, speed)
+        }
         Command::Ports => {
             let ports = serialport::available_ports()
                 .map_err(|e| Error::device(format!("cannot list serial ports: {e}")))?;
@@ -518,6 +539,88 @@ fn plot(
         }
         (None, None) => Err(Error::usage("give --port PATH or --simulate OUT.svg")),
     }
+}
+
+/// `penplot simulate`: a simulated HP-GL plotter on a pseudo-terminal for other programs to plot to.
+fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f64) -> Result<()> {
+    use penplot::device::{SimConfig, Simulator};
+    use serialport::SerialPort;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::sync::Arc;
+    use std::time::{Duration, Instant};
+    let opts = options(dev, None, false);
+    let profile =
+        job::device(&opts)?.ok_or_else(|| Error::usage("simulate needs --device (see `penplot devices`)"))?;
+    if profile.language == penplot::profile::Language::Gcode {
+        return Err(Error::usage(
+            "simulating G-code controllers from the command line is not supported by this version yet",
+        ));
+    }
+    let (mut master, slave) = serialport::TTYPort::pair()
+        .map_err(|e| Error::device(format!("cannot open a pseudo-terminal: {e}")))?;
+    master.set_timeout(Duration::from_millis(5)).map_err(|e| Error::device(e.to_string()))?;
+    let name = slave.name().unwrap_or_default();
+    if let Some(l) = link {
+        let _ = std::fs::remove_file(l);
+        std::os::unix::fs::symlink(&name, l)
+            .map_err(|e| Error::device(format!("{l}: cannot link the port: {e}")))?;
+    }
+    eprintln!(
+        "penplot: simulated {} listening on {name}{} (ends {idle} s after the last byte)",
+        profile.name,
+        link.map(|l| format!(" (linked at {l})")).unwrap_or_default()
+    );
+    let start = Instant::now();
+    let last = Arc::new(AtomicU64::new(0));
+    let cfg = SimConfig {
+        buffer: profile.serial.buffer,
+        rate: profile.serial.baud as f64 / 10.0 * speed.max(0.01),
+        model: profile.name.clone(),
+    };
+    // Keep the slave open so the pty stays alive between clients.
+    let _keep = slave;
+    struct Watch<'a, P> {
+        inner: &'a mut P,
+        last: Arc<AtomicU64>,
+        start: Instant,
+    }
+    impl<P: std::io::Read> std::io::Read for Watch<'_, P> {
+        fn read(&mut self, b: &mut [u8]) -> std::io::Result<usize> {
+            let n = self.inner.read(b)?;
+            if n > 0 {
+                self.last.store(self.start.elapsed().as_millis() as u64 + 1, Ordering::SeqCst);
+            }
+            Ok(n)
+        }
+    }
+    impl<P: std::io::Write> std::io::Write for Watch<'_, P> {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.inner.write(b)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            self.inner.flush()
+        }
+    }
+    let mut w = Watch { inner: &mut master, last: last.clone(), start };
+    let rep = Simulator::new(cfg).run(&mut w, || {
+        let l = last.load(Ordering::SeqCst);
+        l > 0 && start.elapsed().as_millis() as u64 > l + (idle * 1000.0) as u64
+    });
+    if let Some(l) = link {
+        let _ = std::fs::remove_file(l);
+    }
+    let paper = profile.paper(opts.paper.as_deref())?;
+    let page = penplot::geom::PageSize::new(paper.size_mm[0], paper.size_mm[1]);
+    let map = penplot::output::PlotterMap::new(&profile, paper, page);
+    let plotted = penplot::input::parse_hpgl(&rep.plotted).to_drawing(Some((&map, page)), profile.unit_mm);
+    penplot::output::write_atomic(out, penplot::output::write_svg(&plotted, false).as_bytes())?;
+    eprintln!(
+        "penplot: plotted {} strokes from {} bytes{}",
+        plotted.path_count(),
+        rep.plotted.len(),
+        if rep.overflowed { " (the buffer OVERFLOWED)" } else { "" }
+    );
+    Ok(())
 }
 
 /// `penplot plot` for Grbl: character counting to a port or to the simulated Grbl controller.

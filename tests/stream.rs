@@ -150,3 +150,44 @@ fn marlin_resends_corrupted_lines_over_fifty_seeded_runs() {
     }
     assert!(resent_total > 50, "corruption exercised the resend path ({resent_total} resends)");
 }
+
+#[test]
+fn simulate_command_serves_a_real_port_that_plot_opens() {
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("plotter");
+    let out = dir.path().join("sim.svg");
+    let root = env!("CARGO_MANIFEST_DIR");
+    let mut sim = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args([
+            "simulate",
+            "--device",
+            "hp7475a",
+            "--pty",
+            link.to_str().unwrap(),
+            "--render",
+            out.to_str().unwrap(),
+            "--idle",
+            "1",
+            "--speed",
+            "50",
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    for _ in 0..200 {
+        if link.exists() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args(["plot", "examples/demo.toml", "--device", "hp7475a", "--port", link.to_str().unwrap()])
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let status = sim.wait().unwrap();
+    assert!(status.success());
+    let svg = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(svg.matches("<polyline").count(), 12);
+}
