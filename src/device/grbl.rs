@@ -38,29 +38,12 @@ pub fn grbl_error(code: u32) -> &'static str {
     }
 }
 
-/// Reads one line (to `\n`), or None when `deadline` passes.
 fn read_line(
     port: &mut dyn super::stream::ReadWrite,
     pending: &mut Vec<u8>,
     deadline: Instant,
 ) -> Result<Option<String>> {
-    let mut b = [0u8; 64];
-    loop {
-        if let Some(i) = pending.iter().position(|&c| c == b'\n') {
-            let line: Vec<u8> = pending.drain(..=i).collect();
-            return Ok(Some(String::from_utf8_lossy(&line).trim().to_string()));
-        }
-        if Instant::now() >= deadline {
-            return Ok(None);
-        }
-        match port.read(&mut b) {
-            Ok(n) => pending.extend_from_slice(&b[..n]),
-            Err(e)
-                if e.kind() == std::io::ErrorKind::TimedOut || e.kind() == std::io::ErrorKind::WouldBlock => {
-            }
-            Err(e) => return Err(Error::device(format!("reading from Grbl failed: {e}"))),
-        }
-    }
+    super::stream::read_protocol_line(port, pending, deadline, "Grbl")
 }
 
 /// Streams G-code `text` to Grbl: waits for the banner (opening the port resets many boards),

@@ -198,3 +198,30 @@ pub fn stream_hpgl(
     }
     Ok(report)
 }
+
+/// Reads one `\n`-terminated line for a line-based protocol (Grbl, Marlin), keeping any bytes past it
+/// in `pending`; `None` when `deadline` passes first. `who` names the device in errors.
+pub(crate) fn read_protocol_line(
+    port: &mut dyn ReadWrite,
+    pending: &mut Vec<u8>,
+    deadline: Instant,
+    who: &str,
+) -> Result<Option<String>> {
+    let mut b = [0u8; 64];
+    loop {
+        if let Some(i) = pending.iter().position(|&c| c == b'\n') {
+            let line: Vec<u8> = pending.drain(..=i).collect();
+            return Ok(Some(String::from_utf8_lossy(&line).trim().to_string()));
+        }
+        if Instant::now() >= deadline {
+            return Ok(None);
+        }
+        match port.read(&mut b) {
+            Ok(n) => pending.extend_from_slice(&b[..n]),
+            Err(e)
+                if e.kind() == std::io::ErrorKind::TimedOut || e.kind() == std::io::ErrorKind::WouldBlock => {
+            }
+            Err(e) => return Err(Error::device(format!("reading from {who} failed: {e}"))),
+        }
+    }
+}
