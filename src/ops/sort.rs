@@ -80,21 +80,26 @@ pub fn sort_greedy(mut paths: Vec<Polyline>, start: Point) -> Vec<Polyline> {
         bounds.include(p.points[0]);
         bounds.include(*p.points.last().unwrap_or(&p.points[0]));
     }
-    let side = ((n as f64).sqrt().ceil() as usize).clamp(1, 2048);
     let (w, h) = (bounds.width().max(1e-9), bounds.height().max(1e-9));
-    let cell_of = |p: Point| -> (usize, usize) {
-        let cx = (((p.x - bounds.min.x) / w * side as f64) as usize).min(side - 1);
-        let cy = (((p.y - bounds.min.y) / h * side as f64) as usize).min(side - 1);
-        (cx, cy)
+    // The grid of remaining ends; rebuilt coarser whenever three quarters of its ends are used, so
+    // the ring search does not wade through empty cells late in the sort.
+    let build = |count: usize, used: &[bool]| -> (usize, Vec<Vec<u32>>) {
+        let side = ((count as f64).sqrt().ceil() as usize).clamp(1, 2048);
+        let mut grid: Vec<Vec<u32>> = vec![Vec::new(); side * side];
+        for (i, p) in paths.iter().enumerate() {
+            if used.get(i).copied().unwrap_or(false) {
+                continue;
+            }
+            for (k, q) in [(0u32, p.points[0]), (1u32, *p.points.last().unwrap_or(&p.points[0]))] {
+                let cx = (((q.x - bounds.min.x) / w * side as f64) as usize).min(side - 1);
+                let cy = (((q.y - bounds.min.y) / h * side as f64) as usize).min(side - 1);
+                grid[cy * side + cx].push(2 * i as u32 + k);
+            }
+        }
+        (side, grid)
     };
-    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); side * side];
-    for (i, p) in paths.iter().enumerate() {
-        let (a, b) = (p.points[0], *p.points.last().unwrap_or(&p.points[0]));
-        let (ax, ay) = cell_of(a);
-        grid[ay * side + ax].push((2 * i) as u32);
-        let (bx, by) = cell_of(b);
-        grid[by * side + bx].push((2 * i + 1) as u32);
-    }
+    let (mut side, mut grid) = build(n, &[]);
+    let mut built_for = n;
     let end_point = |paths: &[Polyline], e: u32| -> Point {
         let p = &paths[(e / 2) as usize];
         if e % 2 == 0 {
@@ -106,10 +111,18 @@ pub fn sort_greedy(mut paths: Vec<Polyline>, start: Point) -> Vec<Polyline> {
     let mut used = vec![false; n];
     let mut order: Vec<(usize, bool)> = Vec::with_capacity(n);
     let mut pos = start;
-    let cell_w = w / side as f64;
-    let cell_h = h / side as f64;
-    let cell_min = cell_w.min(cell_h);
-    for _ in 0..n {
+    for step in 0..n {
+        let remaining = n - step;
+        if remaining * 4 <= built_for && side > 1 {
+            (side, grid) = build(remaining, &used);
+            built_for = remaining;
+        }
+        let cell_min = (w / side as f64).min(h / side as f64);
+        let cell_of = |p: Point| -> (usize, usize) {
+            let cx = (((p.x - bounds.min.x) / w * side as f64) as usize).min(side - 1);
+            let cy = (((p.y - bounds.min.y) / h * side as f64) as usize).min(side - 1);
+            (cx, cy)
+        };
         let (cx, cy) = cell_of(pos.clamp(bounds.min, bounds.max));
         let mut best: Option<(f64, u32)> = None;
         let mut r = 0usize;
