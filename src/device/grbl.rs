@@ -155,17 +155,7 @@ impl GrblSim {
         let mut credit = 0.0f64;
         let mut last = Instant::now();
         let mut line = Vec::new();
-        loop {
-            let n = match port.read(&mut inbuf) {
-                Ok(n) => n,
-                Err(e)
-                    if e.kind() == std::io::ErrorKind::TimedOut
-                        || e.kind() == std::io::ErrorKind::WouldBlock =>
-                {
-                    0
-                }
-                Err(_) => break,
-            };
+        while let Some(n) = super::sim::read_some(port, &mut inbuf) {
             for &b in &inbuf[..n] {
                 if b == b'?' || b == b'!' || b == b'~' || b == 0x18 {
                     continue; // real-time bytes never enter the buffer

@@ -120,17 +120,7 @@ impl MarlinSim {
         let mut line = Vec::new();
         let mut inbuf = [0u8; 1024];
         let _ = port.write_all(b"start\necho: External Reset\n");
-        loop {
-            let n = match port.read(&mut inbuf) {
-                Ok(n) => n,
-                Err(e)
-                    if e.kind() == std::io::ErrorKind::TimedOut
-                        || e.kind() == std::io::ErrorKind::WouldBlock =>
-                {
-                    0
-                }
-                Err(_) => break,
-            };
+        while let Some(n) = super::sim::read_some(port, &mut inbuf) {
             for &b0 in &inbuf[..n] {
                 if b0 != b'\n' {
                     line.push(b0);

@@ -50,17 +50,7 @@ impl Simulator {
         let mut credit = 0.0f64;
         let mut last = Instant::now();
         let mut inbuf = [0u8; 4096];
-        loop {
-            let n = match port.read(&mut inbuf) {
-                Ok(n) => n,
-                Err(e)
-                    if e.kind() == std::io::ErrorKind::TimedOut
-                        || e.kind() == std::io::ErrorKind::WouldBlock =>
-                {
-                    0
-                }
-                Err(_) => break,
-            };
+        while let Some(n) = read_some(port, &mut inbuf) {
             let mut replies: Vec<u8> = Vec::new();
             for &b in &inbuf[..n] {
                 if let Some(seq) = esc.as_mut() {
@@ -142,5 +132,17 @@ impl Simulator {
             }
         }
         rep
+    }
+}
+
+/// Reads what the link has: `Some(0)` when nothing arrived before the port's timeout (or it would
+/// block), `None` when the link is closed or failed, so a simulator's loop stops.
+pub(crate) fn read_some(port: &mut impl Read, buf: &mut [u8]) -> Option<usize> {
+    match port.read(buf) {
+        Ok(n) => Some(n),
+        Err(e) if e.kind() == std::io::ErrorKind::TimedOut || e.kind() == std::io::ErrorKind::WouldBlock => {
+            Some(0)
+        }
+        Err(_) => None,
     }
 }

@@ -13,15 +13,7 @@ pub fn read_obj(text: &str) -> Result<Mesh, String> {
         let mut it = line.split_whitespace();
         match it.next() {
             Some("v") => {
-                let c: Vec<f64> = it
-                    .take(3)
-                    .map(|s| s.parse::<f64>())
-                    .collect::<Result<_, _>>()
-                    .map_err(|_| format!("line {}: bad vertex", ln + 1))?;
-                if c.len() < 3 || c.iter().any(|v| !v.is_finite()) {
-                    return Err(format!("line {}: a vertex needs three finite numbers", ln + 1));
-                }
-                m.vertices.push(DVec3::new(c[0], c[1], c[2]));
+                m.vertices.push(parse_xyz(it, ln)?);
             }
             Some("f") => {
                 let n = m.vertices.len() as i64;
@@ -50,6 +42,20 @@ pub fn read_obj(text: &str) -> Result<Mesh, String> {
         return Err("no faces found (is it an OBJ mesh?)".into());
     }
     Ok(m)
+}
+
+/// Parses the three coordinates after a vertex keyword (`v` in OBJ, `vertex` in STL) on line
+/// `ln` (0-based), rejecting missing, malformed or non-finite numbers.
+fn parse_xyz<'a>(it: impl Iterator<Item = &'a str>, ln: usize) -> Result<DVec3, String> {
+    let c: Vec<f64> = it
+        .take(3)
+        .map(|s| s.parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("line {}: bad vertex", ln + 1))?;
+    if c.len() < 3 || c.iter().any(|v| !v.is_finite()) {
+        return Err(format!("line {}: a vertex needs three finite numbers", ln + 1));
+    }
+    Ok(DVec3::new(c[0], c[1], c[2]))
 }
 
 /// Welds triangles given by corner positions into a mesh whose equal positions share one vertex, so
@@ -82,15 +88,7 @@ pub fn read_stl(data: &[u8]) -> Result<Mesh, String> {
         for (ln, line) in text.lines().enumerate() {
             let mut it = line.split_whitespace();
             if it.next() == Some("vertex") {
-                let c: Vec<f64> = it
-                    .take(3)
-                    .map(|s| s.parse::<f64>())
-                    .collect::<Result<_, _>>()
-                    .map_err(|_| format!("line {}: bad vertex", ln + 1))?;
-                if c.len() < 3 || c.iter().any(|v| !v.is_finite()) {
-                    return Err(format!("line {}: a vertex needs three finite numbers", ln + 1));
-                }
-                cur.push(DVec3::new(c[0], c[1], c[2]));
+                cur.push(parse_xyz(it, ln)?);
                 if cur.len() == 3 {
                     tris.push([cur[0], cur[1], cur[2]]);
                     cur.clear();
