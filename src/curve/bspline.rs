@@ -154,18 +154,7 @@ impl BSpline {
     /// circle, weights `1, √2/2, 1, …`, knots `0,0,0,¼,¼,½,½,¾,¾,1,1,1`.
     pub fn circle(center: Point, radius: f64) -> BSpline {
         let s = std::f64::consts::FRAC_1_SQRT_2;
-        let c = [
-            (1.0, 0.0),
-            (1.0, 1.0),
-            (0.0, 1.0),
-            (-1.0, 1.0),
-            (-1.0, 0.0),
-            (-1.0, -1.0),
-            (0.0, -1.0),
-            (1.0, -1.0),
-            (1.0, 0.0),
-        ];
-        let points = c.iter().map(|&(x, y)| center + Point::new(x, y) * radius).collect();
+        let points = CIRCLE_SQUARE.iter().map(|&(x, y)| center + Point::new(x, y) * radius).collect();
         let weights = vec![1.0, s, 1.0, s, 1.0, s, 1.0, s, 1.0];
         let knots = vec![0.0, 0.0, 0.0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1.0, 1.0, 1.0];
         BSpline { degree: 2, knots, points, weights, rational: true }
@@ -186,24 +175,6 @@ impl BSpline {
             j -= 1;
         }
         j
-    }
-
-    /// De Boor's algorithm with a possibly different argument at each level: with all arguments
-    /// equal to `t` it evaluates the curve; with arguments from the span's ends it yields the blossom,
-    /// i.e. the Bézier control points of the span.
-    fn de_boor(&self, h: &[DVec3], j: usize, args: &[f64]) -> DVec3 {
-        let p = self.degree;
-        let mut d: Vec<DVec3> = h[j - p..=j].to_vec();
-        for r in 1..=p {
-            let u = args[r - 1];
-            for i in (r..=p).rev() {
-                let k = j - p + i;
-                let (lo, hi) = (self.knots[k], self.knots[k + p + 1 - r]);
-                let a = if hi > lo { (u - lo) / (hi - lo) } else { 0.0 };
-                d[i] = d[i - 1] * (1.0 - a) + d[i] * a;
-            }
-        }
-        d[p]
     }
 
     /// Inserts knot `t` once (Boehm's algorithm): the curve is unchanged, one control point more.
@@ -235,28 +206,11 @@ impl BSpline {
         }
     }
 
-    /// The Bézier control points (homogeneous) of every non-empty span, by blossoming: control point
-    /// `k` of span `[t_j, t_{j+1}]` is the blossom at `(t_j × (p − k), t_{j+1} × k)` — the same result
-    /// as inserting every interior knot until its multiplicity is `p`.
+    /// The Bézier control points (homogeneous) of every non-empty span, by blossoming (see
+    /// [`bezier_pieces_of`]) — the same result as inserting every interior knot until its
+    /// multiplicity is `p`.
     pub fn bezier_pieces(&self) -> Vec<Vec<DVec3>> {
-        let p = self.degree;
-        let n = self.points.len() - 1;
-        let h = self.homogeneous();
-        let mut out = Vec::new();
-        for j in p..=n {
-            let (a, b) = (self.knots[j], self.knots[j + 1]);
-            if b <= a {
-                continue;
-            }
-            let piece = (0..=p)
-                .map(|k| {
-                    let args: Vec<f64> = (0..p).map(|r| if r < p - k { a } else { b }).collect();
-                    self.de_boor(&h, j, &args)
-                })
-                .collect();
-            out.push(piece);
-        }
-        out
+        bezier_pieces_of(&self.homogeneous(), &self.knots, self.degree)
     }
 
     /// The derivative of the homogeneous curve at `t`: a B-spline of degree `p − 1` on the inner knots
@@ -313,12 +267,12 @@ impl Curve for BSpline {
     }
     fn eval(&self, t: f64) -> Point {
         let h = self.homogeneous();
-        let v = self.de_boor(&h, self.span(t), &vec![t; self.degree]);
+        let v = de_boor(&h, &self.knots, self.degree, self.span(t), &vec![t; self.degree]);
         Point::new(v.x / v.z, v.y / v.z)
     }
     fn deriv(&self, t: f64) -> Point {
         let h = self.homogeneous();
-        let v = self.de_boor(&h, self.span(t), &vec![t; self.degree]);
+        let v = de_boor(&h, &self.knots, self.degree, self.span(t), &vec![t; self.degree]);
         let d = self.homogeneous_deriv(t);
         let r = Point::new(v.x / v.z, v.y / v.z);
         (Point::new(d.x, d.y) - r * d.z) / v.z
@@ -343,4 +297,58 @@ impl Curve for BSpline {
         }
         BezierPath::new(segs)
     }
+}
+
+/// The unit circle's nine NURBS control points: the corners and edge midpoints of the square around
+/// it, starting and ending at `(1, 0)`; with weights `1, √2/2, 1, …` each consecutive three are one
+/// exact rational quadratic quarter arc.
+pub(crate) const CIRCLE_SQUARE: [(f64, f64); 9] = [
+    (1.0, 0.0),
+    (1.0, 1.0),
+    (0.0, 1.0),
+    (-1.0, 1.0),
+    (-1.0, 0.0),
+    (-1.0, -1.0),
+    (0.0, -1.0),
+    (1.0, -1.0),
+    (1.0, 0.0),
+];
+
+/// De Boor's algorithm on control points `h` (any linear coordinates: 2D homogeneous or 3D) of
+/// degree `p` over `knots`, in span `j`, with a possibly different argument at each level: with all
+/// arguments equal to `t` it evaluates the curve; with arguments from the span's ends it yields the
+/// blossom, i.e. the Bézier control points of the span.
+pub(crate) fn de_boor(h: &[DVec3], knots: &[f64], p: usize, j: usize, args: &[f64]) -> DVec3 {
+    let mut d: Vec<DVec3> = h[j - p..=j].to_vec();
+    for r in 1..=p {
+        let u = args[r - 1];
+        for i in (r..=p).rev() {
+            let k = j - p + i;
+            let (lo, hi) = (knots[k], knots[k + p + 1 - r]);
+            let a = if hi > lo { (u - lo) / (hi - lo) } else { 0.0 };
+            d[i] = d[i - 1] * (1.0 - a) + d[i] * a;
+        }
+    }
+    d[p]
+}
+
+/// The Bézier control points of every non-empty span of the B-spline `h` (degree `p`, `knots`,
+/// `knots.len() == h.len() + p + 1`), by blossoming: control point `k` of span `[t_j, t_{j+1}]` is the
+/// blossom at `(t_j × (p − k), t_{j+1} × k)`.
+pub(crate) fn bezier_pieces_of(h: &[DVec3], knots: &[f64], p: usize) -> Vec<Vec<DVec3>> {
+    let mut out = Vec::new();
+    for j in p..h.len() {
+        let (a, b) = (knots[j], knots[j + 1]);
+        if b <= a {
+            continue;
+        }
+        let piece = (0..=p)
+            .map(|k| {
+                let args: Vec<f64> = (0..p).map(|r| if r < p - k { a } else { b }).collect();
+                de_boor(h, knots, p, j, &args)
+            })
+            .collect();
+        out.push(piece);
+    }
+    out
 }

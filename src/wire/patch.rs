@@ -197,33 +197,7 @@ pub fn bspline_bezier_pieces(points: &[DVec3], p: usize) -> Vec<Vec<DVec3>> {
     if n < p + 1 || p == 0 {
         return vec![points.to_vec()];
     }
-    let knots = open_knots(n, p);
-    let blossom = |j: usize, args: &[f64]| -> DVec3 {
-        let mut d: Vec<DVec3> = points[j - p..=j].to_vec();
-        for r in 1..=p {
-            let u = args[r - 1];
-            for i in (r..=p).rev() {
-                let k = j - p + i;
-                let (lo, hi) = (knots[k], knots[k + p + 1 - r]);
-                let a = if hi > lo { (u - lo) / (hi - lo) } else { 0.0 };
-                d[i] = d[i - 1] * (1.0 - a) + d[i] * a;
-            }
-        }
-        d[p]
-    };
-    let mut out = Vec::new();
-    for j in p..n {
-        let (a, b) = (knots[j], knots[j + 1]);
-        if b <= a {
-            continue;
-        }
-        out.push(
-            (0..=p)
-                .map(|k| blossom(j, &(0..p).map(|r| if r < p - k { a } else { b }).collect::<Vec<_>>()))
-                .collect(),
-        );
-    }
-    out
+    crate::curve::bspline::bezier_pieces_of(points, &open_knots(n, p), p)
 }
 
 impl BSplineSurface {
@@ -321,21 +295,10 @@ pub fn lathe_curves(
             continue;
         }
         let (r, z) = (p.x, p.y);
-        let corners = [
-            (1.0, 0.0),
-            (1.0, 1.0),
-            (0.0, 1.0),
-            (-1.0, 1.0),
-            (-1.0, 0.0),
-            (-1.0, -1.0),
-            (0.0, -1.0),
-            (1.0, -1.0),
-            (1.0, 0.0),
-        ];
         for q in 0..4 {
             let h: Vec<glam::DVec4> = (0..3)
                 .map(|k| {
-                    let (cx, cy) = corners[2 * q + k];
+                    let (cx, cy) = crate::curve::bspline::CIRCLE_SQUARE[2 * q + k];
                     let w = if k == 1 { s } else { 1.0 };
                     let pt = xf.transform_point3(DVec3::new(cx * r, cy * r, z));
                     (pt * w).extend(w)
