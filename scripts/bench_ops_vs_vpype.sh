@@ -4,12 +4,7 @@
 # Installs vpype into its own virtual environment on first use (VPYPE_VENV overrides the place).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-venv=${VPYPE_VENV:-target/vpype-venv}
-if [ ! -x "$venv/bin/vpype" ]; then
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q vpype
-fi
-cargo build --release -q
+. scripts/vpype_env.sh
 corpus=../shared/corpus/svg
 python3 - "$venv/bin/vpype" "$corpus" <<'PY'
 import json, re, subprocess, sys, time

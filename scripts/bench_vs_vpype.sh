@@ -3,12 +3,7 @@
 # virtual environment under target/vpype-venv on first use. Usage: scripts/bench_vs_vpype.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-venv=${VPYPE_VENV:-target/vpype-venv}
-if [ ! -x "$venv/bin/vpype" ]; then
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install -q vpype
-fi
-cargo build --release -q
+. scripts/vpype_env.sh
 bin=target/release/penplot
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
