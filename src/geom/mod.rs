@@ -2,12 +2,14 @@
 //! affine transforms, all in page millimetres (origin top-left, y down, as in SVG).
 
 mod drawing;
+mod grid;
 mod page;
 mod polyline;
 mod rect;
 mod transform;
 
 pub use drawing::{Drawing, Layer};
+pub use grid::{spatial_order, PointGrid};
 pub use page::{PageSize, PAPER_NAMES};
 pub use polyline::Polyline;
 pub use rect::Rect;

@@ -1,12 +1,13 @@
 //! Merging strokes whose ends meet: fewer pen lifts for the same drawing.
 
-use crate::geom::{Point, Polyline};
-use std::collections::HashMap;
+use crate::geom::{spatial_order, Point, PointGrid, Polyline};
 
 /// Joins strokes whose end points are within `tol` of each other (exactly equal for `tol = 0`),
-/// reversing strokes where that lets them join. Greedy: each stroke is extended at its end, then at
-/// its start, by any unused stroke touching there, until none touches. Ends are found through a hash
-/// grid of cell `tol`, so the whole merge is about linear in the number of strokes.
+/// reversing strokes where that lets them join; the merged strokes keep the file order of the strokes
+/// they grew from. Greedy, in [`spatial_order`]: each stroke is extended at its end, then at
+/// its start, by the nearest unused stroke end within `tol`, until none is left there. Free ends are
+/// kept in a [`PointGrid`], from which a stroke's ends are removed once it is used, so each lookup
+/// costs O(1) expected and the whole merge is about linear in the number of strokes.
 ///
 /// The merged drawing covers exactly the same segments; closed strokes stay closed.
 pub fn merge_strokes(paths: Vec<Polyline>, tol: f64) -> Vec<Polyline> {
@@ -15,64 +16,41 @@ pub fn merge_strokes(paths: Vec<Polyline>, tol: f64) -> Vec<Polyline> {
     if n <= 1 {
         return paths;
     }
-    let cell = if tol > 0.0 { tol } else { 0.0 };
-    let key = |p: Point| -> (i64, i64) {
-        if cell > 0.0 {
-            ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64)
-        } else {
-            (p.x.to_bits() as i64, p.y.to_bits() as i64)
-        }
-    };
+    let tol = if tol > 0.0 { tol } else { 0.0 };
+    // Work in spatial order (so the grid's memory is visited locally), remembering file order.
+    let by_place = spatial_order(&paths.iter().map(|p| p.points[0]).collect::<Vec<_>>());
+    let mut slots: Vec<Option<Polyline>> = paths.into_iter().map(Some).collect();
+    let paths: Vec<Polyline> = by_place.iter().filter_map(|&i| slots[i as usize].take()).collect();
     // End e of stroke i: 2i is its start, 2i + 1 its end.
-    let mut grid: HashMap<(i64, i64), Vec<u32>> = HashMap::with_capacity(2 * n);
-    let end_of = |paths: &[Polyline], e: u32| -> Point {
-        let p = &paths[(e / 2) as usize];
-        if e % 2 == 0 {
-            p.points[0]
-        } else {
-            p.points[p.points.len() - 1]
-        }
+    let ends: Vec<Point> = paths.iter().flat_map(|p| [p.points[0], p.points[p.points.len() - 1]]).collect();
+    let mut grid = PointGrid::new(ends);
+    let take = |grid: &mut PointGrid, i: usize| {
+        grid.remove(2 * i as u32);
+        grid.remove(2 * i as u32 + 1);
     };
     for (i, p) in paths.iter().enumerate() {
         if p.is_closed() {
-            continue; // a closed stroke has no free end to join
+            take(&mut grid, i); // a closed stroke has no free end to join
         }
-        grid.entry(key(p.points[0])).or_default().push((2 * i) as u32);
-        grid.entry(key(p.points[p.points.len() - 1])).or_default().push((2 * i + 1) as u32);
     }
     let mut used = vec![false; n];
-    let find =
-        |grid: &HashMap<(i64, i64), Vec<u32>>, used: &[bool], at: Point, paths: &[Polyline]| -> Option<u32> {
-            let (kx, ky) = key(at);
-            let range: &[i64] = if cell > 0.0 { &[-1, 0, 1] } else { &[0] };
-            for &dx in range {
-                for &dy in range {
-                    if let Some(list) = grid.get(&(kx + dx, ky + dy)) {
-                        for &e in list {
-                            if !used[(e / 2) as usize] && end_of(paths, e).distance(at) <= tol {
-                                return Some(e);
-                            }
-                        }
-                    }
-                }
-            }
-            None
-        };
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         if used[i] {
             continue;
         }
         used[i] = true;
+        take(&mut grid, i);
         let mut cur = paths[i].points.clone();
         if !paths[i].is_closed() {
             // Extend at the end, then (reversed) at the start.
             for side in 0..2 {
                 loop {
                     let at = *cur.last().unwrap_or(&Point::ZERO);
-                    let Some(e) = find(&grid, &used, at, &paths) else { break };
+                    let Some((e, _)) = grid.nearest_within(at, tol, |_| true) else { break };
                     let j = (e / 2) as usize;
                     used[j] = true;
+                    take(&mut grid, j);
                     let pts = &paths[j].points;
                     // Joined ends that are not exactly equal keep both points: the gap becomes a
                     // short connector, and every segment of both strokes stays as it was.
@@ -91,9 +69,11 @@ pub fn merge_strokes(paths: Vec<Polyline>, tol: f64) -> Vec<Polyline> {
             // Back to the first stroke's own direction.
             cur.reverse();
         }
-        out.push(Polyline::new(cur));
+        out.push((by_place[i], Polyline::new(cur)));
     }
-    out
+    // Each merged stroke takes the file position of the stroke it grew from.
+    out.sort_unstable_by_key(|o| o.0);
+    out.into_iter().map(|o| o.1).collect()
 }
 
 #[cfg(test)]

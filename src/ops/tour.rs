@@ -1,37 +1,48 @@
-//! Improving a stroke order: 2-opt and Or-opt moves on the pen-up tour, driven by neighbour lists.
+//! Improving a stroke order: 2-opt and Or-opt moves on the pen-up tour, driven by neighbour lists
+//! and a work queue.
 //!
 //! The strokes are an open tour starting at the pen's home: stroke `k` is entered at `a_k` and left at
 //! `b_k`, and the pen-up travel is `Σ |b_{k−1} a_k|`. A *2-opt* move reverses a block of strokes (their
 //! order and each one's direction); only its two boundary moves change. An *Or-opt* move takes one
 //! stroke out and puts it, either way round, between two others. Candidate moves come from each
-//! endpoint's nearest endpoints (a uniform grid finds them), so a pass costs about `O(n·K)` plus the
-//! array work of the moves; passes repeat until none improves or the pass budget is spent. Every move
-//! strictly shortens the travel, so the result is never worse than the greedy start.
+//! endpoint's nearest endpoints (a [`PointGrid`] finds them, in parallel).
+//!
+//! Which strokes to look at comes from a work queue with Bentley's "don't-look bits": in a round
+//! every stroke is examined once, and a stroke next to a move that was made is examined again, so
+//! most of a round's work goes where the tour changed. A reversal also turns the strokes inside its
+//! block round, which opens moves to other strokes without touching their pen-up moves, so rounds
+//! repeat while any move is found. The search stops when a round finds none (no improving move of
+//! these kinds is left) or after `passes × n` examinations; each examination costs O(K) plus the
+//! array work of a move made (its span, at most [`MAX_SPAN`]), so the whole search is linear in the
+//! number of strokes for a given budget. Every move strictly shortens the travel, so the result is
+//! never worse than the greedy start.
 
-use crate::geom::{Point, Polyline};
+use crate::geom::{Point, PointGrid, Polyline};
+use rayon::prelude::*;
+use std::collections::VecDeque;
 
 /// Neighbours considered per endpoint.
 const K: usize = 16;
-/// Longest block a move may reverse or shift: moves cost their span in array work, so this bounds a
+/// Longest block (in strokes) a move may reverse or shift: moves cost their span in array work, so this bounds a
 /// pass at `O(n·MAX_SPAN)` in the worst case; on real drawings almost all improving moves are far
 /// shorter.
-const MAX_SPAN: usize = 20_000;
+pub const MAX_SPAN: usize = 20_000;
 
-struct Tour<'a> {
-    paths: &'a [Polyline],
+struct Tour {
+    /// Start and end of every stroke, by stroke id.
+    ends: Vec<[Point; 2]>,
     order: Vec<u32>,
     flip: Vec<bool>,
     pos: Vec<u32>,
     home: Point,
 }
 
-impl Tour<'_> {
+impl Tour {
     fn start(&self, s: u32) -> Point {
-        self.paths[s as usize].points[0]
+        self.ends[s as usize][0]
     }
     fn end(&self, s: u32) -> Point {
-        let p = &self.paths[s as usize].points;
-        p[p.len() - 1]
+        self.ends[s as usize][1]
     }
     /// Entry point of the stroke at position `i`.
     fn a(&self, i: usize) -> Point {
@@ -61,11 +72,7 @@ impl Tour<'_> {
         (e % 2 == 1) == self.flip[s]
     }
     fn point(&self, e: u32) -> Point {
-        if e % 2 == 0 {
-            self.start(e / 2)
-        } else {
-            self.end(e / 2)
-        }
+        self.ends[(e / 2) as usize][(e % 2) as usize]
     }
     fn reverse(&mut self, i: usize, j: usize) {
         self.order[i..=j].reverse();
@@ -98,82 +105,27 @@ impl Tour<'_> {
     }
 }
 
-/// The `K` nearest other endpoints of every endpoint (ids `2·stroke + side`), through a uniform grid.
-fn neighbours(paths: &[Polyline]) -> Vec<[u32; K]> {
-    let n = paths.len() * 2;
-    let pts: Vec<Point> = (0..n as u32)
-        .map(|e| {
-            let p = &paths[(e / 2) as usize].points;
-            if e % 2 == 0 {
-                p[0]
-            } else {
-                p[p.len() - 1]
+/// The `K` nearest other endpoints of every endpoint (ids `2·stroke + side`, `u32::MAX` where fewer
+/// exist), through a [`PointGrid`], computed in parallel.
+fn neighbours(ends: &[[Point; 2]]) -> Vec<[u32; K]> {
+    let grid = PointGrid::new(ends.iter().flatten().copied().collect());
+    let mut out = vec![[u32::MAX; K]; ends.len() * 2];
+    out.par_chunks_mut(1024).enumerate().for_each(|(chunk, rows)| {
+        let mut best: Vec<(f64, u32)> = Vec::with_capacity(64);
+        for (k, row) in rows.iter_mut().enumerate() {
+            let e = (chunk * 1024 + k) as u32;
+            grid.k_nearest(grid.point(e), K, |o| o / 2 != e / 2, &mut best);
+            for (slot, &(_, o)) in row.iter_mut().zip(&best) {
+                *slot = o;
             }
-        })
-        .collect();
-    let mut b = crate::geom::Rect::EMPTY;
-    for &p in &pts {
-        b.include(p);
-    }
-    let side = ((n as f64 / 2.0).sqrt().ceil() as usize).clamp(1, 4096);
-    let (w, h) = (b.width().max(1e-9), b.height().max(1e-9));
-    let cell = |p: Point| -> (usize, usize) {
-        (
-            (((p.x - b.min.x) / w * side as f64) as usize).min(side - 1),
-            (((p.y - b.min.y) / h * side as f64) as usize).min(side - 1),
-        )
-    };
-    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); side * side];
-    for (e, &p) in pts.iter().enumerate() {
-        let (x, y) = cell(p);
-        grid[y * side + x].push(e as u32);
-    }
-    let cmin = (w / side as f64).min(h / side as f64);
-    let mut out = vec![[u32::MAX; K]; n];
-    let mut best: Vec<(f64, u32)> = Vec::with_capacity(64);
-    for (e, &p) in pts.iter().enumerate() {
-        let (cx, cy) = cell(p);
-        best.clear();
-        let mut r = 0usize;
-        loop {
-            let (x0, x1, y0, y1) =
-                (cx.saturating_sub(r), (cx + r).min(side - 1), cy.saturating_sub(r), (cy + r).min(side - 1));
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    if r > 0 && x != x0 && x != x1 && y != y0 && y != y1 {
-                        continue;
-                    }
-                    for &o in &grid[y * side + x] {
-                        if o as usize / 2 != e / 2 {
-                            best.push((pts[o as usize].distance_squared(p), o));
-                        }
-                    }
-                }
-            }
-            let full = x0 == 0 && y0 == 0 && x1 == side - 1 && y1 == side - 1;
-            if best.len() >= K {
-                best.sort_by(|a, b| a.0.total_cmp(&b.0));
-                best.truncate(K);
-                let reach = r as f64 * cmin;
-                if best[K - 1].0.sqrt() <= reach || full {
-                    break;
-                }
-            } else if full {
-                best.sort_by(|a, b| a.0.total_cmp(&b.0));
-                break;
-            }
-            r += 1;
         }
-        for (k, &(_, o)) in best.iter().take(K).enumerate() {
-            out[e][k] = o;
-        }
-    }
+    });
     out
 }
 
-/// Improves the order of `paths` (given in tour order, already oriented) from `home`, with at most
-/// `passes` passes over all strokes, minimising pen-up distance. Returns the improved, re-oriented
-/// strokes.
+/// Improves the order of `paths` (given in tour order, already oriented) from `home`, minimising
+/// pen-up distance, with a budget of `passes × n` stroke examinations (see the
+/// [module documentation](self)). Returns the improved, re-oriented strokes.
 pub fn improve(paths: Vec<Polyline>, home: Point, passes: usize) -> Vec<Polyline> {
     improve_by(paths, home, passes, |l| l)
 }
@@ -188,138 +140,65 @@ pub fn improve_by(
     cost: impl Fn(f64) -> f64,
 ) -> Vec<Polyline> {
     let n = paths.len();
-    if n < 3 || passes == 0 {
+    if n < 3 || passes == 0 || paths.iter().any(|p| p.points.is_empty()) {
         return paths;
     }
-    let nb = neighbours(&paths);
+    let ends: Vec<[Point; 2]> = paths.iter().map(|p| [p.points[0], p.points[p.points.len() - 1]]).collect();
+    let nb = neighbours(&ends);
     let mut t = Tour {
-        paths: &paths,
+        ends,
         order: (0..n as u32).collect(),
         flip: vec![false; n],
         pos: (0..n as u32).collect(),
         home,
     };
     let d = |p: Point, q: Point| cost(p.distance(q));
-    const EPS: f64 = 1e-12;
-    for _ in 0..passes {
-        let mut improved = false;
-        for i in 0..n {
-            // 2-opt around the move into position i: (u = b_{i−1}) → (v = a_i).
-            let (u, v) = (t.b(i as isize - 1), t.a(i));
-            let duv = d(u, v);
-            if duv <= EPS {
-                continue;
-            }
-            // Candidates near u: the exit b_j of a stroke at j ≥ i — reverse i..=j.
-            let mut done = false;
-            if i > 0 {
-                let ue = 2 * t.order[i - 1] + if t.flip[t.order[i - 1] as usize] { 0 } else { 1 };
-                for &c in &nb[ue as usize] {
-                    if c == u32::MAX {
-                        break;
-                    }
-                    let pc = t.point(c);
-                    if d(u, pc) >= duv {
-                        break;
-                    }
-                    let j = t.pos[(c / 2) as usize] as usize;
-                    if t.is_entry(c) || j < i || j - i > MAX_SPAN {
-                        continue;
-                    }
-                    let after =
-                        if j + 1 < n { d(t.b(j as isize), t.a(j + 1)) - d(v, t.a(j + 1)) } else { 0.0 };
-                    let gain = duv + after - d(u, pc);
-                    if gain > EPS {
-                        t.reverse(i, j);
-                        improved = true;
-                        done = true;
-                        break;
-                    }
-                }
-            }
-            if done {
-                continue;
-            }
-            // Candidates near v: the entry a_m of a stroke at m > i — reverse i..=m−1.
-            let ve = 2 * t.order[i] + if t.flip[t.order[i] as usize] { 1 } else { 0 };
-            for &c in &nb[ve as usize] {
-                if c == u32::MAX {
-                    break;
-                }
-                let pc = t.point(c);
-                if d(v, pc) >= duv {
-                    break;
-                }
-                let m = t.pos[(c / 2) as usize] as usize;
-                if !t.is_entry(c) || m <= i || m - i > MAX_SPAN {
-                    continue;
-                }
-                let j = m - 1;
-                let bj = t.b(j as isize);
-                let gain = duv + d(bj, pc) - d(u, bj) - d(v, pc);
-                if gain > EPS {
-                    t.reverse(i, j);
-                    improved = true;
-                    break;
+    let mut queue: VecDeque<u32> = (0..n as u32).collect();
+    let mut queued = vec![true; n];
+    let mut budget = passes.saturating_mul(n);
+    // Queues the strokes at the given positions (those next to a changed pen-up move).
+    let wake = |t: &Tour, queue: &mut VecDeque<u32>, queued: &mut [bool], at: &[isize]| {
+        for &i in at {
+            if i >= 0 && (i as usize) < t.order.len() {
+                let s = t.order[i as usize];
+                if !queued[s as usize] {
+                    queued[s as usize] = true;
+                    queue.push_back(s);
                 }
             }
         }
-        // Or-opt: move single strokes next to a neighbour.
-        for k in 0..n {
-            let s = t.order[k];
-            let (ak, bk) = (t.a(k), t.b(k as isize));
-            let prev = t.b(k as isize - 1);
-            let next = if k + 1 < n { Some(t.a(k + 1)) } else { None };
-            let removed = d(prev, ak) + next.map_or(0.0, |q| d(bk, q)) - next.map_or(0.0, |q| d(prev, q));
-            if removed <= EPS {
-                continue;
+    };
+    loop {
+        let mut moved = false;
+        while let Some(s) = queue.pop_front() {
+            queued[s as usize] = false;
+            if budget == 0 {
+                break;
             }
-            let mut best: Option<(f64, isize, bool)> = None;
-            for side in 0..2u32 {
-                let e = 2 * s + side;
-                let pe = t.point(e);
-                // The stroke's other end.
-                let po = t.point(2 * s + (1 - side));
-                for &c in &nb[e as usize] {
-                    if c == u32::MAX {
-                        break;
-                    }
-                    let pc = t.point(c);
-                    if d(pe, pc) >= removed {
-                        break;
-                    }
-                    let m = t.pos[(c / 2) as usize] as isize;
-                    // Insert so that the stroke touches c with its endpoint e.
-                    let (after, entry_is_e) = if t.is_entry(c) { (m - 1, false) } else { (m, true) };
-                    if after == k as isize
-                        || after == k as isize - 1
-                        || (after - k as isize).unsigned_abs() > MAX_SPAN
-                    {
-                        continue;
-                    }
-                    let left = t.b(after);
-                    let right = if after + 1 < n as isize { Some(t.a((after + 1) as usize)) } else { None };
-                    let (entry, exit) = if entry_is_e { (pe, po) } else { (po, pe) };
-                    let added = d(left, entry) + right.map_or(0.0, |q| d(exit, q))
-                        - right.map_or(0.0, |q| d(left, q));
-                    let gain = removed - added;
-                    if gain > EPS && best.is_none_or(|b| gain > b.0) {
-                        // flip: the stroke is reversed when entered at its own end.
-                        let entry_end = if entry_is_e { side == 1 } else { side == 0 };
-                        best = Some((gain, after, entry_end));
-                    }
-                }
-            }
-            if let Some((_, after, flip)) = best {
-                t.relocate(k, after, flip);
-                improved = true;
+            budget -= 1;
+            let i = t.pos[s as usize] as usize;
+            // 2-opt on the pen-up moves into and out of this stroke, else move it (Or-opt).
+            if let Some((lo, hi)) = two_opt(&mut t, i, &nb, &d).or_else(|| two_opt(&mut t, i + 1, &nb, &d)) {
+                let (lo, hi) = (lo as isize, hi as isize);
+                wake(&t, &mut queue, &mut queued, &[lo - 1, lo, hi, hi + 1]);
+                moved = true;
+            } else if let Some((k, at)) = or_opt(&mut t, i, &nb, &d) {
+                let (k, at) = (k as isize, at as isize);
+                wake(&t, &mut queue, &mut queued, &[k - 1, k, k + 1, at - 1, at, at + 1]);
+                moved = true;
             }
         }
-        if !improved {
+        // A reversal also turns round the strokes inside the block, which changes the moves open
+        // to strokes whose neighbours lie there; a new round over every stroke finds those.
+        if !moved || budget == 0 {
             break;
         }
+        for s in 0..n as u32 {
+            queued[s as usize] = true;
+            queue.push_back(s);
+        }
     }
-    let mut slots: Vec<Option<Polyline>> = paths.iter().cloned().map(Some).collect();
+    let mut slots: Vec<Option<Polyline>> = paths.into_iter().map(Some).collect();
     t.order
         .iter()
         .filter_map(|&s| {
@@ -330,6 +209,133 @@ pub fn improve_by(
             Some(p)
         })
         .collect()
+}
+
+const EPS: f64 = 1e-12;
+
+/// Change of travel if positions `lo..=hi` were reversed: the moves (b_{lo−1} → a_lo) and
+/// (b_hi → a_{hi+1}) become (b_{lo−1} → b_hi) and (a_lo → a_{hi+1}).
+fn reversal_gain(t: &Tour, lo: usize, hi: usize, d: &impl Fn(Point, Point) -> f64) -> f64 {
+    let before = t.b(lo as isize - 1);
+    let (alo, bhi) = (t.a(lo), t.b(hi as isize));
+    let mut gain = d(before, alo) - d(before, bhi);
+    if hi + 1 < t.order.len() {
+        let next = t.a(hi + 1);
+        gain += d(bhi, next) - d(alo, next);
+    }
+    gain
+}
+
+/// The first improving 2-opt move that replaces the pen-up move into position `i` (u = b_{i−1} →
+/// v = a_i) by a move from u or from v to one of its neighbours, made; returns the reversed range.
+/// Both ends of the move and both directions along the tour are tried, so a move is found from
+/// either of the pen-up moves it removes (which the work queue relies on).
+fn two_opt(
+    t: &mut Tour,
+    i: usize,
+    nb: &[[u32; K]],
+    d: &impl Fn(Point, Point) -> f64,
+) -> Option<(usize, usize)> {
+    let n = t.order.len();
+    if i >= n {
+        return None;
+    }
+    let (u, v) = (t.b(i as isize - 1), t.a(i));
+    let duv = d(u, v);
+    if duv <= EPS {
+        return None;
+    }
+    let ve = 2 * t.order[i] + u32::from(t.flip[t.order[i] as usize]);
+    let ue = (i > 0).then(|| 2 * t.order[i - 1] + u32::from(!t.flip[t.order[i - 1] as usize]));
+    for (from, p) in [(ue, u), (Some(ve), v)] {
+        let Some(from) = from else { continue };
+        for &c in &nb[from as usize] {
+            if c == u32::MAX {
+                break;
+            }
+            let pc = t.point(c);
+            // The new move from p to c must be shorter than the one it replaces.
+            if d(p, pc) >= duv {
+                break;
+            }
+            let j = t.pos[(c / 2) as usize] as usize;
+            let range = match (p == u && from != ve, t.is_entry(c)) {
+                // u → exit b_j: reverse i..=j (j ≥ i) or j+1..=i−1 (j < i − 1).
+                (true, false) if j >= i => (i, j),
+                (true, false) if j + 1 < i => (j + 1, i - 1),
+                // v ← entry a_j: reverse i..=j−1 (j > i) or j..=i−1 (j < i).
+                (false, true) if j > i => (i, j - 1),
+                (false, true) if j < i => (j, i - 1),
+                _ => continue,
+            };
+            if range.1 - range.0 > MAX_SPAN {
+                continue;
+            }
+            if reversal_gain(t, range.0, range.1, d) > EPS {
+                t.reverse(range.0, range.1);
+                return Some(range);
+            }
+        }
+    }
+    None
+}
+
+/// The best Or-opt move of the stroke at position `k` next to one of its ends' neighbours, made;
+/// returns the stroke's old and new positions.
+fn or_opt(
+    t: &mut Tour,
+    k: usize,
+    nb: &[[u32; K]],
+    d: &impl Fn(Point, Point) -> f64,
+) -> Option<(usize, usize)> {
+    let n = t.order.len();
+    let s = t.order[k];
+    let (ak, bk) = (t.a(k), t.b(k as isize));
+    let prev = t.b(k as isize - 1);
+    let next = if k + 1 < n { Some(t.a(k + 1)) } else { None };
+    let removed = d(prev, ak) + next.map_or(0.0, |q| d(bk, q)) - next.map_or(0.0, |q| d(prev, q));
+    if removed <= EPS {
+        return None;
+    }
+    let mut best: Option<(f64, isize, bool)> = None;
+    for side in 0..2u32 {
+        let e = 2 * s + side;
+        let pe = t.point(e);
+        // The stroke's other end.
+        let po = t.point(2 * s + (1 - side));
+        for &c in &nb[e as usize] {
+            if c == u32::MAX {
+                break;
+            }
+            let pc = t.point(c);
+            if d(pe, pc) >= removed {
+                break;
+            }
+            let m = t.pos[(c / 2) as usize] as isize;
+            // Insert so that the stroke touches c with its endpoint e.
+            let (after, entry_is_e) = if t.is_entry(c) { (m - 1, false) } else { (m, true) };
+            if after == k as isize
+                || after == k as isize - 1
+                || (after - k as isize).unsigned_abs() > MAX_SPAN
+            {
+                continue;
+            }
+            let left = t.b(after);
+            let right = if after + 1 < n as isize { Some(t.a((after + 1) as usize)) } else { None };
+            let (entry, exit) = if entry_is_e { (pe, po) } else { (po, pe) };
+            let added =
+                d(left, entry) + right.map_or(0.0, |q| d(exit, q)) - right.map_or(0.0, |q| d(left, q));
+            let gain = removed - added;
+            if gain > EPS && best.is_none_or(|b| gain > b.0) {
+                // flip: the stroke is reversed when entered at its own end.
+                let entry_end = if entry_is_e { side == 1 } else { side == 0 };
+                best = Some((gain, after, entry_end));
+            }
+        }
+    }
+    let (_, after, flip) = best?;
+    t.relocate(k, after, flip);
+    Some((k, t.pos[s as usize] as usize))
 }
 
 /// Pen-up travel of strokes in order, from `home` (the move from home included).
