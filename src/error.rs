@@ -12,6 +12,8 @@ pub enum ErrorKind {
     Usage,
     /// A device or link failure (exit code 3).
     Device,
+    /// The user stopped the work (Ctrl-C; exit code 130, as for SIGINT).
+    Interrupted,
 }
 
 /// A one-line error for the user.
@@ -47,6 +49,11 @@ impl Error {
         Error { kind: ErrorKind::Device, message: message.into() }
     }
 
+    /// The user stopped the work.
+    pub fn interrupted(message: impl Into<String>) -> Error {
+        Error { kind: ErrorKind::Interrupted, message: message.into() }
+    }
+
     /// An I/O failure on `path`, as bad input (a missing or unreadable file).
     pub fn io(path: &str, e: &std::io::Error) -> Error {
         let hint = match e.kind() {
@@ -69,6 +76,7 @@ impl Error {
             ErrorKind::Input => 1,
             ErrorKind::Usage => 2,
             ErrorKind::Device => 3,
+            ErrorKind::Interrupted => 130,
         }
     }
 }

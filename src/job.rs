@@ -270,6 +270,12 @@ pub fn to_hpgl(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<String
         Some(p) => p,
         None => Profile::find(DEFAULT_DEVICE)?,
     };
+    to_hpgl_for(drawing, &profile, opts)
+}
+
+/// [`to_hpgl`] for a given profile (for example one whose paper limits were read from the plotter).
+pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Result<(Vec<u8>, Vec<String>)> {
+    let profile = profile.clone();
     let paper = profile.paper(opts.paper.as_deref())?;
     let map = PlotterMap::new(&profile, paper, drawing.page);
     match profile.language {

@@ -106,8 +106,8 @@ enum Command {
         #[command(flatten)]
         ops: OpsArgs,
     },
-    /// Plot on an HP-GL plotter over a serial port, or on the simulated plotter (`--simulate OUT.svg`),
-    /// streaming by buffer query with a progress bar.
+    /// Plot on a plotter over a serial port, or on the simulated one (`--simulate OUT.svg`), with the
+    /// device's flow control, a progress bar, Ctrl-C that stops safely and `--resume`.
     Plot {
         /// A scene, SVG or HP-GL file.
         input: String,
@@ -125,6 +125,18 @@ enum Command {
         /// Simulator speed-up over the real byte rate (1 = as fast as the plotter would take it).
         #[arg(long, default_value_t = 1.0, value_name = "X")]
         speed: f64,
+        /// Flow control: buffer-query, xonxoff, hardware, enq-ack (HP-GL plotters), grbl, marlin
+        /// (default: the profile's).
+        #[arg(long, value_name = "FLOW")]
+        flow: Option<String>,
+        /// Continue an interrupted plot (Ctrl-C, an unplugged cable, a power cycle, a plotter error)
+        /// from its checkpoint: nothing is lost, at most what was in the plotter's buffer is drawn again.
+        #[arg(long)]
+        resume: bool,
+        /// Where the checkpoint is kept while plotting (default: the input's file name +
+        /// `.checkpoint`, in the current directory); removed when the plot completes.
+        #[arg(long, value_name = "PATH")]
+        checkpoint: Option<String>,
     },
     /// Run a simulated plotter on a pseudo-terminal: prints the port to plot to (or links it at
     /// --pty), plots what arrives, and writes the drawing when the link has been idle for --idle s.
@@ -407,8 +419,8 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Plot { input, port, simulate, dev, baud, speed } => {
-            plot(&input, port.as_deref(), simulate.as_deref(), dev, baud, speed)
+        Command::Plot { input, port, simulate, dev, baud, speed, flow, resume, checkpoint } => {
+            plot(PlotArgs { input, port, simulate, dev, baud, speed, flow, resume, checkpoint })
         }
         Command::Simulate { dev, pty, render, idle, speed } => {
             simulate(dev, pty.as_deref(), &render, idle, speed)
@@ -457,88 +469,363 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// `penplot plot`: HP-GL streamed by buffer query to a serial port or to the simulated plotter.
-fn plot(
-    input: &str,
-    port: Option<&str>,
-    simulate: Option<&str>,
+/// Set by Ctrl-C; a plot in progress stops safely when it sees it.
+static CANCEL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// What `penplot plot` was asked.
+struct PlotArgs {
+    input: String,
+    port: Option<String>,
+    simulate: Option<String>,
     dev: DeviceArgs,
     baud: Option<u32>,
     speed: f64,
-) -> Result<()> {
-    use indicatif::{ProgressBar, ProgressStyle};
-    use penplot::device::{stream_hpgl, SimConfig, Simulator, StreamOptions};
+    flow: Option<String>,
+    resume: bool,
+    checkpoint: Option<String>,
+}
+
+/// The program's [`Monitor`]: a progress bar with the time left from the plot-time model, Ctrl-C,
+/// and the checkpoint file kept up to date as the plotter confirms.
+struct CliMonitor {
+    bar: indicatif::ProgressBar,
+    model_s: f64,
+    checkpoint: penplot::device::Checkpoint,
+    path: String,
+    saved: std::time::Instant,
+    start: usize,
+}
+
+impl CliMonitor {
+    fn save(&mut self) {
+        // Only once something was confirmed: a plot that never started leaves nothing behind.
+        if self.checkpoint.confirmed > self.start || self.start > 0 {
+            let _ = self.checkpoint.save(&self.path);
+        }
+        self.saved = std::time::Instant::now();
+    }
+}
+
+impl penplot::device::Monitor for CliMonitor {
+    fn cancelled(&self) -> bool {
+        CANCEL.load(std::sync::atomic::Ordering::SeqCst)
+    }
+    fn progress(&mut self, sent: usize, total: usize) {
+        self.bar.set_length(total as u64);
+        self.bar.set_position(sent as u64);
+        let left = self.model_s * (1.0 - sent as f64 / total.max(1) as f64);
+        self.bar.set_message(format!("about {} left", human_time(left)));
+    }
+    fn confirmed(&mut self, units: usize) {
+        if units > self.checkpoint.confirmed {
+            self.checkpoint.confirmed = units;
+            if self.saved.elapsed() > std::time::Duration::from_millis(500) {
+                self.save();
+            }
+        }
+    }
+}
+
+fn human_time(s: f64) -> String {
+    let s = s.max(0.0).round() as u64;
+    if s >= 3600 {
+        format!("{} h {:02} min", s / 3600, s / 60 % 60)
+    } else if s >= 60 {
+        format!("{} min {:02} s", s / 60, s % 60)
+    } else {
+        format!("{s} s")
+    }
+}
+
+/// The simulated device running on the other end of the pseudo-terminal.
+enum SimThread {
+    Hp(std::thread::JoinHandle<penplot::device::SimReport>),
+    Grbl(std::thread::JoinHandle<penplot::device::GrblSimReport>),
+    Marlin(std::thread::JoinHandle<Vec<String>>),
+}
+
+/// `penplot plot`: streams a drawing to a plotter (or the simulated one) with the profile's flow
+/// control, a progress bar, Ctrl-C that stops safely, and a checkpoint that `--resume` continues from.
+fn plot(a: PlotArgs) -> Result<()> {
+    use penplot::device::{Checkpoint, Flow, PlotJob, StreamOptions};
+    use penplot::profile::Language;
     use serialport::SerialPort;
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
     use std::time::Duration;
-    if dev.device.is_none() {
+    if a.dev.device.is_none() {
         return Err(Error::usage("plot needs --device (see `penplot devices`)"));
     }
-    let opts = options(dev, None, false);
-    let profile = job::device(&opts)?.ok_or_else(|| Error::usage("plot needs --device"))?;
-    if profile.language == penplot::profile::Language::Gcode {
-        return plot_grbl(input, port, simulate, &opts, &profile, baud, speed);
-    }
-    let (drawing, w) = job::load(input, &opts)?;
-    warn(&w);
-    let (data, w) = job::to_hpgl(&drawing, &opts)?;
-    warn(&w);
-    let baud = baud.unwrap_or(profile.serial.baud);
-    let bar = ProgressBar::new(data.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {bytes}/{total_bytes}  {elapsed} elapsed, {eta} left")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let stream_opts = StreamOptions { reserve: profile.serial.reserve, ..StreamOptions::default() };
-    match (port, simulate) {
-        (Some(path), _) => {
-            let mut p = serialport::new(path, baud)
-                .timeout(Duration::from_millis(100))
-                .open_native()
-                .map_err(|e| Error::device(format!("{path}: cannot open the port: {e}")))?;
-            let r = stream_hpgl(&mut p, &data, &stream_opts, |sent, _| bar.set_position(sent as u64));
-            bar.finish_and_clear();
-            let r = r.map_err(|e| e.context(path))?;
-            eprintln!("penplot: sent {} bytes to {path} ({} buffer queries)", r.bytes, r.queries);
-            Ok(())
+    let _ = ctrlc::set_handler(|| {
+        if CANCEL.swap(true, Ordering::SeqCst) {
+            // A second Ctrl-C: the user wants out now.
+            std::process::exit(130);
         }
-        (None, Some(out)) => {
+    });
+    let opts = options(a.dev, None, false);
+    let mut profile = job::device(&opts)?.ok_or_else(|| Error::usage("plot needs --device"))?;
+    let flow = Flow::parse(a.flow.as_deref().unwrap_or(&profile.serial.flow))?;
+    let gcode = profile.language == Language::Gcode;
+    if gcode != matches!(flow, Flow::Grbl | Flow::Marlin) {
+        return Err(Error::usage(format!(
+            "--flow {} does not fit {} ({}): HP-GL plotters take buffer-query, xonxoff, hardware or enq-ack; G-code controllers grbl or marlin",
+            flow.name(),
+            profile.name,
+            if gcode { "G-code" } else { "HP-GL" }
+        )));
+    }
+    let (drawing, w) = job::load(&a.input, &opts)?;
+    warn(&w);
+    let baud = a.baud.unwrap_or(profile.serial.baud);
+    let speed = if a.simulate.is_some() { a.speed.max(0.01) } else { 1.0 };
+    let line_rate = baud as f64 / 10.0 * speed;
+    let paper_name = profile.paper(opts.paper.as_deref())?.name.clone();
+
+    // The link: the real port, or a pseudo-terminal with the simulated device on its other end.
+    let done = Arc::new(AtomicBool::new(false));
+    let (mut port, sim, port_name) = match (&a.port, &a.simulate) {
+        (Some(path), _) => {
+            let p = serialport::new(path, baud)
+                .timeout(Duration::from_millis(100))
+                .flow_control(if flow == Flow::Hardware {
+                    serialport::FlowControl::Hardware
+                } else {
+                    serialport::FlowControl::None
+                })
+                .open_native()
+                .map_err(|e| {
+                    Error::device(format!("{path}: cannot open the port: {e} (see `penplot ports`)"))
+                })?;
+            (p, None, path.clone())
+        }
+        (None, Some(_)) => {
             let (mut master, mut slave) = serialport::TTYPort::pair()
                 .map_err(|e| Error::device(format!("cannot open a pseudo-terminal: {e}")))?;
-            master.set_timeout(Duration::from_millis(5)).map_err(|e| Error::device(e.to_string()))?;
-            slave.set_timeout(Duration::from_millis(50)).map_err(|e| Error::device(e.to_string()))?;
-            let done = Arc::new(AtomicBool::new(false));
+            master.set_timeout(Duration::from_millis(2)).map_err(|e| Error::device(e.to_string()))?;
+            slave.set_timeout(Duration::from_millis(20)).map_err(|e| Error::device(e.to_string()))?;
             let d2 = done.clone();
-            // The plotter takes about a tenth of the baud rate in bytes per second (8N1).
-            let rate = baud as f64 / 10.0 * speed.max(0.01);
-            let cfg = SimConfig { buffer: profile.serial.buffer, rate, model: profile.name.clone() };
-            let sim = std::thread::spawn(move || {
-                Simulator::new(cfg).run(&mut master, || d2.load(Ordering::SeqCst))
-            });
-            let r = stream_hpgl(&mut slave, &data, &stream_opts, |sent, _| bar.set_position(sent as u64));
-            done.store(true, Ordering::SeqCst);
-            bar.finish_and_clear();
-            let rep = sim.join().map_err(|_| Error::device("the simulated plotter failed"))?;
-            r?;
-            let paper = profile.paper(opts.paper.as_deref())?;
-            let map = penplot::output::PlotterMap::new(&profile, paper, drawing.page);
-            let plotted = penplot::input::parse_hpgl(&rep.plotted)
-                .to_drawing(Some((&map, drawing.page)), profile.unit_mm);
-            penplot::output::write_atomic(out, penplot::output::write_svg(&plotted, false).as_bytes())?;
-            eprintln!(
-                "penplot: the simulated {} plotted {} strokes ({} bytes, buffer peak {} of {} bytes{})",
-                profile.name,
-                plotted.path_count(),
-                rep.plotted.len(),
-                rep.max_fill,
-                profile.serial.buffer,
-                if rep.overflowed { ", OVERFLOWED" } else { "" }
-            );
+            let stop = move || d2.load(Ordering::SeqCst);
+            let sim = match flow {
+                Flow::Grbl => SimThread::Grbl(std::thread::spawn(move || {
+                    penplot::device::GrblSim::new(line_rate).run(&mut master, stop)
+                })),
+                Flow::Marlin => SimThread::Marlin(std::thread::spawn(move || {
+                    penplot::device::MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default() }
+                        .run(&mut master, stop)
+                })),
+                _ => {
+                    let paper = profile.paper(Some(&paper_name))?;
+                    let mut cfg = penplot::device::SimConfig::new(
+                        profile.serial.buffer,
+                        line_rate,
+                        &model_of(&profile),
+                    );
+                    cfg.flow = flow;
+                    cfg.hard_clip = [paper.x_range[0], paper.y_range[0], paper.x_range[1], paper.y_range[1]];
+                    SimThread::Hp(std::thread::spawn(move || {
+                        penplot::device::Simulator::new(cfg).run(&mut master, stop)
+                    }))
+                }
+            };
+            let name = slave.name().unwrap_or_else(|| "the simulated plotter".into());
+            (slave, Some(sim), name)
+        }
+        (None, None) => return Err(Error::usage("give --port PATH or --simulate OUT.svg")),
+    };
+    let finish_sim = |done: &AtomicBool, sim: Option<SimThread>| -> Result<Option<Vec<u8>>> {
+        done.store(true, Ordering::SeqCst);
+        Ok(match sim {
+            None => None,
+            Some(SimThread::Hp(h)) => {
+                let r = h.join().map_err(|_| Error::device("the simulated plotter failed"))?;
+                if r.overflowed {
+                    eprintln!("penplot: warning: the simulated plotter's buffer OVERFLOWED");
+                }
+                Some(r.plotted)
+            }
+            Some(SimThread::Grbl(h)) => {
+                let r = h.join().map_err(|_| Error::device("the simulated controller failed"))?;
+                if r.overflowed {
+                    eprintln!("penplot: warning: the simulated controller's buffer OVERFLOWED");
+                }
+                Some(r.executed.iter().flat_map(|l| format!("{l}\n").into_bytes()).collect())
+            }
+            Some(SimThread::Marlin(h)) => {
+                let r = h.join().map_err(|_| Error::device("the simulated controller failed"))?;
+                Some(r.iter().flat_map(|l| format!("{l}\n").into_bytes()).collect())
+            }
+        })
+    };
+
+    // Drum plotters report the sheet actually loaded.
+    if profile.origin == penplot::profile::Origin::Center && !gcode {
+        match penplot::device::query_hard_clip(&mut port, Duration::from_secs(3)) {
+            Ok((x, y)) => {
+                if let Some(p) = profile.papers.iter_mut().find(|p| p.name == paper_name) {
+                    p.x_range = x;
+                    p.y_range = y;
+                }
+            }
+            Err(e) => {
+                let _ = finish_sim(&done, sim);
+                return Err(e.context(&port_name));
+            }
+        }
+    }
+    let (job, total_s) = {
+        let o = job::Options { device: None, ..opts.clone() };
+        let model = penplot::ops::plot_time(&drawing, &profile.speed);
+        if gcode {
+            let (code, w) = job::to_gcode(&drawing, &opts)?;
+            warn(&w);
+            (PlotJob::gcode(&String::from_utf8_lossy(&code), profile.gcode.as_ref()), model)
+        } else {
+            let (data, w) = job::to_hpgl_for(&drawing, &profile, &o)?;
+            warn(&w);
+            // Instructions fit an ENQ/ACK block (≤ 256 bytes) whatever the flow, so a checkpoint
+            // fits the job under any flow.
+            let max = 256.min(profile.serial.buffer.saturating_sub(profile.serial.reserve).max(16));
+            (PlotJob::hpgl(&data, max), model)
+        }
+    };
+    let cp_path = a.checkpoint.clone().unwrap_or_else(|| {
+        let name = std::path::Path::new(&a.input).file_name().and_then(|n| n.to_str()).unwrap_or("plot");
+        format!("{name}.checkpoint")
+    });
+    let start = if a.resume {
+        let c = Checkpoint::load(&cp_path, &job)?;
+        eprintln!(
+            "penplot: resuming {} from unit {} of {} (what the plotter had confirmed)",
+            a.input, c.confirmed, c.units
+        );
+        c.confirmed
+    } else {
+        if std::path::Path::new(&cp_path).exists() {
+            eprintln!("penplot: warning: {cp_path} holds an interrupted plot; this plot starts afresh (use --resume to continue it)");
+        }
+        0
+    };
+    let (units, preamble) = job.from_unit(start);
+    let total: usize = units.iter().map(Vec::len).sum();
+    let bar = indicatif::ProgressBar::new(total as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {bytes}/{total_bytes}  {elapsed} elapsed, {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let left = total_s * (1.0 - start as f64 / job.units.len().max(1) as f64);
+    let mut mon = CliMonitor {
+        bar,
+        model_s: left,
+        checkpoint: Checkpoint {
+            input: a.input.clone(),
+            device: profile.name.clone(),
+            fingerprint: job.fingerprint(),
+            units: job.units.len(),
+            confirmed: start,
+        },
+        path: cp_path.clone(),
+        saved: std::time::Instant::now(),
+        start,
+    };
+    let result: Result<String> = match flow {
+        Flow::Grbl => {
+            let pen_up = profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
+            let o = penplot::device::grbl::GrblOptions { pen_up, ..Default::default() };
+            penplot::device::grbl::stream_grbl_units(&mut port, &units, preamble, start, &o, &mut mon)
+                .map(|r| format!("{} lines", r.lines))
+        }
+        Flow::Marlin => {
+            let pen_up = profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
+            penplot::device::marlin::stream_marlin_units(
+                &mut port,
+                &units,
+                preamble,
+                start,
+                Duration::from_secs(10),
+                &pen_up,
+                &mut mon,
+            )
+            .map(|r| format!("{} lines", r.lines))
+        }
+        _ => {
+            let so = StreamOptions {
+                flow,
+                reserve: profile.serial.reserve,
+                line_rate,
+                model: Some(model_of(&profile)),
+                ..StreamOptions::default()
+            };
+            penplot::device::stream_units(&mut port, &units, preamble, start, &so, &mut mon).map(|r| {
+                warn(&r.warnings);
+                format!("{} bytes ({} buffer queries, {} pauses)", r.bytes, r.queries, r.pauses)
+            })
+        }
+    };
+    mon.bar.finish_and_clear();
+    let plotted = finish_sim(&done, sim)?;
+    drop(port);
+    // The simulated sheet: what every run of this job has plotted on it.
+    if let (Some(out), Some(bytes)) = (&a.simulate, plotted) {
+        let sheet = format!("{out}.sheet");
+        let mut all = if a.resume { std::fs::read(&sheet).unwrap_or_default() } else { Vec::new() };
+        all.extend_from_slice(&bytes);
+        penplot::output::write_atomic(&sheet, &all)?;
+        let paper = profile.paper(Some(&paper_name))?;
+        let map = penplot::output::PlotterMap::new(&profile, paper, drawing.page);
+        let d = if gcode {
+            let plot = penplot::input::parse_gcode(&String::from_utf8_lossy(&all), profile.gcode.as_ref());
+            let mut d = penplot::geom::Drawing::new(drawing.page);
+            for s in &plot.strokes {
+                d.add(
+                    1,
+                    penplot::geom::Polyline::new(
+                        s.iter().map(|q| map.to_page(*q / profile.unit_mm)).collect(),
+                    ),
+                );
+            }
+            d
+        } else {
+            penplot::input::parse_hpgl(&all).to_drawing(Some((&map, drawing.page)), profile.unit_mm)
+        };
+        penplot::output::write_atomic(out, penplot::output::write_svg(&d, false).as_bytes())?;
+        eprintln!(
+            "penplot: {out}: the simulated {} has plotted {} strokes on its sheet",
+            profile.name,
+            d.path_count()
+        );
+    }
+    match result {
+        Ok(what) => {
+            let _ = std::fs::remove_file(&cp_path);
+            eprintln!("penplot: sent {what} to {port_name}");
             Ok(())
         }
-        (None, None) => Err(Error::usage("give --port PATH or --simulate OUT.svg")),
+        Err(e) => {
+            mon.save();
+            let hint = if mon.checkpoint.confirmed > start || start > 0 {
+                format!(
+                    " [{} of {} units confirmed, kept in {cp_path}]",
+                    mon.checkpoint.confirmed,
+                    job.units.len()
+                )
+            } else {
+                String::new()
+            };
+            let mut e = e.context(&port_name);
+            if e.kind == penplot::ErrorKind::Interrupted {
+                e.message = format!("{}: the pen is up; `--resume` continues{hint}", e.message);
+            } else {
+                e.message.push_str(&hint);
+            }
+            Err(e)
+        }
     }
+}
+
+/// The model name the plotter answers to `OI` for a profile (`hp7475a` → `7475A`).
+fn model_of(profile: &penplot::profile::Profile) -> String {
+    let n = profile.name.to_ascii_uppercase();
+    n.trim_start_matches("HP").trim_start_matches("ROLAND-").to_string()
 }
 
 /// `penplot simulate`: a simulated HP-GL plotter on a pseudo-terminal for other programs to plot to.
@@ -572,11 +859,14 @@ fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f6
     );
     let start = Instant::now();
     let last = Arc::new(AtomicU64::new(0));
-    let cfg = SimConfig {
-        buffer: profile.serial.buffer,
-        rate: profile.serial.baud as f64 / 10.0 * speed.max(0.01),
-        model: profile.name.clone(),
-    };
+    let mut cfg = SimConfig::new(
+        profile.serial.buffer,
+        profile.serial.baud as f64 / 10.0 * speed.max(0.01),
+        &model_of(&profile),
+    );
+    cfg.flow = penplot::device::Flow::parse(&profile.serial.flow)?;
+    let paper = profile.paper(opts.paper.as_deref())?;
+    cfg.hard_clip = [paper.x_range[0], paper.y_range[0], paper.x_range[1], paper.y_range[1]];
     // Keep the slave open so the pty stays alive between clients.
     let _keep = slave;
     struct Watch<'a, P> {
@@ -621,86 +911,6 @@ fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f6
         if rep.overflowed { " (the buffer OVERFLOWED)" } else { "" }
     );
     Ok(())
-}
-
-/// `penplot plot` for Grbl: character counting to a port or to the simulated Grbl controller.
-fn plot_grbl(
-    input: &str,
-    port: Option<&str>,
-    simulate: Option<&str>,
-    opts: &Options,
-    profile: &penplot::profile::Profile,
-    baud: Option<u32>,
-    speed: f64,
-) -> Result<()> {
-    use penplot::device::{stream_grbl, GrblSim};
-    use serialport::SerialPort;
-    use std::sync::atomic::{AtomicBool, Ordering};
-    use std::sync::Arc;
-    use std::time::Duration;
-    if profile.serial.flow != "grbl" {
-        return Err(Error::usage(format!(
-            "streaming with `{}` flow control is not supported by this version yet",
-            profile.serial.flow
-        )));
-    }
-    let (drawing, w) = job::load(input, opts)?;
-    warn(&w);
-    let (code, w) = job::to_gcode(&drawing, opts)?;
-    warn(&w);
-    let code = String::from_utf8_lossy(&code).into_owned();
-    let baud = baud.unwrap_or(profile.serial.baud);
-    let bar = indicatif::ProgressBar::new(code.len() as u64);
-    let timeout = Duration::from_secs(10);
-    match (port, simulate) {
-        (Some(path), _) => {
-            let mut p = serialport::new(path, baud)
-                .timeout(Duration::from_millis(50))
-                .open_native()
-                .map_err(|e| Error::device(format!("{path}: cannot open the port: {e}")))?;
-            let r = stream_grbl(&mut p, &code, timeout, |done, _| bar.set_position(done as u64));
-            bar.finish_and_clear();
-            let r = r.map_err(|e| e.context(path))?;
-            eprintln!("penplot: sent {} lines to {path}", r.lines);
-            Ok(())
-        }
-        (None, Some(out)) => {
-            let (mut master, mut slave) = serialport::TTYPort::pair()
-                .map_err(|e| Error::device(format!("cannot open a pseudo-terminal: {e}")))?;
-            master.set_timeout(Duration::from_millis(5)).map_err(|e| Error::device(e.to_string()))?;
-            slave.set_timeout(Duration::from_millis(20)).map_err(|e| Error::device(e.to_string()))?;
-            let done = Arc::new(AtomicBool::new(false));
-            let d2 = done.clone();
-            let rate = baud as f64 / 10.0 * speed.max(0.01);
-            let sim =
-                std::thread::spawn(move || GrblSim { rate }.run(&mut master, || d2.load(Ordering::SeqCst)));
-            let r = stream_grbl(&mut slave, &code, timeout, |d, _| bar.set_position(d as u64));
-            done.store(true, Ordering::SeqCst);
-            bar.finish_and_clear();
-            let rep = sim.join().map_err(|_| Error::device("the simulated controller failed"))?;
-            r?;
-            let plot = penplot::input::parse_gcode(&rep.executed.join("\n"), profile.gcode.as_ref());
-            let paper = profile.paper(opts.paper.as_deref())?;
-            let map = penplot::output::PlotterMap::new(profile, paper, drawing.page);
-            let mut d = penplot::geom::Drawing::new(drawing.page);
-            for s in &plot.strokes {
-                d.add(
-                    1,
-                    penplot::geom::Polyline::new(
-                        s.iter().map(|q| map.to_page(*q / profile.unit_mm)).collect(),
-                    ),
-                );
-            }
-            penplot::output::write_atomic(out, penplot::output::write_svg(&d, false).as_bytes())?;
-            eprintln!(
-                "penplot: the simulated Grbl ran {} lines{}",
-                rep.executed.len(),
-                if rep.overflowed { " (its buffer OVERFLOWED)" } else { "" }
-            );
-            Ok(())
-        }
-        (None, None) => Err(Error::usage("give --port PATH or --simulate OUT.svg")),
-    }
 }
 
 /// `penplot convert`: one output file, or a directory of them converted in parallel with a progress

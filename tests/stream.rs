@@ -26,8 +26,7 @@ fn run(
     let done = Arc::new(AtomicBool::new(false));
     let d2 = done.clone();
     let sim = std::thread::spawn(move || {
-        Simulator::new(SimConfig { buffer, rate, model: "7475A".into() })
-            .run(&mut master, || d2.load(Ordering::SeqCst))
+        Simulator::new(SimConfig::new(buffer, rate, "7475A")).run(&mut master, || d2.load(Ordering::SeqCst))
     });
     let opts = StreamOptions { reserve, ..StreamOptions::default() };
     let rep = stream_hpgl(&mut slave, data, &opts, |_, _| {}).unwrap();
@@ -107,9 +106,8 @@ fn grbl_character_counting_never_overflows_and_draws_what_was_sent() {
     slave.set_timeout(Duration::from_millis(10)).unwrap();
     let done = Arc::new(AtomicBool::new(false));
     let d2 = done.clone();
-    let sim = std::thread::spawn(move || {
-        GrblSim { rate: 100_000.0 }.run(&mut master, || d2.load(Ordering::SeqCst))
-    });
+    let sim =
+        std::thread::spawn(move || GrblSim::new(100_000.0).run(&mut master, || d2.load(Ordering::SeqCst)));
     let rep = stream_grbl(&mut slave, &code, Duration::from_secs(5), |_, _| {}).unwrap();
     done.store(true, Ordering::SeqCst);
     let s = sim.join().unwrap();
@@ -139,7 +137,8 @@ fn marlin_resends_corrupted_lines_over_fifty_seeded_runs() {
         let done = Arc::new(AtomicBool::new(false));
         let d2 = done.clone();
         let sim = std::thread::spawn(move || {
-            MarlinSim { corrupt_every: 8, seed }.run(&mut master, || d2.load(Ordering::SeqCst))
+            MarlinSim { corrupt_every: 8, seed, faults: Default::default() }
+                .run(&mut master, || d2.load(Ordering::SeqCst))
         });
         let rep = stream_marlin(&mut slave, &code, Duration::from_secs(5), |_, _| {}).unwrap();
         done.store(true, Ordering::SeqCst);

@@ -32,22 +32,52 @@ pub struct MarlinReport {
     pub resent: usize,
 }
 
-/// Streams G-code to Marlin with line numbers and checksums.
-pub fn stream_marlin(
+/// Lines Marlin may have acknowledged but not yet carried out (its command queue and planner).
+pub const MARLIN_QUEUE: usize = 20;
+
+/// Streams G-code `units` to Marlin with line numbers and checksums (from
+/// [`super::PlotJob::from_unit`]: `preamble` of them replay the state, the rest start at job unit
+/// `first`), reporting to `monitor`. A `start` message in mid-stream (the board restarted) or a
+/// halting error stops it; Ctrl-C sends `M410` (quick stop) and the pen-up lines.
+pub fn stream_marlin_units(
     port: &mut dyn super::stream::ReadWrite,
-    text: &str,
+    units: &[Vec<u8>],
+    preamble: usize,
+    first: usize,
     timeout: Duration,
-    mut progress: impl FnMut(usize, usize),
+    pen_up: &[String],
+    monitor: &mut dyn super::Monitor,
 ) -> Result<MarlinReport> {
     let mut lines: Vec<String> = vec!["M110 N0".into()];
     lines.extend(
-        text.lines().map(|l| l.split(';').next().unwrap_or("").trim().to_string()).filter(|l| !l.is_empty()),
+        units.iter().map(|u| String::from_utf8_lossy(u).trim().to_string()).filter(|l| !l.is_empty()),
     );
     let mut pending = Vec::new();
     let mut rep = MarlinReport::default();
     let mut i = 0usize; // index into `lines`; line number N = i (M110 N0 is line 0)
     let total = lines.len();
+    // Job units certainly carried out once line `i` is acknowledged (line 0 is M110).
+    let confirmed = |acked: usize| first + acked.saturating_sub(1 + MARLIN_QUEUE).saturating_sub(preamble);
+    let stop_safely = |port: &mut dyn super::stream::ReadWrite, n: usize| {
+        for (k, cmd) in (n..).zip(std::iter::once("M410").chain(pen_up.iter().map(String::as_str))) {
+            let _ = port.write_all(numbered(k, cmd).as_bytes());
+        }
+        let _ = port.flush();
+    };
+    // Opening the port resets most boards: wait for their `start` (not every board resets).
+    let wait = Instant::now() + timeout.min(Duration::from_millis(1500));
+    while let Some(l) = read_line(port, &mut pending, wait)? {
+        if l == "start" {
+            // Let the rest of the start-up chatter arrive and drop it.
+            while read_line(port, &mut pending, Instant::now() + Duration::from_millis(100))?.is_some() {}
+            break;
+        }
+    }
     while i < lines.len() {
+        if monitor.cancelled() {
+            stop_safely(port, i);
+            return Err(Error::interrupted("stopped by Ctrl-C"));
+        }
         // Line 0 is `N0 M110 N0*…`: it resets Marlin's counter, checksummed like the rest.
         let msg = numbered(i, &lines[i]);
         port.write_all(msg.as_bytes())
@@ -59,7 +89,8 @@ pub fn stream_marlin(
                 Some(r) if r.starts_with("ok") => {
                     i += 1;
                     rep.lines += 1;
-                    progress(i, total);
+                    monitor.progress(i, total);
+                    monitor.confirmed(confirmed(i));
                     break;
                 }
                 Some(r)
@@ -83,11 +114,20 @@ pub fn stream_marlin(
                     break;
                 }
                 Some(r) if r.contains("busy") => deadline = Instant::now() + timeout, // keep-alive
+                Some(r) if r == "start" => {
+                    return Err(Error::device(
+                        "Marlin restarted in mid-plot (a reset or a power cycle): check the pen, then plot again with --resume",
+                    ));
+                }
                 Some(r) if r.starts_with("Error") || r.starts_with("error") => {
                     if r.contains("checksum") || r.contains("Line Number") || r.contains("line number") {
                         continue; // the Resend that follows handles it
                     }
-                    return Err(Error::device(format!("Marlin reported `{r}` at line {i} (`{}`)", lines[i])));
+                    stop_safely(port, i + 1);
+                    return Err(Error::device(format!(
+                        "Marlin reported `{r}` at line {i} (`{}`); fix it, then plot again with --resume",
+                        lines[i]
+                    )));
                 }
                 Some(_) => {} // echo:, start banners
                 None => {
@@ -99,7 +139,25 @@ pub fn stream_marlin(
             }
         }
     }
+    monitor.confirmed(first + (lines.len() - 1).saturating_sub(preamble));
     Ok(rep)
+}
+
+/// Streams a whole G-code text to Marlin (no resume), calling `progress(lines done, total)`.
+pub fn stream_marlin(
+    port: &mut dyn super::stream::ReadWrite,
+    text: &str,
+    timeout: Duration,
+    progress: impl FnMut(usize, usize),
+) -> Result<MarlinReport> {
+    struct P<F>(F);
+    impl<F: FnMut(usize, usize)> super::Monitor for P<F> {
+        fn progress(&mut self, s: usize, t: usize) {
+            (self.0)(s, t)
+        }
+    }
+    let job = super::PlotJob::gcode(text, None);
+    stream_marlin_units(port, &job.units, 0, 0, timeout, &[], &mut P(progress))
 }
 
 /// A simulated Marlin: checks line numbers and checksums, asks for resends, optionally corrupting
@@ -109,6 +167,9 @@ pub struct MarlinSim {
     pub corrupt_every: u64,
     /// Seed for the corruption.
     pub seed: u64,
+    /// Other faults (positions in bytes received): stalls answered with `busy` keep-alives, a
+    /// halting error, an unplugged cable, a power cycle.
+    pub faults: super::Faults,
 }
 
 impl MarlinSim {
@@ -119,9 +180,40 @@ impl MarlinSim {
         let mut rng = crate::fractal::Rng(self.seed);
         let mut line = Vec::new();
         let mut inbuf = [0u8; 1024];
+        let f = &self.faults;
+        let mut received = 0usize;
+        let (mut error_done, mut power_done) = (false, false);
+        let mut stalls = f.stall_at.clone();
         let _ = port.write_all(b"start\necho: External Reset\n");
-        while let Some(n) = super::sim::read_some(port, &mut inbuf) {
+        'serve: while let Some(n) = super::sim::read_some(port, &mut inbuf) {
             for &b0 in &inbuf[..n] {
+                received += 1;
+                if f.unplug_at.is_some_and(|u| received >= u) {
+                    break 'serve;
+                }
+                if !power_done && f.power_cycle_at.is_some_and(|p| received >= p) {
+                    power_done = true;
+                    line.clear();
+                    let off = Instant::now() + Duration::from_millis(f.off_ms);
+                    let mut sink = [0u8; 1024];
+                    while Instant::now() < off {
+                        if super::sim::read_some(port, &mut sink).is_none() {
+                            break 'serve;
+                        }
+                    }
+                    expected = 0;
+                    let _ = port.write_all(b"start\n");
+                    break;
+                }
+                if let Some(k) = stalls.iter().position(|&s| received >= s) {
+                    stalls.remove(k);
+                    // Busy for a while: keep-alives instead of replies.
+                    let until = Instant::now() + Duration::from_millis(f.stall_ms);
+                    while Instant::now() < until {
+                        let _ = port.write_all(b"echo:busy: processing\n");
+                        std::thread::sleep(Duration::from_millis(20.min(f.stall_ms.max(1))));
+                    }
+                }
                 if b0 != b'\n' {
                     line.push(b0);
                     continue;
@@ -144,6 +236,12 @@ impl MarlinSim {
                         (true, Some(_)) if cmd.starts_with("M110") => {
                             expected = 1;
                             "ok\n".to_string()
+                        }
+                        (true, Some(nn))
+                            if nn == expected && !error_done && f.error_at.is_some_and(|e| received >= e) =>
+                        {
+                            error_done = true;
+                            "Error:Printer halted. kill() called!\n".to_string()
                         }
                         (true, Some(nn)) if nn == expected => {
                             executed.push(body.split_once(' ').map(|x| x.1).unwrap_or("").to_string());

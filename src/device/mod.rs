@@ -1,12 +1,21 @@
-//! Talking to plotters: the HP-GL buffer-query streamer over any serial link, and a simulated HP-GL
-//! plotter that answers like one on the other end of a pseudo-terminal.
+//! Talking to plotters, in the order a plot goes: a [`PlotJob`] cut into resumable units, streamed
+//! over a serial link with the device's flow control ([`stream`] for HP-GL, [`grbl`], [`marlin`]),
+//! observed by a [`Monitor`] (progress, checkpoints, Ctrl-C); and simulated devices that answer like
+//! the real ones on the other end of a pseudo-terminal, with fault injection ([`sim`]).
 
+pub mod control;
 pub mod grbl;
+pub mod job;
 pub mod marlin;
 pub mod sim;
 pub mod stream;
 
+pub use control::{Monitor, Quiet, Recorder};
 pub use grbl::{stream_grbl, GrblReport, GrblSim, GrblSimReport};
+pub use job::{Checkpoint, PlotJob};
 pub use marlin::{numbered, stream_marlin, MarlinReport, MarlinSim};
-pub use sim::{SimConfig, SimReport, Simulator};
-pub use stream::{split_instructions, stream_hpgl, StreamOptions, StreamReport};
+pub use sim::{Faults, SimConfig, SimReport, Simulator};
+pub use stream::{
+    query_hard_clip, split_instructions, stream_hpgl, stream_units, Flow, ReadWrite, StreamOptions,
+    StreamReport,
+};

@@ -1,11 +1,67 @@
 //! A simulated HP-GL plotter: a buffer of the profile's size that fills as bytes arrive and empties
-//! at the plotting rate, answers the device-control queries (`ESC.B` free space, `ESC.L` size, `ESC.E`
-//! error, `ESC.O` status) and `OI`, records an overflow when abused, and at the end interprets what it
-//! plotted with the project's own HP-GL reader.
+//! at the plotting rate, with the flow control of the profile (answering `ESC.B`, sending XOFF/XON at
+//! its thresholds, holding CTS low when full, answering ENQ with ACK when a block fits), the
+//! device-control queries (`ESC.L` size, `ESC.E` error, `ESC.O` status, `ESC.K` abort) and the output
+//! instructions `OI` (model) and `OH` (hard-clip limits), answered once what precedes them is
+//! plotted. It records an overflow when abused, and can inject faults ([`Faults`]): reply delays,
+//! stalls, XOFF storms, corrupted replies and lost XONs, an RS-232 error, an unplugged cable, a
+//! power cycle.
 
+use super::stream::Flow;
 use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
+
+/// Faults to inject, at positions counted in bytes received.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Faults {
+    /// Seed for the random parts (reply delays, which replies are corrupted).
+    pub seed: u64,
+    /// Longest extra delay before a reply, ms.
+    pub reply_delay_ms: u64,
+    /// Plotting stops for [`Faults::stall_ms`] after these byte counts (`ESC.O` says VIEW meanwhile).
+    pub stall_at: Vec<usize>,
+    /// How long a stall lasts, ms.
+    pub stall_ms: u64,
+    /// Bursts of XOFF/XON (Xon/Xoff flow) after these byte counts.
+    pub storm_at: Vec<usize>,
+    /// Corrupt about one reply (or XON, or ACK) in this many; 0 never.
+    pub corrupt_every: u64,
+    /// Report RS-232 error 15 once after this many bytes.
+    pub error_at: Option<usize>,
+    /// The cable comes out after this many bytes: the link closes, the buffer is still plotted.
+    pub unplug_at: Option<usize>,
+    /// The power fails after this many bytes: the buffer is lost, the plotter is deaf for
+    /// [`Faults::off_ms`], then starts afresh.
+    pub power_cycle_at: Option<usize>,
+    /// How long the power stays off, ms.
+    pub off_ms: u64,
+}
+
+impl Faults {
+    /// A seeded mix of faults for a job of about `bytes` bytes: delays, two stalls, XOFF storms,
+    /// corrupted replies, and one of an RS-232 error, an unplugged cable or a power cycle (by
+    /// `seed % 3`). The stalls last `stall_ms`; the power stays off `off_ms`.
+    pub fn seeded(seed: u64, bytes: usize, stall_ms: u64, off_ms: u64) -> Faults {
+        let mut r = crate::fractal::Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
+        let mut at = || (r.next_f64() * bytes as f64 * 0.9) as usize + 1;
+        let stall_at = vec![at(), at()];
+        let storm_at = vec![at(), at(), at()];
+        let fatal = at();
+        Faults {
+            seed,
+            reply_delay_ms: 3,
+            stall_at,
+            stall_ms,
+            storm_at,
+            corrupt_every: 7,
+            error_at: (seed % 3 == 0).then_some(fatal),
+            unplug_at: (seed % 3 == 1).then_some(fatal),
+            power_cycle_at: (seed % 3 == 2).then_some(fatal),
+            off_ms,
+        }
+    }
+}
 
 /// How the simulated plotter behaves.
 #[derive(Clone, Debug)]
@@ -16,6 +72,26 @@ pub struct SimConfig {
     pub rate: f64,
     /// The model name `OI` answers.
     pub model: String,
+    /// The flow control it uses.
+    pub flow: Flow,
+    /// What `OH` answers: `[x_min, y_min, x_max, y_max]`.
+    pub hard_clip: [i64; 4],
+    /// Faults to inject.
+    pub faults: Faults,
+}
+
+impl SimConfig {
+    /// A plotter with `buffer` bytes plotting `rate` bytes a second, by buffer query, fault-free.
+    pub fn new(buffer: usize, rate: f64, model: &str) -> SimConfig {
+        SimConfig {
+            buffer,
+            rate,
+            model: model.into(),
+            flow: Flow::BufferQuery,
+            hard_clip: [0, 0, 10365, 7962],
+            faults: Faults::default(),
+        }
+    }
 }
 
 /// What the simulator saw.
@@ -27,6 +103,12 @@ pub struct SimReport {
     pub overflowed: bool,
     /// The largest buffer fill seen.
     pub max_fill: usize,
+    /// Bytes received (plot data and device control).
+    pub received: usize,
+    /// Bytes lost in a power cycle (buffered but never plotted).
+    pub lost: usize,
+    /// Whether the cable was pulled.
+    pub unplugged: bool,
 }
 
 /// A simulated plotter on one end of a link.
@@ -34,38 +116,125 @@ pub struct Simulator {
     config: SimConfig,
 }
 
+const XON: u8 = 0x11;
+const XOFF: u8 = 0x13;
+
 impl Simulator {
     /// A simulator with `config`.
     pub fn new(config: SimConfig) -> Simulator {
         Simulator { config }
     }
 
-    /// Serves `port` until `stop()` returns true and the buffer is empty, or the link closes.
+    /// Serves `port` until `stop()` returns true and the buffer is empty, or the link closes (or the
+    /// simulated cable is pulled).
     pub fn run(&self, port: &mut (impl Read + Write), stop: impl Fn() -> bool) -> SimReport {
+        let cfg = &self.config;
+        let f = &cfg.faults;
+        let mut rng = crate::fractal::Rng(f.seed ^ 0xC0FF_EE00);
         let mut rep = SimReport::default();
-        let mut buf: VecDeque<u8> = VecDeque::with_capacity(self.config.buffer);
+        let mut buf: VecDeque<u8> = VecDeque::with_capacity(cfg.buffer);
         let mut error = 0u32;
         let mut esc: Option<Vec<u8>> = None;
         let mut tail = [0u8; 2];
         let mut credit = 0.0f64;
         let mut last = Instant::now();
         let mut inbuf = [0u8; 4096];
-        while let Some(n) = read_some(port, &mut inbuf) {
+        let mut stalled_until: Option<Instant> = None;
+        let mut xoff_sent = false;
+        let mut xoff_threshold = 81usize;
+        let mut block = 80usize;
+        let mut enq_pending = false;
+        let mut error_done = false;
+        let mut power_done = false;
+        let mut storms = f.storm_at.clone();
+        let mut stalls = f.stall_at.clone();
+        let mut replies_made = 0u64;
+        let corrupt = |rng: &mut crate::fractal::Rng, made: &mut u64| -> bool {
+            *made += 1;
+            f.corrupt_every > 0 && (rng.next_f64() * f.corrupt_every as f64) < 1.0
+        };
+        loop {
+            let free = cfg.buffer - buf.len();
+            // Hardware flow: CTS is low while the buffer is full, so nothing arrives.
+            let want = if cfg.flow == Flow::Hardware { free.min(inbuf.len()) } else { inbuf.len() };
+            let n = if want == 0 {
+                std::thread::sleep(Duration::from_millis(1));
+                0
+            } else {
+                match read_some(port, &mut inbuf[..want]) {
+                    Some(n) => n,
+                    None => {
+                        // The link is gone; a plotter goes on plotting what it has.
+                        rep.plotted.extend(buf.drain(..));
+                        break;
+                    }
+                }
+            };
             let mut replies: Vec<u8> = Vec::new();
+            let mut unplug = false;
             for &b in &inbuf[..n] {
+                rep.received += 1;
+                let at = rep.received;
+                if f.unplug_at.is_some_and(|u| at >= u) {
+                    unplug = true;
+                    break;
+                }
+                if !power_done && f.power_cycle_at.is_some_and(|p| at >= p) {
+                    power_done = true;
+                    rep.lost += buf.len();
+                    buf.clear();
+                    error = 0;
+                    esc = None;
+                    tail = [0, 0];
+                    // Deaf while off: whatever arrives is lost.
+                    let off = Instant::now() + Duration::from_millis(f.off_ms);
+                    let mut sink = [0u8; 4096];
+                    while Instant::now() < off {
+                        if read_some(port, &mut sink).is_none() {
+                            break;
+                        }
+                    }
+                    last = Instant::now();
+                    break;
+                }
+                if !error_done && f.error_at.is_some_and(|e| at >= e) {
+                    error_done = true;
+                    error = 15;
+                }
+                if let Some(k) = stalls.iter().position(|&s| at >= s) {
+                    stalls.remove(k);
+                    stalled_until = Some(Instant::now() + Duration::from_millis(f.stall_ms));
+                }
+                if let Some(k) = storms.iter().position(|&s| at >= s) {
+                    storms.remove(k);
+                    if cfg.flow == Flow::XonXoff {
+                        for _ in 0..10 {
+                            replies.extend_from_slice(&[XOFF, XON]);
+                        }
+                        if xoff_sent {
+                            replies.push(XOFF);
+                        }
+                    }
+                }
                 if let Some(seq) = esc.as_mut() {
                     seq.push(b);
                     if seq.len() == 2 {
                         let cmd = seq[1];
                         let reply = match cmd {
-                            b'B' => Some(self.config.buffer - buf.len()),
-                            b'L' => Some(self.config.buffer),
+                            b'B' => Some((cfg.buffer - buf.len()).to_string()),
+                            b'L' => Some(cfg.buffer.to_string()),
                             b'E' => {
-                                let e = error as usize;
+                                let e = error;
                                 error = 0;
-                                Some(e)
+                                Some(e.to_string())
                             }
-                            b'O' => Some(if buf.is_empty() { 8 } else { 0 }),
+                            b'O' => {
+                                let stalled = stalled_until.is_some_and(|t| Instant::now() < t);
+                                Some(
+                                    (if buf.is_empty() { 8 } else { 0 } + if stalled { 16 } else { 0 })
+                                        .to_string(),
+                                )
+                            }
                             b'K' => {
                                 buf.clear();
                                 None
@@ -73,13 +242,33 @@ impl Simulator {
                             _ => None,
                         };
                         if let Some(v) = reply {
-                            replies.extend_from_slice(format!("{v}\r").as_bytes());
+                            let mut v = v.into_bytes();
+                            if corrupt(&mut rng, &mut replies_made) && !v.is_empty() {
+                                v[0] = b'#';
+                            }
+                            v.push(b'\r');
+                            replies.extend_from_slice(&v);
                         }
                         // Instructions with parameters run to ':'; the queries end here.
-                        if matches!(cmd, b'B' | b'L' | b'E' | b'O' | b'K' | b'R' | b'(' | b')') {
+                        if matches!(cmd, b'B' | b'L' | b'E' | b'O' | b'K' | b'R' | b'(' | b')' | b'J') {
                             esc = None;
                         }
-                    } else if b == b':' || seq.len() > 32 {
+                    } else if b == b':' || seq.len() > 40 {
+                        let text = String::from_utf8_lossy(&seq[2..seq.len() - 1]).into_owned();
+                        let params: Vec<&str> = text.split(';').collect();
+                        match seq[1] {
+                            b'I' => {
+                                if let Some(t) = params.first().and_then(|p| p.trim().parse().ok()) {
+                                    xoff_threshold = t;
+                                }
+                            }
+                            b'H' => {
+                                if let Some(t) = params.first().and_then(|p| p.trim().parse().ok()) {
+                                    block = t;
+                                }
+                            }
+                            _ => {}
+                        }
                         esc = None;
                     }
                     continue;
@@ -88,7 +277,11 @@ impl Simulator {
                     esc = Some(Vec::new());
                     continue;
                 }
-                if buf.len() >= self.config.buffer {
+                if b == 0x05 && cfg.flow == Flow::EnqAck {
+                    enq_pending = true;
+                    continue;
+                }
+                if buf.len() >= cfg.buffer {
                     rep.overflowed = true;
                     error = 16;
                     continue;
@@ -96,33 +289,79 @@ impl Simulator {
                 buf.push_back(b);
                 rep.max_fill = rep.max_fill.max(buf.len());
             }
-            if !replies.is_empty() {
-                let _ = port.write_all(&replies);
-                let _ = port.flush();
+            if unplug {
+                // The plotter goes on plotting what it has; the host sees the link close.
+                rep.unplugged = true;
+                rep.plotted.extend(buf.drain(..));
+                break;
             }
-            // Plot: drain the buffer at the rate.
+            // Plot: drain the buffer at the rate, unless stalled.
             let now = Instant::now();
-            credit += if self.config.rate > 0.0 {
-                now.duration_since(last).as_secs_f64() * self.config.rate
+            if stalled_until.is_some_and(|t| now >= t) {
+                stalled_until = None;
+            }
+            let stalled = stalled_until.is_some();
+            credit += if stalled {
+                0.0
+            } else if cfg.rate > 0.0 {
+                now.duration_since(last).as_secs_f64() * cfg.rate
             } else {
                 f64::INFINITY
             };
             last = now;
-            let mut model_reply = false;
+            let mut output_reply: Option<String> = None;
             while credit >= 1.0 && !buf.is_empty() {
                 let b = buf.pop_front().unwrap_or(b';');
                 credit -= 1.0;
                 rep.plotted.push(b);
-                if tail == [b'O', b'I'] && (b == b';' || b.is_ascii_alphabetic()) {
-                    model_reply = true;
+                if b == b';' || b.is_ascii_alphabetic() {
+                    match tail {
+                        [b'O', b'I'] => output_reply = Some(cfg.model.clone()),
+                        [b'O', b'H'] => {
+                            let h = cfg.hard_clip;
+                            output_reply = Some(format!("{},{},{},{}", h[0], h[1], h[2], h[3]));
+                        }
+                        _ => {}
+                    }
                 }
                 tail = [tail[1], b.to_ascii_uppercase()];
             }
             if credit.is_infinite() || buf.is_empty() {
-                credit = credit.min(self.config.rate.max(1.0));
+                credit = credit.min(cfg.rate.max(1.0));
             }
-            if model_reply {
-                let _ = port.write_all(format!("{}\r", self.config.model).as_bytes());
+            if let Some(r) = output_reply {
+                replies.extend_from_slice(format!("{r}\r").as_bytes());
+            }
+            let free = cfg.buffer - buf.len();
+            match cfg.flow {
+                Flow::XonXoff => {
+                    if !xoff_sent && free < xoff_threshold {
+                        replies.push(XOFF);
+                        xoff_sent = true;
+                    } else if xoff_sent && free >= (2 * xoff_threshold).min(cfg.buffer) {
+                        xoff_sent = false;
+                        // A lost XON: the host must find out by itself.
+                        if !corrupt(&mut rng, &mut replies_made) {
+                            replies.push(XON);
+                        }
+                    }
+                }
+                Flow::EnqAck if enq_pending && free >= block => {
+                    enq_pending = false;
+                    if !corrupt(&mut rng, &mut replies_made) {
+                        replies.push(0x06);
+                    }
+                }
+                _ => {}
+            }
+            if !replies.is_empty() {
+                if f.reply_delay_ms > 0 {
+                    let ms = (rng.next_f64() * f.reply_delay_ms as f64) as u64;
+                    std::thread::sleep(Duration::from_millis(ms));
+                }
+                if port.write_all(&replies).and_then(|_| port.flush()).is_err() {
+                    break;
+                }
             }
             if buf.is_empty() && stop() {
                 break;

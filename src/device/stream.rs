@@ -1,32 +1,112 @@
-//! HP-GL streaming by buffer query: ask `ESC.B` for the free buffer space, send at most
-//! `free − reserve` bytes cut at instruction ends, ask again. A stall is measured from the last
-//! change of the free space (a slow plot is not a stall).
+//! HP-GL streaming over RS-232 with any of the plotters' flow controls, one loop per flow around one
+//! link reader:
+//!
+//! - **buffer query**: ask `ESC.B` for the free space, send at most `free − reserve` bytes cut at
+//!   instruction ends, ask again. What the plotter has taken off its buffer — sent minus
+//!   (size − free) — is what it has certainly plotted, so every answer is a checkpoint.
+//! - **Xon/Xoff**: configure the thresholds (`ESC.I`/`ESC.N`), then send at the line's byte rate in
+//!   small writes, holding while the plotter's last word was XOFF (DC3) and going on at XON (DC1). The
+//!   bytes are read by the streamer itself rather than left to the serial driver, because many
+//!   USB-serial adapters ignore them; pacing keeps the data in flight — what XOFF cannot hold back —
+//!   to a few bytes. A lost XON is recovered by asking `ESC.B` after a quiet spell.
+//! - **hardware** (RTS/CTS): configure `ESC.@;1:`; the driver holds writes while CTS is low, and a
+//!   write that times out then is a pause, not an error.
+//! - **ENQ/ACK**: configure `ESC.H` (block size, ENQ, ACK); before each block send ENQ and wait
+//!   for the ACK the plotter sends once a block fits.
+//!
+//! Every flow measures a stall from the last sign of progress (free space changing, XON, ACK, a write
+//! going through), not from the start of the wait, so a slow plot is not a stall; on a stall it reads
+//! `ESC.O`: VIEW pressed means wait, the paper lever up means stop. `ESC.E` is checked every few
+//! kilobytes and at the end. Replies that do not parse are asked again (a corrupted byte is not a
+//! failure). A cancel (Ctrl-C) discards the plotter's buffer (`ESC.K`), lifts the pen and puts it
+//! away (`PU;SP0;`).
 
-use crate::error::{Error, Result};
+use super::control::Monitor;
+use crate::error::{Error, ErrorKind, Result};
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
+
+/// How the plotter paces the host.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Flow {
+    /// `ESC.B` buffer queries.
+    BufferQuery,
+    /// Xon/Xoff (DC1/DC3) from the plotter.
+    XonXoff,
+    /// RTS/CTS lines.
+    Hardware,
+    /// ENQ/ACK handshake.
+    EnqAck,
+    /// Grbl character counting.
+    Grbl,
+    /// Marlin line numbers and checksums, one line at a time.
+    Marlin,
+}
+
+impl Flow {
+    /// The flow named as in profiles and `--flow`: `buffer-query`, `xonxoff`, `hardware`, `enq-ack`,
+    /// `grbl`, `marlin`.
+    pub fn parse(name: &str) -> Result<Flow> {
+        Ok(match name.to_ascii_lowercase().as_str() {
+            "buffer-query" | "buffer" => Flow::BufferQuery,
+            "xonxoff" | "xon-xoff" | "software" => Flow::XonXoff,
+            "hardware" | "rts-cts" | "rtscts" => Flow::Hardware,
+            "enq-ack" | "enqack" => Flow::EnqAck,
+            "grbl" => Flow::Grbl,
+            "marlin" => Flow::Marlin,
+            other => {
+                return Err(Error::usage(format!(
+                    "unknown flow control `{other}`: use buffer-query, xonxoff, hardware, enq-ack, grbl or marlin"
+                )))
+            }
+        })
+    }
+
+    /// The profile name of the flow.
+    pub fn name(self) -> &'static str {
+        match self {
+            Flow::BufferQuery => "buffer-query",
+            Flow::XonXoff => "xonxoff",
+            Flow::Hardware => "hardware",
+            Flow::EnqAck => "enq-ack",
+            Flow::Grbl => "grbl",
+            Flow::Marlin => "marlin",
+        }
+    }
+}
 
 /// Streaming settings.
 #[derive(Clone, Debug)]
 pub struct StreamOptions {
-    /// Bytes kept free in the plotter's buffer.
+    /// The flow control (an HP-GL one: buffer query, Xon/Xoff, hardware, ENQ/ACK).
+    pub flow: Flow,
+    /// Bytes kept free in the plotter's buffer (buffer query, ENQ/ACK).
     pub reserve: usize,
     /// Longest instruction sent in one piece (longer `PD`/`PU`/`PA`/`PR` are re-issued in parts).
     pub max_instruction: usize,
-    /// How long the free space may stay unchanged, with data waiting, before the plotter is
-    /// considered stalled.
+    /// How long the plotter may show no progress, with data waiting, before it is stalled.
     pub stall: Duration,
     /// How long to wait for a reply line.
     pub reply_timeout: Duration,
+    /// Bytes per second of the line (baud / 10 for 8N1), for pacing Xon/Xoff and hardware flow.
+    pub line_rate: f64,
+    /// Xon/Xoff: the plotter sends XOFF when fewer bytes than this are free.
+    pub xoff_threshold: usize,
+    /// The model the profile expects `OI` to answer (a mismatch is a warning).
+    pub model: Option<String>,
 }
 
 impl Default for StreamOptions {
     fn default() -> Self {
         StreamOptions {
+            flow: Flow::BufferQuery,
             reserve: 128,
             max_instruction: 512,
             stall: Duration::from_secs(30),
             reply_timeout: Duration::from_secs(3),
+            line_rate: 960.0,
+            xoff_threshold: 81,
+            model: None,
         }
     }
 }
@@ -34,12 +114,20 @@ impl Default for StreamOptions {
 /// What a finished stream reports.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct StreamReport {
-    /// Plot bytes sent (device-control queries not counted).
+    /// Plot bytes sent (device-control instructions not counted).
     pub bytes: usize,
     /// `ESC.B` queries made.
     pub queries: usize,
     /// The smallest free space the plotter reported.
     pub min_free: usize,
+    /// Times the stream held (XOFF, CTS low, waiting for ACK).
+    pub pauses: usize,
+    /// Replies that did not parse and were asked again.
+    pub retries: usize,
+    /// What `OI` answered.
+    pub model: Option<String>,
+    /// Things the user should know that did not stop the plot.
+    pub warnings: Vec<String>,
 }
 
 /// Splits HP-GL into instructions that can be sent separately: each mnemonic with its parameters
@@ -87,116 +175,519 @@ pub fn split_instructions(data: &[u8], max: usize) -> Vec<Vec<u8>> {
     out
 }
 
-fn read_line(port: &mut dyn ReadWrite, timeout: Duration) -> Result<String> {
-    let deadline = Instant::now() + timeout;
-    let mut line = Vec::new();
-    let mut b = [0u8; 1];
-    while Instant::now() < deadline {
-        match port.read(&mut b) {
-            Ok(1) => {
-                if b[0] == b'\r' || b[0] == b'\n' {
-                    if line.is_empty() {
-                        continue;
-                    }
-                    return Ok(String::from_utf8_lossy(&line).into_owned());
-                }
-                line.push(b[0]);
-                if line.len() > 64 {
-                    return Err(Error::device(format!(
-                        "garbled reply from the plotter: {:?}",
-                        String::from_utf8_lossy(&line)
-                    )));
-                }
-            }
-            Ok(_) => {}
-            Err(e)
-                if e.kind() == std::io::ErrorKind::TimedOut || e.kind() == std::io::ErrorKind::WouldBlock => {
-            }
-            Err(e) => return Err(Error::device(format!("reading from the plotter failed: {e}"))),
-        }
-    }
-    Err(Error::device(format!(
-        "the plotter did not answer within {:.1} s (check the cable, the baud rate and that it is on)",
-        timeout.as_secs_f64()
-    )))
-}
-
-/// A serial link: anything that reads and writes bytes (with a read timeout set).
+/// A serial link: anything that reads and writes bytes with a read timeout set.
 pub trait ReadWrite: Read + Write {}
 impl<T: Read + Write> ReadWrite for T {}
 
-fn query(port: &mut dyn ReadWrite, q: &[u8], timeout: Duration) -> Result<usize> {
-    port.write_all(q)
-        .and_then(|_| port.flush())
-        .map_err(|e| Error::device(format!("writing to the plotter failed: {e}")))?;
-    let line = read_line(port, timeout)?;
-    line.trim()
-        .parse::<usize>()
-        .map_err(|_| Error::device(format!("unexpected reply `{}` to a buffer query", line.trim())))
+const XON: u8 = 0x11;
+const XOFF: u8 = 0x13;
+const ENQ: u8 = 0x05;
+const ACK: u8 = 0x06;
+
+/// The host's side of an HP-GL link: reads what the plotter sends, separating flow-control bytes
+/// (XON, XOFF, ACK) from reply lines.
+struct HpLink<'a> {
+    port: &'a mut dyn ReadWrite,
+    text: Vec<u8>,
+    lines: std::collections::VecDeque<String>,
+    held: bool,
+    acks: usize,
+    /// Last time the plotter said anything (XON, ACK, a reply).
+    heard: Instant,
 }
 
-/// Streams HP-GL by buffer query, calling `progress(sent, total)` as bytes go out. Checks `ESC.E`
-/// (RS-232 errors, 16 = buffer overflow) after the stream.
-pub fn stream_hpgl(
-    port: &mut dyn ReadWrite,
-    data: &[u8],
+impl<'a> HpLink<'a> {
+    fn new(port: &'a mut dyn ReadWrite) -> HpLink<'a> {
+        HpLink {
+            port,
+            text: Vec::new(),
+            lines: Default::default(),
+            held: false,
+            acks: 0,
+            heard: Instant::now(),
+        }
+    }
+
+    /// Reads what has arrived (waiting at most the port's timeout).
+    fn pump(&mut self) -> Result<()> {
+        let mut b = [0u8; 256];
+        let n = match self.port.read(&mut b) {
+            Ok(0) => return Err(Error::device("the link was closed (is the cable unplugged?)")),
+            Ok(n) => n,
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock) => 0,
+            Err(e) => return Err(Error::device(format!("reading from the plotter failed: {e}"))),
+        };
+        for &c in &b[..n] {
+            match c {
+                XON => {
+                    self.held = false;
+                    self.heard = Instant::now();
+                }
+                XOFF => self.held = true,
+                ACK => {
+                    self.acks += 1;
+                    self.heard = Instant::now();
+                }
+                b'\r' | b'\n' => {
+                    if !self.text.is_empty() {
+                        let l = String::from_utf8_lossy(&self.text).into_owned();
+                        self.text.clear();
+                        self.lines.push_back(l);
+                        self.heard = Instant::now();
+                    }
+                }
+                _ => {
+                    self.text.push(c);
+                    if self.text.len() > 64 {
+                        // Garbage without an end: keep the link usable.
+                        self.text.clear();
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn send(&mut self, bytes: &[u8]) -> Result<()> {
+        self.port
+            .write_all(bytes)
+            .and_then(|_| self.port.flush())
+            .map_err(|e| Error::device(format!("writing to the plotter failed: {e}")))
+    }
+
+    /// The next reply line within `timeout`.
+    fn line(&mut self, timeout: Duration) -> Result<String> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(l) = self.lines.pop_front() {
+                return Ok(l);
+            }
+            if Instant::now() >= deadline {
+                return Err(Error::device(format!(
+                    "the plotter did not answer within {:.1} s (check the cable, the baud rate and that it is on)",
+                    timeout.as_secs_f64()
+                )));
+            }
+            self.pump()?;
+        }
+    }
+
+    /// Sends a query and parses its numeric reply, asking again (up to three times) when the reply
+    /// does not parse.
+    fn query(&mut self, q: &[u8], timeout: Duration, retries: &mut usize) -> Result<usize> {
+        let mut last = String::new();
+        for _ in 0..4 {
+            self.lines.clear();
+            self.send(q)?;
+            let line = self.line(timeout)?;
+            match line.trim().parse::<usize>() {
+                Ok(v) => return Ok(v),
+                Err(_) => {
+                    *retries += 1;
+                    last = line;
+                    // Let any rest of the garbled reply arrive, then drop it.
+                    std::thread::sleep(Duration::from_millis(20));
+                    let _ = self.pump();
+                    self.lines.clear();
+                    self.text.clear();
+                }
+            }
+        }
+        Err(Error::device(format!(
+            "garbled replies from the plotter (last: `{}`): check the baud rate",
+            last.trim()
+        )))
+    }
+}
+
+/// The job being streamed: units (instructions), how many of them are a resume preamble, and the
+/// job index of the first unit after the preamble.
+struct Units<'a> {
+    units: &'a [Vec<u8>],
+    preamble: usize,
+    first: usize,
+    /// `ends[i]` = bytes of units `0..i`.
+    ends: Vec<usize>,
+}
+
+impl<'a> Units<'a> {
+    fn new(units: &'a [Vec<u8>], preamble: usize, first: usize) -> Units<'a> {
+        let mut ends = vec![0];
+        for u in units {
+            ends.push(ends[ends.len() - 1] + u.len());
+        }
+        Units { units, preamble, first, ends }
+    }
+    fn total(&self) -> usize {
+        self.ends[self.ends.len() - 1]
+    }
+    /// The job units certainly carried out when the plotter has consumed `bytes` of the stream.
+    fn confirmed(&self, bytes: usize) -> usize {
+        let whole = self.ends.partition_point(|&e| e <= bytes).saturating_sub(1);
+        self.first + whole.saturating_sub(self.preamble)
+    }
+}
+
+/// What `ESC.O` says about a stalled plotter.
+fn stall_error(
+    link: &mut HpLink,
     opts: &StreamOptions,
-    mut progress: impl FnMut(usize, usize),
+    retries: &mut usize,
+    waited: Duration,
+) -> Result<bool> {
+    let status = link.query(b"\x1b.O", opts.reply_timeout, retries).unwrap_or(0);
+    if status & 16 != 0 {
+        return Ok(true); // VIEW pressed: the user is looking at the plot; wait.
+    }
+    let why = if status & 32 != 0 {
+        "the paper lever is raised: load the paper, lower the lever and plot again with --resume".to_string()
+    } else {
+        format!(
+            "the plotter stopped taking data for {:.0} s (status {status}): check it, then plot again with --resume",
+            waited.as_secs_f64()
+        )
+    };
+    Err(Error::device(why))
+}
+
+/// Streams HP-GL `units` (from [`super::PlotJob::from_unit`]: `preamble` of them replay the state,
+/// the rest start at job unit `first`) with the flow of `opts`, reporting to `monitor`. See the
+/// [module documentation](self).
+pub fn stream_units(
+    port: &mut dyn ReadWrite,
+    units: &[Vec<u8>],
+    preamble: usize,
+    first: usize,
+    opts: &StreamOptions,
+    monitor: &mut dyn Monitor,
 ) -> Result<StreamReport> {
+    let mut link = HpLink::new(port);
+    let mut rep = StreamReport::default();
     // The buffer size from the plotter itself (ESC.L), rather than trusting the profile.
-    let size = query(port, b"\x1b.L", opts.reply_timeout)?;
+    let size = link.query(b"\x1b.L", opts.reply_timeout, &mut rep.retries)?;
     if size <= opts.reserve + 16 {
         return Err(Error::device(format!(
             "the plotter's buffer ({size} bytes) is smaller than the reserve of {} bytes",
             opts.reserve
         )));
     }
-    let chunks = split_instructions(data, opts.max_instruction.min(size - opts.reserve).max(16));
-    let total: usize = chunks.iter().map(|c| c.len()).sum();
-    let mut report = StreamReport { min_free: size, ..StreamReport::default() };
+    rep.min_free = size;
+    // The model, before any plot data is buffered (OI answers only after what precedes it).
+    link.send(b"OI;")?;
+    match link.line(opts.reply_timeout) {
+        Ok(m) => {
+            let m = m.trim().to_string();
+            if let Some(want) = &opts.model {
+                if !m.to_ascii_lowercase().contains(&want.to_ascii_lowercase()) {
+                    rep.warnings.push(format!(
+                        "the plotter says it is a `{m}`, the profile is for a {want}: check --device"
+                    ));
+                }
+            }
+            rep.model = Some(m);
+        }
+        Err(_) => rep.warnings.push("the plotter did not answer OI (its model): continuing".into()),
+    }
+    let job = Units::new(units, preamble, first);
+    let result = match opts.flow {
+        Flow::BufferQuery => buffer_query(&mut link, &job, size, opts, monitor, &mut rep),
+        Flow::XonXoff | Flow::Hardware => paced(&mut link, &job, size, opts, monitor, &mut rep),
+        Flow::EnqAck => enq_ack(&mut link, &job, size, opts, monitor, &mut rep),
+        Flow::Grbl | Flow::Marlin => {
+            return Err(Error::usage(format!("{} flow control is for G-code devices", opts.flow.name())))
+        }
+    };
+    match result {
+        Ok(()) => {}
+        Err(e) if e.kind == ErrorKind::Interrupted => {
+            // Stop safely: discard what is buffered, lift the pen and put it away.
+            let _ = link.send(b"\x1b.K");
+            std::thread::sleep(Duration::from_millis(50));
+            let _ = link.send(b"PU;SP0;");
+            return Err(e);
+        }
+        Err(e) => {
+            // Leave the pen up where the link still works.
+            let _ = link.send(b"PU;");
+            return Err(e);
+        }
+    }
+    let err = link.query(b"\x1b.E", opts.reply_timeout, &mut rep.retries)?;
+    if err != 0 {
+        return Err(rs232_error(err));
+    }
+    monitor.confirmed(job.confirmed(job.total()));
+    Ok(rep)
+}
+
+fn rs232_error(err: usize) -> Error {
+    let what = match err {
+        10 => " (output instruction received while another output was due)",
+        11 => " (invalid byte after ESC.)",
+        12 => " (invalid byte in a device-control instruction)",
+        13 => " (a device-control parameter out of range)",
+        14 => " (too many parameters)",
+        15 => " (framing, parity or overrun error: check the baud rate and the cable)",
+        16 => " (input buffer overflow)",
+        _ => "",
+    };
+    Error::device(format!("the plotter reports RS-232 error {err}{what}: plot again with --resume"))
+}
+
+/// Checks `ESC.E` between chunks (a plotter error stops the stream; `--resume` continues).
+fn check_error(link: &mut HpLink, opts: &StreamOptions, rep: &mut StreamReport) -> Result<()> {
+    let err = link.query(b"\x1b.E", opts.reply_timeout, &mut rep.retries)?;
+    if err != 0 {
+        return Err(rs232_error(err));
+    }
+    Ok(())
+}
+
+const ERROR_CHECK_BYTES: usize = 4096;
+
+fn buffer_query(
+    link: &mut HpLink,
+    job: &Units,
+    size: usize,
+    opts: &StreamOptions,
+    monitor: &mut dyn Monitor,
+    rep: &mut StreamReport,
+) -> Result<()> {
     let mut next = 0;
+    let mut sent = 0usize;
     let mut last_free = usize::MAX;
     let mut last_change = Instant::now();
-    while next < chunks.len() {
-        let free = query(port, b"\x1b.B", opts.reply_timeout)?;
-        report.queries += 1;
-        report.min_free = report.min_free.min(free);
+    let mut checked_at = 0usize;
+    let total = job.total();
+    loop {
+        if monitor.cancelled() {
+            return Err(Error::interrupted("stopped by Ctrl-C"));
+        }
+        let free = link.query(b"\x1b.B", opts.reply_timeout, &mut rep.retries)?;
+        rep.queries += 1;
+        rep.min_free = rep.min_free.min(free);
+        let consumed = sent.saturating_sub(size.saturating_sub(free));
+        monitor.confirmed(job.confirmed(consumed));
+        if next >= job.units.len() {
+            break;
+        }
         if free != last_free {
             last_free = free;
             last_change = Instant::now();
         }
+        if sent - checked_at >= ERROR_CHECK_BYTES {
+            check_error(link, opts, rep)?;
+            checked_at = sent;
+        }
         let mut budget = free.saturating_sub(opts.reserve);
         let mut batch = Vec::new();
-        while next < chunks.len() && chunks[next].len() <= budget {
-            budget -= chunks[next].len();
-            batch.extend_from_slice(&chunks[next]);
+        while next < job.units.len() && job.units[next].len() <= budget {
+            budget -= job.units[next].len();
+            batch.extend_from_slice(&job.units[next]);
             next += 1;
         }
         if batch.is_empty() {
             if last_change.elapsed() > opts.stall {
-                return Err(Error::device(format!(
-                    "the plotter stopped taking data ({} bytes free for {:.0} s): is the paper lever up or VIEW pressed?",
-                    free,
-                    last_change.elapsed().as_secs_f64()
-                )));
+                if stall_error(link, opts, &mut rep.retries, last_change.elapsed())? {
+                    last_change = Instant::now();
+                }
+                continue;
             }
             std::thread::sleep(Duration::from_millis(10));
             continue;
         }
-        port.write_all(&batch)
-            .and_then(|_| port.flush())
-            .map_err(|e| Error::device(format!("writing to the plotter failed: {e}")))?;
-        report.bytes += batch.len();
-        progress(report.bytes, total);
+        link.send(&batch)?;
+        sent += batch.len();
+        rep.bytes += batch.len();
+        monitor.progress(sent, total);
     }
-    let err = query(port, b"\x1b.E", opts.reply_timeout)?;
-    if err != 0 {
-        return Err(Error::device(format!(
-            "the plotter reports RS-232 error {err}{}",
-            if err == 16 { " (input buffer overflow)" } else { "" }
-        )));
+    Ok(())
+}
+
+/// Xon/Xoff and hardware flow: small paced writes.
+fn paced(
+    link: &mut HpLink,
+    job: &Units,
+    size: usize,
+    opts: &StreamOptions,
+    monitor: &mut dyn Monitor,
+    rep: &mut StreamReport,
+) -> Result<()> {
+    const PIECE: usize = 16;
+    match opts.flow {
+        Flow::XonXoff => link.send(format!("\x1b.I{};;17:\x1b.N;19:", opts.xoff_threshold).as_bytes())?,
+        _ => link.send(b"\x1b.@;1:")?,
     }
-    Ok(report)
+    let data: Vec<u8> = job.units.concat();
+    let total = data.len();
+    let rate = if opts.line_rate > 0.0 { opts.line_rate } else { f64::INFINITY };
+    // A token bucket of one piece: never more than a piece ahead of the line, even after a pause.
+    let mut tokens = PIECE as f64;
+    let mut last = Instant::now();
+    let mut sent = 0usize;
+    let mut progress_at = Instant::now();
+    let mut checked_at = 0usize;
+    let mut was_held = false;
+    while sent < total {
+        if monitor.cancelled() {
+            return Err(Error::interrupted("stopped by Ctrl-C"));
+        }
+        link.pump()?;
+        if link.held {
+            if !was_held {
+                rep.pauses += 1;
+                was_held = true;
+            }
+            let quiet = link.heard.elapsed().min(progress_at.elapsed());
+            // A lost XON: after a quiet spell ask how much room there is.
+            if quiet > opts.reply_timeout.min(Duration::from_secs(2)) {
+                let free = link.query(b"\x1b.B", opts.reply_timeout, &mut rep.retries)?;
+                rep.queries += 1;
+                if free >= opts.xoff_threshold.max(1) * 2 || free * 2 >= size {
+                    link.held = false;
+                } else if progress_at.elapsed() > opts.stall
+                    && stall_error(link, opts, &mut rep.retries, progress_at.elapsed())?
+                {
+                    progress_at = Instant::now();
+                }
+                link.heard = Instant::now();
+            }
+            continue;
+        }
+        was_held = false;
+        let now = Instant::now();
+        tokens = (tokens + now.duration_since(last).as_secs_f64() * rate).min(PIECE as f64);
+        last = now;
+        if tokens < 1.0 {
+            std::thread::sleep(Duration::from_micros(500));
+            continue;
+        }
+        let end = (sent + tokens as usize).min(total);
+        match link.port.write(&data[sent..end]) {
+            Ok(n) if n > 0 => {
+                tokens -= n as f64;
+                sent += n;
+                rep.bytes += n;
+                progress_at = Instant::now();
+                monitor.progress(sent, total);
+                // What may still be on the wire or in the plotter's buffer is not yet plotted.
+                monitor.confirmed(job.confirmed(sent.saturating_sub(size + PIECE)));
+            }
+            Ok(_) => {}
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock) => {
+                // Held by CTS (or the driver's own Xon/Xoff): a pause, not an error.
+                rep.pauses += 1;
+                if progress_at.elapsed() > opts.stall
+                    && stall_error(link, opts, &mut rep.retries, progress_at.elapsed())?
+                {
+                    progress_at = Instant::now();
+                }
+            }
+            Err(e) => return Err(Error::device(format!("writing to the plotter failed: {e}"))),
+        }
+        if sent - checked_at >= ERROR_CHECK_BYTES && !link.held {
+            let _ = link.port.flush();
+            check_error(link, opts, rep)?;
+            checked_at = sent;
+        }
+    }
+    let _ = link.port.flush();
+    Ok(())
+}
+
+fn enq_ack(
+    link: &mut HpLink,
+    job: &Units,
+    size: usize,
+    opts: &StreamOptions,
+    monitor: &mut dyn Monitor,
+    rep: &mut StreamReport,
+) -> Result<()> {
+    let block = size.saturating_sub(opts.reserve).clamp(16, 256);
+    link.send(format!("\x1b.H{block};5;6:").as_bytes())?;
+    let total = job.total();
+    let mut next = 0;
+    let mut sent = 0usize;
+    let mut checked_at = 0usize;
+    while next < job.units.len() {
+        if monitor.cancelled() {
+            return Err(Error::interrupted("stopped by Ctrl-C"));
+        }
+        link.acks = 0;
+        link.send(&[ENQ])?;
+        let asked = Instant::now();
+        let mut resent = Instant::now();
+        while link.acks == 0 {
+            if monitor.cancelled() {
+                return Err(Error::interrupted("stopped by Ctrl-C"));
+            }
+            link.pump()?;
+            if asked.elapsed() > opts.stall {
+                if stall_error(link, opts, &mut rep.retries, asked.elapsed())? {
+                    continue;
+                }
+            } else if resent.elapsed() > opts.reply_timeout {
+                // The ENQ or its ACK may have been lost: ask again (an extra ACK is harmless).
+                rep.retries += 1;
+                link.send(&[ENQ])?;
+                resent = Instant::now();
+            }
+        }
+        if asked.elapsed() > Duration::from_millis(20) {
+            rep.pauses += 1;
+        }
+        // Room for a block: everything sent before it, beyond a buffer's worth, is plotted.
+        monitor.confirmed(job.confirmed(sent.saturating_sub(size)));
+        let mut budget = block;
+        let mut batch = Vec::new();
+        while next < job.units.len() && (job.units[next].len() <= budget || batch.is_empty()) {
+            budget = budget.saturating_sub(job.units[next].len());
+            batch.extend_from_slice(&job.units[next]);
+            next += 1;
+        }
+        link.send(&batch)?;
+        sent += batch.len();
+        rep.bytes += batch.len();
+        monitor.progress(sent, total);
+        if sent - checked_at >= ERROR_CHECK_BYTES {
+            check_error(link, opts, rep)?;
+            checked_at = sent;
+        }
+    }
+    Ok(())
+}
+
+/// Streams a whole HP-GL file by buffer query (no resume), calling `progress(sent, total)`.
+pub fn stream_hpgl(
+    port: &mut dyn ReadWrite,
+    data: &[u8],
+    opts: &StreamOptions,
+    progress: impl FnMut(usize, usize),
+) -> Result<StreamReport> {
+    struct P<F>(F);
+    impl<F: FnMut(usize, usize)> Monitor for P<F> {
+        fn progress(&mut self, s: usize, t: usize) {
+            (self.0)(s, t)
+        }
+    }
+    // Cut to what fits the plotter's buffer beside the reserve.
+    let size = HpLink::new(port).query(b"\x1b.L", opts.reply_timeout, &mut 0)?;
+    let max = opts.max_instruction.min(size.saturating_sub(opts.reserve)).max(16);
+    let units = split_instructions(data, max);
+    stream_units(port, &units, 0, 0, opts, &mut P(progress))
+}
+
+/// Asks the plotter its hard-clip limits (`OH`): `([x_min, x_max], [y_min, y_max])` in plotter
+/// units. Drum plotters such as the 7585B report the sheet actually loaded.
+pub fn query_hard_clip(port: &mut dyn ReadWrite, timeout: Duration) -> Result<([i64; 2], [i64; 2])> {
+    let mut link = HpLink::new(port);
+    link.send(b"OH;")?;
+    let line = link.line(timeout)?;
+    let v: Vec<i64> = line.split(',').filter_map(|s| s.trim().parse().ok()).collect();
+    if v.len() != 4 || v[0] >= v[2] || v[1] >= v[3] {
+        return Err(Error::device(format!("unexpected reply `{}` to OH (hard-clip limits)", line.trim())));
+    }
+    Ok(([v[0], v[2]], [v[1], v[3]]))
 }
 
 /// Reads one `\n`-terminated line for a line-based protocol (Grbl, Marlin), keeping any bytes past it
@@ -217,6 +708,9 @@ pub(crate) fn read_protocol_line(
             return Ok(None);
         }
         match port.read(&mut b) {
+            Ok(0) => {
+                return Err(Error::device(format!("the link to {who} was closed (is the cable unplugged?)")))
+            }
             Ok(n) => pending.extend_from_slice(&b[..n]),
             Err(e)
                 if e.kind() == std::io::ErrorKind::TimedOut || e.kind() == std::io::ErrorKind::WouldBlock => {

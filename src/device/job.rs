@@ -1,0 +1,361 @@
+//! A plot job as the streamers see it: the plotter file cut into units that can be resumed from
+//! (HP-GL instructions, G-code lines), what to send first to continue from any unit, and the
+//! checkpoint file that remembers how far the plotter got.
+//!
+//! Resuming works from the plotter's own state: before unit `k` the pen stands at a position, with a
+//! pen selected, up or down, in absolute or relative mode, after some set-up (velocity, force, units,
+//! feed). [`PlotJob::preamble`] replays that state from the units before `k` — HP-GL: `IN;`, the
+//! set-up instructions, `SP`, an absolute pen-up move, `PR;` when the job was relative; G-code: the
+//! set-up lines, pen up, a rapid move, pen down when it was down, the feed — so unit `k` and
+//! everything after it plot exactly as they would have in one go.
+
+use crate::error::{Error, Result};
+use crate::profile::GcodeDialect;
+use serde::{Deserialize, Serialize};
+
+/// What language a job's units are in.
+#[derive(Clone, Debug, PartialEq)]
+pub enum JobLanguage {
+    /// HP-GL instructions.
+    Hpgl,
+    /// G-code lines, with the dialect's pen commands (to know when the pen is down).
+    Gcode {
+        /// Lines that lift the pen.
+        pen_up: Vec<String>,
+        /// Lines that lower the pen.
+        pen_down: Vec<String>,
+    },
+}
+
+/// A plotter file cut into resumable units.
+#[derive(Clone, Debug)]
+pub struct PlotJob {
+    /// The units, each sent whole (G-code lines end with `\n`).
+    pub units: Vec<Vec<u8>>,
+    /// Their language.
+    pub language: JobLanguage,
+}
+
+impl PlotJob {
+    /// HP-GL cut at instruction ends (coordinate lists longer than `max_instruction` bytes are
+    /// re-issued in parts, see [`super::split_instructions`]).
+    pub fn hpgl(data: &[u8], max_instruction: usize) -> PlotJob {
+        PlotJob { units: super::split_instructions(data, max_instruction), language: JobLanguage::Hpgl }
+    }
+
+    /// G-code cut into lines, comments and blank lines dropped.
+    pub fn gcode(text: &str, dialect: Option<&GcodeDialect>) -> PlotJob {
+        let units = text
+            .lines()
+            .map(|l| l.split(';').next().unwrap_or("").trim())
+            .filter(|l| !l.is_empty())
+            .map(|l| format!("{l}\n").into_bytes())
+            .collect();
+        let (pen_up, pen_down) = dialect.map(|d| (d.pen_up.clone(), d.pen_down.clone())).unwrap_or_default();
+        PlotJob { units, language: JobLanguage::Gcode { pen_up, pen_down } }
+    }
+
+    /// Total bytes of the units.
+    pub fn bytes(&self) -> usize {
+        self.units.iter().map(Vec::len).sum()
+    }
+
+    /// A fingerprint of the job (FNV-1a over the units), so a checkpoint is only used for the job it
+    /// was written for.
+    pub fn fingerprint(&self) -> String {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for u in &self.units {
+            for &b in u.iter().chain(std::iter::once(&0u8)) {
+                h ^= b as u64;
+                h = h.wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        format!("{h:016x}")
+    }
+
+    /// The units to send before unit `k` so that unit `k` onwards plots as in one go (nothing for
+    /// `k = 0`). See the [module documentation](self).
+    pub fn preamble(&self, k: usize) -> Vec<Vec<u8>> {
+        if k == 0 {
+            return Vec::new();
+        }
+        let k = k.min(self.units.len());
+        match &self.language {
+            JobLanguage::Hpgl => hpgl_preamble(&self.units[..k]),
+            JobLanguage::Gcode { pen_up, pen_down } => gcode_preamble(&self.units[..k], pen_up, pen_down),
+        }
+    }
+
+    /// What to stream to continue from unit `k`: the preamble, then units `k..`. Returns the units and
+    /// how many of them are preamble.
+    pub fn from_unit(&self, k: usize) -> (Vec<Vec<u8>>, usize) {
+        let mut v = self.preamble(k);
+        let pre = v.len();
+        v.extend(self.units[k.min(self.units.len())..].iter().cloned());
+        (v, pre)
+    }
+}
+
+/// Splits an HP-GL instruction into its upper-case mnemonic and its numbers.
+fn hpgl_parts(ins: &[u8]) -> (String, Vec<f64>) {
+    let text = String::from_utf8_lossy(ins);
+    let t = text.trim();
+    let mn: String = t.chars().take(2).collect::<String>().to_ascii_uppercase();
+    let rest = t.get(2..).unwrap_or("");
+    let nums =
+        rest.trim_end_matches(';').split([',', ' ']).filter_map(|s| s.trim().parse::<f64>().ok()).collect();
+    (mn, nums)
+}
+
+fn hpgl_preamble(before: &[Vec<u8>]) -> Vec<Vec<u8>> {
+    let (mut x, mut y) = (0.0f64, 0.0f64);
+    let mut relative = false;
+    let mut down = false;
+    let mut pen: Option<f64> = None;
+    let mut setup: Vec<Vec<u8>> = Vec::new();
+    for ins in before {
+        let (mn, nums) = hpgl_parts(ins);
+        match mn.as_str() {
+            "IN" | "DF" => {
+                (x, y, relative, down) = (0.0, 0.0, false, false);
+                setup.clear();
+            }
+            "SP" => pen = nums.first().copied().or(Some(0.0)),
+            "PA" | "PR" | "PU" | "PD" => {
+                match mn.as_str() {
+                    "PA" => relative = false,
+                    "PR" => relative = true,
+                    "PU" => down = false,
+                    _ => down = true,
+                }
+                for p in nums.chunks_exact(2) {
+                    if relative {
+                        (x, y) = (x + p[0], y + p[1]);
+                    } else {
+                        (x, y) = (p[0], p[1]);
+                    }
+                }
+            }
+            // Queries and output instructions change nothing to replay.
+            "OI" | "OS" | "OE" | "OH" | "OA" | "OC" | "OP" | "OW" => {}
+            _ => {
+                if !ins.is_empty() && ins[0] != 0x1b {
+                    setup.push(ins.clone());
+                }
+            }
+        }
+    }
+    let mut out = vec![b"IN;".to_vec()];
+    out.extend(setup);
+    if let Some(p) = pen {
+        out.push(format!("SP{};", trim_num(p)).into_bytes());
+    }
+    out.push(format!("PA;PU{},{};", trim_num(x), trim_num(y)).into_bytes());
+    if relative {
+        out.push(b"PR;".to_vec());
+    }
+    if down {
+        out.push(b"PD;".to_vec());
+    }
+    out
+}
+
+fn trim_num(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v}")
+    }
+}
+
+fn gcode_preamble(before: &[Vec<u8>], pen_up: &[String], pen_down: &[String]) -> Vec<Vec<u8>> {
+    let (mut x, mut y) = (0.0f64, 0.0f64);
+    let mut relative = false;
+    let mut down = false;
+    let mut feed: Option<f64> = None;
+    let mut dwell: Option<String> = None;
+    let mut setup: Vec<String> = Vec::new();
+    for u in before {
+        let line = String::from_utf8_lossy(u).trim().to_string();
+        if pen_up.iter().any(|p| p == &line) {
+            down = false;
+            continue;
+        }
+        if pen_down.iter().any(|p| p == &line) {
+            down = true;
+            continue;
+        }
+        let words: Vec<(char, f64)> = line
+            .split_whitespace()
+            .filter_map(|w| {
+                let mut c = w.chars();
+                let l = c.next()?.to_ascii_uppercase();
+                c.as_str().parse::<f64>().ok().map(|v| (l, v))
+            })
+            .collect();
+        let g: Vec<f64> = words.iter().filter(|w| w.0 == 'G').map(|w| w.1).collect();
+        if let Some(f) = words.iter().find(|w| w.0 == 'F') {
+            feed = Some(f.1);
+        }
+        if g.contains(&4.0) {
+            dwell = Some(line.clone());
+            continue;
+        }
+        if g.contains(&90.0) {
+            relative = false;
+        }
+        if g.contains(&91.0) {
+            relative = true;
+        }
+        let moves = words.iter().any(|w| w.0 == 'X' || w.0 == 'Y');
+        if moves {
+            for w in &words {
+                match (w.0, relative) {
+                    ('X', false) => x = w.1,
+                    ('Y', false) => y = w.1,
+                    ('X', true) => x += w.1,
+                    ('Y', true) => y += w.1,
+                    _ => {}
+                }
+            }
+        } else if words.iter().any(|w| w.0 == 'G' || w.0 == 'M' || w.0 == '$') && !line.starts_with('$') {
+            // Modal set-up (units, plane, distance mode, a bare feed): replayed.
+            setup.push(line.clone());
+        }
+    }
+    let mut out: Vec<String> = setup;
+    out.extend(pen_up.iter().cloned());
+    // The rapid in absolute terms, whatever the job's distance mode, then the mode back.
+    out.push("G90".into());
+    out.push(format!("G0 X{} Y{}", fmt_g(x), fmt_g(y)));
+    if relative {
+        out.push("G91".into());
+    }
+    if down {
+        out.extend(pen_down.iter().cloned());
+        if let Some(d) = dwell {
+            out.push(d);
+        }
+    }
+    if let Some(f) = feed {
+        out.push(format!("G1 F{}", fmt_g(f)));
+    }
+    out.into_iter().map(|l| format!("{l}\n").into_bytes()).collect()
+}
+
+fn fmt_g(v: f64) -> String {
+    let s = format!("{v:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
+/// How far a plot got: written beside the job while it streams, read by `--resume`.
+#[derive(Clone, Debug, Deserialize, PartialEq, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checkpoint {
+    /// The input file the job was made from.
+    pub input: String,
+    /// The device profile.
+    pub device: String,
+    /// The job's [`PlotJob::fingerprint`].
+    pub fingerprint: String,
+    /// Units in the job.
+    pub units: usize,
+    /// Units the plotter has certainly carried out.
+    pub confirmed: usize,
+}
+
+impl Checkpoint {
+    /// Writes the checkpoint to `path` atomically (a temporary file renamed into place).
+    pub fn save(&self, path: &str) -> Result<()> {
+        let text = toml::to_string(self).map_err(|e| Error::device(format!("{path}: {e}")))?;
+        crate::output::write_atomic(path, text.as_bytes())
+    }
+
+    /// Reads a checkpoint, checking that it belongs to `job`.
+    pub fn load(path: &str, job: &PlotJob) -> Result<Checkpoint> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::NotFound {
+                Error::input(format!(
+                    "{path}: no checkpoint to resume from (the job finished, or never started)"
+                ))
+            } else {
+                Error::io(path, &e)
+            }
+        })?;
+        let c: Checkpoint = toml::from_str(&text)
+            .map_err(|e| Error::input(format!("{path}: not a penplot checkpoint: {e}")))?;
+        if c.fingerprint != job.fingerprint() || c.units != job.units.len() {
+            return Err(Error::input(format!(
+                "{path}: the checkpoint is for a different job (the input, the device or the options changed); \
+                 plot again without --resume"
+            )));
+        }
+        if c.confirmed > c.units {
+            return Err(Error::input(format!("{path}: the checkpoint is damaged (confirmed > units)")));
+        }
+        Ok(c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hpgl_preamble_restores_position_pen_and_mode() {
+        let job = PlotJob::hpgl(b"IN;VS20;SP2;PU100,200;PR;PD10,0,0,10PU5,5PD1,1;", 512);
+        // Units: IN; VS20; SP2; PU100,200; PR; PD10,0,0,10 PU5,5 PD1,1;
+        assert_eq!(job.units.len(), 8);
+        let pre: Vec<String> = job.preamble(7).into_iter().map(|u| String::from_utf8(u).unwrap()).collect();
+        assert_eq!(pre, ["IN;", "VS20;", "SP2;", "PA;PU115,215;", "PR;"]);
+        // The resumed stream draws the same last stroke.
+        let (units, _) = job.from_unit(7);
+        let resumed: Vec<u8> = units.concat();
+        let a = crate::input::parse_hpgl(&job.units.concat());
+        let b = crate::input::parse_hpgl(&resumed);
+        assert_eq!(a.strokes.last(), b.strokes.last());
+    }
+
+    #[test]
+    fn gcode_preamble_restores_position_pen_and_feed() {
+        let d = GcodeDialect {
+            pen_up: vec!["M5".into()],
+            pen_down: vec!["M3 S30".into()],
+            dwell_s: 0.15,
+            dwell_in_ms: false,
+            header: vec![],
+            footer: vec![],
+            arcs: false,
+            decimals: 3,
+        };
+        let text = "G21\nG90\nF3000\nG0 X1 Y2 F6000\nM3 S30\nG4 P0.15\nG1 X5 Y2 F3000\nG1 X5 Y7\nM5\n";
+        let job = PlotJob::gcode(text, Some(&d));
+        let pre: Vec<String> =
+            job.preamble(7).into_iter().map(|u| String::from_utf8(u).unwrap().trim().to_string()).collect();
+        assert_eq!(pre, ["G21", "G90", "F3000", "M5", "G90", "G0 X5 Y2", "M3 S30", "G4 P0.15", "G1 F3000"]);
+    }
+
+    #[test]
+    fn checkpoints_round_trip_and_refuse_other_jobs() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("c.toml");
+        let path = path.to_str().unwrap();
+        let job = PlotJob::hpgl(b"IN;SP1;PU0,0;PD10,10;", 512);
+        let c = Checkpoint {
+            input: "x.toml".into(),
+            device: "hp7475a".into(),
+            fingerprint: job.fingerprint(),
+            units: job.units.len(),
+            confirmed: 2,
+        };
+        c.save(path).unwrap();
+        assert_eq!(Checkpoint::load(path, &job).unwrap(), c);
+        let other = PlotJob::hpgl(b"IN;SP1;PU0,0;PD10,11;", 512);
+        assert!(Checkpoint::load(path, &other).unwrap_err().message.contains("different job"));
+    }
+}
