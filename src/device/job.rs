@@ -337,7 +337,8 @@ mod tests {
         let job = PlotJob::gcode(text, Some(&d));
         let pre: Vec<String> =
             job.preamble(7).into_iter().map(|u| String::from_utf8(u).unwrap().trim().to_string()).collect();
-        assert_eq!(pre, ["G21", "G90", "F3000", "M5", "G90", "G0 X5 Y2", "M3 S30", "G4 P0.15", "G1 F3000"]);
+        // A bare `F3000` is not replayed on its own: the last feed is restored at the end.
+        assert_eq!(pre, ["G21", "G90", "M5", "G90", "G0 X5 Y2", "M3 S30", "G4 P0.15", "G1 F3000"]);
     }
 
     #[test]
