@@ -222,8 +222,9 @@ pub fn stream_grbl_units(
             monitor.confirmed(first + lines.len().saturating_sub(preamble));
             Ok(rep)
         }
-        Err(e) if e.kind == ErrorKind::Interrupted => {
-            // Hold, reset (Grbl keeps its position after a hold), lift the pen.
+        Err(e) if e.kind == ErrorKind::Interrupted || e.message.starts_with("Grbl refused") => {
+            // Hold, reset (Grbl keeps its position after a hold; the reset discards the lines
+            // behind a refused one, which would otherwise run on), lift the pen.
             let _ = port.write_all(b"!");
             let _ = port.flush();
             std::thread::sleep(Duration::from_millis(200));

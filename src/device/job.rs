@@ -4,7 +4,8 @@
 //!
 //! Resuming works from the plotter's own state: before unit `k` the pen stands at a position, with a
 //! pen selected, up or down, in absolute or relative mode, after some set-up (velocity, force, units,
-//! feed). [`PlotJob::preamble`] replays that state from the units before `k` — HP-GL: `IN;`, the
+//! feed). [`PlotJob::preamble`] replays that state from the units before `k` — HP-GL: `ESC.K` (to
+//! drop an instruction the interruption cut off), `IN;`, the
 //! set-up instructions, `SP`, an absolute pen-up move, `PR;` when the job was relative; G-code: the
 //! set-up lines, pen up, a rapid move, pen down when it was down, the feed — so unit `k` and
 //! everything after it plot exactly as they would have in one go.
@@ -145,7 +146,9 @@ fn hpgl_preamble(before: &[Vec<u8>]) -> Vec<Vec<u8>> {
             }
         }
     }
-    let mut out = vec![b"IN;".to_vec()];
+    // ESC.K first: it discards whatever the interrupted run left in the buffer and any instruction
+    // cut off in mid-parameters, which the next letter would otherwise complete and carry out.
+    let mut out = vec![b"\x1b.K".to_vec(), b"IN;".to_vec()];
     out.extend(setup);
     if let Some(p) = pen {
         out.push(format!("SP{};", trim_num(p)).into_bytes());
@@ -312,7 +315,7 @@ mod tests {
         // Units: IN; VS20; SP2; PU100,200; PR; PD10,0,0,10 PU5,5 PD1,1;
         assert_eq!(job.units.len(), 8);
         let pre: Vec<String> = job.preamble(7).into_iter().map(|u| String::from_utf8(u).unwrap()).collect();
-        assert_eq!(pre, ["IN;", "VS20;", "SP2;", "PA;PU115,215;", "PR;"]);
+        assert_eq!(pre, ["\x1b.K", "IN;", "VS20;", "SP2;", "PA;PU115,215;", "PR;"]);
         // The resumed stream draws the same last stroke.
         let (units, _) = job.from_unit(7);
         let resumed: Vec<u8> = units.concat();

@@ -78,6 +78,10 @@ pub struct SimConfig {
     pub hard_clip: [i64; 4],
     /// Faults to inject.
     pub faults: Faults,
+    /// What is already on the sheet (an earlier run of the same job): the plotter carries on from
+    /// it, including an instruction cut off by an unplugged cable, and [`SimReport::plotted`] holds it
+    /// all.
+    pub sheet: Vec<u8>,
 }
 
 impl SimConfig {
@@ -90,6 +94,7 @@ impl SimConfig {
             flow: Flow::BufferQuery,
             hard_clip: [0, 0, 10365, 7962],
             faults: Faults::default(),
+            sheet: Vec::new(),
         }
     }
 }
@@ -131,7 +136,7 @@ impl Simulator {
         let cfg = &self.config;
         let f = &cfg.faults;
         let mut rng = crate::fractal::Rng(f.seed ^ 0xC0FF_EE00);
-        let mut rep = SimReport::default();
+        let mut rep = SimReport { plotted: cfg.sheet.clone(), ..SimReport::default() };
         let mut buf: VecDeque<u8> = VecDeque::with_capacity(cfg.buffer);
         let mut error = 0u32;
         let mut esc: Option<Vec<u8>> = None;
@@ -144,6 +149,9 @@ impl Simulator {
         let mut xoff_threshold = 81usize;
         let mut block = 80usize;
         let mut enq_pending = false;
+        // Xon/Xoff and ENQ/ACK answer only once configured (ESC.I, ESC.N, ESC.H); a power cycle
+        // forgets it, as a real plotter does.
+        let mut handshake = false;
         let mut error_done = false;
         let mut power_done = false;
         let mut storms = f.storm_at.clone();
@@ -183,9 +191,13 @@ impl Simulator {
                     power_done = true;
                     rep.lost += buf.len();
                     buf.clear();
+                    drop_partial(&mut rep.plotted);
                     error = 0;
                     esc = None;
                     tail = [0, 0];
+                    handshake = false;
+                    xoff_sent = false;
+                    enq_pending = false;
                     // Deaf while off: whatever arrives is lost.
                     let off = Instant::now() + Duration::from_millis(f.off_ms);
                     let mut sink = [0u8; 4096];
@@ -237,6 +249,7 @@ impl Simulator {
                             }
                             b'K' => {
                                 buf.clear();
+                                drop_partial(&mut rep.plotted);
                                 None
                             }
                             _ => None,
@@ -256,6 +269,9 @@ impl Simulator {
                     } else if b == b':' || seq.len() > 40 {
                         let text = String::from_utf8_lossy(&seq[2..seq.len() - 1]).into_owned();
                         let params: Vec<&str> = text.split(';').collect();
+                        if matches!(seq[1], b'I' | b'H' | b'N' | b'@') {
+                            handshake = true;
+                        }
                         match seq[1] {
                             b'I' => {
                                 if let Some(t) = params.first().and_then(|p| p.trim().parse().ok()) {
@@ -277,7 +293,7 @@ impl Simulator {
                     esc = Some(Vec::new());
                     continue;
                 }
-                if b == 0x05 && cfg.flow == Flow::EnqAck {
+                if b == 0x05 && cfg.flow == Flow::EnqAck && handshake {
                     enq_pending = true;
                     continue;
                 }
@@ -334,7 +350,7 @@ impl Simulator {
             }
             let free = cfg.buffer - buf.len();
             match cfg.flow {
-                Flow::XonXoff => {
+                Flow::XonXoff if handshake => {
                     if !xoff_sent && free < xoff_threshold {
                         replies.push(XOFF);
                         xoff_sent = true;
@@ -374,6 +390,37 @@ impl Simulator {
     }
 }
 
+/// Forgets an instruction cut off in mid-parameters, as a plotter does on `ESC.K` or at power-on:
+/// of a trailing unterminated coordinate list only the pairs already followed by a separator were
+/// carried out.
+fn drop_partial(plotted: &mut Vec<u8>) {
+    // The last letter or `;`: a letter ends the number before it as a separator would.
+    let Some(i) = plotted.iter().rposition(|c| c.is_ascii_alphabetic() || *c == b';') else { return };
+    if plotted[i] == b';' {
+        return;
+    }
+    if i == 0 || !plotted[i - 1].is_ascii_alphabetic() {
+        // The first letter of a mnemonic: it ended the instruction before it, which is complete;
+        // the letter alone means nothing. A `;` says the same and keeps this idempotent.
+        plotted.truncate(i);
+        plotted.push(b';');
+        return;
+    }
+    // A mnemonic and its parameters so far: keep the pairs whose second number has ended.
+    let params_at = i + 1;
+    let mut keep = params_at;
+    let mut numbers = 0;
+    for (k, &c) in plotted[params_at..].iter().enumerate() {
+        if c == b',' || c == b' ' {
+            numbers += 1;
+            if numbers % 2 == 0 {
+                keep = params_at + k + 1;
+            }
+        }
+    }
+    plotted.truncate(keep);
+}
+
 /// Reads what the link has: `Some(0)` when nothing arrived before the port's timeout (or it would
 /// block), `None` when the link is closed or failed, so a simulator's loop stops.
 pub(crate) fn read_some(port: &mut impl Read, buf: &mut [u8]) -> Option<usize> {
@@ -383,5 +430,29 @@ pub(crate) fn read_some(port: &mut impl Read, buf: &mut [u8]) -> Option<usize> {
             Some(0)
         }
         Err(_) => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::drop_partial;
+
+    #[test]
+    fn a_cut_off_instruction_keeps_only_what_the_plotter_carried_out() {
+        let cases: [(&[u8], &[u8]); 5] = [
+            (b"PU1,2;PD1,2,3,4", b"PU1,2;PD1,2,"),
+            (b"PD1,2,3,4P", b"PD1,2,3,4;"),
+            (b"PD1,2,3,4;", b"PD1,2,3,4;"),
+            (b"PD1,2,3", b"PD1,2,"),
+            (b"SP1;PD", b"SP1;PD"),
+        ];
+        for (before, after) in cases {
+            let mut v = before.to_vec();
+            drop_partial(&mut v);
+            assert_eq!(v, after, "{}", String::from_utf8_lossy(before));
+            // A second abort changes nothing.
+            drop_partial(&mut v);
+            assert_eq!(v, after, "twice: {}", String::from_utf8_lossy(before));
+        }
     }
 }

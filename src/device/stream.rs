@@ -12,7 +12,12 @@
 //! - **hardware** (RTS/CTS): configure `ESC.@;1:`; the driver holds writes while CTS is low, and a
 //!   write that times out then is a pause, not an error.
 //! - **ENQ/ACK**: configure `ESC.H` (block size, ENQ, ACK); before each block send ENQ and wait
-//!   for the ACK the plotter sends once a block fits.
+//!   for the ACK the plotter sends once a block fits; each ACK confirms all but a buffer's worth.
+//!
+//! Xon/Xoff and hardware flow say nothing about what was plotted, so those streams ask `ESC.B` every
+//! quarter buffer sent (and every [`StreamOptions::poll`] while held): the answer confirms, and a
+//! plotter that does not answer (unplugged, switched off) stops the stream before more is sent into
+//! the void.
 //!
 //! Every flow measures a stall from the last sign of progress (free space changing, XON, ACK, a write
 //! going through), not from the start of the wait, so a slow plot is not a stall; on a stall it reads
@@ -94,6 +99,9 @@ pub struct StreamOptions {
     pub xoff_threshold: usize,
     /// The model the profile expects `OI` to answer (a mismatch is a warning).
     pub model: Option<String>,
+    /// Xon/Xoff and hardware flow: ask `ESC.B` at least this often (besides every quarter buffer
+    /// sent); its answer confirms what was plotted and shows the plotter is still there.
+    pub poll: Duration,
 }
 
 impl Default for StreamOptions {
@@ -107,6 +115,7 @@ impl Default for StreamOptions {
             line_rate: 960.0,
             xoff_threshold: 81,
             model: None,
+            poll: Duration::from_millis(250),
         }
     }
 }
@@ -175,9 +184,26 @@ pub fn split_instructions(data: &[u8], max: usize) -> Vec<Vec<u8>> {
     out
 }
 
-/// A serial link: anything that reads and writes bytes with a read timeout set.
-pub trait ReadWrite: Read + Write {}
-impl<T: Read + Write> ReadWrite for T {}
+/// A serial link: reads (with a timeout set) and writes bytes, and can say whether input is waiting,
+/// so a streamer that must keep sending never sits in a read timeout.
+pub trait ReadWrite: Read + Write {
+    /// Bytes waiting to be read, if the link can tell without blocking.
+    fn waiting(&mut self) -> Option<usize> {
+        None
+    }
+}
+
+impl ReadWrite for serialport::TTYPort {
+    fn waiting(&mut self) -> Option<usize> {
+        serialport::SerialPort::bytes_to_read(self).ok().map(|n| n as usize)
+    }
+}
+
+impl ReadWrite for Box<dyn serialport::SerialPort> {
+    fn waiting(&mut self) -> Option<usize> {
+        self.bytes_to_read().ok().map(|n| n as usize)
+    }
+}
 
 const XON: u8 = 0x11;
 const XOFF: u8 = 0x13;
@@ -194,6 +220,8 @@ struct HpLink<'a> {
     acks: usize,
     /// Last time the plotter said anything (XON, ACK, a reply).
     heard: Instant,
+    /// How long a write may stay held (CTS low) before it is an error.
+    patience: Duration,
 }
 
 impl<'a> HpLink<'a> {
@@ -205,7 +233,16 @@ impl<'a> HpLink<'a> {
             held: false,
             acks: 0,
             heard: Instant::now(),
+            patience: Duration::from_secs(30),
         }
+    }
+
+    /// Reads what has arrived without waiting (when the link can tell that nothing has).
+    fn pump_now(&mut self) -> Result<()> {
+        if self.port.waiting() == Some(0) {
+            return Ok(());
+        }
+        self.pump()
     }
 
     /// Reads what has arrived (waiting at most the port's timeout).
@@ -248,11 +285,28 @@ impl<'a> HpLink<'a> {
         Ok(())
     }
 
+    /// Writes all of `bytes`; a write held up by hardware flow control waits (up to `patience`).
     fn send(&mut self, bytes: &[u8]) -> Result<()> {
-        self.port
-            .write_all(bytes)
-            .and_then(|_| self.port.flush())
-            .map_err(|e| Error::device(format!("writing to the plotter failed: {e}")))
+        let start = Instant::now();
+        let mut done = 0;
+        while done < bytes.len() {
+            match self.port.write(&bytes[done..]) {
+                Ok(0) => return Err(Error::device("the link was closed (is the cable unplugged?)")),
+                Ok(n) => done += n,
+                Err(e)
+                    if matches!(e.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock) =>
+                {
+                    if start.elapsed() > self.patience {
+                        return Err(Error::device(format!(
+                            "the plotter has held the line for {:.0} s (CTS low): check it, then plot again with --resume",
+                            start.elapsed().as_secs_f64()
+                        )));
+                    }
+                }
+                Err(e) => return Err(Error::device(format!("writing to the plotter failed: {e}"))),
+            }
+        }
+        self.port.flush().map_err(|e| Error::device(format!("writing to the plotter failed: {e}")))
     }
 
     /// The next reply line within `timeout`.
@@ -321,9 +375,11 @@ impl<'a> Units<'a> {
     fn total(&self) -> usize {
         self.ends[self.ends.len() - 1]
     }
-    /// The job units certainly carried out when the plotter has consumed `bytes` of the stream.
+    /// The job units certainly carried out when the plotter has consumed `bytes` of the stream: those
+    /// followed by at least one consumed byte, since an instruction without `;` is carried out only
+    /// when the next one begins.
     fn confirmed(&self, bytes: usize) -> usize {
-        let whole = self.ends.partition_point(|&e| e <= bytes).saturating_sub(1);
+        let whole = self.ends.partition_point(|&e| e < bytes).saturating_sub(1);
         self.first + whole.saturating_sub(self.preamble)
     }
 }
@@ -362,7 +418,14 @@ pub fn stream_units(
     monitor: &mut dyn Monitor,
 ) -> Result<StreamReport> {
     let mut link = HpLink::new(port);
+    link.patience = opts.stall;
     let mut rep = StreamReport::default();
+    // Leading device-control units (a resume's ESC.K) go before anything else, even OI.
+    let lead = units.iter().take(preamble).take_while(|u| u.first() == Some(&0x1b)).count();
+    for u in &units[..lead] {
+        link.send(u)?;
+    }
+    let (units, preamble) = (&units[lead..], preamble - lead);
     // The buffer size from the plotter itself (ESC.L), rather than trusting the profile.
     let size = link.query(b"\x1b.L", opts.reply_timeout, &mut rep.retries)?;
     if size <= opts.reserve + 16 {
@@ -407,16 +470,17 @@ pub fn stream_units(
             return Err(e);
         }
         Err(e) => {
-            // Leave the pen up where the link still works.
+            // Leave the pen up where the link still works. Flows that cut instructions first
+            // abort the one in progress (ESC.K), which the pen lift would otherwise complete.
+            if opts.flow != Flow::BufferQuery {
+                let _ = link.send(b"\x1b.K");
+            }
             let _ = link.send(b"PU;");
             return Err(e);
         }
     }
-    let err = link.query(b"\x1b.E", opts.reply_timeout, &mut rep.retries)?;
-    if err != 0 {
-        return Err(rs232_error(err));
-    }
-    monitor.confirmed(job.confirmed(job.total()));
+    check_error(&mut link, opts, &mut rep)?;
+    monitor.confirmed(first + units.len().saturating_sub(preamble));
     Ok(rep)
 }
 
@@ -434,13 +498,21 @@ fn rs232_error(err: usize) -> Error {
     Error::device(format!("the plotter reports RS-232 error {err}{what}: plot again with --resume"))
 }
 
-/// Checks `ESC.E` between chunks (a plotter error stops the stream; `--resume` continues).
+/// Checks `ESC.E` (a plotter error stops the stream; `--resume` continues). Reading the error clears
+/// it, so a garbled answer cannot be asked again: it stops the stream too, to be safe.
 fn check_error(link: &mut HpLink, opts: &StreamOptions, rep: &mut StreamReport) -> Result<()> {
-    let err = link.query(b"\x1b.E", opts.reply_timeout, &mut rep.retries)?;
-    if err != 0 {
-        return Err(rs232_error(err));
+    let _ = rep;
+    link.lines.clear();
+    link.send(b"\x1b.E")?;
+    let line = link.line(opts.reply_timeout)?;
+    match line.trim().parse::<usize>() {
+        Ok(0) => Ok(()),
+        Ok(err) => Err(rs232_error(err)),
+        Err(_) => Err(Error::device(format!(
+            "garbled answer `{}` to the error query (ESC.E): plot again with --resume",
+            line.trim()
+        ))),
     }
-    Ok(())
 }
 
 const ERROR_CHECK_BYTES: usize = 4096;
@@ -478,6 +550,11 @@ fn buffer_query(
         if sent - checked_at >= ERROR_CHECK_BYTES {
             check_error(link, opts, rep)?;
             checked_at = sent;
+        }
+        if monitor.hold() {
+            std::thread::sleep(Duration::from_millis(10));
+            last_change = Instant::now();
+            continue;
         }
         let mut budget = free.saturating_sub(opts.reserve);
         let mut batch = Vec::new();
@@ -528,30 +605,44 @@ fn paced(
     let mut progress_at = Instant::now();
     let mut checked_at = 0usize;
     let mut was_held = false;
+    let mut polled = Instant::now();
+    let mut polled_bytes = 0usize;
+    let mut last_free = usize::MAX;
     while sent < total {
         if monitor.cancelled() {
             return Err(Error::interrupted("stopped by Ctrl-C"));
         }
-        link.pump()?;
-        if link.held {
+        link.pump_now()?;
+        if polled.elapsed() > opts.poll || sent - polled_bytes >= size / 4 {
+            // What the plotter has taken off its buffer is plotted; a plotter that does not answer
+            // (unplugged, switched off) stops the stream here, before more is sent into the void.
+            let _ = link.port.flush();
+            let free = link.query(b"\x1b.B", opts.reply_timeout, &mut rep.retries)?;
+            rep.queries += 1;
+            rep.min_free = rep.min_free.min(free);
+            monitor.confirmed(job.confirmed(sent.saturating_sub(size.saturating_sub(free))));
+            // A lost XON: there is room again.
+            if link.held && (free >= 2 * opts.xoff_threshold.max(1) || free * 2 >= size) {
+                link.held = false;
+            }
+            if free != last_free {
+                last_free = free;
+                progress_at = Instant::now();
+            }
+            polled = Instant::now();
+            polled_bytes = sent;
+        }
+        if link.held || monitor.hold() {
             if !was_held {
                 rep.pauses += 1;
                 was_held = true;
             }
-            let quiet = link.heard.elapsed().min(progress_at.elapsed());
-            // A lost XON: after a quiet spell ask how much room there is.
-            if quiet > opts.reply_timeout.min(Duration::from_secs(2)) {
-                let free = link.query(b"\x1b.B", opts.reply_timeout, &mut rep.retries)?;
-                rep.queries += 1;
-                if free >= opts.xoff_threshold.max(1) * 2 || free * 2 >= size {
-                    link.held = false;
-                } else if progress_at.elapsed() > opts.stall
-                    && stall_error(link, opts, &mut rep.retries, progress_at.elapsed())?
-                {
-                    progress_at = Instant::now();
-                }
-                link.heard = Instant::now();
+            if progress_at.elapsed() > opts.stall
+                && stall_error(link, opts, &mut rep.retries, progress_at.elapsed())?
+            {
+                progress_at = Instant::now();
             }
+            std::thread::sleep(Duration::from_micros(500));
             continue;
         }
         was_held = false;
@@ -570,8 +661,6 @@ fn paced(
                 rep.bytes += n;
                 progress_at = Instant::now();
                 monitor.progress(sent, total);
-                // What may still be on the wire or in the plotter's buffer is not yet plotted.
-                monitor.confirmed(job.confirmed(sent.saturating_sub(size + PIECE)));
             }
             Ok(_) => {}
             Err(e) if matches!(e.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock) => {
@@ -613,10 +702,15 @@ fn enq_ack(
         if monitor.cancelled() {
             return Err(Error::interrupted("stopped by Ctrl-C"));
         }
+        if monitor.hold() {
+            std::thread::sleep(Duration::from_millis(10));
+            continue;
+        }
         link.acks = 0;
         link.send(&[ENQ])?;
-        let asked = Instant::now();
+        let mut asked = Instant::now();
         let mut resent = Instant::now();
+        let mut unanswered = 0;
         while link.acks == 0 {
             if monitor.cancelled() {
                 return Err(Error::interrupted("stopped by Ctrl-C"));
@@ -624,10 +718,23 @@ fn enq_ack(
             link.pump()?;
             if asked.elapsed() > opts.stall {
                 if stall_error(link, opts, &mut rep.retries, asked.elapsed())? {
-                    continue;
+                    asked = Instant::now();
                 }
             } else if resent.elapsed() > opts.reply_timeout {
-                // The ENQ or its ACK may have been lost: ask again (an extra ACK is harmless).
+                // No ACK: is the plotter there, and has it room? Room without an ACK means it has
+                // forgotten the handshake — it was switched off and on, and lost its buffer.
+                let free = link.query(b"\x1b.B", opts.reply_timeout, &mut rep.retries)?;
+                rep.queries += 1;
+                if link.acks > 0 {
+                    break;
+                }
+                // One lost ACK is a garbled byte; two in a row with room, a forgotten handshake.
+                unanswered += if free >= block && free * 2 >= size { 1 } else { 0 };
+                if unanswered >= 2 {
+                    return Err(Error::device(
+                        "the plotter has room but no longer answers ENQ (was it switched off and on?): plot again with --resume",
+                    ));
+                }
                 rep.retries += 1;
                 link.send(&[ENQ])?;
                 resent = Instant::now();
@@ -636,8 +743,9 @@ fn enq_ack(
         if asked.elapsed() > Duration::from_millis(20) {
             rep.pauses += 1;
         }
-        // Room for a block: everything sent before it, beyond a buffer's worth, is plotted.
-        monitor.confirmed(job.confirmed(sent.saturating_sub(size)));
+        // The ACK says a block fits: all but (size − block) of what was sent before is plotted. (A
+        // plotter that lost power has forgotten the handshake and sends no ACK.)
+        monitor.confirmed(job.confirmed(sent.saturating_sub(size - block)));
         let mut budget = block;
         let mut batch = Vec::new();
         while next < job.units.len() && (job.units[next].len() <= budget || batch.is_empty()) {
