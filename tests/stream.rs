@@ -190,3 +190,175 @@ fn simulate_command_serves_a_real_port_that_plot_opens() {
     let svg = std::fs::read_to_string(&out).unwrap();
     assert_eq!(svg.matches("<polyline").count(), 12);
 }
+
+/// Runs `penplot` with `args` in the crate's root.
+fn penplot(args: &[&str], cwd: &std::path::Path) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_penplot")).args(args).current_dir(cwd).output().unwrap()
+}
+
+#[test]
+fn ctrl_c_stops_cleanly_and_resume_finishes_the_drawing() {
+    let dir = tempfile::tempdir().unwrap();
+    let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
+    let out = dir.path().join("plotted.svg");
+    // At the real 9600 baud the demo takes about 3 s: interrupt it after one.
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args(["plot", demo, "--device", "hp7475a", "--simulate", out.to_str().unwrap()])
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1200));
+    let killed = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("stopped by Ctrl-C") && err.contains("--resume"), "{err}");
+    let checkpoint = dir.path().join("demo.toml.checkpoint");
+    let cp = std::fs::read_to_string(&checkpoint).unwrap();
+    assert!(cp.contains("confirmed = ") && !cp.contains("confirmed = 0\n"), "{cp}");
+    // The pen was lifted and put away after the abort: the sheet ends with PU;SP0;.
+    let sheet = std::fs::read(dir.path().join("plotted.svg.sheet")).unwrap();
+    assert!(
+        sheet.ends_with(b"PU;SP0;"),
+        "{}",
+        String::from_utf8_lossy(&sheet[sheet.len().saturating_sub(40)..])
+    );
+    let first = std::fs::read_to_string(&out).unwrap().matches("<polyline").count();
+    assert!(first > 0 && first < 12, "{first} strokes before the interruption");
+    // Resume: the sheet then holds every segment of the demo.
+    let o = penplot(
+        &[
+            "plot",
+            demo,
+            "--device",
+            "hp7475a",
+            "--simulate",
+            out.to_str().unwrap(),
+            "--resume",
+            "--speed",
+            "20",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!checkpoint.exists(), "a finished plot leaves no checkpoint");
+    let opts = penplot::job::Options { optimize: true, device: Some("hp7475a".into()), ..Default::default() };
+    let (d, _) = penplot::job::load(demo, &opts).unwrap();
+    let sent = penplot::job::to_hpgl(&d, &opts).unwrap().0;
+    let seg = |data: &[u8]| -> std::collections::HashSet<[i64; 4]> {
+        parse_hpgl(data)
+            .strokes
+            .iter()
+            .flat_map(|s| {
+                s.1.windows(2)
+                    .map(|w| {
+                        let (a, b) = ([w[0].x as i64, w[0].y as i64], [w[1].x as i64, w[1].y as i64]);
+                        if a <= b {
+                            [a[0], a[1], b[0], b[1]]
+                        } else {
+                            [b[0], b[1], a[0], a[1]]
+                        }
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    };
+    let sheet = std::fs::read(dir.path().join("plotted.svg.sheet")).unwrap();
+    assert_eq!(seg(&sheet), seg(&sent), "the resumed sheet is the drawing");
+    // Resuming a finished job is a clear error.
+    let o = penplot(
+        &["plot", demo, "--device", "hp7475a", "--simulate", out.to_str().unwrap(), "--resume"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no checkpoint"));
+}
+
+/// A fake device on the master side of a pty: answers with `reply` to whatever it reads, and records
+/// everything it received.
+fn fake_device(
+    reply: impl Fn(&[u8]) -> Vec<u8> + Send + 'static,
+) -> (String, std::thread::JoinHandle<Vec<u8>>, Arc<AtomicBool>) {
+    let (master, slave) = TTYPort::pair().unwrap();
+    // penplot opens the port by name, exclusively: the pair's own end must be closed.
+    let name = slave.name().unwrap();
+    drop(slave);
+    // Plain reads of the master: unlike a serial port's, they still return what the other end
+    // wrote just before it closed.
+    use std::os::fd::{FromRawFd, IntoRawFd};
+    // SAFETY: the descriptor comes from `into_raw_fd`, so this File is its only owner.
+    let mut master = unsafe { std::fs::File::from_raw_fd(master.into_raw_fd()) };
+    let stop = Arc::new(AtomicBool::new(false));
+    let s2 = stop.clone();
+    let h = std::thread::spawn(move || {
+        let mut got = Vec::new();
+        let mut b = [0u8; 256];
+        while !s2.load(Ordering::SeqCst) {
+            match std::io::Read::read(&mut master, &mut b) {
+                Ok(n) => {
+                    got.extend_from_slice(&b[..n]);
+                    let r = reply(&b[..n]);
+                    let _ = std::io::Write::write_all(&mut master, &r);
+                }
+                // Nobody has the other end open yet.
+                Err(_) => std::thread::sleep(Duration::from_millis(2)),
+            }
+        }
+        got
+    });
+    (name, h, stop)
+}
+
+#[test]
+fn device_faults_give_one_line_exit_3_and_leave_the_pen_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
+    let check = |o: &std::process::Output, port: &str, needle: &str| {
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(3), "{err}");
+        assert!(err.contains(port) && err.contains(needle), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    };
+    // A plotter that never answers.
+    let (port, h, stop) = fake_device(|_| Vec::new());
+    let o = penplot(&["plot", demo, "--device", "hp7475a", "--port", &port], dir.path());
+    stop.store(true, Ordering::SeqCst);
+    h.join().unwrap();
+    check(&o, &port, "did not answer");
+    // Garbage replies.
+    let (port, h, stop) = fake_device(|b| if b.contains(&0x1b) { b"?x!\r".to_vec() } else { Vec::new() });
+    let o = penplot(&["plot", demo, "--device", "hp7475a", "--port", &port], dir.path());
+    stop.store(true, Ordering::SeqCst);
+    h.join().unwrap();
+    check(&o, &port, "garbled");
+    // A plotter that reports an RS-232 error: the stream stops, and the pen is lifted.
+    let (port, h, stop) = fake_device(|b| {
+        let mut r = Vec::new();
+        for w in b.windows(3) {
+            match w {
+                [0x1b, b'.', b'L'] => r.extend_from_slice(b"1024\r"),
+                [0x1b, b'.', b'B'] => r.extend_from_slice(b"1000\r"),
+                [0x1b, b'.', b'E'] => r.extend_from_slice(b"15\r"),
+                [b'O', b'I', b';'] => r.extend_from_slice(b"7475A\r"),
+                _ => {}
+            }
+        }
+        r
+    });
+    let o = penplot(&["plot", demo, "--device", "hp7475a", "--port", &port], dir.path());
+    std::thread::sleep(Duration::from_millis(100));
+    stop.store(true, Ordering::SeqCst);
+    let got = h.join().unwrap();
+    check(&o, &port, "RS-232 error 15");
+    let tail = String::from_utf8_lossy(&got[got.len().saturating_sub(20)..]).into_owned();
+    assert!(got.ends_with(b"PU;"), "the pen is lifted last: {tail:?}");
+    // A port in use.
+    let (master, mut slave) = TTYPort::pair().unwrap();
+    slave.set_exclusive(true).unwrap();
+    let port = slave.name().unwrap();
+    let o = penplot(&["plot", demo, "--device", "hp7475a", "--port", &port], dir.path());
+    check(&o, &port, "cannot open the port");
+    drop((master, slave));
+}

@@ -459,7 +459,8 @@ pub fn stream_units(
         Flow::Grbl | Flow::Marlin => {
             return Err(Error::usage(format!("{} flow control is for G-code devices", opts.flow.name())))
         }
-    };
+    }
+    .and_then(|_| check_error(&mut link, opts, &mut rep));
     match result {
         Ok(()) => {}
         Err(e) if e.kind == ErrorKind::Interrupted => {
@@ -479,7 +480,6 @@ pub fn stream_units(
             return Err(e);
         }
     }
-    check_error(&mut link, opts, &mut rep)?;
     monitor.confirmed(first + units.len().saturating_sub(preamble));
     Ok(rep)
 }
