@@ -660,12 +660,7 @@ fn plot(a: PlotArgs) -> Result<()> {
     // Drum plotters report the sheet actually loaded.
     if profile.origin == penplot::profile::Origin::Center && !gcode {
         match penplot::device::query_hard_clip(&mut port, Duration::from_secs(3)) {
-            Ok((x, y)) => {
-                if let Some(p) = profile.papers.iter_mut().find(|p| p.name == paper_name) {
-                    p.x_range = x;
-                    p.y_range = y;
-                }
-            }
+            Ok((x, y)) => profile.set_hard_clip(&paper_name, x, y)?,
             Err(e) => {
                 let _ = finish_sim(&done, sim);
                 return Err(e.context(&port_name));

@@ -362,3 +362,43 @@ fn device_faults_give_one_line_exit_3_and_leave_the_pen_up() {
     check(&o, &port, "cannot open the port");
     drop((master, slave));
 }
+
+#[test]
+fn a_drum_plotter_reports_its_sheet_with_oh_and_the_plot_stays_inside() {
+    use penplot::device::query_hard_clip;
+    let mut profile = penplot::profile::Profile::find("hp7585b").unwrap();
+    // The sheet actually loaded is smaller than the profile's nominal A3 range.
+    let loaded = [-6000i64, -4000, 6000, 4000];
+    let (mut master, mut slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(2)).unwrap();
+    slave.set_timeout(Duration::from_millis(5)).unwrap();
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let sim = std::thread::spawn(move || {
+        let mut cfg = SimConfig::new(1024, 50_000.0, "7585B");
+        cfg.hard_clip = loaded;
+        Simulator::new(cfg).run(&mut master, || d2.load(Ordering::SeqCst))
+    });
+    let (x, y) = query_hard_clip(&mut slave, Duration::from_secs(2)).unwrap();
+    assert_eq!((x, y), ([loaded[0], loaded[2]], [loaded[1], loaded[3]]));
+    profile.set_hard_clip("a3", x, y).unwrap();
+    // An A3 page fitted to that sheet: every coordinate lands within what the plotter reported.
+    let opts = penplot::job::Options { paper: Some("a3".into()), fit: true, ..Default::default() };
+    let (d, _) =
+        penplot::job::load(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml"), &opts).unwrap();
+    let (hpgl, _) = penplot::job::to_hpgl_for(&d, &profile, &opts).unwrap();
+    let rep = stream_hpgl(&mut slave, &hpgl, &StreamOptions::default(), |_, _| {}).unwrap();
+    assert!(rep.bytes > 0);
+    done.store(true, Ordering::SeqCst);
+    let plotted = parse_hpgl(&sim.join().unwrap().plotted);
+    let pts: Vec<_> = plotted.strokes.iter().flat_map(|s| s.1.iter()).collect();
+    assert!(!pts.is_empty());
+    for p in pts {
+        assert!(
+            p.x >= x[0] as f64 && p.x <= x[1] as f64 && p.y >= y[0] as f64 && p.y <= y[1] as f64,
+            "{p:?}"
+        );
+    }
+    // Empty limits (no sheet) are a clear error.
+    assert!(profile.set_hard_clip("a3", [0, 0], [0, 10]).is_err());
+}

@@ -255,6 +255,25 @@ impl Profile {
             }),
         }
     }
+
+    /// Sets the hard-clip range of paper `name` to what the plotter reported (`OH` on a drum
+    /// plotter, whose limits depend on the sheet loaded). Ranges that are empty are refused.
+    pub fn set_hard_clip(&mut self, name: &str, x: [i64; 2], y: [i64; 2]) -> Result<()> {
+        if x[0] >= x[1] || y[0] >= y[1] {
+            return Err(Error::device(format!(
+                "the plotter reports empty limits {x:?} × {y:?}: is a sheet loaded?"
+            )));
+        }
+        let profile = self.name.clone();
+        let paper = self
+            .papers
+            .iter_mut()
+            .find(|p| p.name.eq_ignore_ascii_case(name))
+            .ok_or_else(|| Error::usage(format!("device `{profile}` has no paper `{name}`")))?;
+        paper.x_range = x;
+        paper.y_range = y;
+        Ok(())
+    }
 }
 
 /// The user's profile directory (`$XDG_CONFIG_HOME/penplot/profiles` or `~/.config/penplot/profiles`).
