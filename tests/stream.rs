@@ -402,3 +402,41 @@ fn a_drum_plotter_reports_its_sheet_with_oh_and_the_plot_stays_inside() {
     // Empty limits (no sheet) are a clear error.
     assert!(profile.set_hard_clip("a3", [0, 0], [0, 10]).is_err());
 }
+
+#[test]
+fn grbl_feed_hold_and_resume_in_mid_stream() {
+    use penplot::device::grbl::{stream_grbl_units, GrblOptions};
+    use penplot::device::{GrblSim, Monitor, PlotJob};
+    let code: String = (0..200).map(|i| format!("G1 X{} Y{}\n", i % 50, i / 50)).collect();
+    let job = PlotJob::gcode(&code, None);
+    let (mut master, mut slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(2)).unwrap();
+    slave.set_timeout(Duration::from_millis(5)).unwrap();
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let sim =
+        std::thread::spawn(move || GrblSim::new(20_000.0).run(&mut master, || d2.load(Ordering::SeqCst)));
+    /// Holds once, for 100 ms, after 1,000 bytes are acknowledged.
+    struct HoldOnce {
+        sent: usize,
+        held_at: Option<std::time::Instant>,
+    }
+    impl Monitor for HoldOnce {
+        fn hold(&self) -> bool {
+            self.held_at.is_some_and(|t| t.elapsed() < Duration::from_millis(100))
+        }
+        fn progress(&mut self, sent: usize, _total: usize) {
+            self.sent = sent;
+            if self.held_at.is_none() && sent > 1000 {
+                self.held_at = Some(std::time::Instant::now());
+            }
+        }
+    }
+    let mut m = HoldOnce { sent: 0, held_at: None };
+    stream_grbl_units(&mut slave, &job.units, 0, 0, &GrblOptions::default(), &mut m).unwrap();
+    done.store(true, Ordering::SeqCst);
+    let rep = sim.join().unwrap();
+    assert_eq!(rep.holds, 1, "one feed hold (`!`) was sent");
+    let sent: Vec<&str> = code.lines().collect();
+    assert_eq!(rep.executed, sent, "after `~` everything ran, once, in order");
+}
