@@ -490,6 +490,9 @@ struct PlotArgs {
 struct CliMonitor {
     bar: indicatif::ProgressBar,
     model_s: f64,
+    /// Byte offset where each unit of the stream ends, and the strokes begun up to it.
+    ends: Vec<(usize, usize)>,
+    strokes: usize,
     checkpoint: penplot::device::Checkpoint,
     path: String,
     saved: std::time::Instant,
@@ -514,7 +517,9 @@ impl penplot::device::Monitor for CliMonitor {
         self.bar.set_length(total as u64);
         self.bar.set_position(sent as u64);
         let left = self.model_s * (1.0 - sent as f64 / total.max(1) as f64);
-        self.bar.set_message(format!("about {} left", human_time(left)));
+        let k = self.ends.partition_point(|e| e.0 < sent).min(self.ends.len().saturating_sub(1));
+        let done = self.ends.get(k).map_or(0, |e| e.1);
+        self.bar.set_message(format!("stroke {done} of {}, about {} left", self.strokes, human_time(left)));
     }
     fn confirmed(&mut self, units: usize) {
         if units > self.checkpoint.confirmed {
@@ -708,9 +713,31 @@ fn plot(a: PlotArgs) -> Result<()> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let left = total_s * (1.0 - start as f64 / job.units.len().max(1) as f64);
+    // Strokes begun by the end of each unit: a pen-down unit after one that was not.
+    let pen_down = |u: &[u8]| -> bool {
+        if gcode {
+            let l = String::from_utf8_lossy(u);
+            profile.gcode.as_ref().is_some_and(|d| d.pen_down.iter().any(|p| p == l.trim()))
+        } else {
+            u.len() >= 2 && u[..2].eq_ignore_ascii_case(b"PD")
+        }
+    };
+    let mut ends = Vec::with_capacity(units.len());
+    let (mut at, mut begun, mut was_down) = (0usize, 0usize, false);
+    for u in &units {
+        at += u.len();
+        let down = pen_down(u);
+        if down && (gcode || !was_down) {
+            begun += 1;
+        }
+        was_down = down;
+        ends.push((at, begun));
+    }
     let mut mon = CliMonitor {
         bar,
         model_s: left,
+        strokes: begun,
+        ends,
         checkpoint: Checkpoint {
             input: a.input.clone(),
             device: profile.name.clone(),
