@@ -440,3 +440,42 @@ fn grbl_feed_hold_and_resume_in_mid_stream() {
     let sent: Vec<&str> = code.lines().collect();
     assert_eq!(rep.executed, sent, "after `~` everything ran, once, in order");
 }
+
+#[test]
+fn grbl_stops_safely_on_cancel_hold_reset_pen_up() {
+    use penplot::device::grbl::{stream_grbl_units, GrblOptions};
+    use penplot::device::{GrblSim, PlotJob, Recorder};
+    let code: String = (0..400).map(|i| format!("G1 X{} Y{}\n", i % 50, i / 50)).collect();
+    let job = PlotJob::gcode(&code, None);
+    let (mut master, mut slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(2)).unwrap();
+    slave.set_timeout(Duration::from_millis(5)).unwrap();
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    // Slow enough that the stop comes in mid-job.
+    let sim =
+        std::thread::spawn(move || GrblSim::new(2_000.0).run(&mut master, || d2.load(Ordering::SeqCst)));
+    let stop = AtomicBool::new(false);
+    let r = std::thread::scope(|s| {
+        s.spawn(|| {
+            std::thread::sleep(Duration::from_millis(300));
+            stop.store(true, Ordering::SeqCst);
+        });
+        let mut rec = Recorder { stop: Some(&stop), ..Recorder::default() };
+        let o = GrblOptions { pen_up: vec!["M5".into()], ..GrblOptions::default() };
+        let r = stream_grbl_units(&mut slave, &job.units, 0, 0, &o, &mut rec);
+        (r, rec.confirmed)
+    });
+    done.store(true, Ordering::SeqCst);
+    let rep = sim.join().unwrap();
+    let (r, confirmed) = r;
+    assert_eq!(r.unwrap_err().kind, penplot::ErrorKind::Interrupted);
+    assert_eq!((rep.holds, rep.resets), (1, 1), "feed hold, then reset");
+    assert_eq!(rep.executed.last().map(String::as_str), Some("M5"), "the pen goes up last");
+    let drawn = rep.executed.len() - 1;
+    assert!(drawn < 400, "stopped midway ({drawn} lines)");
+    // The checkpoint never claims more than was drawn.
+    assert!(confirmed <= drawn, "{confirmed} confirmed, {drawn} drawn");
+    let sent: Vec<&str> = code.lines().collect();
+    assert_eq!(&rep.executed[..drawn], &sent[..drawn]);
+}
