@@ -693,6 +693,11 @@ fn plot(a: PlotArgs) -> Result<()> {
         format!("{name}.checkpoint")
     });
     let start = if a.resume {
+        if profile.language == Language::Hpgl2 {
+            return Err(Error::usage(
+                "resuming HP-GL/2 (PE-encoded) plots is not supported by this version: plot again without --resume",
+            ));
+        }
         let c = Checkpoint::load(&cp_path, &job)?;
         eprintln!(
             "penplot: resuming {} from unit {} of {} (what the plotter had confirmed)",

@@ -479,3 +479,25 @@ fn grbl_stops_safely_on_cancel_hold_reset_pen_up() {
     let sent: Vec<&str> = code.lines().collect();
     assert_eq!(&rep.executed[..drawn], &sent[..drawn]);
 }
+
+#[test]
+fn an_instruction_longer_than_the_buffer_goes_in_pieces() {
+    // One PE instruction of about 3 kB for a 1 kB buffer.
+    let opts = penplot::job::Options { device: Some("draftmaster".into()), ..Default::default() };
+    let mut d = penplot::geom::Drawing::new(penplot::geom::PageSize::new(297.0, 210.0));
+    let pts: Vec<_> = (0..800)
+        .map(|i| glam::DVec2::new(20.0 + (i as f64 * 0.31) % 250.0, 20.0 + (i as f64 * 0.17) % 170.0))
+        .collect();
+    d.add(1, penplot::geom::Polyline::new(pts));
+    let (data, _) = penplot::job::to_hpgl(&d, &opts).unwrap();
+    let longest = penplot::device::split_instructions(&data, 256).iter().map(Vec::len).max().unwrap();
+    assert!(longest > 1024, "{longest}");
+    let (_, sim) = run(&data, 1024, 50_000.0, 128);
+    assert!(!sim.overflowed);
+    // Everything arrived, in order, after the model query.
+    assert!(
+        sim.plotted.len() == data.len() + 3
+            && sim.plotted.ends_with(&data)
+            && sim.plotted.starts_with(b"OI;")
+    );
+}

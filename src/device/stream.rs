@@ -141,13 +141,21 @@ pub struct StreamReport {
 
 /// Splits HP-GL into instructions that can be sent separately: each mnemonic with its parameters
 /// (and terminator), with coordinate lists longer than `max` bytes re-issued under the same mnemonic
-/// in parts of whole coordinate pairs.
+/// in parts of whole coordinate pairs. HP-GL/2 `PE` instructions stay whole (their data uses
+/// letters as digits).
 pub fn split_instructions(data: &[u8], max: usize) -> Vec<Vec<u8>> {
     let mut out = Vec::new();
     let n = data.len();
     let mut i = 0;
     while i < n {
         let start = i;
+        // Polyline Encoded data uses letters as digits: a `PE` runs to its `;`, whole.
+        if data[i..].len() >= 2 && data[i..i + 2].eq_ignore_ascii_case(b"PE") {
+            let end = data[i..].iter().position(|&c| c == b';').map_or(n, |k| i + k + 1);
+            out.push(data[i..end].to_vec());
+            i = end;
+            continue;
+        }
         // Mnemonic (two letters), then everything up to the next letter or after a `;`.
         i += 2.min(n - i);
         while i < n && !data[i].is_ascii_alphabetic() {
@@ -526,6 +534,7 @@ fn buffer_query(
     rep: &mut StreamReport,
 ) -> Result<()> {
     let mut next = 0;
+    let mut offset = 0usize;
     let mut sent = 0usize;
     let mut last_free = usize::MAX;
     let mut last_change = Instant::now();
@@ -558,10 +567,21 @@ fn buffer_query(
         }
         let mut budget = free.saturating_sub(opts.reserve);
         let mut batch = Vec::new();
-        while next < job.units.len() && job.units[next].len() <= budget {
-            budget -= job.units[next].len();
-            batch.extend_from_slice(&job.units[next]);
-            next += 1;
+        while next < job.units.len() {
+            let rest = &job.units[next][offset..];
+            if rest.len() <= budget {
+                budget -= rest.len();
+                batch.extend_from_slice(rest);
+                next += 1;
+                offset = 0;
+            } else if offset > 0 || job.units[next].len() > size.saturating_sub(opts.reserve) {
+                // An instruction longer than the buffer can hold (a long `PE`): it goes in pieces.
+                batch.extend_from_slice(&rest[..budget]);
+                offset += budget;
+                break;
+            } else {
+                break;
+            }
         }
         if batch.is_empty() {
             if last_change.elapsed() > opts.stall {
