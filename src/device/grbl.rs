@@ -308,6 +308,7 @@ impl GrblSim {
         let (mut error_done, mut power_done) = (false, false);
         let mut stalls = f.stall_at.clone();
         let mut refuse_next = false;
+        let mut refused_at: Option<Instant> = None;
         loop {
             let Some(n) = super::sim::read_some(port, &mut inbuf) else {
                 // The link is gone: the machine finishes what it planned.
@@ -378,14 +379,19 @@ impl GrblSim {
                 }
             }
             // Lines move from the receive buffer into the planner (acknowledged) while it has room.
-            while planner.len() < GRBL_PLANNER {
+            // After a refused line the parser waits a little before the next: a real machine is
+            // still drawing its planned lines long after the host has heard the error and reset it,
+            // which a simulator running many times faster than real time would otherwise not be.
+            let pausing = refused_at.is_some_and(|t| t.elapsed() < Duration::from_millis(200));
+            while planner.len() < GRBL_PLANNER && !pausing {
                 let Some(end) = rx.iter().position(|&c| c == b'\n') else { break };
                 let line: Vec<u8> = rx.drain(..=end).collect();
                 let text = String::from_utf8_lossy(&line[..line.len() - 1]).trim().to_string();
                 if refuse_next {
                     refuse_next = false;
+                    refused_at = Some(Instant::now());
                     out.extend_from_slice(b"error:20\r\n");
-                    continue;
+                    break;
                 }
                 planner.push_back(text);
                 let mut ok = b"ok\r\n".to_vec();
