@@ -706,7 +706,9 @@ fn plot(a: PlotArgs) -> Result<()> {
         c.confirmed
     } else {
         if std::path::Path::new(&cp_path).exists() {
-            eprintln!("penplot: warning: {cp_path} holds an interrupted plot; this plot starts afresh (use --resume to continue it)");
+            eprintln!(
+                "penplot: warning: {cp_path} holds an interrupted plot; this plot starts afresh (use --resume to continue it, or --checkpoint to keep this plot's elsewhere)"
+            );
         }
         0
     };
@@ -823,7 +825,10 @@ fn plot(a: PlotArgs) -> Result<()> {
     }
     match result {
         Ok(what) => {
-            let _ = std::fs::remove_file(&cp_path);
+            // The job is done: its checkpoint goes (one left by a different job stays).
+            if Checkpoint::load(&cp_path, &job).is_ok() {
+                let _ = std::fs::remove_file(&cp_path);
+            }
             eprintln!("penplot: sent {what} to {port_name}");
             Ok(())
         }

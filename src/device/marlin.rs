@@ -81,7 +81,7 @@ pub fn stream_marlin_units(
         // Line 0 is `N0 M110 N0*…`: it resets Marlin's counter, checksummed like the rest.
         let msg = numbered(i, &lines[i]);
         port.write_all(msg.as_bytes())
-            .and_then(|_| port.flush())
+            .and_then(|_| super::stream::flush(port))
             .map_err(|e| Error::device(format!("writing to Marlin failed: {e}")))?;
         let mut deadline = Instant::now() + timeout;
         loop {

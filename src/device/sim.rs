@@ -426,9 +426,7 @@ fn drop_partial(plotted: &mut Vec<u8>) {
 pub(crate) fn read_some(port: &mut impl Read, buf: &mut [u8]) -> Option<usize> {
     match port.read(buf) {
         Ok(n) => Some(n),
-        Err(e) if e.kind() == std::io::ErrorKind::TimedOut || e.kind() == std::io::ErrorKind::WouldBlock => {
-            Some(0)
-        }
+        Err(e) if super::stream::is_wait(&e) => Some(0),
         Err(_) => None,
     }
 }

@@ -213,6 +213,25 @@ impl ReadWrite for Box<dyn serialport::SerialPort> {
     }
 }
 
+/// Flushes (drains) `port`, going on when a signal interrupts the wait.
+pub(crate) fn flush(port: &mut dyn ReadWrite) -> std::io::Result<()> {
+    loop {
+        match port.flush() {
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            r => return r,
+        }
+    }
+}
+
+/// Whether an I/O error only means "nothing yet": a timeout, a would-block, or a signal (Ctrl-C)
+/// interrupting the call — the caller then looks at its cancel flag and carries on.
+pub(crate) fn is_wait(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock | std::io::ErrorKind::Interrupted
+    )
+}
+
 const XON: u8 = 0x11;
 const XOFF: u8 = 0x13;
 const ENQ: u8 = 0x05;
@@ -259,7 +278,7 @@ impl<'a> HpLink<'a> {
         let n = match self.port.read(&mut b) {
             Ok(0) => return Err(Error::device("the link was closed (is the cable unplugged?)")),
             Ok(n) => n,
-            Err(e) if matches!(e.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock) => 0,
+            Err(e) if is_wait(&e) => 0,
             Err(e) => return Err(Error::device(format!("reading from the plotter failed: {e}"))),
         };
         for &c in &b[..n] {
@@ -301,9 +320,7 @@ impl<'a> HpLink<'a> {
             match self.port.write(&bytes[done..]) {
                 Ok(0) => return Err(Error::device("the link was closed (is the cable unplugged?)")),
                 Ok(n) => done += n,
-                Err(e)
-                    if matches!(e.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock) =>
-                {
+                Err(e) if is_wait(&e) => {
                     if start.elapsed() > self.patience {
                         return Err(Error::device(format!(
                             "the plotter has held the line for {:.0} s (CTS low): check it, then plot again with --resume",
@@ -314,7 +331,7 @@ impl<'a> HpLink<'a> {
                 Err(e) => return Err(Error::device(format!("writing to the plotter failed: {e}"))),
             }
         }
-        self.port.flush().map_err(|e| Error::device(format!("writing to the plotter failed: {e}")))
+        flush(self.port).map_err(|e| Error::device(format!("writing to the plotter failed: {e}")))
     }
 
     /// The next reply line within `timeout`.
@@ -683,7 +700,7 @@ fn paced(
                 monitor.progress(sent, total);
             }
             Ok(_) => {}
-            Err(e) if matches!(e.kind(), std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock) => {
+            Err(e) if is_wait(&e) => {
                 // Held by CTS (or the driver's own Xon/Xoff): a pause, not an error.
                 rep.pauses += 1;
                 if progress_at.elapsed() > opts.stall
@@ -840,9 +857,7 @@ pub(crate) fn read_protocol_line(
                 return Err(Error::device(format!("the link to {who} was closed (is the cable unplugged?)")))
             }
             Ok(n) => pending.extend_from_slice(&b[..n]),
-            Err(e)
-                if e.kind() == std::io::ErrorKind::TimedOut || e.kind() == std::io::ErrorKind::WouldBlock => {
-            }
+            Err(e) if is_wait(&e) => {}
             Err(e) => return Err(Error::device(format!("reading from {who} failed: {e}"))),
         }
     }
