@@ -501,3 +501,29 @@ fn an_instruction_longer_than_the_buffer_goes_in_pieces() {
             && sim.plotted.starts_with(b"OI;")
     );
 }
+
+#[test]
+fn ctrl_c_stops_a_grbl_plot_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
+    let out = dir.path().join("g.svg");
+    // About 8 s at 9600 baud: a real SIGINT in mid-plot, while reads are waiting on the port.
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args(["plot", demo, "--device", "grbl-servo", "--baud", "9600", "--simulate", out.to_str().unwrap()])
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    let sheet = std::fs::read_to_string(dir.path().join("g.svg.sheet")).unwrap();
+    assert_eq!(sheet.lines().last(), Some("M5"), "hold, reset, then the pen goes up");
+    assert!(dir.path().join("demo.toml.checkpoint").exists());
+}
