@@ -138,7 +138,7 @@ enum Command {
         #[arg(long, value_name = "PATH")]
         checkpoint: Option<String>,
     },
-    /// Run a simulated plotter on a pseudo-terminal: prints the port to plot to (or links it at
+    /// Run a simulated device (the profile's HP-GL plotter, Grbl or Marlin) on a pseudo-terminal: prints the port to plot to (or links it at
     /// --pty), plots what arrives, and writes the drawing when the link has been idle for --idle s.
     Simulate {
         #[command(flatten)]
@@ -870,11 +870,7 @@ fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f6
     let opts = options(dev, None, false);
     let profile =
         job::device(&opts)?.ok_or_else(|| Error::usage("simulate needs --device (see `penplot devices`)"))?;
-    if profile.language == penplot::profile::Language::Gcode {
-        return Err(Error::usage(
-            "simulating G-code controllers from the command line is not supported by this version yet",
-        ));
-    }
+    let flow = penplot::device::Flow::parse(&profile.serial.flow)?;
     let (mut master, slave) = serialport::TTYPort::pair()
         .map_err(|e| Error::device(format!("cannot open a pseudo-terminal: {e}")))?;
     master.set_timeout(Duration::from_millis(5)).map_err(|e| Error::device(e.to_string()))?;
@@ -924,23 +920,52 @@ fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f6
         }
     }
     let mut w = Watch { inner: &mut master, last: last.clone(), start };
-    let rep = Simulator::new(cfg).run(&mut w, || {
+    let idle_over = || {
         let l = last.load(Ordering::SeqCst);
         l > 0 && start.elapsed().as_millis() as u64 > l + (idle * 1000.0) as u64
-    });
+    };
+    let rate = cfg.rate;
+    // What the device drew: HP-GL bytes, or the G-code lines a controller executed.
+    let (drawn, overflowed) = match flow {
+        penplot::device::Flow::Grbl => {
+            let r = penplot::device::GrblSim::new(rate).run(&mut w, idle_over);
+            (r.executed.iter().map(|l| format!("{l}\n")).collect::<String>().into_bytes(), r.overflowed)
+        }
+        penplot::device::Flow::Marlin => {
+            let r = penplot::device::MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default() }
+                .run(&mut w, idle_over);
+            (r.iter().map(|l| format!("{l}\n")).collect::<String>().into_bytes(), false)
+        }
+        _ => {
+            let r = Simulator::new(cfg).run(&mut w, idle_over);
+            (r.plotted, r.overflowed)
+        }
+    };
     if let Some(l) = link {
         let _ = std::fs::remove_file(l);
     }
     let paper = profile.paper(opts.paper.as_deref())?;
     let page = penplot::geom::PageSize::new(paper.size_mm[0], paper.size_mm[1]);
     let map = penplot::output::PlotterMap::new(&profile, paper, page);
-    let plotted = penplot::input::parse_hpgl(&rep.plotted).to_drawing(Some((&map, page)), profile.unit_mm);
+    let plotted = if profile.language == penplot::profile::Language::Gcode {
+        let plot = penplot::input::parse_gcode(&String::from_utf8_lossy(&drawn), profile.gcode.as_ref());
+        let mut d = penplot::geom::Drawing::new(page);
+        for s in &plot.strokes {
+            d.add(
+                1,
+                penplot::geom::Polyline::new(s.iter().map(|q| map.to_page(*q / profile.unit_mm)).collect()),
+            );
+        }
+        d
+    } else {
+        penplot::input::parse_hpgl(&drawn).to_drawing(Some((&map, page)), profile.unit_mm)
+    };
     penplot::output::write_atomic(out, penplot::output::write_svg(&plotted, false).as_bytes())?;
     eprintln!(
         "penplot: plotted {} strokes from {} bytes{}",
         plotted.path_count(),
-        rep.plotted.len(),
-        if rep.overflowed { " (the buffer OVERFLOWED)" } else { "" }
+        drawn.len(),
+        if overflowed { " (the buffer OVERFLOWED)" } else { "" }
     );
     Ok(())
 }

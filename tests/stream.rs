@@ -152,43 +152,45 @@ fn marlin_resends_corrupted_lines_over_fifty_seeded_runs() {
 
 #[test]
 fn simulate_command_serves_a_real_port_that_plot_opens() {
-    let dir = tempfile::tempdir().unwrap();
-    let link = dir.path().join("plotter");
-    let out = dir.path().join("sim.svg");
-    let root = env!("CARGO_MANIFEST_DIR");
-    let mut sim = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
-        .args([
-            "simulate",
-            "--device",
-            "hp7475a",
-            "--pty",
-            link.to_str().unwrap(),
-            "--render",
-            out.to_str().unwrap(),
-            "--idle",
-            "1",
-            "--speed",
-            "50",
-        ])
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    for _ in 0..200 {
-        if link.exists() {
-            break;
+    for device in ["hp7475a", "grbl-servo", "marlin"] {
+        let dir = tempfile::tempdir().unwrap();
+        let link = dir.path().join("plotter");
+        let out = dir.path().join("sim.svg");
+        let root = env!("CARGO_MANIFEST_DIR");
+        let mut sim = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+            .args([
+                "simulate",
+                "--device",
+                device,
+                "--pty",
+                link.to_str().unwrap(),
+                "--render",
+                out.to_str().unwrap(),
+                "--idle",
+                "1",
+                "--speed",
+                "50",
+            ])
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        for _ in 0..200 {
+            if link.exists() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(10));
         }
-        std::thread::sleep(Duration::from_millis(10));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+            .args(["plot", "examples/demo.toml", "--device", device, "--port", link.to_str().unwrap()])
+            .current_dir(root)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{device}: {}", String::from_utf8_lossy(&o.stderr));
+        let status = sim.wait().unwrap();
+        assert!(status.success(), "{device}");
+        let svg = std::fs::read_to_string(&out).unwrap();
+        assert_eq!(svg.matches("<polyline").count(), 12, "{device}");
     }
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
-        .args(["plot", "examples/demo.toml", "--device", "hp7475a", "--port", link.to_str().unwrap()])
-        .current_dir(root)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let status = sim.wait().unwrap();
-    assert!(status.success());
-    let svg = std::fs::read_to_string(&out).unwrap();
-    assert_eq!(svg.matches("<polyline").count(), 12);
 }
 
 /// Runs `penplot` with `args` in the crate's root.

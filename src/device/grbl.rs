@@ -120,7 +120,7 @@ fn send_and_wait(port: &mut dyn ReadWrite, pending: &mut Vec<u8>, lines: &[Strin
 
 /// Streams G-code `units` to Grbl (from [`super::PlotJob::from_unit`]: `preamble` of them replay the
 /// state, the rest start at job unit `first`): waits for the banner (opening the port resets many
-/// boards), then sends by character counting. An `error:N` or `ALARM:N` stops the stream with the
+/// boards; one that stays silent gets a soft reset), then sends by character counting. An `error:N` or `ALARM:N` stops the stream with the
 /// line and what the code means; a banner in mid-stream (the board restarted) stops it too.
 pub fn stream_grbl_units(
     port: &mut dyn ReadWrite,
@@ -137,7 +137,13 @@ pub fn stream_grbl_units(
         .collect();
     let total: usize = lines.iter().map(|l| l.len() + 1).sum();
     let mut pending = Vec::new();
-    wait_banner(port, &mut pending, opts.timeout)?;
+    // Opening the port resets most boards, which then print the banner; one that does not reset is
+    // asked with a soft reset (harmless while idle).
+    if wait_banner(port, &mut pending, opts.timeout.min(Duration::from_secs(2))).is_err() {
+        let _ = port.write_all(&[0x18]);
+        let _ = port.flush();
+        wait_banner(port, &mut pending, opts.timeout)?;
+    }
     let confirmed = |acked: usize| first + acked.saturating_sub(GRBL_PLANNER).saturating_sub(preamble);
     let mut inflight: VecDeque<(usize, usize)> = VecDeque::new(); // (line index, bytes)
     let mut used = 0usize;
