@@ -69,6 +69,8 @@ pub fn flatten_path(path: &BezierPath, tolerance: f64) -> Polyline {
 pub struct Flattener {
     tolerance: f64,
     unit: f64,
+    /// `1 / unit`, so the per-chord planning multiplies instead of dividing.
+    inv_unit: f64,
     ts: Vec<f64>,
     cs: Vec<f64>,
     /// When recording, the parameter of every vertex emitted (see [`Flattener::flatten_segment_params`]).
@@ -81,6 +83,7 @@ impl Flattener {
         Flattener {
             tolerance,
             unit: PLACEMENT_MARGIN * (8.0 * tolerance).sqrt(),
+            inv_unit: 1.0 / (PLACEMENT_MARGIN * (8.0 * tolerance).sqrt()),
             ts: Vec::new(),
             cs: Vec::new(),
             params: None,
@@ -160,11 +163,11 @@ impl Flattener {
         let mut hint = 0usize;
         for _ in 0..10_000_000 {
             let rem = total - ca;
-            let chords = rem / self.unit - 1e-9;
+            let chords = rem * self.inv_unit - 1e-9;
             let mut b = if chords <= 1.0 {
                 1.0
             } else {
-                let n = (chords as u64 + 1) as f64; // ⌈chords⌉ for non-integers
+                let n = chords.floor() + 1.0; // ⌈chords⌉ for non-integers
                 self.invert(ca + rem / n, &mut hint)
             };
             if b <= ka.t {
