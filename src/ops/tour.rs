@@ -11,8 +11,10 @@
 //! every stroke is examined once, and a stroke next to a move that was made is examined again, so
 //! most of a round's work goes where the tour changed. A reversal also turns the strokes inside its
 //! block round, which opens moves to other strokes without touching their pen-up moves, so rounds
-//! repeat while any move is found. The search stops when a round finds none (no improving move of
-//! these kinds is left) or after `passes × n` examinations; each examination costs O(K) plus the
+//! repeat while any move is found. The first round allows moves spanning at most 1,000 strokes, each
+//! next one four times more, up to [`MAX_SPAN`]: the cheap local repairs come first, so fewer of the
+//! expensive long moves are needed. The search stops when a round at the full span finds nothing (no
+//! improving move of these kinds is left) or after `passes × n` examinations; each examination costs O(K) plus the
 //! array work of a move made (its span, at most [`MAX_SPAN`]), so the whole search is linear in the
 //! number of strokes for a given budget. Every move strictly shortens the travel, so the result is
 //! never worse than the greedy start.
@@ -35,6 +37,8 @@ struct Tour {
     flip: Vec<bool>,
     pos: Vec<u32>,
     home: Point,
+    /// Longest move allowed this round.
+    span: usize,
 }
 
 impl Tour {
@@ -151,6 +155,7 @@ pub fn improve_by(
         flip: vec![false; n],
         pos: (0..n as u32).collect(),
         home,
+        span: 1000,
     };
     let d = |p: Point, q: Point| cost(p.distance(q));
     let mut queue: VecDeque<u32> = (0..n as u32).collect();
@@ -190,9 +195,11 @@ pub fn improve_by(
         }
         // A reversal also turns round the strokes inside the block, which changes the moves open
         // to strokes whose neighbours lie there; a new round over every stroke finds those.
-        if !moved || budget == 0 {
+        if (!moved && t.span >= MAX_SPAN) || budget == 0 {
             break;
         }
+        // Short moves first: each round allows longer ones, up to MAX_SPAN.
+        t.span = (t.span * 4).min(MAX_SPAN);
         for s in 0..n as u32 {
             queued[s as usize] = true;
             queue.push_back(s);
@@ -268,7 +275,7 @@ fn two_opt(
                 (false, true) if j < i => (j, i - 1),
                 _ => continue,
             };
-            if range.1 - range.0 > MAX_SPAN {
+            if range.1 - range.0 > t.span {
                 continue;
             }
             if reversal_gain(t, range.0, range.1, d) > EPS {
@@ -314,9 +321,7 @@ fn or_opt(
             let m = t.pos[(c / 2) as usize] as isize;
             // Insert so that the stroke touches c with its endpoint e.
             let (after, entry_is_e) = if t.is_entry(c) { (m - 1, false) } else { (m, true) };
-            if after == k as isize
-                || after == k as isize - 1
-                || (after - k as isize).unsigned_abs() > MAX_SPAN
+            if after == k as isize || after == k as isize - 1 || (after - k as isize).unsigned_abs() > t.span
             {
                 continue;
             }
