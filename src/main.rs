@@ -653,11 +653,11 @@ fn plot(a: PlotArgs) -> Result<()> {
                 if r.overflowed {
                     eprintln!("penplot: warning: the simulated controller's buffer OVERFLOWED");
                 }
-                Some(r.executed.iter().flat_map(|l| format!("{l}\n").into_bytes()).collect())
+                Some(lines_bytes(&r.executed))
             }
             Some(SimThread::Marlin(h)) => {
                 let r = h.join().map_err(|_| Error::device("the simulated controller failed"))?;
-                Some(r.iter().flat_map(|l| format!("{l}\n").into_bytes()).collect())
+                Some(lines_bytes(&r))
             }
         })
     };
@@ -801,21 +801,7 @@ fn plot(a: PlotArgs) -> Result<()> {
         penplot::output::write_atomic(&sheet, &all)?;
         let paper = profile.paper(Some(&paper_name))?;
         let map = penplot::output::PlotterMap::new(&profile, paper, drawing.page);
-        let d = if gcode {
-            let plot = penplot::input::parse_gcode(&String::from_utf8_lossy(&all), profile.gcode.as_ref());
-            let mut d = penplot::geom::Drawing::new(drawing.page);
-            for s in &plot.strokes {
-                d.add(
-                    1,
-                    penplot::geom::Polyline::new(
-                        s.iter().map(|q| map.to_page(*q / profile.unit_mm)).collect(),
-                    ),
-                );
-            }
-            d
-        } else {
-            penplot::input::parse_hpgl(&all).to_drawing(Some((&map, drawing.page)), profile.unit_mm)
-        };
+        let d = drawn_sheet(&profile, &map, drawing.page, &all);
         penplot::output::write_atomic(out, penplot::output::write_svg(&d, false).as_bytes())?;
         eprintln!(
             "penplot: {out}: the simulated {} has plotted {} strokes on its sheet",
@@ -852,6 +838,30 @@ fn plot(a: PlotArgs) -> Result<()> {
             Err(e)
         }
     }
+}
+
+/// What a simulated device drew, as a drawing on `page`: its HP-GL bytes, or the G-code lines a
+/// controller executed.
+fn drawn_sheet(
+    profile: &penplot::profile::Profile,
+    map: &penplot::output::PlotterMap,
+    page: penplot::geom::PageSize,
+    drawn: &[u8],
+) -> penplot::geom::Drawing {
+    if profile.language != penplot::profile::Language::Gcode {
+        return penplot::input::parse_hpgl(drawn).to_drawing(Some((map, page)), profile.unit_mm);
+    }
+    let plot = penplot::input::parse_gcode(&String::from_utf8_lossy(drawn), profile.gcode.as_ref());
+    let mut d = penplot::geom::Drawing::new(page);
+    for s in &plot.strokes {
+        d.add(1, penplot::geom::Polyline::new(s.iter().map(|q| map.to_page(*q / profile.unit_mm)).collect()));
+    }
+    d
+}
+
+/// Executed G-code lines as the bytes of a sheet.
+fn lines_bytes(lines: &[String]) -> Vec<u8> {
+    lines.iter().flat_map(|l| [l.as_bytes(), b"\n"]).flatten().copied().collect()
 }
 
 /// The model name the plotter answers to `OI` for a profile (`hp7475a` → `7475A`).
@@ -929,12 +939,12 @@ fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f6
     let (drawn, overflowed) = match flow {
         penplot::device::Flow::Grbl => {
             let r = penplot::device::GrblSim::new(rate).run(&mut w, idle_over);
-            (r.executed.iter().map(|l| format!("{l}\n")).collect::<String>().into_bytes(), r.overflowed)
+            (lines_bytes(&r.executed), r.overflowed)
         }
         penplot::device::Flow::Marlin => {
             let r = penplot::device::MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default() }
                 .run(&mut w, idle_over);
-            (r.iter().map(|l| format!("{l}\n")).collect::<String>().into_bytes(), false)
+            (lines_bytes(&r), false)
         }
         _ => {
             let r = Simulator::new(cfg).run(&mut w, idle_over);
@@ -947,19 +957,7 @@ fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f6
     let paper = profile.paper(opts.paper.as_deref())?;
     let page = penplot::geom::PageSize::new(paper.size_mm[0], paper.size_mm[1]);
     let map = penplot::output::PlotterMap::new(&profile, paper, page);
-    let plotted = if profile.language == penplot::profile::Language::Gcode {
-        let plot = penplot::input::parse_gcode(&String::from_utf8_lossy(&drawn), profile.gcode.as_ref());
-        let mut d = penplot::geom::Drawing::new(page);
-        for s in &plot.strokes {
-            d.add(
-                1,
-                penplot::geom::Polyline::new(s.iter().map(|q| map.to_page(*q / profile.unit_mm)).collect()),
-            );
-        }
-        d
-    } else {
-        penplot::input::parse_hpgl(&drawn).to_drawing(Some((&map, page)), profile.unit_mm)
-    };
+    let plotted = drawn_sheet(&profile, &map, page, &drawn);
     penplot::output::write_atomic(out, penplot::output::write_svg(&plotted, false).as_bytes())?;
     eprintln!(
         "penplot: plotted {} strokes from {} bytes{}",

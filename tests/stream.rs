@@ -7,6 +7,14 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+/// A pseudo-terminal pair: the device's end (2 ms read timeout) and the host's (5 ms).
+fn pty() -> (TTYPort, TTYPort) {
+    let (mut master, mut slave) = TTYPort::pair().expect("a pseudo-terminal");
+    master.set_timeout(Duration::from_millis(2)).unwrap();
+    slave.set_timeout(Duration::from_millis(5)).unwrap();
+    (master, slave)
+}
+
 fn demo_hpgl() -> Vec<u8> {
     let opts = penplot::job::Options { optimize: true, ..Default::default() };
     let (d, _) =
@@ -371,9 +379,7 @@ fn a_drum_plotter_reports_its_sheet_with_oh_and_the_plot_stays_inside() {
     let mut profile = penplot::profile::Profile::find("hp7585b").unwrap();
     // The sheet actually loaded is smaller than the profile's nominal A3 range.
     let loaded = [-6000i64, -4000, 6000, 4000];
-    let (mut master, mut slave) = TTYPort::pair().unwrap();
-    master.set_timeout(Duration::from_millis(2)).unwrap();
-    slave.set_timeout(Duration::from_millis(5)).unwrap();
+    let (mut master, mut slave) = pty();
     let done = Arc::new(AtomicBool::new(false));
     let d2 = done.clone();
     let sim = std::thread::spawn(move || {
@@ -411,9 +417,7 @@ fn grbl_feed_hold_and_resume_in_mid_stream() {
     use penplot::device::{GrblSim, Monitor, PlotJob};
     let code: String = (0..200).map(|i| format!("G1 X{} Y{}\n", i % 50, i / 50)).collect();
     let job = PlotJob::gcode(&code, None);
-    let (mut master, mut slave) = TTYPort::pair().unwrap();
-    master.set_timeout(Duration::from_millis(2)).unwrap();
-    slave.set_timeout(Duration::from_millis(5)).unwrap();
+    let (mut master, mut slave) = pty();
     let done = Arc::new(AtomicBool::new(false));
     let d2 = done.clone();
     let sim =
@@ -449,9 +453,7 @@ fn grbl_stops_safely_on_cancel_hold_reset_pen_up() {
     use penplot::device::{GrblSim, PlotJob, Recorder};
     let code: String = (0..400).map(|i| format!("G1 X{} Y{}\n", i % 50, i / 50)).collect();
     let job = PlotJob::gcode(&code, None);
-    let (mut master, mut slave) = TTYPort::pair().unwrap();
-    master.set_timeout(Duration::from_millis(2)).unwrap();
-    slave.set_timeout(Duration::from_millis(5)).unwrap();
+    let (mut master, mut slave) = pty();
     let done = Arc::new(AtomicBool::new(false));
     let d2 = done.clone();
     // Slow enough that the stop comes in mid-job.

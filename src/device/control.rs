@@ -23,6 +23,14 @@ pub trait Monitor {
     fn confirmed(&mut self, _units: usize) {}
 }
 
+/// A monitor that only passes progress on to a closure `(sent, total)`.
+pub struct OnProgress<F>(pub F);
+impl<F: FnMut(usize, usize)> Monitor for OnProgress<F> {
+    fn progress(&mut self, sent: usize, total: usize) {
+        (self.0)(sent, total)
+    }
+}
+
 /// A monitor that observes nothing.
 pub struct Quiet;
 impl Monitor for Quiet {}

@@ -255,15 +255,9 @@ pub fn stream_grbl(
     timeout: Duration,
     progress: impl FnMut(usize, usize),
 ) -> Result<GrblReport> {
-    struct P<F>(F);
-    impl<F: FnMut(usize, usize)> Monitor for P<F> {
-        fn progress(&mut self, s: usize, t: usize) {
-            (self.0)(s, t)
-        }
-    }
     let job = super::PlotJob::gcode(text, None);
     let opts = GrblOptions { timeout, ..GrblOptions::default() };
-    stream_grbl_units(port, &job.units, 0, 0, &opts, &mut P(progress))
+    stream_grbl_units(port, &job.units, 0, 0, &opts, &mut super::control::OnProgress(progress))
 }
 
 /// A simulated Grbl controller: banner on start, a 128-byte receive buffer, a planner of
@@ -334,13 +328,7 @@ impl GrblSim {
                     rx.clear();
                     planner.clear();
                     held = false;
-                    let off = Instant::now() + Duration::from_millis(f.off_ms);
-                    let mut sink = [0u8; 1024];
-                    while Instant::now() < off {
-                        if super::sim::read_some(port, &mut sink).is_none() {
-                            break;
-                        }
-                    }
+                    super::sim::power_off(port, f.off_ms);
                     out.extend_from_slice(BANNER);
                     last = Instant::now();
                     break;

@@ -150,14 +150,8 @@ pub fn stream_marlin(
     timeout: Duration,
     progress: impl FnMut(usize, usize),
 ) -> Result<MarlinReport> {
-    struct P<F>(F);
-    impl<F: FnMut(usize, usize)> super::Monitor for P<F> {
-        fn progress(&mut self, s: usize, t: usize) {
-            (self.0)(s, t)
-        }
-    }
     let job = super::PlotJob::gcode(text, None);
-    stream_marlin_units(port, &job.units, 0, 0, timeout, &[], &mut P(progress))
+    stream_marlin_units(port, &job.units, 0, 0, timeout, &[], &mut super::control::OnProgress(progress))
 }
 
 /// A simulated Marlin: checks line numbers and checksums, asks for resends, optionally corrupting
@@ -194,12 +188,8 @@ impl MarlinSim {
                 if !power_done && f.power_cycle_at.is_some_and(|p| received >= p) {
                     power_done = true;
                     line.clear();
-                    let off = Instant::now() + Duration::from_millis(f.off_ms);
-                    let mut sink = [0u8; 1024];
-                    while Instant::now() < off {
-                        if super::sim::read_some(port, &mut sink).is_none() {
-                            break 'serve;
-                        }
+                    if !super::sim::power_off(port, f.off_ms) {
+                        break 'serve;
                     }
                     expected = 0;
                     let _ = port.write_all(b"start\n");

@@ -198,14 +198,7 @@ impl Simulator {
                     handshake = false;
                     xoff_sent = false;
                     enq_pending = false;
-                    // Deaf while off: whatever arrives is lost.
-                    let off = Instant::now() + Duration::from_millis(f.off_ms);
-                    let mut sink = [0u8; 4096];
-                    while Instant::now() < off {
-                        if read_some(port, &mut sink).is_none() {
-                            break;
-                        }
-                    }
+                    power_off(port, f.off_ms);
                     last = Instant::now();
                     break;
                 }
@@ -419,6 +412,18 @@ fn drop_partial(plotted: &mut Vec<u8>) {
         }
     }
     plotted.truncate(keep);
+}
+
+/// A device switched off for `ms`: whatever arrives meanwhile is lost. False when the link closed.
+pub(crate) fn power_off(port: &mut impl Read, ms: u64) -> bool {
+    let off = Instant::now() + Duration::from_millis(ms);
+    let mut sink = [0u8; 1024];
+    while Instant::now() < off {
+        if read_some(port, &mut sink).is_none() {
+            return false;
+        }
+    }
+    true
 }
 
 /// Reads what the link has: `Some(0)` when nothing arrived before the port's timeout (or it would

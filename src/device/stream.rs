@@ -485,7 +485,7 @@ pub fn stream_units(
             return Err(Error::usage(format!("{} flow control is for G-code devices", opts.flow.name())))
         }
     }
-    .and_then(|_| check_error(&mut link, opts, &mut rep));
+    .and_then(|_| check_error(&mut link, opts));
     match result {
         Ok(()) => {}
         Err(e) if e.kind == ErrorKind::Interrupted => {
@@ -525,8 +525,7 @@ fn rs232_error(err: usize) -> Error {
 
 /// Checks `ESC.E` (a plotter error stops the stream; `--resume` continues). Reading the error clears
 /// it, so a garbled answer cannot be asked again: it stops the stream too, to be safe.
-fn check_error(link: &mut HpLink, opts: &StreamOptions, rep: &mut StreamReport) -> Result<()> {
-    let _ = rep;
+fn check_error(link: &mut HpLink, opts: &StreamOptions) -> Result<()> {
     link.lines.clear();
     link.send(b"\x1b.E")?;
     let line = link.line(opts.reply_timeout)?;
@@ -574,7 +573,7 @@ fn buffer_query(
             last_change = Instant::now();
         }
         if sent - checked_at >= ERROR_CHECK_BYTES {
-            check_error(link, opts, rep)?;
+            check_error(link, opts)?;
             checked_at = sent;
         }
         if monitor.hold() {
@@ -713,7 +712,7 @@ fn paced(
         }
         if sent - checked_at >= ERROR_CHECK_BYTES && !link.held {
             let _ = link.port.flush();
-            check_error(link, opts, rep)?;
+            check_error(link, opts)?;
             checked_at = sent;
         }
     }
@@ -795,7 +794,7 @@ fn enq_ack(
         rep.bytes += batch.len();
         monitor.progress(sent, total);
         if sent - checked_at >= ERROR_CHECK_BYTES {
-            check_error(link, opts, rep)?;
+            check_error(link, opts)?;
             checked_at = sent;
         }
     }
@@ -809,17 +808,11 @@ pub fn stream_hpgl(
     opts: &StreamOptions,
     progress: impl FnMut(usize, usize),
 ) -> Result<StreamReport> {
-    struct P<F>(F);
-    impl<F: FnMut(usize, usize)> Monitor for P<F> {
-        fn progress(&mut self, s: usize, t: usize) {
-            (self.0)(s, t)
-        }
-    }
     // Cut to what fits the plotter's buffer beside the reserve.
     let size = HpLink::new(port).query(b"\x1b.L", opts.reply_timeout, &mut 0)?;
     let max = opts.max_instruction.min(size.saturating_sub(opts.reserve)).max(16);
     let units = split_instructions(data, max);
-    stream_units(port, &units, 0, 0, opts, &mut P(progress))
+    stream_units(port, &units, 0, 0, opts, &mut super::control::OnProgress(progress))
 }
 
 /// Asks the plotter its hard-clip limits (`OH`): `([x_min, x_max], [y_min, y_max])` in plotter

@@ -19,8 +19,7 @@ pub fn merge_strokes(paths: Vec<Polyline>, tol: f64) -> Vec<Polyline> {
     let tol = if tol > 0.0 { tol } else { 0.0 };
     // Work in spatial order (so the grid's memory is visited locally), remembering file order.
     let by_place = spatial_order(&paths.iter().map(|p| p.points[0]).collect::<Vec<_>>());
-    let mut slots: Vec<Option<Polyline>> = paths.into_iter().map(Some).collect();
-    let paths: Vec<Polyline> = by_place.iter().filter_map(|&i| slots[i as usize].take()).collect();
+    let paths = super::arrange(paths, by_place.iter().map(|&i| (i as usize, false)));
     // End e of stroke i: 2i is its start, 2i + 1 its end.
     let ends: Vec<Point> = paths.iter().flat_map(|p| [p.points[0], p.points[p.points.len() - 1]]).collect();
     let mut grid = PointGrid::new(ends);

@@ -17,7 +17,23 @@ pub mod tour;
 pub use sort::sort_drawing;
 pub use stats::{plot_time, Stats};
 
-use crate::geom::{Drawing, Point};
+use crate::geom::{Drawing, Point, Polyline};
+
+/// `paths` rearranged: the `(index, reversed)` pairs in `order` name each stroke once (a repeated
+/// index is skipped), in their new order and direction.
+pub(crate) fn arrange(paths: Vec<Polyline>, order: impl IntoIterator<Item = (usize, bool)>) -> Vec<Polyline> {
+    let mut slots: Vec<Option<Polyline>> = paths.into_iter().map(Some).collect();
+    order
+        .into_iter()
+        .filter_map(|(i, rev)| {
+            let mut p = slots.get_mut(i)?.take()?;
+            if rev {
+                p.reverse();
+            }
+            Some(p)
+        })
+        .collect()
+}
 
 /// Which toolpath operations `optimize` runs (all on by default).
 #[derive(Clone, Debug, PartialEq)]

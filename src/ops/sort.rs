@@ -45,8 +45,7 @@ pub fn sort_greedy(mut paths: Vec<Polyline>, start: Point) -> Vec<Polyline> {
         return paths;
     }
     let by_place = spatial_order(&paths.iter().map(|p| p.points[0]).collect::<Vec<_>>());
-    let mut slots: Vec<Option<Polyline>> = paths.into_iter().map(Some).collect();
-    let paths: Vec<Polyline> = by_place.iter().filter_map(|&i| slots[i as usize].take()).collect();
+    let paths = super::arrange(paths, by_place.iter().map(|&i| (i as usize, false)));
     let ends: Vec<Point> =
         paths.iter().flat_map(|p| [p.points[0], *p.points.last().unwrap_or(&p.points[0])]).collect();
     let mut grid = PointGrid::new(ends);
@@ -64,17 +63,7 @@ pub fn sort_greedy(mut paths: Vec<Polyline>, start: Point) -> Vec<Polyline> {
     }
     // Strokes whose ends are not finite are never found: they keep their place at the end.
     order.extend((0..n).filter(|&i| !taken[i]).map(|i| (i, false)));
-    let mut slots: Vec<Option<Polyline>> = paths.into_iter().map(Some).collect();
-    order
-        .into_iter()
-        .filter_map(|(i, rev)| {
-            let mut p = slots[i].take()?;
-            if rev {
-                p.reverse();
-            }
-            Some(p)
-        })
-        .collect()
+    super::arrange(paths, order)
 }
 
 #[cfg(test)]

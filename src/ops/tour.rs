@@ -205,17 +205,7 @@ pub fn improve_by(
             queue.push_back(s);
         }
     }
-    let mut slots: Vec<Option<Polyline>> = paths.into_iter().map(Some).collect();
-    t.order
-        .iter()
-        .filter_map(|&s| {
-            let mut p = slots[s as usize].take()?;
-            if t.flip[s as usize] {
-                p.reverse();
-            }
-            Some(p)
-        })
-        .collect()
+    super::arrange(paths, t.order.iter().map(|&s| (s as usize, t.flip[s as usize])))
 }
 
 const EPS: f64 = 1e-12;
