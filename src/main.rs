@@ -673,14 +673,13 @@ fn plot(a: PlotArgs) -> Result<()> {
         }
     }
     let (job, total_s) = {
-        let o = job::Options { device: None, ..opts.clone() };
         let model = penplot::ops::plot_time(&drawing, &profile.speed);
         if gcode {
             let (code, w) = job::to_gcode(&drawing, &opts)?;
             warn(&w);
             (PlotJob::gcode(&String::from_utf8_lossy(&code), profile.gcode.as_ref()), model)
         } else {
-            let (data, w) = job::to_hpgl_for(&drawing, &profile, &o)?;
+            let (data, w) = job::to_hpgl_for(&drawing, &profile, &opts)?;
             warn(&w);
             // Instructions fit an ENQ/ACK block (≤ 256 bytes) whatever the flow, so a checkpoint
             // fits the job under any flow.
