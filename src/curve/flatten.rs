@@ -73,6 +73,10 @@ pub struct Flattener {
     inv_unit: f64,
     ts: Vec<f64>,
     cs: Vec<f64>,
+    /// `dc/dt` over each quadrature interval `ts[k]..ts[k + 1]`, so [`Flattener::measure`] does not divide.
+    dc_dt: Vec<f64>,
+    /// `dt/dc` over each interval (0 where the integral does not grow), for [`Flattener::invert`].
+    dt_dc: Vec<f64>,
     /// When recording, the parameter of every vertex emitted (see [`Flattener::flatten_segment_params`]).
     params: Option<Vec<f64>>,
 }
@@ -86,6 +90,8 @@ impl Flattener {
             inv_unit: 1.0 / (PLACEMENT_MARGIN * (8.0 * tolerance).sqrt()),
             ts: Vec::new(),
             cs: Vec::new(),
+            dc_dt: Vec::new(),
+            dt_dc: Vec::new(),
             params: None,
         }
     }
@@ -164,36 +170,43 @@ impl Flattener {
         for _ in 0..10_000_000 {
             let rem = total - ca;
             let chords = rem * self.inv_unit - 1e-9;
+            let mut target = total;
             let mut b = if chords <= 1.0 {
                 1.0
             } else {
-                let n = chords.floor() + 1.0; // ⌈chords⌉ for non-integers
-                self.invert(ca + rem / n, &mut hint)
+                // ⌈chords⌉ for non-integers; a cast, as `floor` is a library call on baseline x86-64.
+                let n = (chords as u64) as f64 + 1.0;
+                target = ca + rem / n;
+                self.invert(target, &mut hint)
             };
             if b <= ka.t {
                 b = 1.0;
             }
             let mut kb = piece.at(b);
-            let mut e2 = piece.deviation_sq(&ka, &kb, tol);
-            if e2 <= tol2 {
-                if b < 1.0 && e2 < GROW_BELOW * GROW_BELOW * tol2 && e2 > 0.0 {
+            // Deviations come as num / den (see `Piece::deviation_sq`), so the common case — a chord
+            // that fits and is not tried longer — compares without dividing.
+            let (mut num, mut den) = piece.deviation_sq(&ka, &kb, tol);
+            if num <= tol2 * den {
+                if b < 1.0 && num < GROW_BELOW * GROW_BELOW * tol2 * den && num > 0.0 {
                     // Deviation grows with the square of the length: (tol/e)^½ = (tol²/e²)^¼.
-                    let f = STEP_SAFETY * (tol2 / e2).sqrt().sqrt();
+                    let f = STEP_SAFETY * (tol2 * den / num).sqrt().sqrt();
                     let b2 = (ka.t + (b - ka.t) * f.min(2.0)).min(1.0);
                     let kb2 = piece.at(b2);
-                    if piece.deviation_sq(&ka, &kb2, tol) <= tol2 {
+                    let (n2, d2) = piece.deviation_sq(&ka, &kb2, tol);
+                    if n2 <= tol2 * d2 {
                         kb = kb2;
                     }
                 }
             } else {
-                while e2 > tol2 && kb.t - ka.t > 1e-15 {
+                while num > tol2 * den && kb.t - ka.t > 1e-15 {
+                    let e2 = num / den;
                     let f = if e2.is_finite() {
                         (STEP_SAFETY * (tol2 / e2).sqrt().sqrt()).clamp(0.2, 0.95)
                     } else {
                         0.5
                     };
                     kb = piece.at(ka.t + (kb.t - ka.t) * f);
-                    e2 = piece.deviation_sq(&ka, &kb, tol);
+                    (num, den) = piece.deviation_sq(&ka, &kb, tol);
                 }
             }
             out.push(kb.p);
@@ -203,7 +216,9 @@ impl Flattener {
             if kb.t >= 1.0 {
                 return;
             }
-            ca = self.measure(kb.t, &mut hint);
+            // A chord that ended where it was planned ends at the planned integral: no lookup, and
+            // the next plan does not wait for this chord's verification.
+            ca = if kb.t == b { target } else { self.measure(kb.t, &mut hint) };
             ka = kb;
         }
         out.push(piece.at(1.0).p);
@@ -230,6 +245,13 @@ impl Flattener {
             let whole = (b - a) / 6.0 * (fa + 4.0 * fm + fb);
             self.simpson(piece, a, b, fa, fm, fb, whole, tol, 10);
             fa = fb;
+        }
+        self.dc_dt.clear();
+        self.dt_dc.clear();
+        for k in 0..self.ts.len() - 1 {
+            let (dt, dc) = (self.ts[k + 1] - self.ts[k], self.cs[k + 1] - self.cs[k]);
+            self.dc_dt.push(if dt > 0.0 { dc / dt } else { 0.0 });
+            self.dt_dc.push(if dc > 0.0 { dt / dc } else { 0.0 });
         }
     }
 
@@ -278,10 +300,10 @@ impl Flattener {
         if *k + 1 >= cs.len() {
             return 1.0;
         }
-        let (c0, c1) = (cs[*k], cs[*k + 1]);
-        let (t0, t1) = (self.ts[*k], self.ts[*k + 1]);
-        if c1 > c0 {
-            t0 + (t1 - t0) * ((c - c0) / (c1 - c0)).clamp(0.0, 1.0)
+        let (c0, t0, t1) = (cs[*k], self.ts[*k], self.ts[*k + 1]);
+        let r = self.dt_dc[*k];
+        if r > 0.0 {
+            (t0 + (c - c0).max(0.0) * r).min(t1)
         } else {
             t1
         }
@@ -299,13 +321,8 @@ impl Flattener {
         if *k + 1 >= ts.len() {
             return *self.cs.last().unwrap_or(&0.0);
         }
-        let (t0, t1) = (ts[*k], ts[*k + 1]);
-        let (c0, c1) = (self.cs[*k], self.cs[*k + 1]);
-        if t1 > t0 {
-            c0 + (c1 - c0) * ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
-        } else {
-            c1
-        }
+        let (t0, c0, c1) = (ts[*k], self.cs[*k], self.cs[*k + 1]);
+        (c0 + (t - t0).max(0.0) * self.dc_dt[*k]).min(c1)
     }
 }
 
@@ -324,9 +341,10 @@ trait Piece {
     /// The curve at `t` (exactly the end point for `t ≥ 1`).
     fn at(&self, t: f64) -> Knot;
     /// The square of an upper bound on the distance between the curve over `[a.t, b.t]` and the
-    /// chord from `a.p` to `b.p`: exact where it can be computed, and in any case `≤ tol²` only if
-    /// the chord fits.
-    fn deviation_sq(&self, a: &Knot, b: &Knot, tol: f64) -> f64;
+    /// chord from `a.p` to `b.p`, as a fraction `(num, den)` with `den > 0`: exact where it can be
+    /// computed, and in any case `≤ tol²` only if the chord fits. A fraction, because the caller
+    /// mostly only compares it with `tol²` and a division is the slowest step of the chord loop.
+    fn deviation_sq(&self, a: &Knot, b: &Knot, tol: f64) -> (f64, f64);
 }
 
 fn density_of(d1: Point, d2: Point) -> f64 {
@@ -372,7 +390,8 @@ impl Piece for Cubic {
             if t >= 1.0 { self.end } else { self.c[0] + (self.c[1] + (self.c[2] + self.c[3] * t) * t) * t };
         Knot { t, p, d: self.d1(t) }
     }
-    fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> f64 {
+    #[inline]
+    fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
         // The piece over [a, b] in Bézier form from its Hermite data.
         let h = (b.t - a.t) / 3.0;
         cubic_deviation_sq(a.p, a.p + a.d * h, b.p - b.d * h, b.p)
@@ -382,15 +401,17 @@ impl Piece for Cubic {
 /// The square of the largest distance between the cubic Bézier `q0 … q3` and its chord, exactly (up
 /// to rounding): `max|p|² + o²` with `p` the distance from the chord's line and `o` the overshoot
 /// along it. Works on coordinates scaled by the chord length `L` (cross and dot products with the
-/// chord vector), so the common case costs one division and no square root.
-fn cubic_deviation_sq(q0: Point, q1: Point, q2: Point, q3: Point) -> f64 {
+/// chord vector) and returns the square as `(num, den)`, so the common case costs neither a division
+/// nor a square root.
+#[inline]
+fn cubic_deviation_sq(q0: Point, q1: Point, q2: Point, q3: Point) -> (f64, f64) {
     let v = q3 - q0;
     let (e1, e2) = (q1 - q0, q2 - q0);
     let l2 = v.length_squared();
     let scale2 = e1.length_squared().max(e2.length_squared()).max(l2);
     if l2 <= scale2 * 1e-18 {
         // A chord of (nearly) no length: the curve lies in the hull of its control points.
-        return scale2;
+        return (scale2, 1.0);
     }
     // L·(distance from the chord's line) and L·(position along it) of the inner control points.
     let (c1, c2) = (v.perp_dot(e1), v.perp_dot(e2));
@@ -413,7 +434,7 @@ fn cubic_deviation_sq(q0: Point, q1: Point, q2: Point, q3: Point) -> f64 {
         let (smin, smax) = bernstein3_range(0.0, s1, s2, l2);
         (-smin).max(smax - l2).max(0.0)
     };
-    (perp * perp + over * over) / l2
+    (perp * perp + over * over, l2)
 }
 
 /// The range of the cubic Bernstein polynomial with coefficients `b0 … b3` over `[0, 1]`, from the
@@ -482,7 +503,8 @@ impl Piece for Quad {
         let p = if t >= 1.0 { self.end } else { self.c[0] + (self.c[1] + self.c[2] * t) * t };
         Knot { t, p, d: self.d1(t) }
     }
-    fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> f64 {
+    #[inline]
+    fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
         let (q0, q2) = (a.p, b.p);
         let q1 = q0 + a.d * (0.5 * (b.t - a.t));
         let v = q2 - q0;
@@ -490,7 +512,7 @@ impl Piece for Quad {
         let e = q1 - q0;
         let scale2 = e.length_squared().max(l2);
         if l2 <= scale2 * 1e-18 {
-            return scale2;
+            return (scale2, 1.0);
         }
         // p(t) = 2t(1−t)·d1 peaks at d1/2; scaled by L as for cubics.
         let perp = 0.5 * v.perp_dot(e).abs();
@@ -507,7 +529,7 @@ impl Piece for Quad {
                 0.0
             }
         };
-        (perp * perp + over * over) / l2
+        (perp * perp + over * over, l2)
     }
 }
 
@@ -552,8 +574,8 @@ impl Piece for General {
         let p = if t >= 1.0 { self.end } else { project(de_casteljau3(&self.h, t)) };
         Knot { t, p, d: Point::ZERO }
     }
-    fn deviation_sq(&self, ka: &Knot, kb: &Knot, tol: f64) -> f64 {
-        self.deviation(ka, kb, tol).powi(2)
+    fn deviation_sq(&self, ka: &Knot, kb: &Knot, tol: f64) -> (f64, f64) {
+        (self.deviation(ka, kb, tol).powi(2), 1.0)
     }
 }
 
