@@ -31,10 +31,13 @@ const K: usize = 16;
 pub const MAX_SPAN: usize = 20_000;
 
 struct Tour {
-    /// Start and end of every stroke, by stroke id.
-    ends: Vec<[Point; 2]>,
+    /// Every endpoint by id `2·stroke + side` (0 the stroke's own start, 1 its end).
+    points: Vec<Point>,
+    /// The tour: at each position, the endpoint where the tour enters that stroke (it leaves at the
+    /// other, `id ^ 1`). Keeping the direction in the entry rather than in a per-stroke flag means a
+    /// reversal only rewrites this array in place (contiguous) and `pos` (one write a stroke).
     order: Vec<u32>,
-    flip: Vec<bool>,
+    /// Position of every stroke in `order`.
     pos: Vec<u32>,
     home: Point,
     /// Longest move allowed this round.
@@ -42,70 +45,53 @@ struct Tour {
 }
 
 impl Tour {
-    fn start(&self, s: u32) -> Point {
-        self.ends[s as usize][0]
-    }
-    fn end(&self, s: u32) -> Point {
-        self.ends[s as usize][1]
-    }
     /// Entry point of the stroke at position `i`.
     fn a(&self, i: usize) -> Point {
-        let s = self.order[i];
-        if self.flip[s as usize] {
-            self.end(s)
-        } else {
-            self.start(s)
-        }
+        self.points[self.order[i] as usize]
     }
     /// Exit point of the stroke at position `i` (`home` for `i = −1`).
     fn b(&self, i: isize) -> Point {
         if i < 0 {
             return self.home;
         }
-        let s = self.order[i as usize];
-        if self.flip[s as usize] {
-            self.start(s)
-        } else {
-            self.end(s)
-        }
+        self.points[(self.order[i as usize] ^ 1) as usize]
     }
-    /// Whether endpoint `e` (2·stroke + 0 for its own start, + 1 for its own end) is where the tour
-    /// currently enters its stroke.
-    fn is_entry(&self, e: u32) -> bool {
-        let s = (e / 2) as usize;
-        (e % 2 == 1) == self.flip[s]
+    /// Position of the stroke of endpoint `e`, and whether `e` is where the tour enters it.
+    fn locate(&self, e: u32) -> (usize, bool) {
+        let j = self.pos[(e / 2) as usize] as usize;
+        (j, self.order[j] == e)
     }
     fn point(&self, e: u32) -> Point {
-        self.ends[(e / 2) as usize][(e % 2) as usize]
+        self.points[e as usize]
     }
     fn reverse(&mut self, i: usize, j: usize) {
-        self.order[i..=j].reverse();
+        let block = &mut self.order[i..=j];
+        block.reverse();
+        for e in block.iter_mut() {
+            *e ^= 1;
+        }
         for k in i..=j {
-            let s = self.order[k] as usize;
-            self.flip[s] = !self.flip[s];
-            self.pos[s] = k as u32;
+            self.pos[(self.order[k] / 2) as usize] = k as u32;
         }
     }
     /// Moves the stroke at position `k` to sit just after position `m` (positions as before the
-    /// move), entered at its endpoint `entry_is_end`-wise.
-    fn relocate(&mut self, k: usize, m: isize, flip: bool) {
-        let s = self.order[k];
+    /// move), entered at endpoint `entry`.
+    fn relocate(&mut self, k: usize, m: isize, entry: u32) {
         if m < k as isize {
             let dst = (m + 1) as usize;
             self.order.copy_within(dst..k, dst + 1);
-            self.order[dst] = s;
+            self.order[dst] = entry;
             for p in dst..=k {
-                self.pos[self.order[p] as usize] = p as u32;
+                self.pos[(self.order[p] / 2) as usize] = p as u32;
             }
         } else {
             let m = m as usize;
             self.order.copy_within(k + 1..=m, k);
-            self.order[m] = s;
+            self.order[m] = entry;
             for p in k..=m {
-                self.pos[self.order[p] as usize] = p as u32;
+                self.pos[(self.order[p] / 2) as usize] = p as u32;
             }
         }
-        self.flip[s as usize] = flip;
     }
 }
 
@@ -150,14 +136,14 @@ pub fn improve_by(
     let ends: Vec<[Point; 2]> = paths.iter().map(|p| [p.points[0], p.points[p.points.len() - 1]]).collect();
     let nb = neighbours(&ends);
     let mut t = Tour {
-        ends,
-        order: (0..n as u32).collect(),
-        flip: vec![false; n],
+        points: ends.iter().flatten().copied().collect(),
+        order: (0..n as u32).map(|s| 2 * s).collect(),
         pos: (0..n as u32).collect(),
         home,
         span: 1000,
     };
     let d = |p: Point, q: Point| cost(p.distance(q));
+    // Every round examines the strokes in their order in the tour the search started from.
     let mut queue: VecDeque<u32> = (0..n as u32).collect();
     let mut queued = vec![true; n];
     let mut budget = passes.saturating_mul(n);
@@ -165,7 +151,7 @@ pub fn improve_by(
     let wake = |t: &Tour, queue: &mut VecDeque<u32>, queued: &mut [bool], at: &[isize]| {
         for &i in at {
             if i >= 0 && (i as usize) < t.order.len() {
-                let s = t.order[i as usize];
+                let s = t.order[i as usize] / 2;
                 if !queued[s as usize] {
                     queued[s as usize] = true;
                     queue.push_back(s);
@@ -200,12 +186,10 @@ pub fn improve_by(
         }
         // Short moves first: each round allows longer ones, up to MAX_SPAN.
         t.span = (t.span * 4).min(MAX_SPAN);
-        for s in 0..n as u32 {
-            queued[s as usize] = true;
-            queue.push_back(s);
-        }
+        queued.fill(true);
+        queue.extend(0..n as u32);
     }
-    super::arrange(paths, t.order.iter().map(|&s| (s as usize, t.flip[s as usize])))
+    super::arrange(paths, t.order.iter().map(|&e| ((e / 2) as usize, e % 2 == 1)))
 }
 
 const EPS: f64 = 1e-12;
@@ -242,8 +226,8 @@ fn two_opt(
     if duv <= EPS {
         return None;
     }
-    let ve = 2 * t.order[i] + u32::from(t.flip[t.order[i] as usize]);
-    let ue = (i > 0).then(|| 2 * t.order[i - 1] + u32::from(!t.flip[t.order[i - 1] as usize]));
+    let ve = t.order[i];
+    let ue = (i > 0).then(|| t.order[i - 1] ^ 1);
     for (from, p) in [(ue, u), (Some(ve), v)] {
         let Some(from) = from else { continue };
         for &c in &nb[from as usize] {
@@ -255,8 +239,8 @@ fn two_opt(
             if d(p, pc) >= duv {
                 break;
             }
-            let j = t.pos[(c / 2) as usize] as usize;
-            let range = match (p == u && from != ve, t.is_entry(c)) {
+            let (j, c_is_entry) = t.locate(c);
+            let range = match (p == u && from != ve, c_is_entry) {
                 // u → exit b_j: reverse i..=j (j ≥ i) or j+1..=i−1 (j < i − 1).
                 (true, false) if j >= i => (i, j),
                 (true, false) if j + 1 < i => (j + 1, i - 1),
@@ -286,7 +270,7 @@ fn or_opt(
     d: &impl Fn(Point, Point) -> f64,
 ) -> Option<(usize, usize)> {
     let n = t.order.len();
-    let s = t.order[k];
+    let s = t.order[k] / 2;
     let (ak, bk) = (t.a(k), t.b(k as isize));
     let prev = t.b(k as isize - 1);
     let next = if k + 1 < n { Some(t.a(k + 1)) } else { None };
@@ -294,7 +278,7 @@ fn or_opt(
     if removed <= EPS {
         return None;
     }
-    let mut best: Option<(f64, isize, bool)> = None;
+    let mut best: Option<(f64, isize, u32)> = None;
     for side in 0..2u32 {
         let e = 2 * s + side;
         let pe = t.point(e);
@@ -308,9 +292,10 @@ fn or_opt(
             if d(pe, pc) >= removed {
                 break;
             }
-            let m = t.pos[(c / 2) as usize] as isize;
+            let (m, c_is_entry) = t.locate(c);
+            let m = m as isize;
             // Insert so that the stroke touches c with its endpoint e.
-            let (after, entry_is_e) = if t.is_entry(c) { (m - 1, false) } else { (m, true) };
+            let (after, entry_is_e) = if c_is_entry { (m - 1, false) } else { (m, true) };
             if after == k as isize || after == k as isize - 1 || (after - k as isize).unsigned_abs() > t.span
             {
                 continue;
@@ -322,14 +307,12 @@ fn or_opt(
                 d(left, entry) + right.map_or(0.0, |q| d(exit, q)) - right.map_or(0.0, |q| d(left, q));
             let gain = removed - added;
             if gain > EPS && best.is_none_or(|b| gain > b.0) {
-                // flip: the stroke is reversed when entered at its own end.
-                let entry_end = if entry_is_e { side == 1 } else { side == 0 };
-                best = Some((gain, after, entry_end));
+                best = Some((gain, after, if entry_is_e { e } else { e ^ 1 }));
             }
         }
     }
-    let (_, after, flip) = best?;
-    t.relocate(k, after, flip);
+    let (_, after, entry) = best?;
+    t.relocate(k, after, entry);
     Some((k, t.pos[s as usize] as usize))
 }
 
