@@ -27,12 +27,22 @@
 //!
 //! For a smooth arc of curvature `κ`, a chord of length `ℓ` deviates by `κℓ²/8`; equal deviations of
 //! `ε` need `N* = (1/√(8ε)) ∫ √κ ds` chords. The flattener integrates the density
-//! `√κ · |dB/dt| = √(|B' × B''| / |B'|)` over the parameter by adaptive Simpson quadrature, takes
-//! `N = ⌈∫ / (β√(8ε))⌉` chords and places their ends at equal steps of the integral — the idea of
-//! Levien's parabola method ("Flattening quadratic Béziers", 2019), applied to the exact density of the
-//! curve instead of a parabola approximation, so it works alike for every degree and for rational
-//! curves. `β < 1` leaves a small margin so that chords whose real deviation exceeds the leading-order
-//! estimate (near inflections, where `κ` changes fast) are rare; those are split by the verification.
+//! `√κ · |dB/dt| = √(|B' × B''| / |B'|)` over the parameter by adaptive Simpson quadrature — the idea
+//! of Levien's parabola method ("Flattening quadratic Béziers", 2019), applied to the exact density
+//! of the curve instead of a parabola approximation, so it works alike for every degree and for
+//! rational curves — and places chords in two passes:
+//!
+//! 1. `⌈∫ / √(8ε)⌉` chords at equal steps of the integral. Each one's exact deviation `e` says what
+//!    it is really worth, `(e/ε)^½` chords of deviation `ε` (deviation grows with the square of the
+//!    length): the leading-order estimate is off by up to a third where the curvature changes fast,
+//!    and that is what this measures.
+//! 2. If any chord of pass 1 failed, or their worths add up to fewer chords, `⌈W / 0.98⌉` chords at
+//!    equal steps of the measured worth `W` (linear within each chord of pass 1).
+//!
+//! The chords of the last pass are verified and the few that fail are split into as many equal
+//! parameter steps as their deviation asks for. No chord's placement depends on the verification of
+//! the one before, so the processor overlaps the work of neighbouring chords (a walk that planned
+//! each chord after verifying the last was twice as slow with 2 % fewer chords).
 
 use super::bezier::de_casteljau;
 use super::rational::{de_casteljau3, split3};
@@ -40,12 +50,14 @@ use super::{BezierPath, Segment};
 use crate::geom::{Point, Polyline};
 use glam::DVec3;
 
-/// Fraction of the leading-order chord length used for placement (see the module docs).
-const PLACEMENT_MARGIN: f64 = 1.0;
-/// Fraction of the predicted longest chord taken when a chord is moved.
+/// The second pass plans `⌈W / margin⌉` chords for a measured worth of `W` tolerance-sized chords:
+/// slightly more than `W`, so that few of them fail (see the module docs).
+const SECOND_PASS_MARGIN: f64 = 0.98;
+/// Fraction of the predicted longest chord taken when a failed chord is split.
 const STEP_SAFETY: f64 = 0.97;
-/// A chord deviating less than this fraction of the tolerance is tried longer.
-const GROW_BELOW: f64 = 0.8;
+/// How often a failed chord's pieces may be split again (each split shortens them at least
+/// twofold, so this is never reached on finite curves).
+const SPLIT_DEPTH: u32 = 60;
 /// Leaf accuracy of the density quadrature, in chords.
 const QUADRATURE_ACCURACY: f64 = 1.0;
 /// Relative slack against rounding when a bound is compared with the tolerance.
@@ -73,10 +85,14 @@ pub struct Flattener {
     inv_unit: f64,
     ts: Vec<f64>,
     cs: Vec<f64>,
-    /// `dc/dt` over each quadrature interval `ts[k]..ts[k + 1]`, so [`Flattener::measure`] does not divide.
-    dc_dt: Vec<f64>,
-    /// `dt/dc` over each interval (0 where the integral does not grow), for [`Flattener::invert`].
+    /// `dt/dc` over each quadrature interval `ts[k]..ts[k + 1]` (0 where the integral does not
+    /// grow), so [`Flattener::invert`] does not divide.
     dt_dc: Vec<f64>,
+    /// Scratch: the chord ends of a pass, the integral values planned for them, and the running
+    /// sum of the chords' weights.
+    knots: Vec<Knot>,
+    plan: Vec<f64>,
+    weights: Vec<f64>,
     /// When recording, the parameter of every vertex emitted (see [`Flattener::flatten_segment_params`]).
     params: Option<Vec<f64>>,
 }
@@ -86,12 +102,14 @@ impl Flattener {
     pub fn new(tolerance: f64) -> Flattener {
         Flattener {
             tolerance,
-            unit: PLACEMENT_MARGIN * (8.0 * tolerance).sqrt(),
-            inv_unit: 1.0 / (PLACEMENT_MARGIN * (8.0 * tolerance).sqrt()),
+            unit: (8.0 * tolerance).sqrt(),
+            inv_unit: 1.0 / (8.0 * tolerance).sqrt(),
             ts: Vec::new(),
             cs: Vec::new(),
-            dc_dt: Vec::new(),
             dt_dc: Vec::new(),
+            knots: Vec::new(),
+            plan: Vec::new(),
+            weights: Vec::new(),
             params: None,
         }
     }
@@ -155,75 +173,127 @@ impl Flattener {
         self.run(&Quad::new(p), out)
     }
 
-    /// Places chords along the curve: each next end is planned by the density integral (the rest of
-    /// the integral split evenly into the fewest chords of at most one unit), then checked with the
-    /// exact deviation and moved — back if the chord deviates too much, forward if it has room —
-    /// using that the deviation grows with the square of the chord's length.
+    /// Places chords along the curve in two passes of planning and verifying, and splits the few
+    /// chords that still fail (see the module documentation). Neither pass has a dependency from one
+    /// chord to the next, so the processor overlaps their work; a walk that moved each next chord
+    /// after verifying the last spent most of its time waiting.
     fn run<P: Piece>(&mut self, piece: &P, out: &mut Vec<Point>) {
         self.integrate(piece);
         let total = *self.cs.last().unwrap_or(&0.0);
         let tol = self.tolerance * ROUNDING_SLACK;
         let tol2 = tol * tol;
-        let mut ka = piece.at(0.0);
-        let mut ca = 0.0f64;
-        let mut hint = 0usize;
-        for _ in 0..10_000_000 {
-            let rem = total - ca;
-            let chords = rem * self.inv_unit - 1e-9;
-            let mut target = total;
-            let mut b = if chords <= 1.0 {
-                1.0
-            } else {
-                // ⌈chords⌉ for non-integers; a cast, as `floor` is a library call on baseline x86-64.
-                let n = (chords as u64) as f64 + 1.0;
-                target = ca + rem / n;
-                self.invert(target, &mut hint)
-            };
-            if b <= ka.t {
-                b = 1.0;
-            }
-            let mut kb = piece.at(b);
-            // Deviations come as num / den (see `Piece::deviation_sq`), so the common case — a chord
-            // that fits and is not tried longer — compares without dividing.
-            let (mut num, mut den) = piece.deviation_sq(&ka, &kb, tol);
-            if num <= tol2 * den {
-                if b < 1.0 && num < GROW_BELOW * GROW_BELOW * tol2 * den && num > 0.0 {
-                    // Deviation grows with the square of the length: (tol/e)^½ = (tol²/e²)^¼.
-                    let f = STEP_SAFETY * (tol2 * den / num).sqrt().sqrt();
-                    let b2 = (ka.t + (b - ka.t) * f.min(2.0)).min(1.0);
-                    let kb2 = piece.at(b2);
-                    let (n2, d2) = piece.deviation_sq(&ka, &kb2, tol);
-                    if n2 <= tol2 * d2 {
-                        kb = kb2;
-                    }
-                }
-            } else {
-                while num > tol2 * den && kb.t - ka.t > 1e-15 {
-                    let e2 = num / den;
-                    let f = if e2.is_finite() {
-                        (STEP_SAFETY * (tol2 / e2).sqrt().sqrt()).clamp(0.2, 0.95)
-                    } else {
-                        0.5
-                    };
-                    kb = piece.at(ka.t + (kb.t - ka.t) * f);
-                    (num, den) = piece.deviation_sq(&ka, &kb, tol);
-                }
-            }
-            out.push(kb.p);
-            if let Some(p) = self.params.as_mut() {
-                p.push(kb.t);
-            }
-            if kb.t >= 1.0 {
-                return;
-            }
-            // A chord that ended where it was planned ends at the planned integral: no lookup, and
-            // the next plan does not wait for this chord's verification.
-            ca = if kb.t == b { target } else { self.measure(kb.t, &mut hint) };
-            ka = kb;
+        let mut knots = std::mem::take(&mut self.knots);
+        let mut plan = std::mem::take(&mut self.plan);
+        let mut weights = std::mem::take(&mut self.weights);
+
+        // Pass 1: the fewest chords of at most one unit of the density integral, at equal steps.
+        let n1 = chord_count(total * self.inv_unit);
+        let step = total / n1 as f64;
+        plan.clear();
+        plan.extend((1..n1).map(|k| k as f64 * step));
+        self.place(piece, &plan, &mut knots);
+
+        // How many chords of exactly the tolerance each one is worth: its deviation grows with the
+        // square of its length, so (e/ε)^½ = (e²/ε²)^¼. (Single precision: it is only a plan.)
+        weights.clear();
+        weights.push(0.0);
+        let (mut all_fit, mut w) = (true, 0.0f64);
+        for pair in knots.windows(2) {
+            let (num, den) = piece.deviation_sq(&pair[0], &pair[1], tol);
+            all_fit &= num <= tol2 * den;
+            let r = f64::from(((num / (tol2 * den)) as f32).sqrt().sqrt());
+            w += if r.is_finite() { r } else { 1.0 };
+            weights.push(w);
         }
-        out.push(piece.at(1.0).p);
+        let n2 = chord_count(w / SECOND_PASS_MARGIN);
+        if !all_fit || n2 + 1 < knots.len() {
+            // Pass 2: equal steps of that measure, mapped into the integral linearly within each
+            // chord of pass 1 (whose ends sit at `c_k`, the integral planned for them).
+            plan.clear();
+            let step2 = w / n2 as f64;
+            let mut j = 0usize;
+            for k in 1..n2 {
+                let target = k as f64 * step2;
+                while j + 2 < weights.len() && weights[j + 1] < target {
+                    j += 1;
+                }
+                let (w0, w1) = (weights[j], weights[j + 1]);
+                let f = if w1 > w0 { ((target - w0) / (w1 - w0)).clamp(0.0, 1.0) } else { 1.0 };
+                let (c0, c1) = (knots[j].c, knots[j + 1].c);
+                plan.push(c0 + (c1 - c0) * f);
+            }
+            self.place(piece, &plan, &mut knots);
+            all_fit = false;
+        }
+        for pair in knots.windows(2) {
+            if !all_fit {
+                let (num, den) = piece.deviation_sq(&pair[0], &pair[1], tol);
+                if num > tol2 * den {
+                    self.split(piece, pair[0], pair[1], (num, den), tol, out, SPLIT_DEPTH);
+                }
+            }
+            self.emit(out, &pair[1]);
+        }
+        self.knots = knots;
+        self.plan = plan;
+        self.weights = weights;
+    }
+
+    /// Replaces `knots` by the curve's start, the points where the cumulative integral reaches each
+    /// value of `plan` (increasing), and its end; repeated parameters are dropped.
+    fn place<P: Piece>(&self, piece: &P, plan: &[f64], knots: &mut Vec<Knot>) {
+        knots.clear();
+        knots.push(piece.at(0.0));
+        let (mut hint, mut last) = (0usize, 0.0f64);
+        for &c in plan {
+            let t = self.invert(c, &mut hint);
+            if t > last && t < 1.0 {
+                knots.push(Knot { c, ..piece.at(t) });
+                last = t;
+            }
+        }
+        knots.push(Knot { c: *self.cs.last().unwrap_or(&0.0), ..piece.at(1.0) });
+    }
+
+    fn emit(&mut self, out: &mut Vec<Point>, k: &Knot) {
+        out.push(k.p);
         if let Some(p) = self.params.as_mut() {
-            p.push(1.0);
+            p.push(k.t);
+        }
+    }
+
+    /// Emits the vertices strictly between `a` and `b` that make every chord between them fit, given
+    /// the deviation `dev` of the chord `a b`: as many equal parameter steps as that deviation asks
+    /// for (it grows with the square of the length), and any step that still fails is split again.
+    #[allow(clippy::too_many_arguments)]
+    fn split<P: Piece>(
+        &mut self,
+        piece: &P,
+        a: Knot,
+        b: Knot,
+        dev: (f64, f64),
+        tol: f64,
+        out: &mut Vec<Point>,
+        depth: u32,
+    ) {
+        let tol2 = tol * tol;
+        let e2 = dev.0 / dev.1;
+        let m = if e2.is_finite() && depth > 0 {
+            ((e2 / tol2).sqrt().sqrt() / STEP_SAFETY).ceil().clamp(2.0, 64.0) as usize
+        } else {
+            2
+        };
+        let mut prev = a;
+        for i in 1..=m {
+            let k = if i == m { b } else { piece.at(a.t + (b.t - a.t) * (i as f64 / m as f64)) };
+            let (num, den) = piece.deviation_sq(&prev, &k, tol);
+            if num > tol2 * den && depth > 0 && k.t - prev.t > 1e-15 {
+                self.split(piece, prev, k, (num, den), tol, out, depth - 1);
+            }
+            if i < m {
+                self.emit(out, &k);
+            }
+            prev = k;
         }
     }
 
@@ -246,11 +316,9 @@ impl Flattener {
             self.simpson(piece, a, b, fa, fm, fb, whole, tol, 10);
             fa = fb;
         }
-        self.dc_dt.clear();
         self.dt_dc.clear();
         for k in 0..self.ts.len() - 1 {
             let (dt, dc) = (self.ts[k + 1] - self.ts[k], self.cs[k + 1] - self.cs[k]);
-            self.dc_dt.push(if dt > 0.0 { dc / dt } else { 0.0 });
             self.dt_dc.push(if dc > 0.0 { dt / dc } else { 0.0 });
         }
     }
@@ -289,6 +357,7 @@ impl Flattener {
 
     /// The parameter where the cumulative integral reaches `c` (linear between samples). `k` is a
     /// search hint: the index of a sample at or before the answer, moved forward as chords advance.
+    #[inline(always)]
     fn invert(&self, c: f64, k: &mut usize) -> f64 {
         let cs = &self.cs;
         if *k >= cs.len() || cs[*k] > c {
@@ -308,28 +377,27 @@ impl Flattener {
             t1
         }
     }
+}
 
-    /// The cumulative integral at parameter `t`; `k` as for [`Flattener::invert`].
-    fn measure(&self, t: f64, k: &mut usize) -> f64 {
-        let ts = &self.ts;
-        if *k >= ts.len() || ts[*k] > t {
-            *k = 0;
-        }
-        while *k + 1 < ts.len() && ts[*k + 1] < t {
-            *k += 1;
-        }
-        if *k + 1 >= ts.len() {
-            return *self.cs.last().unwrap_or(&0.0);
-        }
-        let (t0, c0, c1) = (ts[*k], self.cs[*k], self.cs[*k + 1]);
-        (c0 + (t - t0).max(0.0) * self.dc_dt[*k]).min(c1)
+/// `⌈x⌉` chords for a worth of `x` (at least one; slightly below an integer counts as it, against
+/// rounding), with a cast, as `ceil` is a library call on baseline x86-64.
+fn chord_count(x: f64) -> usize {
+    let x = x - 1e-9;
+    if x > 0.0 && x < 1e6 {
+        x as usize + 1
+    } else if x >= 1e6 {
+        1_000_000
+    } else {
+        1
     }
 }
 
-/// A point of the curve with its parameter and (for polynomial pieces) its derivative.
+/// A point of the curve with its parameter, (for polynomial pieces) its derivative, and the
+/// density integral planned for it (0 where none was).
 #[derive(Clone, Copy, Debug)]
 struct Knot {
     t: f64,
+    c: f64,
     p: Point,
     d: Point,
 }
@@ -388,9 +456,9 @@ impl Piece for Cubic {
         let t = t.min(1.0);
         let p =
             if t >= 1.0 { self.end } else { self.c[0] + (self.c[1] + (self.c[2] + self.c[3] * t) * t) * t };
-        Knot { t, p, d: self.d1(t) }
+        Knot { t, c: 0.0, p, d: self.d1(t) }
     }
-    #[inline]
+    #[inline(always)]
     fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
         // The piece over [a, b] in Bézier form from its Hermite data.
         let h = (b.t - a.t) / 3.0;
@@ -403,7 +471,7 @@ impl Piece for Cubic {
 /// along it. Works on coordinates scaled by the chord length `L` (cross and dot products with the
 /// chord vector) and returns the square as `(num, den)`, so the common case costs neither a division
 /// nor a square root.
-#[inline]
+#[inline(always)]
 fn cubic_deviation_sq(q0: Point, q1: Point, q2: Point, q3: Point) -> (f64, f64) {
     let v = q3 - q0;
     let (e1, e2) = (q1 - q0, q2 - q0);
@@ -419,22 +487,24 @@ fn cubic_deviation_sq(q0: Point, q1: Point, q2: Point, q3: Point) -> (f64, f64) 
     // (1 − s²)(c + |δ||s|) ≤ c + |δ||s| − c s² ≤ c + δ²/(4c). So max|p| ≤ ¾(c + δ²/(4c)), which is
     // exact to third order in δ/c — the short, nearly parabolic pieces flattening produces — and needs
     // no square root. Opposite signs (an inflection inside) take the exact roots of p'.
-    let perp = if c1 * c2 > 0.0 {
+    // max|p|² as a fraction pn / pd: (¾(4c² + δ²) / 4c)² without the division.
+    let (pn, pd) = if c1 * c2 > 0.0 {
         let c = 0.5 * (c1.abs() + c2.abs());
         let d = 0.5 * (c1.abs() - c2.abs());
-        0.75 * (c + d * d / (4.0 * c))
+        let q = 0.75 * (4.0 * c * c + d * d);
+        (q * q, 16.0 * c * c)
     } else {
         let (pmin, pmax) = bernstein3_range(0.0, c1, c2, 0.0);
-        pmax.max(-pmin)
+        let p = pmax.max(-pmin);
+        (p * p, 1.0)
     };
     let (s1, s2) = (v.dot(e1), v.dot(e2));
-    let over = if s1 >= 0.0 && s1 <= l2 && s2 >= 0.0 && s2 <= l2 {
-        0.0
-    } else {
-        let (smin, smax) = bernstein3_range(0.0, s1, s2, l2);
-        (-smin).max(smax - l2).max(0.0)
-    };
-    (perp * perp + over * over, l2)
+    if s1 >= 0.0 && s1 <= l2 && s2 >= 0.0 && s2 <= l2 {
+        return (pn, pd * l2);
+    }
+    let (smin, smax) = bernstein3_range(0.0, s1, s2, l2);
+    let over = (-smin).max(smax - l2).max(0.0);
+    (pn + over * over * pd, pd * l2)
 }
 
 /// The range of the cubic Bernstein polynomial with coefficients `b0 … b3` over `[0, 1]`, from the
@@ -501,7 +571,7 @@ impl Piece for Quad {
     fn at(&self, t: f64) -> Knot {
         let t = t.min(1.0);
         let p = if t >= 1.0 { self.end } else { self.c[0] + (self.c[1] + self.c[2] * t) * t };
-        Knot { t, p, d: self.d1(t) }
+        Knot { t, c: 0.0, p, d: self.d1(t) }
     }
     #[inline]
     fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
@@ -572,7 +642,7 @@ impl Piece for General {
     fn at(&self, t: f64) -> Knot {
         let t = t.min(1.0);
         let p = if t >= 1.0 { self.end } else { project(de_casteljau3(&self.h, t)) };
-        Knot { t, p, d: Point::ZERO }
+        Knot { t, c: 0.0, p, d: Point::ZERO }
     }
     fn deviation_sq(&self, ka: &Knot, kb: &Knot, tol: f64) -> (f64, f64) {
         (self.deviation(ka, kb, tol).powi(2), 1.0)
