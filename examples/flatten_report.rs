@@ -4,7 +4,9 @@
 //!
 //! For each library and tolerance: total segments, segments / N* (N* = (1/√(8ε))∫√κ ds, integrated
 //! numerically), the largest deviation / ε measured by dense sampling of the exact curve against each
-//! library's polyline, how many curves exceed ε, and the wall time per curve of the flattening alone.
+//! library's polyline, how many curves exceed ε, and the wall time per curve of the flattening alone
+//! (the best of 5 runs, the libraries taking turns, so that a busy moment of the machine does not
+//! favour one of them).
 
 #[path = "../benches/common/flatten_quality.rs"]
 mod quality;
@@ -23,14 +25,20 @@ fn main() {
     );
     println!("| --- | --- | ---: | ---: | ---: | ---: | ---: |");
     for eps in [0.01, 0.05, 0.1] {
-        for lib in LIBS {
-            let mut f = penplot::curve::Flattener::new(eps);
-            let mut out = Vec::new();
-            let t0 = Instant::now();
-            for c in &curves {
-                flatten_with(lib, c, eps, &mut f, &mut out);
+        let mut best = [f64::INFINITY; LIBS.len()];
+        for _ in 0..5 {
+            for (k, lib) in LIBS.iter().enumerate() {
+                let mut f = penplot::curve::Flattener::new(eps);
+                let mut out = Vec::new();
+                let t0 = Instant::now();
+                for c in &curves {
+                    flatten_with(lib, c, eps, &mut f, &mut out);
+                }
+                best[k] = best[k].min(t0.elapsed().as_nanos() as f64 / n as f64);
             }
-            let ns = t0.elapsed().as_nanos() as f64 / n as f64;
+        }
+        for (k, lib) in LIBS.iter().enumerate() {
+            let ns = best[k];
             let (segs, ratio, worst, over) = quality(lib, &curves, eps, samples);
             println!(
                 "| {eps} | {lib} | {segs} | {ratio:.3} | {worst:.3} | {over} ({:.1} %) | {ns:.0} |",

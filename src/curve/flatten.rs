@@ -32,17 +32,21 @@
 //! of the curve instead of a parabola approximation, so it works alike for every degree and for
 //! rational curves — and places chords in two passes:
 //!
-//! 1. `⌈∫ / √(8ε)⌉` chords at equal steps of the integral. Each one's exact deviation `e` says what
+//! 1. `⌈∫ / √(8ε)⌉` chords at equal steps of the integral. Each one's deviation `e` says what
 //!    it is really worth, `(e/ε)^½` chords of deviation `ε` (deviation grows with the square of the
 //!    length): the leading-order estimate is off by up to a third where the curvature changes fast,
 //!    and that is what this measures.
 //! 2. If any chord of pass 1 failed, or their worths add up to fewer chords, `⌈W / 0.98⌉` chords at
 //!    equal steps of the measured worth `W` (linear within each chord of pass 1).
 //!
-//! The chords of the last pass are verified and the few that fail are split into as many equal
-//! parameter steps as their deviation asks for. No chord's placement depends on the verification of
-//! the one before, so the processor overlaps the work of neighbouring chords (a walk that planned
-//! each chord after verifying the last was twice as slow with 2 % fewer chords).
+//! Pass 1 estimates deviations with a cheaper formula (exact in the common case, see
+//! `Cubic::estimate_sq`); only the chords of the last pass are verified with the bound, and the few
+//! that fail are split into as many equal parameter steps as their deviation asks for. No chord's
+//! placement depends on the verification of the one before, so the processor overlaps the work of
+//! neighbouring chords (a walk that planned each chord after verifying the last took 1.7 times as
+//! long, for 2 % fewer chords). Because pass 1 corrects the placement of every chord, a curve
+//! worth many chords needs only a coarse integral (9 density samples; 17 for a curve worth fewer
+//! than 24 chords, whose chords each span much of it).
 
 use super::bezier::de_casteljau;
 use super::rational::{de_casteljau3, split3};
@@ -58,6 +62,8 @@ const STEP_SAFETY: f64 = 0.97;
 /// How often a failed chord's pieces may be split again (each split shortens them at least
 /// twofold, so this is never reached on finite curves).
 const SPLIT_DEPTH: u32 = 60;
+/// A curve worth at least this many chords is integrated on a coarser grid (see `integrate`).
+const FINE_BELOW: f64 = 24.0;
 /// Leaf accuracy of the density quadrature, in chords.
 const QUADRATURE_ACCURACY: f64 = 1.0;
 /// Relative slack against rounding when a bound is compared with the tolerance.
@@ -199,7 +205,7 @@ impl Flattener {
         weights.push(0.0);
         let (mut all_fit, mut w) = (true, 0.0f64);
         for pair in knots.windows(2) {
-            let (num, den) = piece.deviation_sq(&pair[0], &pair[1], tol);
+            let (num, den) = piece.estimate_sq(&pair[0], &pair[1], tol);
             all_fit &= num <= tol2 * den;
             let r = f64::from(((num / (tol2 * den)) as f32).sqrt().sqrt());
             w += if r.is_finite() { r } else { 1.0 };
@@ -223,14 +229,11 @@ impl Flattener {
                 plan.push(c0 + (c1 - c0) * f);
             }
             self.place(piece, &plan, &mut knots);
-            all_fit = false;
         }
         for pair in knots.windows(2) {
-            if !all_fit {
-                let (num, den) = piece.deviation_sq(&pair[0], &pair[1], tol);
-                if num > tol2 * den {
-                    self.split(piece, pair[0], pair[1], (num, den), tol, out, SPLIT_DEPTH);
-                }
+            let (num, den) = piece.deviation_sq(&pair[0], &pair[1], tol);
+            if num > tol2 * den {
+                self.split(piece, pair[0], pair[1], (num, den), tol, out, SPLIT_DEPTH);
             }
             self.emit(out, &pair[1]);
         }
@@ -304,17 +307,22 @@ impl Flattener {
         self.ts.push(0.0);
         self.cs.push(0.0);
         let tol = QUADRATURE_ACCURACY * self.unit;
-        const START: usize = 4;
-        let mut fa = piece.density(0.0);
-        for i in 0..START {
-            let a = i as f64 / START as f64;
-            let b = (i + 1) as f64 / START as f64;
-            let m = 0.5 * (a + b);
-            let fm = piece.density(m);
-            let fb = piece.density(b);
-            let whole = (b - a) / 6.0 * (fa + 4.0 * fm + fb);
-            self.simpson(piece, a, b, fa, fm, fb, whole, tol, 10);
-            fa = fb;
+        // The density at every eighth of the parameter range. A curve worth many chords is then
+        // integrated from halves (these samples are their first subdivision): pass 1 measures and
+        // corrects the placement of every one of its many chords anyway. A curve worth few chords,
+        // whose chords each span much of it, is integrated from quarters, one level finer.
+        let f8: [f64; 9] = std::array::from_fn(|k| piece.density(k as f64 / 8.0));
+        let simpson = |a: f64, b: f64, fa: f64, fm: f64, fb: f64| (b - a) / 6.0 * (fa + 4.0 * fm + fb);
+        let coarse: f64 = (0..4)
+            .map(|i| simpson(i as f64 / 4.0, (i + 1) as f64 / 4.0, f8[2 * i], f8[2 * i + 1], f8[2 * i + 2]))
+            .sum();
+        let start = if coarse * self.inv_unit >= FINE_BELOW { 2 } else { 4 };
+        for i in 0..start {
+            let (a, b) = (i as f64 / start as f64, (i + 1) as f64 / start as f64);
+            let k = 8 / start;
+            let (fa, fm, fb) = (f8[k * i], f8[k * i + k / 2], f8[k * i + k]);
+            let inner = (start == 2).then(|| (f8[k * i + 1], f8[k * i + 3]));
+            self.simpson(piece, a, b, fa, fm, fb, simpson(a, b, fa, fm, fb), tol, 10, inner);
         }
         self.dt_dc.clear();
         for k in 0..self.ts.len() - 1 {
@@ -323,6 +331,9 @@ impl Flattener {
         }
     }
 
+    /// One adaptive Simpson step over `[a, b]` (`whole` its one-interval value): halves it, with the
+    /// quarter-point densities `inner` if the caller has them, and recurses where the halves
+    /// disagree with `whole`.
     #[allow(clippy::too_many_arguments)]
     fn simpson<P: Piece>(
         &mut self,
@@ -335,10 +346,11 @@ impl Flattener {
         whole: f64,
         tol: f64,
         depth: u32,
+        inner: Option<(f64, f64)>,
     ) {
         let m = 0.5 * (a + b);
-        let flm = piece.density(0.5 * (a + m));
-        let frm = piece.density(0.5 * (m + b));
+        let (flm, frm) =
+            inner.unwrap_or_else(|| (piece.density(0.5 * (a + m)), piece.density(0.5 * (m + b))));
         let left = (m - a) / 6.0 * (fa + 4.0 * flm + fm);
         let right = (b - m) / 6.0 * (fm + 4.0 * frm + fb);
         let sum = left + right;
@@ -350,8 +362,8 @@ impl Flattener {
             self.ts.push(b);
             self.cs.push(c + left + right);
         } else {
-            self.simpson(piece, a, m, fa, flm, fm, left, tol, depth - 1);
-            self.simpson(piece, m, b, fm, frm, fb, right, tol, depth - 1);
+            self.simpson(piece, a, m, fa, flm, fm, left, tol, depth - 1, None);
+            self.simpson(piece, m, b, fm, frm, fb, right, tol, depth - 1, None);
         }
     }
 
@@ -413,14 +425,21 @@ trait Piece {
     /// computed, and in any case `≤ tol²` only if the chord fits. A fraction, because the caller
     /// mostly only compares it with `tol²` and a division is the slowest step of the chord loop.
     fn deviation_sq(&self, a: &Knot, b: &Knot, tol: f64) -> (f64, f64);
+    /// An estimate of [`Piece::deviation_sq`] for planning, which may be cheaper and need not be
+    /// a bound (by default the bound itself).
+    fn estimate_sq(&self, a: &Knot, b: &Knot, tol: f64) -> (f64, f64) {
+        self.deviation_sq(a, b, tol)
+    }
 }
 
+/// The density from the first two derivatives. The last division and root are in single
+/// precision: the density only places chords, and every chord is verified in double precision.
 fn density_of(d1: Point, d2: Point) -> f64 {
     let len = d1.length();
     if len <= 1e-300 {
         return 0.0;
     }
-    let v = (d1.perp_dot(d2).abs() / len).sqrt();
+    let v = f64::from((d1.perp_dot(d2).abs() as f32 / len as f32).sqrt());
     if v.is_finite() {
         v
     } else {
@@ -448,6 +467,21 @@ impl Cubic {
 }
 
 impl Piece for Cubic {
+    /// The distance from the chord's line by the formula of [`cubic_deviation_sq`] for inner
+    /// control points on one side, applied to their distances' magnitudes whatever their sides (an
+    /// over-estimate across an inflection) and without the overshoot along the chord: the same
+    /// value in the common case, without its branches.
+    #[inline(always)]
+    fn estimate_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
+        let h = (b.t - a.t) / 3.0;
+        let v = b.p - a.p;
+        let (e1, e2) = (a.d * h, b.p - b.d * h - a.p);
+        let (c1, c2) = (v.perp_dot(e1).abs(), v.perp_dot(e2).abs());
+        let c = 0.5 * (c1 + c2);
+        let d = 0.5 * (c1 - c2);
+        let q = 0.75 * (4.0 * c * c + d * d);
+        (q * q, (16.0 * c * c * v.length_squared()).max(f64::MIN_POSITIVE))
+    }
     fn density(&self, t: f64) -> f64 {
         let d2 = self.c[2] * 2.0 + self.c[3] * (6.0 * t);
         density_of(self.d1(t), d2)
