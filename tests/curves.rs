@@ -474,3 +474,69 @@ fn degenerate_curves_flatten_correctly() {
     let straight = Bezier::new(vec![p(0.0, 0.0), p(10.0, 10.0), p(20.0, 20.0), p(30.0, 30.0)]).unwrap();
     assert_eq!(straight.flatten(0.05).segment_count(), 1);
 }
+
+/// Segment counts near the optimum: on random cubics the flattener uses at most 1.15 N* in total,
+/// with N* = (1/√(8ε)) ∫ √κ ds integrated here by composite Simpson on 4096 intervals (independently
+/// of the flattener's own quadrature), and every polyline holds the tolerance.
+#[test]
+fn random_cubics_use_close_to_the_optimal_segment_count() {
+    let mut s = 42u64;
+    let mut r = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 100.0
+    };
+    let cubics: Vec<[Point; 4]> = (0..400).map(|_| [(); 4].map(|_| Point::new(r(), r()))).collect();
+    for eps in [0.01, 0.05, 0.1] {
+        let mut f = Flattener::new(eps);
+        let (mut segments, mut n_star) = (0usize, 0.0f64);
+        for c in &cubics {
+            let mut out = vec![c[0]];
+            f.flatten_cubic(*c, &mut out);
+            segments += out.len() - 1;
+            let d1 = |t: f64| {
+                let s = 1.0 - t;
+                (c[1] - c[0]) * (3.0 * s * s) + (c[2] - c[1]) * (6.0 * s * t) + (c[3] - c[2]) * (3.0 * t * t)
+            };
+            let d2 = |t: f64| {
+                (c[2] - c[1] * 2.0 + c[0]) * (6.0 * (1.0 - t)) + (c[3] - c[2] * 2.0 + c[1]) * (6.0 * t)
+            };
+            let density = |t: f64| {
+                let a = d1(t);
+                let l = a.length();
+                if l < 1e-300 {
+                    0.0
+                } else {
+                    (a.perp_dot(d2(t)).abs() / l).sqrt()
+                }
+            };
+            let m = 4096;
+            let h = 1.0 / m as f64;
+            let integral: f64 = (0..m)
+                .map(|i| {
+                    let a = i as f64 * h;
+                    h / 6.0 * (density(a) + 4.0 * density(a + h / 2.0) + density(a + h))
+                })
+                .sum();
+            n_star += integral / (8.0 * eps).sqrt();
+            let worst = (0..=2000)
+                .map(|i| {
+                    let t = i as f64 / 2000.0;
+                    let s = 1.0 - t;
+                    let p = c[0] * (s * s * s)
+                        + c[1] * (3.0 * s * s * t)
+                        + c[2] * (3.0 * s * t * t)
+                        + c[3] * (t * t * t);
+                    dist_to_polyline(p, &out)
+                })
+                .fold(0.0f64, f64::max);
+            assert!(worst <= eps * (1.0 + 1e-9), "ε {eps}: deviation {worst}");
+        }
+        let ratio = segments as f64 / n_star;
+        assert!(
+            ratio <= 1.15 && ratio >= 0.9,
+            "ε {eps}: {segments} segments for N* = {n_star:.1} ({ratio:.3})"
+        );
+    }
+}
