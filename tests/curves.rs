@@ -535,7 +535,7 @@ fn random_cubics_use_close_to_the_optimal_segment_count() {
         }
         let ratio = segments as f64 / n_star;
         assert!(
-            ratio <= 1.15 && ratio >= 0.9,
+            (0.9..=1.15).contains(&ratio),
             "ε {eps}: {segments} segments for N* = {n_star:.1} ({ratio:.3})"
         );
     }
