@@ -151,7 +151,13 @@ impl Flattener {
                 }
             },
             Segment::Rational(r) => {
-                self.run(&General::new(r.homogeneous()), out);
+                let h = r.homogeneous();
+                match h[..] {
+                    [h0, h1, h2] if h0.z > 0.0 && h1.z > 0.0 && h2.z > 0.0 => {
+                        self.run(&Conic::new([h0, h1, h2]), out)
+                    }
+                    _ => self.run(&General::new(h), out),
+                }
             }
         }
     }
@@ -634,6 +640,68 @@ impl Piece for Quad {
             }
         };
         (perp * perp + over * over, l2)
+    }
+}
+
+/// A conic: a quadratic rational Bézier with positive weights, in homogeneous form `(w·x, w·y, w)`
+/// (circle and ellipse arcs, and every other conic section). Evaluated and bounded in closed form,
+/// without the allocations of the general case.
+struct Conic {
+    h: [DVec3; 3],
+    end: Point,
+}
+
+impl Conic {
+    fn new(h: [DVec3; 3]) -> Conic {
+        Conic { end: project(h[2]), h }
+    }
+    fn hom(&self, t: f64) -> DVec3 {
+        let s = 1.0 - t;
+        self.h[0] * (s * s) + self.h[1] * (2.0 * s * t) + self.h[2] * (t * t)
+    }
+}
+
+impl Piece for Conic {
+    fn density(&self, t: f64) -> f64 {
+        let s = 1.0 - t;
+        let n = self.hom(t);
+        let n1 = ((self.h[1] - self.h[0]) * s + (self.h[2] - self.h[1]) * t) * 2.0;
+        let n2 = (self.h[2] - self.h[1] * 2.0 + self.h[0]) * 2.0;
+        let w = n.z;
+        let p = Point::new(n.x, n.y) / w;
+        let d1 = (Point::new(n1.x, n1.y) - p * n1.z) / w;
+        let d2 = (Point::new(n2.x, n2.y) - d1 * (2.0 * n1.z) - p * n2.z) / w;
+        density_of(d1, d2)
+    }
+    fn at(&self, t: f64) -> Knot {
+        let t = t.min(1.0);
+        let p = if t >= 1.0 { self.end } else { project(self.hom(t)) };
+        Knot { t, c: 0.0, p, d: Point::ZERO }
+    }
+    /// The piece over `[a, b]` has the homogeneous control points `H(a)`, the blossom `H(a, b)` and
+    /// `H(b)`; in standard form (end weights 1) its middle weight is `w = w₁/√(w₀w₂)`, and its
+    /// distance from the chord's line peaks at `t = ½` at `w/(1 + w)` times the middle control
+    /// point's. Positive weights keep it in the hull of its control points, which bounds how far it
+    /// runs past the chord's ends.
+    #[inline(always)]
+    fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
+        let (q0, q2) = (self.hom(a.t), self.hom(b.t));
+        let (sa, sb) = (1.0 - a.t, 1.0 - b.t);
+        let q1 = self.h[0] * (sa * sb) + self.h[1] * (sa * b.t + a.t * sb) + self.h[2] * (a.t * b.t);
+        let (p0, p2) = (a.p, b.p);
+        let e = project(q1) - p0;
+        let v = p2 - p0;
+        let l2 = v.length_squared();
+        let scale2 = e.length_squared().max(l2);
+        if l2 <= scale2 * 1e-18 || !(q0.z > 0.0 && q1.z > 0.0 && q2.z > 0.0) {
+            return (scale2, 1.0);
+        }
+        let w = q1.z / (q0.z * q2.z).sqrt();
+        // L·(distance from the chord's line) and L·(position along it) of the middle point.
+        let cross = v.perp_dot(e) * w / (1.0 + w);
+        let s1 = v.dot(e);
+        let over = (-s1).max(s1 - l2).max(0.0);
+        (cross * cross + over * over, l2)
     }
 }
 
