@@ -9,14 +9,16 @@
 //! emitted, against the piece of curve it replaces, with a rigorous bound:
 //!
 //! * The piece over `[a, b]` is re-expressed exactly as a Bézier curve `Q0 … Qn` (Hermite data for
-//!   polynomial pieces, de Casteljau subdivision for rational ones) and written in the chord's frame:
+//!   polynomial pieces, blossoms or de Casteljau subdivision for rational ones) and written in the chord's frame:
 //!   `p(t)` the signed distance from the chord's line and `s(t)` the position along it. Both are
 //!   (rational) Bernstein polynomials whose coefficients are those of the control points.
 //! * The distance from a curve point to the chord segment is at most `√(p² + o²)`, where `o` is how far
 //!   `s` leaves `[0, L]`. For cubics and quadratics `max |p|` and the overshoot are computed exactly
-//!   from the roots of the derivative; for conics `max |p| = w·|p1|/(1 + w)` in standard form; for any
-//!   other degree or weights a branch-and-bound on the Bernstein coefficients (the convex-hull property
-//!   bounds each subinterval from above, the end values from below) decides conservatively.
+//!   from the roots of the derivative; for conics `max |p| = w·|p1|/(1 + w)` in standard form; for
+//!   rational cubics `|p| ≤ max |Σ wᵢpᵢBᵢ| / min wᵢ` (the numerator bounded as for polynomial cubics);
+//!   for any other degree or weights a branch-and-bound on the Bernstein coefficients (the convex-hull
+//!   property bounds each subinterval from above, the end values from below) decides conservatively.
+//!   With positive weights the overshoot of rational pieces is bounded by their control points' hull.
 //! * Because `s` runs continuously from 0 to `L`, every chord point has a curve point over it, so the
 //!   bound also holds from the polyline to the curve (the distance is Hausdorff in both directions).
 //!
@@ -153,8 +155,9 @@ impl Flattener {
             Segment::Rational(r) => {
                 let h = r.homogeneous();
                 match h[..] {
-                    [h0, h1, h2] if h0.z > 0.0 && h1.z > 0.0 && h2.z > 0.0 => {
-                        self.run(&Conic::new([h0, h1, h2]), out)
+                    [h0, h1, h2] if h.iter().all(|q| q.z > 0.0) => self.run(&Conic::new([h0, h1, h2]), out),
+                    [h0, h1, h2, h3] if h.iter().all(|q| q.z > 0.0) => {
+                        self.run(&RationalCubic::new([h0, h1, h2, h3]), out)
                     }
                     _ => self.run(&General::new(h), out),
                 }
@@ -702,6 +705,81 @@ impl Piece for Conic {
         let s1 = v.dot(e);
         let over = (-s1).max(s1 - l2).max(0.0);
         (cross * cross + over * over, l2)
+    }
+}
+
+/// A rational cubic with positive weights (the pieces of cubic NURBS), in homogeneous form.
+struct RationalCubic {
+    h: [DVec3; 4],
+    end: Point,
+}
+
+impl RationalCubic {
+    fn new(h: [DVec3; 4]) -> RationalCubic {
+        RationalCubic { end: project(h[3]), h }
+    }
+    /// The blossom `H(u, v, w)`: de Casteljau with a different parameter at each level, so that
+    /// `H(t, t, t)` is the curve and `H(a, a, b)`, `H(a, b, b)` are the inner control points of the
+    /// piece over `[a, b]`.
+    fn blossom(&self, u: f64, v: f64, w: f64) -> DVec3 {
+        let h = &self.h;
+        let l1 = [h[0].lerp(h[1], u), h[1].lerp(h[2], u), h[2].lerp(h[3], u)];
+        let l2 = [l1[0].lerp(l1[1], v), l1[1].lerp(l1[2], v)];
+        l2[0].lerp(l2[1], w)
+    }
+}
+
+impl Piece for RationalCubic {
+    fn density(&self, t: f64) -> f64 {
+        let h = &self.h;
+        let s = 1.0 - t;
+        let n = self.blossom(t, t, t);
+        let (e0, e1, e2) = (h[1] - h[0], h[2] - h[1], h[3] - h[2]);
+        let n1 = (e0 * (s * s) + e1 * (2.0 * s * t) + e2 * (t * t)) * 3.0;
+        let n2 = ((e1 - e0) * s + (e2 - e1) * t) * 6.0;
+        let w = n.z;
+        let p = Point::new(n.x, n.y) / w;
+        let d1 = (Point::new(n1.x, n1.y) - p * n1.z) / w;
+        let d2 = (Point::new(n2.x, n2.y) - d1 * (2.0 * n1.z) - p * n2.z) / w;
+        density_of(d1, d2)
+    }
+    fn at(&self, t: f64) -> Knot {
+        let t = t.min(1.0);
+        let p = if t >= 1.0 { self.end } else { project(self.blossom(t, t, t)) };
+        Knot { t, c: 0.0, p, d: Point::ZERO }
+    }
+    /// In the chord's frame the distance from the chord's line is `N(t)/D(t)` with
+    /// `N = Σ wᵢdᵢBᵢ` (a cubic whose end coefficients are 0, bounded as for polynomial cubics) and
+    /// `D = Σ wᵢBᵢ ≥ min wᵢ` (the piece's own weights, positive); positive weights keep the piece in
+    /// the hull of its control points, which bounds how far it runs past the chord's ends. For equal
+    /// weights this is the polynomial bound; on the short pieces flattening makes, the weights differ
+    /// little, so it stays close.
+    #[inline(always)]
+    fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
+        let (q1, q2) = (self.blossom(a.t, a.t, b.t), self.blossom(a.t, b.t, b.t));
+        let (w0, w3) = (self.blossom(a.t, a.t, a.t).z, self.blossom(b.t, b.t, b.t).z);
+        let (p0, p3) = (a.p, b.p);
+        let (e1, e2) = (project(q1) - p0, project(q2) - p0);
+        let v = p3 - p0;
+        let l2 = v.length_squared();
+        let scale2 = e1.length_squared().max(e2.length_squared()).max(l2);
+        let dmin = w0.min(q1.z).min(q2.z).min(w3);
+        if l2 <= scale2 * 1e-18 || dmin.is_nan() || dmin <= 0.0 {
+            return (scale2, 1.0);
+        }
+        let (c1, c2) = (q1.z * v.perp_dot(e1), q2.z * v.perp_dot(e2));
+        let n = if c1 * c2 > 0.0 {
+            let c = 0.5 * (c1.abs() + c2.abs());
+            let d = 0.5 * (c1.abs() - c2.abs());
+            0.75 * (c + d * d / (4.0 * c))
+        } else {
+            let (lo, hi) = bernstein3_range(0.0, c1, c2, 0.0);
+            hi.max(-lo)
+        };
+        let perp = n / dmin;
+        let (s1, s2) = (v.dot(e1), v.dot(e2));
+        let over = (-s1.min(s2)).max(s1.max(s2) - l2).max(0.0);
+        (perp * perp + over * over, l2)
     }
 }
 
