@@ -1,8 +1,8 @@
-//! Flattening time for rational cubics (the pieces of cubic NURBS): 5,000 random curves, control
-//! points uniform in [0, 100]² mm, weights in [0.5, 2] (seed 7), best of 3 runs; then the largest
-//! deviation of each polyline from its curve, by 2,000 samples of the exact curve.
+//! Flattening time for rational Béziers: 5,000 random curves with `N` control points (default 4, the
+//! pieces of cubic NURBS), uniform in [0, 100]² mm, weights in [0.5, 2] (seed 7), best of 3 runs;
+//! then the largest deviation of each polyline from its curve, by 2,000 samples of the exact curve.
 //!
-//! `cargo run --release --example flatten_general`
+//! `cargo run --release --example flatten_general -- [N]`
 
 use penplot::curve::{flatten_path, BezierPath, RationalBezier, Segment};
 use penplot::geom::Point;
@@ -27,10 +27,11 @@ fn main() {
         s ^= s << 17;
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
+    let n: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(4);
     let mut curves = Vec::new();
     for _ in 0..5000 {
-        let points: Vec<Point> = (0..4).map(|_| Point::new(r() * 100.0, r() * 100.0)).collect();
-        let weights: Vec<f64> = (0..4).map(|_| 0.5 + r() * 1.5).collect();
+        let points: Vec<Point> = (0..n).map(|_| Point::new(r() * 100.0, r() * 100.0)).collect();
+        let weights: Vec<f64> = (0..n).map(|_| 0.5 + r() * 1.5).collect();
         if let Ok(c) = RationalBezier::new(points, weights) {
             curves.push(c);
         }

@@ -51,7 +51,7 @@
 //! than 24 chords, whose chords each span much of it).
 
 use super::bezier::de_casteljau;
-use super::rational::{de_casteljau3, split3};
+use super::rational::de_casteljau3;
 use super::{BezierPath, Segment};
 use crate::geom::{Point, Polyline};
 use glam::DVec3;
@@ -827,27 +827,88 @@ impl Piece for General {
     fn deviation_sq(&self, ka: &Knot, kb: &Knot, tol: f64) -> (f64, f64) {
         (self.deviation(ka, kb, tol).powi(2), 1.0)
     }
+    /// The distance of the piece's middle point from the chord's line: where short, nearly
+    /// parabolic pieces deviate most, without the subdivision and branch and bound of the bound.
+    fn estimate_sq(&self, ka: &Knot, kb: &Knot, _tol: f64) -> (f64, f64) {
+        let m = self.at(0.5 * (ka.t + kb.t)).p;
+        let v = kb.p - ka.p;
+        let l2 = v.length_squared();
+        if l2 <= 1e-300 {
+            return ((m - ka.p).length_squared(), 1.0);
+        }
+        (v.perp_dot(m - ka.p).powi(2), l2)
+    }
+}
+
+/// Control points handled on the stack (degree 15); longer ones go to the heap.
+const STACK: usize = 16;
+
+/// A scratch buffer of `n` values: on the stack when `n ≤ STACK`.
+enum Scratch<T: Copy> {
+    Stack([T; STACK], usize),
+    Heap(Vec<T>),
+}
+
+impl<T: Copy> Scratch<T> {
+    fn new(n: usize, fill: T) -> Scratch<T> {
+        if n <= STACK {
+            Scratch::Stack([fill; STACK], n)
+        } else {
+            Scratch::Heap(vec![fill; n])
+        }
+    }
+    fn get(&mut self) -> &mut [T] {
+        match self {
+            Scratch::Stack(a, n) => &mut a[..*n],
+            Scratch::Heap(v) => v,
+        }
+    }
+}
+
+/// Replaces `q` (control points over `[0, 1]`) by those of the piece over `[a, b]`, in place: the
+/// right part of a de Casteljau split at `a`, then the left part of that at `(b − a)/(1 − a)`.
+fn sub_piece(q: &mut [DVec3], a: f64, b: f64) {
+    let n = q.len();
+    for k in 1..n {
+        for i in 0..n - k {
+            q[i] = q[i].lerp(q[i + 1], a);
+        }
+    }
+    let u = if a < 1.0 { ((b - a) / (1.0 - a)).clamp(0.0, 1.0) } else { 1.0 };
+    for k in 1..n {
+        for i in (k..n).rev() {
+            q[i] = q[i - 1].lerp(q[i], u);
+        }
+    }
 }
 
 impl General {
     fn deviation(&self, ka: &Knot, kb: &Knot, tol: f64) -> f64 {
-        let (a, b) = (ka.t, kb.t);
+        let n = self.h.len();
         // The homogeneous control points of the piece over [a, b].
-        let (_, right) = split3(&self.h, a);
-        let sub = if a < 1.0 { split3(&right, ((b - a) / (1.0 - a)).clamp(0.0, 1.0)).0 } else { right };
-        let pts: Vec<Point> = sub.iter().map(|&v| project(v)).collect();
-        let ws: Vec<f64> = sub.iter().map(|v| v.z).collect();
-        let (q0, qn) = (pts[0], *pts.last().unwrap_or(&pts[0]));
+        let mut sub = Scratch::new(n, DVec3::ZERO);
+        let sub = sub.get();
+        sub.copy_from_slice(&self.h);
+        sub_piece(sub, ka.t, kb.t);
+        let (q0, qn) = (project(sub[0]), project(sub[n - 1]));
         let v = qn - q0;
         let len = v.length();
-        let scale = pts.iter().fold(0.0f64, |m, p| m.max((*p - q0).length()));
+        let scale = sub.iter().fold(0.0f64, |m, p| m.max((project(*p) - q0).length()));
         if len <= scale * 1e-9 {
             return scale;
         }
         let u = v / len;
-        let perp: Vec<f64> = pts.iter().map(|p| u.perp_dot(*p - q0)).collect();
-        let over = pts.iter().map(|p| u.dot(*p - q0)).fold(0.0f64, |o, s| o.max(-s).max(s - len));
-        if pts.len() == 3 && ws[0] > 0.0 && ws[2] > 0.0 {
+        let (mut perp, mut ws) = (Scratch::new(n, 0.0), Scratch::new(n, 0.0));
+        let (perp, ws) = (perp.get(), ws.get());
+        let mut over = 0.0f64;
+        for (k, q) in sub.iter().enumerate() {
+            let d = project(*q) - q0;
+            perp[k] = u.perp_dot(d);
+            ws[k] = q.z;
+            let s = u.dot(d);
+            over = over.max(-s).max(s - len);
+        }
+        if n == 3 && ws[0] > 0.0 && ws[2] > 0.0 {
             // A conic: in standard form (end weights 1) the distance peaks at t = 1/2.
             let w = ws[1] / (ws[0] * ws[2]).sqrt();
             let p = w * perp[1].abs() / (1.0 + w);
@@ -860,7 +921,7 @@ impl General {
         if bound <= tol {
             return bound;
         }
-        if over >= tol || rational_exceeds(&perp, &ws, (tol * tol - over * over).sqrt(), 24) {
+        if over >= tol || rational_exceeds(perp, ws, (tol * tol - over * over).sqrt(), 24) {
             return bound.max(tol * 1.0001);
         }
         tol
@@ -875,18 +936,37 @@ fn rational_exceeds(c: &[f64], w: &[f64], limit: f64, depth: u32) -> bool {
     if hull <= limit {
         return false;
     }
-    let n = c.len() - 1;
-    if c[0].abs() > limit || c[n].abs() > limit || depth == 0 {
+    let n = c.len();
+    if c[0].abs() > limit || c[n - 1].abs() > limit || depth == 0 {
         return true;
     }
-    let h: Vec<DVec3> = c.iter().zip(w).map(|(&ci, &wi)| DVec3::new(ci * wi, 0.0, wi)).collect();
-    let (l, r) = split3(&h, 0.5);
-    let unpack = |v: &[DVec3]| -> (Vec<f64>, Vec<f64>) {
-        (v.iter().map(|x| x.x / x.z).collect(), v.iter().map(|x| x.z).collect())
-    };
-    let (lc, lw) = unpack(&l);
-    let (rc, rw) = unpack(&r);
-    rational_exceeds(&lc, &lw, limit, depth - 1) || rational_exceeds(&rc, &rw, limit, depth - 1)
+    // Split at ½ (de Casteljau on (c·w, w)), both halves on the stack.
+    let (mut work, mut left, mut right) =
+        (Scratch::new(n, (0.0, 0.0)), Scratch::new(n, (0.0, 0.0)), Scratch::new(n, (0.0, 0.0)));
+    let (work, left, right) = (work.get(), left.get(), right.get());
+    for k in 0..n {
+        work[k] = (c[k] * w[k], w[k]);
+    }
+    for level in 0..n {
+        left[level] = work[0];
+        right[n - 1 - level] = work[n - 1 - level];
+        for i in 0..n - 1 - level {
+            work[i] = (0.5 * (work[i].0 + work[i + 1].0), 0.5 * (work[i].1 + work[i + 1].1));
+        }
+    }
+    let halves = [left, right];
+    for half in halves {
+        let (mut hc, mut hw) = (Scratch::new(n, 0.0), Scratch::new(n, 0.0));
+        let (hc, hw) = (hc.get(), hw.get());
+        for k in 0..n {
+            hw[k] = half[k].1;
+            hc[k] = half[k].0 / half[k].1;
+        }
+        if rational_exceeds(hc, hw, limit, depth - 1) {
+            return true;
+        }
+    }
+    false
 }
 
 /// Evaluates a polynomial control polygon (re-exported for tests and benches that need it).
@@ -897,6 +977,54 @@ pub fn eval_polygon(points: &[Point], t: f64) -> Point {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sub_piece_is_the_curve_over_the_interval() {
+        // Degree 4 (on the stack) and degree 19 (past it): the piece over [a, b] evaluated at s is
+        // the curve at a + (b − a)s.
+        for n in [5usize, 20] {
+            let h: Vec<DVec3> = (0..n)
+                .map(|i| {
+                    let (x, y, w) = (i as f64 * 7.3 % 11.0, (i * i) as f64 % 13.0, 0.5 + (i % 3) as f64);
+                    DVec3::new(x * w, y * w, w)
+                })
+                .collect();
+            let (a, b) = (0.23, 0.71);
+            let mut q = Scratch::new(n, DVec3::ZERO);
+            let q = q.get();
+            q.copy_from_slice(&h);
+            sub_piece(q, a, b);
+            for s in [0.0, 0.3, 0.5, 0.9, 1.0] {
+                let want = project(de_casteljau3(&h, a + (b - a) * s));
+                let got = project(de_casteljau3(q, s));
+                assert!((want - got).length() < 1e-9, "n {n}, s {s}: {want:?} vs {got:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn high_degree_curves_hold_the_tolerance() {
+        // A degree-19 Bézier (its control points past the stack buffers), checked by dense sampling.
+        let pts: Vec<Point> =
+            (0..20).map(|i| Point::new(i as f64 * 5.0, if i % 2 == 0 { 0.0 } else { 40.0 })).collect();
+        let seg = Segment::Poly(super::super::Bezier::new(pts.clone()).expect("valid"));
+        let pl = flatten_path(&BezierPath::new(vec![seg]), 0.02);
+        let mut worst = 0.0f64;
+        for i in 0..=4000 {
+            let p = eval_polygon(&pts, i as f64 / 4000.0);
+            let d = pl
+                .points
+                .windows(2)
+                .map(|w| {
+                    let ab = w[1] - w[0];
+                    let t = ((p - w[0]).dot(ab) / ab.length_squared().max(1e-300)).clamp(0.0, 1.0);
+                    (w[0] + ab * t - p).length()
+                })
+                .fold(f64::INFINITY, f64::min);
+            worst = worst.max(d);
+        }
+        assert!(worst <= 0.02 * (1.0 + 1e-9), "{worst}");
+    }
 
     #[test]
     fn bernstein_range_finds_interior_extrema() {

@@ -107,7 +107,17 @@ pub(crate) fn from_homogeneous(h: &[DVec3]) -> RationalBezier {
 
 /// De Casteljau evaluation of homogeneous control points.
 pub(crate) fn de_casteljau3(points: &[DVec3], t: f64) -> DVec3 {
-    let mut w = points.to_vec();
+    // On the stack up to degree 15 (flattening evaluates curves millions of times).
+    let mut stack = [DVec3::ZERO; 16];
+    let mut heap;
+    let w: &mut [DVec3] = if points.len() <= stack.len() {
+        let w = &mut stack[..points.len()];
+        w.copy_from_slice(points);
+        w
+    } else {
+        heap = points.to_vec();
+        &mut heap
+    };
     for level in (1..w.len()).rev() {
         for i in 0..level {
             w[i] = w[i].lerp(w[i + 1], t);
