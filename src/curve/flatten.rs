@@ -22,8 +22,9 @@
 //! * Because `s` runs continuously from 0 to `L`, every chord point has a curve point over it, so the
 //!   bound also holds from the polyline to the curve (the distance is Hausdorff in both directions).
 //!
-//! A chord that fails is split and both halves are verified again, so the guarantee does not depend on
-//! how well the points were placed.
+//! A chord that fails is split into as many pieces as its deviation asks for, and each piece is
+//! verified again, so the guarantee does not depend on how well the points were placed. (The one
+//! exception: a bound that overflows, which needs coordinates beyond about 1e150 mm.)
 //!
 //! # Placement
 //!
@@ -61,9 +62,9 @@ use glam::DVec3;
 const SECOND_PASS_MARGIN: f64 = 0.98;
 /// Fraction of the predicted longest chord taken when a failed chord is split.
 const STEP_SAFETY: f64 = 0.97;
-/// How often a failed chord's pieces may be split again (each split shortens them at least
-/// twofold, so this is never reached on finite curves).
-const SPLIT_DEPTH: u32 = 60;
+/// How often a failed chord's pieces may be split again (each split cuts a piece into as many as
+/// its deviation asks for, so a second level is already rare).
+const SPLIT_DEPTH: u32 = 24;
 /// A curve worth at least this many chords is integrated on a coarser grid (see `integrate`).
 const FINE_BELOW: f64 = 24.0;
 /// Leaf accuracy of the density quadrature, in chords.
@@ -290,11 +291,13 @@ impl Flattener {
     ) {
         let tol2 = tol * tol;
         let e2 = dev.0 / dev.1;
-        let m = if e2.is_finite() && depth > 0 {
-            ((e2 / tol2).sqrt().sqrt() / STEP_SAFETY).ceil().clamp(2.0, 64.0) as usize
-        } else {
-            2
-        };
+        if !e2.is_finite() || depth == 0 {
+            // Only coordinates beyond 1e150 mm overflow the bound; nothing finer can be done.
+            return;
+        }
+        // Pieces of about the tolerance at once (deviation grows with the square of the length),
+        // so that splitting rarely goes a second level deep.
+        let m = ((e2 / tol2).sqrt().sqrt() / STEP_SAFETY).ceil().clamp(2.0, (1 << 20) as f64) as usize;
         let mut prev = a;
         for i in 1..=m {
             let k = if i == m { b } else { piece.at(a.t + (b.t - a.t) * (i as f64 / m as f64)) };
