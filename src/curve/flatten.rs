@@ -1030,6 +1030,23 @@ mod tests {
     }
 
     #[test]
+    fn extreme_coordinates_end_at_the_end_point() {
+        // Bounds that overflow (1e200 mm) or underflow (1e-200 mm) must still end, at the end point.
+        for s in [1e200, 1e-200] {
+            let p = [
+                Point::new(0.0, 0.0),
+                Point::new(s, 2.0 * s),
+                Point::new(2.0 * s, -s),
+                Point::new(3.0 * s, s),
+            ];
+            let mut out = vec![p[0]];
+            Flattener::new(0.01).flatten_cubic(p, &mut out);
+            assert_eq!(out.last(), Some(&p[3]));
+            assert!(out.len() < 1_000_000);
+        }
+    }
+
+    #[test]
     fn bernstein_range_finds_interior_extrema() {
         // 3t(1-t)² d1 + 3t²(1-t) d2 with d1 = d2 = 1: max 3/4 at t = 1/2.
         let (lo, hi) = bernstein3_range(0.0, 1.0, 1.0, 0.0);
