@@ -206,8 +206,8 @@ impl BSpline {
         }
     }
 
-    /// The Bézier control points (homogeneous) of every non-empty span, by blossoming (see
-    /// [`bezier_pieces_of`]) — the same result as inserting every interior knot until its
+    /// The Bézier control points (homogeneous) of every non-empty span, by blossoming (the
+    /// control points of a span are blossoms of its knots) — the same result as inserting every interior knot until its
     /// multiplicity is `p`.
     pub fn bezier_pieces(&self) -> Vec<Vec<DVec3>> {
         bezier_pieces_of(&self.homogeneous(), &self.knots, self.degree)

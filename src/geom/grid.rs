@@ -16,7 +16,11 @@
 
 use super::{Point, Rect};
 
-/// Points `0..n` in a uniform grid; see the [module documentation](self).
+/// Points `0..n` in a uniform grid for nearest-point queries while points are taken away. The
+/// points are stored by cell in one compressed array, removal is O(1), the grid is rebuilt coarser
+/// when three quarters of the points are gone, and queries search square rings of cells outwards
+/// until every unsearched cell is farther than the best point found (O(1) expected on points spread
+/// over a page).
 #[derive(Clone, Debug)]
 pub struct PointGrid {
     points: Vec<Point>,
