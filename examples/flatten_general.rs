@@ -4,20 +4,13 @@
 //!
 //! `cargo run --release --example flatten_general -- [N]`
 
+#[path = "../benches/common/flatten_quality.rs"]
+#[allow(dead_code)]
+mod quality;
+
 use penplot::curve::{flatten_path, BezierPath, RationalBezier, Segment};
 use penplot::geom::Point;
 use std::time::Instant;
-
-fn dist(p: Point, poly: &[Point]) -> f64 {
-    poly.windows(2)
-        .map(|w| {
-            let ab = w[1] - w[0];
-            let l2 = ab.length_squared();
-            let t = if l2 > 0.0 { ((p - w[0]).dot(ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
-            (w[0] + ab * t - p).length()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
 
 fn main() {
     let mut s = 7u64;
@@ -49,7 +42,7 @@ fn main() {
         for c in &curves {
             let pl = flatten_path(&BezierPath::new(vec![Segment::Rational(c.clone())]), eps);
             for i in 0..=2000 {
-                worst = worst.max(dist(c.eval(i as f64 / 2000.0), &pl.points));
+                worst = worst.max(quality::dist_to_polyline(c.eval(i as f64 / 2000.0), &pl.points));
             }
         }
         println!(

@@ -8,6 +8,10 @@ use penplot::curve::*;
 use penplot::geom::{Point, Polyline};
 use proptest::prelude::*;
 
+#[path = "../benches/common/flatten_quality.rs"]
+#[allow(dead_code)]
+mod quality;
+
 fn dist_to_polyline(p: Point, poly: &[Point]) -> f64 {
     let mut best = f64::INFINITY;
     for w in poly.windows(2) {
@@ -476,61 +480,21 @@ fn degenerate_curves_flatten_correctly() {
 }
 
 /// Segment counts near the optimum: on random cubics the flattener uses at most 1.15 N* in total,
-/// with N* = (1/√(8ε)) ∫ √κ ds integrated here by composite Simpson on 4096 intervals (independently
-/// of the flattener's own quadrature), and every polyline holds the tolerance.
+/// with N* = (1/√(8ε)) ∫ √κ ds integrated by composite Simpson on 4096 intervals (the benchmarks'
+/// measurement, independent of the flattener's own quadrature), and every polyline holds the
+/// tolerance by 2,000 samples of the exact curve.
 #[test]
 fn random_cubics_use_close_to_the_optimal_segment_count() {
-    let mut s = 42u64;
-    let mut r = || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 11) as f64 / (1u64 << 53) as f64 * 100.0
-    };
-    let cubics: Vec<[Point; 4]> = (0..400).map(|_| [(); 4].map(|_| Point::new(r(), r()))).collect();
+    let cubics = quality::cubics(400, 42);
     for eps in [0.01, 0.05, 0.1] {
         let mut f = Flattener::new(eps);
         let (mut segments, mut n_star) = (0usize, 0.0f64);
+        let mut out = Vec::new();
         for c in &cubics {
-            let mut out = vec![c[0]];
-            f.flatten_cubic(*c, &mut out);
+            quality::penplot(c, &mut f, &mut out);
             segments += out.len() - 1;
-            let d1 = |t: f64| {
-                let s = 1.0 - t;
-                (c[1] - c[0]) * (3.0 * s * s) + (c[2] - c[1]) * (6.0 * s * t) + (c[3] - c[2]) * (3.0 * t * t)
-            };
-            let d2 = |t: f64| {
-                (c[2] - c[1] * 2.0 + c[0]) * (6.0 * (1.0 - t)) + (c[3] - c[2] * 2.0 + c[1]) * (6.0 * t)
-            };
-            let density = |t: f64| {
-                let a = d1(t);
-                let l = a.length();
-                if l < 1e-300 {
-                    0.0
-                } else {
-                    (a.perp_dot(d2(t)).abs() / l).sqrt()
-                }
-            };
-            let m = 4096;
-            let h = 1.0 / m as f64;
-            let integral: f64 = (0..m)
-                .map(|i| {
-                    let a = i as f64 * h;
-                    h / 6.0 * (density(a) + 4.0 * density(a + h / 2.0) + density(a + h))
-                })
-                .sum();
-            n_star += integral / (8.0 * eps).sqrt();
-            let worst = (0..=2000)
-                .map(|i| {
-                    let t = i as f64 / 2000.0;
-                    let s = 1.0 - t;
-                    let p = c[0] * (s * s * s)
-                        + c[1] * (3.0 * s * s * t)
-                        + c[2] * (3.0 * s * t * t)
-                        + c[3] * (t * t * t);
-                    dist_to_polyline(p, &out)
-                })
-                .fold(0.0f64, f64::max);
+            n_star += quality::n_star(c, eps);
+            let worst = quality::max_dev(c, &out, 2000);
             assert!(worst <= eps * (1.0 + 1e-9), "ε {eps}: deviation {worst}");
         }
         let ratio = segments as f64 / n_star;

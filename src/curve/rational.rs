@@ -108,22 +108,42 @@ pub(crate) fn from_homogeneous(h: &[DVec3]) -> RationalBezier {
 /// De Casteljau evaluation of homogeneous control points.
 pub(crate) fn de_casteljau3(points: &[DVec3], t: f64) -> DVec3 {
     // On the stack up to degree 15 (flattening evaluates curves millions of times).
-    let mut stack = [DVec3::ZERO; 16];
-    let mut heap;
-    let w: &mut [DVec3] = if points.len() <= stack.len() {
-        let w = &mut stack[..points.len()];
-        w.copy_from_slice(points);
-        w
-    } else {
-        heap = points.to_vec();
-        &mut heap
-    };
+    let mut w = Scratch::new(points.len(), DVec3::ZERO);
+    let w = w.get();
+    w.copy_from_slice(points);
     for level in (1..w.len()).rev() {
         for i in 0..level {
             w[i] = w[i].lerp(w[i + 1], t);
         }
     }
     w.first().copied().unwrap_or(DVec3::ZERO)
+}
+
+/// Control points handled on the stack (degree 15); longer ones go to the heap.
+const STACK: usize = 16;
+
+/// A scratch buffer of `n` values: on the stack when `n ≤ STACK`.
+pub(crate) enum Scratch<T: Copy> {
+    Stack([T; STACK], usize),
+    Heap(Vec<T>),
+}
+
+impl<T: Copy> Scratch<T> {
+    /// A buffer of `n` copies of `fill`.
+    pub(crate) fn new(n: usize, fill: T) -> Scratch<T> {
+        if n <= STACK {
+            Scratch::Stack([fill; STACK], n)
+        } else {
+            Scratch::Heap(vec![fill; n])
+        }
+    }
+    /// The `n` values.
+    pub(crate) fn get(&mut self) -> &mut [T] {
+        match self {
+            Scratch::Stack(a, n) => &mut a[..*n],
+            Scratch::Heap(v) => v,
+        }
+    }
 }
 
 /// De Casteljau split of homogeneous control points at `t`.

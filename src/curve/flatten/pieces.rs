@@ -3,7 +3,7 @@
 //! bound on a chord's deviation (see the guarantee in the [parent module](super)).
 
 use super::Knot;
-use crate::curve::rational::de_casteljau3;
+use crate::curve::rational::{de_casteljau3, Scratch};
 use crate::geom::Point;
 use glam::DVec3;
 
@@ -40,6 +40,16 @@ fn density_of(d1: Point, d2: Point) -> f64 {
     }
 }
 
+/// The density of a rational curve from its homogeneous value `n` and first two derivatives `n1`,
+/// `n2` (the quotient rule, once and twice).
+fn homogeneous_density(n: DVec3, n1: DVec3, n2: DVec3) -> f64 {
+    let w = n.z;
+    let p = Point::new(n.x, n.y) / w;
+    let d1 = (Point::new(n1.x, n1.y) - p * n1.z) / w;
+    let d2 = (Point::new(n2.x, n2.y) - d1 * (2.0 * n1.z) - p * n2.z) / w;
+    density_of(d1, d2)
+}
+
 /// A cubic in power form `c0 + c1 t + c2 t² + c3 t³`.
 pub(super) struct Cubic {
     c: [Point; 4],
@@ -69,11 +79,8 @@ impl Piece for Cubic {
         let h = (b.t - a.t) / 3.0;
         let v = b.p - a.p;
         let (e1, e2) = (a.d * h, b.p - b.d * h - a.p);
-        let (c1, c2) = (v.perp_dot(e1).abs(), v.perp_dot(e2).abs());
-        let c = 0.5 * (c1 + c2);
-        let d = 0.5 * (c1 - c2);
-        let q = 0.75 * (4.0 * c * c + d * d);
-        (q * q, (16.0 * c * c * v.length_squared()).max(f64::MIN_POSITIVE))
+        let (pn, pd) = one_side_peak_sq(v.perp_dot(e1).abs(), v.perp_dot(e2).abs());
+        (pn, (pd * v.length_squared()).max(f64::MIN_POSITIVE))
     }
     fn density(&self, t: f64) -> f64 {
         let d2 = self.c[2] * 2.0 + self.c[3] * (6.0 * t);
@@ -109,22 +116,7 @@ fn cubic_deviation_sq(q0: Point, q1: Point, q2: Point, q3: Point) -> (f64, f64) 
         return (scale2, 1.0);
     }
     // L·(distance from the chord's line) and L·(position along it) of the inner control points.
-    let (c1, c2) = (v.perp_dot(e1), v.perp_dot(e2));
-    // With d1, d2 of one sign, write them c ∓ δ and s = 2t − 1: p = ¾(1 − s²)(c + δs), and
-    // (1 − s²)(c + |δ||s|) ≤ c + |δ||s| − c s² ≤ c + δ²/(4c). So max|p| ≤ ¾(c + δ²/(4c)), which is
-    // exact to third order in δ/c — the short, nearly parabolic pieces flattening produces — and needs
-    // no square root. Opposite signs (an inflection inside) take the exact roots of p'.
-    // max|p|² as a fraction pn / pd: (¾(4c² + δ²) / 4c)² without the division.
-    let (pn, pd) = if c1 * c2 > 0.0 {
-        let c = 0.5 * (c1.abs() + c2.abs());
-        let d = 0.5 * (c1.abs() - c2.abs());
-        let q = 0.75 * (4.0 * c * c + d * d);
-        (q * q, 16.0 * c * c)
-    } else {
-        let (pmin, pmax) = bernstein3_range(0.0, c1, c2, 0.0);
-        let p = pmax.max(-pmin);
-        (p * p, 1.0)
-    };
+    let (pn, pd) = cubic_peak_sq(v.perp_dot(e1), v.perp_dot(e2));
     let (s1, s2) = (v.dot(e1), v.dot(e2));
     if s1 >= 0.0 && s1 <= l2 && s2 >= 0.0 && s2 <= l2 {
         return (pn, pd * l2);
@@ -132,6 +124,30 @@ fn cubic_deviation_sq(q0: Point, q1: Point, q2: Point, q3: Point) -> (f64, f64) 
     let (smin, smax) = bernstein3_range(0.0, s1, s2, l2);
     let over = (-smin).max(smax - l2).max(0.0);
     (pn + over * over * pd, pd * l2)
+}
+
+/// `max |p|²` over `[0, 1]` for `p(t) = 3t(1 − t)((1 − t)c1 + t c2)` (a cubic Bernstein polynomial
+/// with zero end coefficients), as a fraction `(num, den)`: by [`one_side_peak_sq`] when `c1` and
+/// `c2` have one sign, from the exact roots of `p'` otherwise (an inflection inside).
+fn cubic_peak_sq(c1: f64, c2: f64) -> (f64, f64) {
+    if c1 * c2 > 0.0 {
+        one_side_peak_sq(c1.abs(), c2.abs())
+    } else {
+        let (pmin, pmax) = bernstein3_range(0.0, c1, c2, 0.0);
+        let p = pmax.max(-pmin);
+        (p * p, 1.0)
+    }
+}
+
+/// The bound of [`cubic_peak_sq`] for coefficients `a, b ≥ 0`, as `(num, den)`. Writing them
+/// `c ± δ` and `s = 2t − 1`, `p = ¾(1 − s²)(c + δs)` and `(1 − s²)(c + |δ||s|) ≤ c + δ²/(4c)`, so
+/// `max p ≤ ¾(c + δ²/(4c)) = ¾(4c² + δ²)/(4c)`: exact to third order in `δ/c` (the short, nearly
+/// parabolic pieces flattening produces), with neither a square root nor a division.
+fn one_side_peak_sq(a: f64, b: f64) -> (f64, f64) {
+    let c = 0.5 * (a + b);
+    let d = 0.5 * (a - b);
+    let q = 0.75 * (4.0 * c * c + d * d);
+    (q * q, 16.0 * c * c)
 }
 
 /// The range of the cubic Bernstein polynomial with coefficients `b0 … b3` over `[0, 1]`, from the
@@ -254,11 +270,7 @@ impl Piece for Conic {
         let n = self.hom(t);
         let n1 = ((self.h[1] - self.h[0]) * s + (self.h[2] - self.h[1]) * t) * 2.0;
         let n2 = (self.h[2] - self.h[1] * 2.0 + self.h[0]) * 2.0;
-        let w = n.z;
-        let p = Point::new(n.x, n.y) / w;
-        let d1 = (Point::new(n1.x, n1.y) - p * n1.z) / w;
-        let d2 = (Point::new(n2.x, n2.y) - d1 * (2.0 * n1.z) - p * n2.z) / w;
-        density_of(d1, d2)
+        homogeneous_density(n, n1, n2)
     }
     fn at(&self, t: f64) -> Knot {
         let t = t.min(1.0);
@@ -321,11 +333,7 @@ impl Piece for RationalCubic {
         let (e0, e1, e2) = (h[1] - h[0], h[2] - h[1], h[3] - h[2]);
         let n1 = (e0 * (s * s) + e1 * (2.0 * s * t) + e2 * (t * t)) * 3.0;
         let n2 = ((e1 - e0) * s + (e2 - e1) * t) * 6.0;
-        let w = n.z;
-        let p = Point::new(n.x, n.y) / w;
-        let d1 = (Point::new(n1.x, n1.y) - p * n1.z) / w;
-        let d2 = (Point::new(n2.x, n2.y) - d1 * (2.0 * n1.z) - p * n2.z) / w;
-        density_of(d1, d2)
+        homogeneous_density(n, n1, n2)
     }
     fn at(&self, t: f64) -> Knot {
         let t = t.min(1.0);
@@ -351,19 +359,12 @@ impl Piece for RationalCubic {
         if l2 <= scale2 * 1e-18 || dmin.is_nan() || dmin <= 0.0 {
             return (scale2, 1.0);
         }
-        let (c1, c2) = (q1.z * v.perp_dot(e1), q2.z * v.perp_dot(e2));
-        let n = if c1 * c2 > 0.0 {
-            let c = 0.5 * (c1.abs() + c2.abs());
-            let d = 0.5 * (c1.abs() - c2.abs());
-            0.75 * (c + d * d / (4.0 * c))
-        } else {
-            let (lo, hi) = bernstein3_range(0.0, c1, c2, 0.0);
-            hi.max(-lo)
-        };
-        let perp = n / dmin;
+        // (L·max|N|)² as pn / pd; |p| ≤ max|N| / min D.
+        let (pn, pd) = cubic_peak_sq(q1.z * v.perp_dot(e1), q2.z * v.perp_dot(e2));
+        let pd = pd * dmin * dmin;
         let (s1, s2) = (v.dot(e1), v.dot(e2));
         let over = (-s1.min(s2)).max(s1.max(s2) - l2).max(0.0);
-        (perp * perp + over * over, l2)
+        (pn + over * over * pd, pd * l2)
     }
 }
 
@@ -397,11 +398,7 @@ impl Piece for General {
         let n = de_casteljau3(&self.h, t);
         let n1 = if self.dh.is_empty() { DVec3::ZERO } else { de_casteljau3(&self.dh, t) };
         let n2 = if self.ddh.is_empty() { DVec3::ZERO } else { de_casteljau3(&self.ddh, t) };
-        let w = n.z;
-        let p = Point::new(n.x, n.y) / w;
-        let d1 = (Point::new(n1.x, n1.y) - p * n1.z) / w;
-        let d2 = (Point::new(n2.x, n2.y) - d1 * (2.0 * n1.z) - p * n2.z) / w;
-        density_of(d1, d2)
+        homogeneous_density(n, n1, n2)
     }
     fn at(&self, t: f64) -> Knot {
         let t = t.min(1.0);
@@ -421,31 +418,6 @@ impl Piece for General {
             return ((m - ka.p).length_squared(), 1.0);
         }
         (v.perp_dot(m - ka.p).powi(2), l2)
-    }
-}
-
-/// Control points handled on the stack (degree 15); longer ones go to the heap.
-const STACK: usize = 16;
-
-/// A scratch buffer of `n` values: on the stack when `n ≤ STACK`.
-enum Scratch<T: Copy> {
-    Stack([T; STACK], usize),
-    Heap(Vec<T>),
-}
-
-impl<T: Copy> Scratch<T> {
-    fn new(n: usize, fill: T) -> Scratch<T> {
-        if n <= STACK {
-            Scratch::Stack([fill; STACK], n)
-        } else {
-            Scratch::Heap(vec![fill; n])
-        }
-    }
-    fn get(&mut self) -> &mut [T] {
-        match self {
-            Scratch::Stack(a, n) => &mut a[..*n],
-            Scratch::Heap(v) => v,
-        }
     }
 }
 
@@ -492,13 +464,7 @@ impl General {
             let s = u.dot(d);
             over = over.max(-s).max(s - len);
         }
-        if n == 3 && ws[0] > 0.0 && ws[2] > 0.0 {
-            // A conic: in standard form (end weights 1) the distance peaks at t = 1/2.
-            let w = ws[1] / (ws[0] * ws[2]).sqrt();
-            let p = w * perp[1].abs() / (1.0 + w);
-            return (p * p + over * over).sqrt();
-        }
-        // Any other degree or weights: decide against the tolerance by branch and bound; the value
+        // (Conics and rational cubics have their own pieces.) Decide against the tolerance by branch and bound; the value
         // returned is only an upper bound (the hull bound) when the decision is "too far".
         let hull = perp.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let bound = (hull * hull + over * over).sqrt();
