@@ -242,9 +242,27 @@ fn gcode_segments(text: &str, profile: &penplot::profile::Profile) -> HashMap<[i
     segments(p.strokes.into_iter().map(|s| s.into_iter().map(|q| q * 1000.0).collect()))
 }
 
-#[test]
-fn grbl_survives_fifty_seeded_fault_runs() {
-    let (job, profile, code) = gcode_job("grbl-servo");
+/// One G-code device's campaign: for every seed, attempts until the plot finishes — the first with
+/// the seed's faults (`storms`: whether XOFF storms are among them), the rest benign — each resumed
+/// from what the last confirmed. `attempt` streams `units` from `start` to a simulator with the
+/// given faults and returns the streamer's result and the lines the machine executed. The sheet
+/// must show the job's drawing, with at most `per_resume` lines drawn again per resume.
+fn gcode_campaign(
+    device: &str,
+    name: &str,
+    storms: bool,
+    per_resume: usize,
+    mut attempt: impl FnMut(
+        u64,
+        Faults,
+        &[Vec<u8>],
+        usize,
+        usize,
+        &[String],
+        &mut Recorder,
+    ) -> (penplot::Result<()>, Vec<String>),
+) {
+    let (job, profile, code) = gcode_job(device);
     let sent = gcode_segments(&code, &profile);
     let pen_up = profile.gcode.as_ref().unwrap().pen_up.clone();
     let mut resumes_total = 0;
@@ -253,111 +271,92 @@ fn grbl_survives_fifty_seeded_fault_runs() {
         let mut start = 0;
         let mut resumes = 0;
         let mut finished = false;
-        for attempt in 0..8u64 {
+        for n in 0..8u64 {
+            let faults = if n == 0 {
+                let mut f = Faults::seeded(seed, job.bytes(), 60, 300);
+                if !storms {
+                    f.storm_at.clear();
+                }
+                f
+            } else {
+                benign(seed, n)
+            };
+            let (units, pre) = job.from_unit(start);
+            let mut rec = Recorder { confirmed: start, ..Recorder::default() };
+            let (r, executed) = attempt(seed, faults, &units, pre, start, &pen_up, &mut rec);
+            for l in &executed {
+                sheet.push_str(l);
+                sheet.push('\n');
+            }
+            match r {
+                Ok(()) => {
+                    finished = true;
+                    break;
+                }
+                Err(e) => {
+                    assert_eq!(e.kind, ErrorKind::Device, "{name} seed {seed}: {}", e.message);
+                    start = rec.confirmed;
+                    resumes += 1;
+                }
+            }
+        }
+        assert!(finished, "{name} seed {seed}: not finished after 8 attempts");
+        let bound = resumes * per_resume;
+        same_drawing(&sent, &gcode_segments(&sheet, &profile), bound, &format!("{name} seed {seed}"));
+        resumes_total += resumes;
+    }
+    assert!(resumes_total >= RUNS as usize, "{name}: {resumes_total} resumes");
+}
+
+#[test]
+fn grbl_survives_fifty_seeded_fault_runs() {
+    // A resume draws again at most the planner's lines (and those waiting in the buffer).
+    gcode_campaign(
+        "grbl-servo",
+        "Grbl",
+        true,
+        GRBL_PLANNER + 16,
+        |seed, faults, units, pre, start, pen_up, rec| {
             let (mut master, mut slave) = pair();
-            let faults =
-                if attempt == 0 { Faults::seeded(seed, job.bytes(), 60, 300) } else { benign(seed, attempt) };
             let stop = Arc::new(AtomicBool::new(false));
             let s2 = stop.clone();
             // The machine runs slower than the link, as real ones do, so a stop arrives in time.
             let sim = std::thread::spawn(move || {
                 GrblSim { rate: RATE / 4.0, faults }.run(&mut master, || s2.load(Ordering::SeqCst))
             });
-            let (units, pre) = job.from_unit(start);
-            let o = GrblOptions { timeout: Duration::from_millis(600), pen_up: pen_up.clone() };
-            let mut rec = Recorder { confirmed: start, ..Recorder::default() };
-            let r = stream_grbl_units(&mut slave, &units, pre, start, &o, &mut rec);
+            let o = GrblOptions { timeout: Duration::from_millis(600), pen_up: pen_up.to_vec() };
+            let r = stream_grbl_units(&mut slave, units, pre, start, &o, rec);
             stop.store(true, Ordering::SeqCst);
             let rep = sim.join().unwrap();
             drop(slave);
             assert!(!rep.overflowed, "Grbl seed {seed}: the receive buffer overflowed");
-            for l in &rep.executed {
-                sheet.push_str(l);
-                sheet.push('\n');
-            }
-            match r {
-                Ok(_) => {
-                    finished = true;
-                    break;
-                }
-                Err(e) => {
-                    assert_eq!(e.kind, ErrorKind::Device, "Grbl seed {seed}: {}", e.message);
-                    start = rec.confirmed;
-                    resumes += 1;
-                }
-            }
-        }
-        assert!(finished, "Grbl seed {seed}: not finished after 8 attempts");
-        // A resume draws again at most the planner's lines (and those waiting in the buffer).
-        let bound = resumes * (GRBL_PLANNER + 16);
-        same_drawing(&sent, &gcode_segments(&sheet, &profile), bound, &format!("Grbl seed {seed}"));
-        resumes_total += resumes;
-    }
-    assert!(resumes_total >= RUNS as usize, "Grbl: {resumes_total} resumes");
+            (r.map(|_| ()), rep.executed)
+        },
+    );
 }
 
 #[test]
 fn marlin_survives_fifty_seeded_fault_runs() {
-    let (job, profile, code) = gcode_job("marlin");
-    let sent = gcode_segments(&code, &profile);
-    let pen_up = profile.gcode.as_ref().unwrap().pen_up.clone();
-    let mut resumes_total = 0;
     let mut resent_total = 0;
-    for seed in 0..RUNS {
-        let mut sheet = String::new();
-        let mut start = 0;
-        let mut resumes = 0;
-        let mut finished = false;
-        for attempt in 0..8u64 {
+    gcode_campaign(
+        "marlin",
+        "Marlin",
+        false,
+        MARLIN_QUEUE + 1,
+        |seed, faults, units, pre, start, pen_up, rec| {
             let (mut master, mut slave) = pair();
-            let faults = if attempt == 0 {
-                let mut f = Faults::seeded(seed, job.bytes(), 60, 300);
-                f.storm_at.clear();
-                f
-            } else {
-                benign(seed, attempt)
-            };
             let stop = Arc::new(AtomicBool::new(false));
             let s2 = stop.clone();
             let sim = std::thread::spawn(move || {
                 MarlinSim { corrupt_every: 40, seed, faults }.run(&mut master, || s2.load(Ordering::SeqCst))
             });
-            let (units, pre) = job.from_unit(start);
-            let mut rec = Recorder { confirmed: start, ..Recorder::default() };
-            let r = stream_marlin_units(
-                &mut slave,
-                &units,
-                pre,
-                start,
-                Duration::from_millis(600),
-                &pen_up,
-                &mut rec,
-            );
+            let r =
+                stream_marlin_units(&mut slave, units, pre, start, Duration::from_millis(600), pen_up, rec);
             stop.store(true, Ordering::SeqCst);
             let executed = sim.join().unwrap();
             drop(slave);
-            for l in &executed {
-                sheet.push_str(l);
-                sheet.push('\n');
-            }
-            match r {
-                Ok(rep) => {
-                    resent_total += rep.resent;
-                    finished = true;
-                    break;
-                }
-                Err(e) => {
-                    assert_eq!(e.kind, ErrorKind::Device, "Marlin seed {seed}: {}", e.message);
-                    start = rec.confirmed;
-                    resumes += 1;
-                }
-            }
-        }
-        assert!(finished, "Marlin seed {seed}: not finished after 8 attempts");
-        let bound = resumes * (MARLIN_QUEUE + 1);
-        same_drawing(&sent, &gcode_segments(&sheet, &profile), bound, &format!("Marlin seed {seed}"));
-        resumes_total += resumes;
-    }
-    assert!(resumes_total >= RUNS as usize, "Marlin: {resumes_total} resumes");
+            (r.map(|rep| resent_total += rep.resent), executed)
+        },
+    );
     assert!(resent_total > 0, "corrupted lines exercised Resend");
 }
