@@ -220,6 +220,52 @@ fn simplify_dedupe_reloop_multipass() {
 }
 
 #[test]
+fn reloop_counts_the_move_out_of_the_seam_and_never_lengthens_travel() {
+    use penplot::ops::tour::travel;
+    // The corner nearest the pen, (0, 0), leaves 30 mm to the next stroke; (10, 0) is 2.4 mm farther
+    // from the pen but 10 mm nearer the next stroke.
+    let mut paths =
+        vec![square(0.0, 0.0, 10.0), Polyline::new(vec![Point::new(30.0, 0.0), Point::new(40.0, 0.0)])];
+    let pen = Point::new(-1.0, 4.0);
+    penplot::ops::reloop::reloop(&mut paths, pen);
+    assert_eq!(paths[0].points[0], Point::new(10.0, 0.0));
+    // Random closed and open strokes: the travel never grows, and a closed stroke followed by an
+    // open one (whose start reloop leaves alone) has its seam at the best vertex (brute force).
+    let mut seed = 5u64;
+    let mut r = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 100.0
+    };
+    for _ in 0..50 {
+        let mut paths: Vec<Polyline> = (0..20)
+            .map(|k| {
+                let mut pts: Vec<Point> = (0..3 + k % 4).map(|_| Point::new(r(), r())).collect();
+                if k % 3 != 0 {
+                    pts.push(pts[0]);
+                }
+                Polyline::new(pts)
+            })
+            .collect();
+        let before = travel(&paths, Point::ZERO);
+        penplot::ops::reloop::reloop(&mut paths, Point::ZERO);
+        let after = travel(&paths, Point::ZERO);
+        assert!(after <= before + 1e-9, "{after} > {before}");
+        for k in 0..paths.len() {
+            if !paths[k].is_closed() || paths.get(k + 1).is_some_and(|p| p.is_closed()) {
+                continue;
+            }
+            let pos = if k == 0 { Point::ZERO } else { paths[k - 1].points[paths[k - 1].points.len() - 1] };
+            let next = paths.get(k + 1).map(|p| p.points[0]);
+            let cost = |q: Point| q.distance(pos) + next.map_or(0.0, |s| q.distance(s));
+            let best = paths[k].points.iter().map(|&q| cost(q)).fold(f64::INFINITY, f64::min);
+            assert!(cost(paths[k].points[0]) <= best + 1e-9);
+        }
+    }
+}
+
+#[test]
 fn plot_time_by_hand() {
     use penplot::profile::Speed;
     let speed = Speed {

@@ -2,21 +2,27 @@
 
 use crate::geom::{Point, Polyline};
 
-/// Rotates every closed stroke so it starts (and ends) at its vertex nearest to where the pen is when
-/// it arrives, following the strokes in order from `home`. Open strokes are left alone. The drawn
-/// segments are the same; only the seam moves.
+/// Rotates every closed stroke so it starts (and ends) at the vertex where the pen-up moves into
+/// and out of it are shortest together: from where the pen is when it arrives to the seam, and from
+/// the seam to the next stroke's start (as that stroke stands when this one is chosen). Strokes are
+/// taken in order from `home`, each seam choice counting its current seam among the candidates, so
+/// the total pen-up travel never grows. Open strokes are left alone. The drawn segments are the
+/// same; only the seams move.
 pub fn reloop(paths: &mut [Polyline], home: Point) {
     let mut pos = home;
-    for p in paths.iter_mut() {
+    for k in 0..paths.len() {
+        let next = paths.get(k + 1).and_then(Polyline::start);
+        let p = &mut paths[k];
         if p.is_closed() {
             let n = p.points.len() - 1; // the last point repeats the first
+            let cost = |q: Point| q.distance(pos) + next.map_or(0.0, |s| q.distance(s));
             let (best, _) =
-                p.points[..n].iter().enumerate().fold((0usize, f64::INFINITY), |(bi, bd), (i, q)| {
-                    let d = q.distance_squared(pos);
-                    if d < bd {
-                        (i, d)
+                p.points[..n].iter().enumerate().fold((0usize, cost(p.points[0])), |(bi, bc), (i, &q)| {
+                    let c = cost(q);
+                    if c < bc {
+                        (i, c)
                     } else {
-                        (bi, bd)
+                        (bi, bc)
                     }
                 });
             if best != 0 {
