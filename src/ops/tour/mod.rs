@@ -11,87 +11,54 @@
 //! every stroke is examined once, and a stroke next to a move that was made is examined again, so
 //! most of a round's work goes where the tour changed. A reversal also turns the strokes inside its
 //! block round, which opens moves to other strokes without touching their pen-up moves, so rounds
-//! repeat while any move is found. The first round allows moves spanning at most 1,000 strokes, each
-//! next one four times more, up to [`MAX_SPAN`]: the cheap local repairs come first, so fewer of the
-//! expensive long moves are needed. The search stops when a round at the full span finds nothing (no
-//! improving move of these kinds is left) or after `passes × n` examinations; each examination costs O(K) plus the
-//! array work of a move made (its span, at most [`MAX_SPAN`]), so the whole search is linear in the
-//! number of strokes for a given budget. Every move strictly shortens the travel, so the result is
-//! never worse than the greedy start.
+//! repeat. The first round allows moves spanning at most 1,000 strokes, each next one four times
+//! more, until any span is allowed: the cheap local repairs come first, so fewer long moves are
+//! needed. The search stops when a round at full span finds no move (no improving move of these
+//! kinds is left), shortens the travel by less than [`CONVERGED`] of itself, or after `passes × n`
+//! examinations.
+//!
+//! Cost: an examination is O(K) and a move of any span O(√n), the tour being a two-level list
+//! (`block_list`: blocks of about √n strokes with a reversal bit each; a plain array makes a move
+//! cost its span, and the moves that repair a greedy tour span a fair part of it). On random lines
+//! the rounds grow slowly with the drawing (with every round run to the end: 11 examinations a
+//! stroke at 10k strokes, 13 at 30k, 15 at 100k, 16 at 300k), so the search is close to n log n.
+//! Every move strictly shortens the travel, so the result is never worse than the greedy start.
 
-use crate::geom::{Point, PointGrid, Polyline};
+mod block_list;
+
+use crate::geom::{spatial_order, Point, PointGrid, Polyline};
+use block_list::BlockList;
 use rayon::prelude::*;
 use std::collections::VecDeque;
 
 /// Neighbours considered per endpoint.
 const K: usize = 16;
-/// Longest block (in strokes) a move may reverse or shift: moves cost their span in array work, so this bounds a
-/// pass at `O(n·MAX_SPAN)` in the worst case; on real drawings almost all improving moves are far
-/// shorter.
-pub const MAX_SPAN: usize = 20_000;
 
 struct Tour {
     /// Every endpoint by id `2·stroke + side` (0 the stroke's own start, 1 its end).
     points: Vec<Point>,
-    /// The tour: at each position, the endpoint where the tour enters that stroke (it leaves at the
-    /// other, `id ^ 1`). Keeping the direction in the entry rather than in a per-stroke flag means a
-    /// reversal only rewrites this array in place (contiguous) and `pos` (one write a stroke).
-    order: Vec<u32>,
-    /// Position of every stroke in `order`.
-    pos: Vec<u32>,
+    /// The order of the strokes and the endpoint each is entered by.
+    list: BlockList,
     home: Point,
-    /// Longest move allowed this round.
+    /// Longest move allowed this round, in strokes.
     span: usize,
 }
 
 impl Tour {
-    /// Entry point of the stroke at position `i`.
-    fn a(&self, i: usize) -> Point {
-        self.points[self.order[i] as usize]
-    }
-    /// Exit point of the stroke at position `i` (`home` for `i = −1`).
-    fn b(&self, i: isize) -> Point {
-        if i < 0 {
-            return self.home;
-        }
-        self.points[(self.order[i as usize] ^ 1) as usize]
-    }
-    /// Position of the stroke of endpoint `e`, and whether `e` is where the tour enters it.
-    fn locate(&self, e: u32) -> (usize, bool) {
-        let j = self.pos[(e / 2) as usize] as usize;
-        (j, self.order[j] == e)
-    }
     fn point(&self, e: u32) -> Point {
         self.points[e as usize]
     }
-    fn reverse(&mut self, i: usize, j: usize) {
-        let block = &mut self.order[i..=j];
-        block.reverse();
-        for e in block.iter_mut() {
-            *e ^= 1;
-        }
-        for k in i..=j {
-            self.pos[(self.order[k] / 2) as usize] = k as u32;
-        }
+    /// Where the tour enters stroke `s`.
+    fn entry_point(&self, s: u32) -> Point {
+        self.point(self.list.entry(s))
     }
-    /// Moves the stroke at position `k` to sit just after position `m` (positions as before the
-    /// move), entered at endpoint `entry`.
-    fn relocate(&mut self, k: usize, m: isize, entry: u32) {
-        if m < k as isize {
-            let dst = (m + 1) as usize;
-            self.order.copy_within(dst..k, dst + 1);
-            self.order[dst] = entry;
-            for p in dst..=k {
-                self.pos[(self.order[p] / 2) as usize] = p as u32;
-            }
-        } else {
-            let m = m as usize;
-            self.order.copy_within(k + 1..=m, k);
-            self.order[m] = entry;
-            for p in k..=m {
-                self.pos[(self.order[p] / 2) as usize] = p as u32;
-            }
-        }
+    /// Where the tour leaves stroke `s`.
+    fn exit_point(&self, s: u32) -> Point {
+        self.point(self.list.entry(s) ^ 1)
+    }
+    /// Where the pen is before it moves to `s` (the previous stroke's exit, or home).
+    fn before(&self, s: u32) -> Point {
+        self.list.prev(s).map_or(self.home, |p| self.exit_point(p))
     }
 }
 
@@ -134,101 +101,117 @@ pub fn improve_by(
         return paths;
     }
     let ends: Vec<[Point; 2]> = paths.iter().map(|p| [p.points[0], p.points[p.points.len() - 1]]).collect();
-    let nb = neighbours(&ends);
+    let d = |p: Point, q: Point| cost(p.distance(q));
+    let mut travel: f64 = ends.iter().scan(home, |at, e| Some(d(std::mem::replace(at, e[1]), e[0]))).sum();
+    // Strokes are renumbered along a Hilbert curve through their first points, and every round
+    // examines them in that order: the strokes examined one after another, their neighbours and
+    // the neighbours' data then lie close together in memory (1M strokes: 0.3 s a round instead of
+    // 0.6 s in tour order).
+    let by_place = spatial_order(&ends.iter().map(|e| e[0]).collect::<Vec<_>>());
+    let mut id_of = vec![0u32; n];
+    for (new, &old) in by_place.iter().enumerate() {
+        id_of[old as usize] = new as u32;
+    }
+    let placed: Vec<[Point; 2]> = by_place.iter().map(|&o| ends[o as usize]).collect();
+    let nb = neighbours(&placed);
+    let entries: Vec<u32> = id_of.iter().map(|&s| 2 * s).collect();
     let mut t = Tour {
-        points: ends.iter().flatten().copied().collect(),
-        order: (0..n as u32).map(|s| 2 * s).collect(),
-        pos: (0..n as u32).collect(),
+        points: placed.iter().flatten().copied().collect(),
+        list: BlockList::new(&entries, block_size(n)),
         home,
         span: 1000,
     };
-    let d = |p: Point, q: Point| cost(p.distance(q));
-    // Every round examines the strokes in their order in the tour the search started from.
     let mut queue: VecDeque<u32> = (0..n as u32).collect();
     let mut queued = vec![true; n];
     let mut budget = passes.saturating_mul(n);
-    // Queues the strokes at the given positions (those next to a changed pen-up move).
-    let wake = |t: &Tour, queue: &mut VecDeque<u32>, queued: &mut [bool], at: &[isize]| {
-        for &i in at {
-            if i >= 0 && (i as usize) < t.order.len() {
-                let s = t.order[i as usize] / 2;
-                if !queued[s as usize] {
-                    queued[s as usize] = true;
-                    queue.push_back(s);
-                }
+    // Queues the given strokes (those next to a changed pen-up move).
+    let wake = |queue: &mut VecDeque<u32>, queued: &mut [bool], strokes: &[Option<u32>]| {
+        for &s in strokes.iter().flatten() {
+            if !queued[s as usize] {
+                queued[s as usize] = true;
+                queue.push_back(s);
             }
         }
     };
     loop {
         let mut moved = false;
+        let mut round_gain = 0.0;
         while let Some(s) = queue.pop_front() {
             queued[s as usize] = false;
             if budget == 0 {
                 break;
             }
             budget -= 1;
-            let i = t.pos[s as usize] as usize;
             // 2-opt on the pen-up moves into and out of this stroke, else move it (Or-opt).
-            if let Some((lo, hi)) = two_opt(&mut t, i, &nb, &d).or_else(|| two_opt(&mut t, i + 1, &nb, &d)) {
-                let (lo, hi) = (lo as isize, hi as isize);
-                wake(&t, &mut queue, &mut queued, &[lo - 1, lo, hi, hi + 1]);
+            let found = two_opt(&mut t, s, &nb, &d)
+                .or_else(|| t.list.next(s).and_then(|q| two_opt(&mut t, q, &nb, &d)))
+                .or_else(|| or_opt(&mut t, s, &nb, &d));
+            if let Some((touched, gain)) = found {
+                wake(&mut queue, &mut queued, &touched);
                 moved = true;
-            } else if let Some((k, at)) = or_opt(&mut t, i, &nb, &d) {
-                let (k, at) = (k as isize, at as isize);
-                wake(&t, &mut queue, &mut queued, &[k - 1, k, k + 1, at - 1, at, at + 1]);
-                moved = true;
+                round_gain += gain;
             }
         }
-        // A reversal also turns round the strokes inside the block, which changes the moves open
-        // to strokes whose neighbours lie there; a new round over every stroke finds those.
-        if (!moved && t.span >= MAX_SPAN) || budget == 0 {
+        let converged = t.span >= n && round_gain < CONVERGED * travel;
+        travel -= round_gain;
+        if (!moved && t.span >= n) || budget == 0 || converged {
             break;
         }
-        // Short moves first: each round allows longer ones, up to MAX_SPAN.
-        t.span = (t.span * 4).min(MAX_SPAN);
+        // A reversal also turns round the strokes inside the block, which changes the moves open
+        // to strokes whose neighbours lie there; a new round over every stroke finds those. Short
+        // moves first: each round allows longer ones.
+        t.span = t.span.saturating_mul(4).min(n);
         queued.fill(true);
         queue.extend(0..n as u32);
     }
-    super::arrange(paths, t.order.iter().map(|&e| ((e / 2) as usize, e % 2 == 1)))
+    super::arrange(paths, t.list.entries().iter().map(|&e| (by_place[(e / 2) as usize] as usize, e % 2 == 1)))
+}
+
+/// A round at full span that shortens the travel by less than this fraction ends the search: on
+/// random lines the rounds after that gain under 0.1 % together (1M strokes: 117,886 mm after the
+/// round that gained 0.085 %, 117,770 mm when no move is left, 10 rounds later).
+pub const CONVERGED: f64 = 1e-3;
+
+/// Block size of the tour's [`BlockList`]: about √n, which balances the two costs of a reversal (the
+/// blocks split at its ends and the blocks reordered in between).
+fn block_size(n: usize) -> usize {
+    ((n as f64).sqrt() as usize).max(16)
 }
 
 const EPS: f64 = 1e-12;
 
-/// Change of travel if positions `lo..=hi` were reversed: the moves (b_{lo−1} → a_lo) and
+/// Change of travel if the strokes from `lo` to `hi` were reversed: the moves (b_{lo−1} → a_lo) and
 /// (b_hi → a_{hi+1}) become (b_{lo−1} → b_hi) and (a_lo → a_{hi+1}).
-fn reversal_gain(t: &Tour, lo: usize, hi: usize, d: &impl Fn(Point, Point) -> f64) -> f64 {
-    let before = t.b(lo as isize - 1);
-    let (alo, bhi) = (t.a(lo), t.b(hi as isize));
+fn reversal_gain(t: &Tour, lo: u32, hi: u32, d: &impl Fn(Point, Point) -> f64) -> f64 {
+    let before = t.before(lo);
+    let (alo, bhi) = (t.entry_point(lo), t.exit_point(hi));
     let mut gain = d(before, alo) - d(before, bhi);
-    if hi + 1 < t.order.len() {
-        let next = t.a(hi + 1);
+    if let Some(next) = t.list.next(hi) {
+        let next = t.entry_point(next);
         gain += d(bhi, next) - d(alo, next);
     }
     gain
 }
 
-/// The first improving 2-opt move that replaces the pen-up move into position `i` (u = b_{i−1} →
-/// v = a_i) by a move from u or from v to one of its neighbours, made; returns the reversed range.
-/// Both ends of the move and both directions along the tour are tried, so a move is found from
-/// either of the pen-up moves it removes (which the work queue relies on).
-fn two_opt(
-    t: &mut Tour,
-    i: usize,
-    nb: &[[u32; K]],
-    d: &impl Fn(Point, Point) -> f64,
-) -> Option<(usize, usize)> {
-    let n = t.order.len();
-    if i >= n {
-        return None;
-    }
-    let (u, v) = (t.b(i as isize - 1), t.a(i));
+/// Strokes whose pen-up moves a move changed (to examine again).
+type Touched = ([Option<u32>; 6], f64);
+
+/// The first improving 2-opt move that replaces the pen-up move into stroke `q` (u = b_{i−1} → v =
+/// a_i) by a move from u or from v to one of its neighbours, made. Both ends of the move and both
+/// directions along the tour are tried, so a move is found from either of the pen-up moves it removes
+/// (which the work queue relies on).
+fn two_opt(t: &mut Tour, q: u32, nb: &[[u32; K]], d: &impl Fn(Point, Point) -> f64) -> Option<Touched> {
+    let ps = t.list.prev(q);
+    let u = ps.map_or(t.home, |p| t.exit_point(p));
+    let ve = t.list.entry(q);
+    let v = t.point(ve);
     let duv = d(u, v);
     if duv <= EPS {
         return None;
     }
-    let ve = t.order[i];
-    let ue = (i > 0).then(|| t.order[i - 1] ^ 1);
-    for (from, p) in [(ue, u), (Some(ve), v)] {
+    let i = t.list.position(q);
+    let ue = ps.map(|p| t.list.entry(p) ^ 1);
+    for (from, p, from_u) in [(ue, u, true), (Some(ve), v, false)] {
         let Some(from) = from else { continue };
         for &c in &nb[from as usize] {
             if c == u32::MAX {
@@ -239,51 +222,51 @@ fn two_opt(
             if d(p, pc) >= duv {
                 break;
             }
-            let (j, c_is_entry) = t.locate(c);
-            let range = match (p == u && from != ve, c_is_entry) {
+            let (j, c_is_entry) = t.list.locate(c);
+            let cs = c / 2;
+            // The block to reverse, as positions and as its first and last strokes.
+            let (range, ends) = match (from_u, c_is_entry) {
                 // u → exit b_j: reverse i..=j (j ≥ i) or j+1..=i−1 (j < i − 1).
-                (true, false) if j >= i => (i, j),
-                (true, false) if j + 1 < i => (j + 1, i - 1),
+                (true, false) if j >= i => ((i, j), (Some(q), Some(cs))),
+                (true, false) if j + 1 < i => ((j + 1, i - 1), (t.list.next(cs), ps)),
                 // v ← entry a_j: reverse i..=j−1 (j > i) or j..=i−1 (j < i).
-                (false, true) if j > i => (i, j - 1),
-                (false, true) if j < i => (j, i - 1),
+                (false, true) if j > i => ((i, j - 1), (Some(q), t.list.prev(cs))),
+                (false, true) if j < i => ((j, i - 1), (Some(cs), ps)),
                 _ => continue,
             };
+            let (Some(lo), Some(hi)) = ends else { continue };
             if range.1 - range.0 > t.span {
                 continue;
             }
-            if reversal_gain(t, range.0, range.1, d) > EPS {
-                t.reverse(range.0, range.1);
-                return Some(range);
+            let gain = reversal_gain(t, lo, hi, d);
+            if gain > EPS {
+                let touched = [t.list.prev(lo), Some(hi), Some(lo), t.list.next(hi), None, None];
+                t.list.reverse(lo, hi);
+                return Some((touched, gain));
             }
         }
     }
     None
 }
 
-/// The best Or-opt move of the stroke at position `k` next to one of its ends' neighbours, made;
-/// returns the stroke's old and new positions.
-fn or_opt(
-    t: &mut Tour,
-    k: usize,
-    nb: &[[u32; K]],
-    d: &impl Fn(Point, Point) -> f64,
-) -> Option<(usize, usize)> {
-    let n = t.order.len();
-    let s = t.order[k] / 2;
-    let (ak, bk) = (t.a(k), t.b(k as isize));
-    let prev = t.b(k as isize - 1);
-    let next = if k + 1 < n { Some(t.a(k + 1)) } else { None };
-    let removed = d(prev, ak) + next.map_or(0.0, |q| d(bk, q)) - next.map_or(0.0, |q| d(prev, q));
+/// The best Or-opt move of stroke `s` next to one of its ends' neighbours, made.
+fn or_opt(t: &mut Tour, s: u32, nb: &[[u32; K]], d: &impl Fn(Point, Point) -> f64) -> Option<Touched> {
+    let k = t.list.position(s) as isize;
+    let (ps, ns) = (t.list.prev(s), t.list.next(s));
+    let prev = ps.map_or(t.home, |p| t.exit_point(p));
+    let next = ns.map(|q| t.entry_point(q));
+    let removed = d(prev, t.entry_point(s)) + next.map_or(0.0, |q| d(t.exit_point(s), q))
+        - next.map_or(0.0, |q| d(prev, q));
     if removed <= EPS {
         return None;
     }
-    let mut best: Option<(f64, isize, u32)> = None;
+    // (gain, stroke to insert after, the stroke after that, entry endpoint)
+    let mut best: Option<(f64, Option<u32>, Option<u32>, u32)> = None;
     for side in 0..2u32 {
         let e = 2 * s + side;
         let pe = t.point(e);
         // The stroke's other end.
-        let po = t.point(2 * s + (1 - side));
+        let po = t.point(e ^ 1);
         for &c in &nb[e as usize] {
             if c == u32::MAX {
                 break;
@@ -292,28 +275,38 @@ fn or_opt(
             if d(pe, pc) >= removed {
                 break;
             }
-            let (m, c_is_entry) = t.locate(c);
-            let m = m as isize;
-            // Insert so that the stroke touches c with its endpoint e.
-            let (after, entry_is_e) = if c_is_entry { (m - 1, false) } else { (m, true) };
-            if after == k as isize || after == k as isize - 1 || (after - k as isize).unsigned_abs() > t.span
-            {
+            let (m, c_is_entry) = t.list.locate(c);
+            let cs = c / 2;
+            // Insert so that the stroke touches c with its endpoint e: before c's stroke if c is
+            // its entry, else after it.
+            let (at, after, right) = if c_is_entry {
+                (m as isize - 1, t.list.prev(cs), Some(cs))
+            } else {
+                (m as isize, Some(cs), t.list.next(cs))
+            };
+            if at == k || at == k - 1 || (at - k).unsigned_abs() > t.span {
                 continue;
             }
-            let left = t.b(after);
-            let right = if after + 1 < n as isize { Some(t.a((after + 1) as usize)) } else { None };
-            let (entry, exit) = if entry_is_e { (pe, po) } else { (po, pe) };
-            let added =
-                d(left, entry) + right.map_or(0.0, |q| d(exit, q)) - right.map_or(0.0, |q| d(left, q));
+            let left = after.map_or(t.home, |a| t.exit_point(a));
+            let right_point = right.map(|r| t.entry_point(r));
+            let (entry, exit) = if c_is_entry { (po, pe) } else { (pe, po) };
+            let added = d(left, entry) + right_point.map_or(0.0, |q| d(exit, q))
+                - right_point.map_or(0.0, |q| d(left, q));
             let gain = removed - added;
             if gain > EPS && best.is_none_or(|b| gain > b.0) {
-                best = Some((gain, after, if entry_is_e { e } else { e ^ 1 }));
+                best = Some((gain, after, right, if c_is_entry { e ^ 1 } else { e }));
             }
         }
     }
-    let (_, after, entry) = best?;
-    t.relocate(k, after, entry);
-    Some((k, t.pos[s as usize] as usize))
+    let (gain, after, right, entry) = best?;
+    let touched = match after {
+        Some(a) if t.list.position(a) as isize > k => {
+            [ps, ns, ns.and_then(|q| t.list.next(q)), after, Some(s), right]
+        }
+        _ => [ps.and_then(|p| t.list.prev(p)), ps, ns, after, Some(s), right],
+    };
+    t.list.relocate(s, after, entry);
+    Some((touched, gain))
 }
 
 /// Pen-up travel of strokes in order, from `home` (the move from home included).

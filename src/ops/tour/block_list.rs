@@ -1,0 +1,412 @@
+//! The tour as a two-level list: a sequence of blocks of strokes, each block with a reversal bit.
+//!
+//! A 2-opt move reverses a stretch of the tour. In a plain array that costs the stretch's length,
+//! and the moves that repair a greedy tour are long: two strokes close on the sheet are often far
+//! apart in the tour, so the array work grows with the drawing (about 0.07·n entries a stroke on
+//! random lines) and the search stops being n log n. Here a reversal splits at most two blocks at its
+//! ends, reverses the order of the blocks in between and flips their bits: O(B + n/B) for blocks
+//! of about B strokes, O(√n) with B ≈ √n. This is the two-level doubly-linked list of Fredman,
+//! Johnson, McGeoch and Ostheimer ("Data structures for traveling salesmen", J. Algorithms 18, 1995),
+//! with arrays for the blocks instead of linked nodes, since here every query also wants positions.
+//!
+//! Each stroke keeps its block, its index in the block's storage, and the side it is entered from
+//! when the block is read in storage order; its position and entry follow in O(1), as do its
+//! neighbours in the tour. Blocks that get small are merged with a neighbour after each reversal, and
+//! the whole list is re-blocked if splits ever leave more than three times the nominal number of
+//! blocks, so the bounds above hold amortised.
+
+/// Bit of [`BlockList::slot`] holding the stroke's entry side in its block's storage order.
+const SIDE: u32 = 1 << 31;
+
+/// Where a block sits in the tour (kept apart from the strokes it holds: small, and read on every
+/// query).
+#[derive(Clone, Copy, Debug, Default)]
+struct Block {
+    /// Position in the tour of the block's first stroke (as the tour reads it).
+    start: u32,
+    /// Index of this block in [`BlockList::seq`].
+    rank: u32,
+    /// Number of strokes.
+    len: u32,
+    /// The tour reads this block's storage backwards.
+    rev: bool,
+}
+
+/// Where a stroke is stored: its block and its index there, with its entry side (in storage order)
+/// in bit 31 of `slot`.
+#[derive(Clone, Copy, Debug, Default)]
+struct Loc {
+    block: u32,
+    slot: u32,
+}
+
+/// An open tour of strokes `0..n`, each entered from one of its two endpoints (ids `2·stroke +
+/// side`), with O(1) position, entry and neighbour queries and O(√n) reversals (see the
+/// [module documentation](self)).
+#[derive(Clone, Debug)]
+pub(crate) struct BlockList {
+    /// Per stroke.
+    loc: Vec<Loc>,
+    /// Per block id.
+    blocks: Vec<Block>,
+    /// Per block id: stroke ids in storage order.
+    items: Vec<Vec<u32>>,
+    /// Block ids in tour order.
+    seq: Vec<u32>,
+    /// Ids of emptied blocks, for reuse.
+    free: Vec<u32>,
+    /// Nominal block size.
+    size: usize,
+}
+
+impl BlockList {
+    /// The tour entering the strokes through the endpoints `entries`, in that order (each stroke
+    /// exactly once), with blocks of about `size` strokes.
+    pub fn new(entries: &[u32], size: usize) -> Self {
+        let n = entries.len();
+        let mut list = BlockList {
+            loc: vec![Loc::default(); n],
+            blocks: Vec::new(),
+            items: Vec::new(),
+            seq: Vec::new(),
+            free: Vec::new(),
+            size: size.max(2),
+        };
+        list.fill(entries);
+        list
+    }
+
+    /// Re-blocks the list from `entries` in tour order.
+    fn fill(&mut self, entries: &[u32]) {
+        self.blocks.clear();
+        self.items.clear();
+        self.seq.clear();
+        self.free.clear();
+        for (b, chunk) in entries.chunks(self.size).enumerate() {
+            let items: Vec<u32> = chunk.iter().map(|&e| e / 2).collect();
+            for (k, &e) in chunk.iter().enumerate() {
+                self.loc[(e / 2) as usize] =
+                    Loc { block: b as u32, slot: k as u32 | if e % 2 == 1 { SIDE } else { 0 } };
+            }
+            let len = items.len() as u32;
+            self.blocks.push(Block { start: (b * self.size) as u32, rank: b as u32, len, rev: false });
+            self.items.push(items);
+            self.seq.push(b as u32);
+        }
+    }
+
+    /// Number of strokes.
+    pub fn len(&self) -> usize {
+        self.loc.len()
+    }
+
+    /// Index of stroke `s` in its block as the tour reads it.
+    fn offset(&self, s: u32) -> usize {
+        let l = self.loc[s as usize];
+        let b = self.blocks[l.block as usize];
+        let k = (l.slot & !SIDE) as usize;
+        if b.rev {
+            b.len as usize - 1 - k
+        } else {
+            k
+        }
+    }
+
+    /// Position of stroke `s` in the tour.
+    pub fn position(&self, s: u32) -> usize {
+        self.locate(2 * s).0
+    }
+
+    /// The endpoint the tour enters stroke `s` by.
+    pub fn entry(&self, s: u32) -> u32 {
+        let l = self.loc[s as usize];
+        let rev = self.blocks[l.block as usize].rev;
+        2 * s + ((l.slot & SIDE != 0) != rev) as u32
+    }
+
+    /// Position of the stroke of endpoint `e`, and whether the tour enters that stroke by `e`.
+    pub fn locate(&self, e: u32) -> (usize, bool) {
+        let l = self.loc[(e / 2) as usize];
+        let b = self.blocks[l.block as usize];
+        let k = l.slot & !SIDE;
+        let off = if b.rev { b.len - 1 - k } else { k };
+        let side = (l.slot & SIDE != 0) != b.rev;
+        ((b.start + off) as usize, (e % 2 == 1) == side)
+    }
+
+    /// The stroke just after (`forward`) or before `s` in the tour, if any.
+    fn neighbour(&self, s: u32, forward: bool) -> Option<u32> {
+        let l = self.loc[s as usize];
+        let b = self.blocks[l.block as usize];
+        let k = (l.slot & !SIDE) as usize;
+        // Direction in storage order.
+        let up = forward != b.rev;
+        if up && k + 1 < b.len as usize {
+            return Some(self.items[l.block as usize][k + 1]);
+        }
+        if !up && k > 0 {
+            return Some(self.items[l.block as usize][k - 1]);
+        }
+        let r = b.rank as usize;
+        let other = *if forward { self.seq.get(r + 1)? } else { self.seq.get(r.checked_sub(1)?)? } as usize;
+        let (o, items) = (self.blocks[other], &self.items[other]);
+        // First (forward) or last (backward) stroke of the neighbouring block as the tour reads it.
+        Some(if forward != o.rev { items[0] } else { items[items.len() - 1] })
+    }
+
+    /// The stroke after `s` in the tour.
+    pub fn next(&self, s: u32) -> Option<u32> {
+        self.neighbour(s, true)
+    }
+
+    /// The stroke before `s` in the tour.
+    pub fn prev(&self, s: u32) -> Option<u32> {
+        self.neighbour(s, false)
+    }
+
+    /// The stroke at position `i` (binary search over the blocks: O(log n)).
+    pub fn stroke_at(&self, i: usize) -> u32 {
+        let r = self.seq.partition_point(|&b| self.blocks[b as usize].start as usize <= i) - 1;
+        let id = self.seq[r] as usize;
+        let (b, items) = (self.blocks[id], &self.items[id]);
+        let k = i - b.start as usize;
+        if b.rev {
+            items[items.len() - 1 - k]
+        } else {
+            items[k]
+        }
+    }
+
+    /// The entry endpoints in tour order.
+    pub fn entries(&self) -> Vec<u32> {
+        let mut out = Vec::with_capacity(self.len());
+        for &b in &self.seq {
+            let (rev, items) = (self.blocks[b as usize].rev, &self.items[b as usize]);
+            let mut push = |s: u32| out.push(2 * s + ((self.loc[s as usize].slot & SIDE != 0) != rev) as u32);
+            if rev {
+                items.iter().rev().for_each(|&s| push(s));
+            } else {
+                items.iter().for_each(|&s| push(s));
+            }
+        }
+        out
+    }
+
+    /// Makes the tour enter stroke `s` by endpoint `e` (an endpoint of `s`).
+    pub fn set_entry(&mut self, s: u32, e: u32) {
+        if self.entry(s) != e {
+            self.loc[s as usize].slot ^= SIDE;
+        }
+    }
+
+    /// Stores block `bi`'s strokes in tour order (clearing its reversal bit), O(block).
+    fn normalise(&mut self, bi: usize) {
+        if !self.blocks[bi].rev {
+            return;
+        }
+        self.blocks[bi].rev = false;
+        let items = &mut self.items[bi];
+        items.reverse();
+        for (k, &s) in items.iter().enumerate() {
+            let l = &mut self.loc[s as usize];
+            l.slot = (l.slot & SIDE ^ SIDE) | k as u32;
+        }
+    }
+
+    /// Re-ranks the blocks of `seq` from index `from` on.
+    fn rerank(&mut self, from: usize) {
+        for r in from..self.seq.len() {
+            self.blocks[self.seq[r] as usize].rank = r as u32;
+        }
+    }
+
+    /// Makes stroke `s` the first of its block, splitting the block if needed.
+    fn split_before(&mut self, s: u32) {
+        let off = self.offset(s);
+        if off == 0 {
+            return;
+        }
+        let bi = self.loc[s as usize].block as usize;
+        self.normalise(bi);
+        let tail: Vec<u32> = self.items[bi].split_off(off);
+        let nb = self.free.pop().unwrap_or_else(|| {
+            self.blocks.push(Block::default());
+            self.items.push(Vec::new());
+            (self.blocks.len() - 1) as u32
+        });
+        for (k, &t) in tail.iter().enumerate() {
+            let l = &mut self.loc[t as usize];
+            *l = Loc { block: nb, slot: (l.slot & SIDE) | k as u32 };
+        }
+        let rank = self.blocks[bi].rank as usize + 1;
+        let start = self.blocks[bi].start + off as u32;
+        self.blocks[bi].len = off as u32;
+        self.blocks[nb as usize] = Block { start, rank: rank as u32, len: tail.len() as u32, rev: false };
+        self.items[nb as usize] = tail;
+        self.seq.insert(rank, nb);
+        self.rerank(rank + 1);
+    }
+
+    /// Merges the block at rank `r` with the one after it if both fit in one nominal block.
+    fn merge_at(&mut self, r: usize) {
+        if r + 1 >= self.seq.len() {
+            return;
+        }
+        let (bi, ni) = (self.seq[r] as usize, self.seq[r + 1] as usize);
+        if (self.blocks[bi].len + self.blocks[ni].len) as usize > self.size {
+            return;
+        }
+        self.normalise(bi);
+        let rev = self.blocks[ni].rev;
+        let mut ordered = std::mem::take(&mut self.items[ni]);
+        if rev {
+            ordered.reverse();
+        }
+        let base = self.items[bi].len();
+        for (k, &t) in ordered.iter().enumerate() {
+            let l = &mut self.loc[t as usize];
+            let side = (l.slot & SIDE != 0) != rev;
+            *l = Loc { block: bi as u32, slot: (base + k) as u32 | if side { SIDE } else { 0 } };
+        }
+        self.blocks[bi].len += ordered.len() as u32;
+        self.items[bi].extend_from_slice(&ordered);
+        // Keep the emptied block's storage for reuse.
+        ordered.clear();
+        self.items[ni] = ordered;
+        self.seq.remove(r + 1);
+        self.free.push(ni as u32);
+        self.rerank(r + 1);
+    }
+
+    /// Reverses the stretch of the tour from stroke `lo` to stroke `hi` (`lo` not after `hi`):
+    /// their order and each one's direction.
+    pub fn reverse(&mut self, lo: u32, hi: u32) {
+        let (plo, phi) = (self.position(lo), self.position(hi));
+        debug_assert!(plo <= phi);
+        let (llo, lhi) = (self.loc[lo as usize], self.loc[hi as usize]);
+        if llo.block == lhi.block {
+            // Within one block: reverse that part of its storage in place.
+            let (a, b) = (llo.slot & !SIDE, lhi.slot & !SIDE);
+            let (a, b) = (a.min(b) as usize, a.max(b) as usize);
+            let items = &mut self.items[llo.block as usize];
+            items[a..=b].reverse();
+            for (k, &s) in items.iter().enumerate().take(b + 1).skip(a) {
+                let l = &mut self.loc[s as usize];
+                l.slot = (l.slot & SIDE ^ SIDE) | k as u32;
+            }
+            return;
+        }
+        let after = self.next(hi);
+        self.split_before(lo);
+        if let Some(a) = after {
+            self.split_before(a);
+        }
+        let r1 = self.blocks[self.loc[lo as usize].block as usize].rank as usize;
+        let r2 = self.blocks[self.loc[hi as usize].block as usize].rank as usize;
+        self.seq[r1..=r2].reverse();
+        let mut start = plo as u32;
+        for r in r1..=r2 {
+            let b = &mut self.blocks[self.seq[r] as usize];
+            b.rev = !b.rev;
+            b.rank = r as u32;
+            b.start = start;
+            start += b.len;
+        }
+        // Merge small blocks at the two seams (the right one first, so r1 stays valid).
+        self.merge_at(r2);
+        self.merge_at(r1.saturating_sub(1));
+        if self.seq.len() > 3 * self.len().div_ceil(self.size) + 2 {
+            let entries = self.entries();
+            self.fill(&entries);
+        }
+    }
+
+    /// Moves stroke `s` to just after stroke `after` (`None`: to the front), entered by endpoint
+    /// `entry`, by two reversals.
+    pub fn relocate(&mut self, s: u32, after: Option<u32>, entry: u32) {
+        debug_assert!(after != Some(s));
+        let k = self.position(s);
+        match after {
+            Some(a) if self.position(a) > k => {
+                // Reversing s ..= a puts s where a was; reversing what now lies between restores it.
+                self.reverse(s, a);
+                if let Some(p) = self.prev(s) {
+                    self.reverse(a, p);
+                }
+            }
+            _ => {
+                // The stroke now at the target position (just after `after`, or first).
+                let first = match after {
+                    Some(a) => self.next(a),
+                    None => Some(self.stroke_at(0)),
+                };
+                if let Some(f) = first.filter(|&f| f != s) {
+                    self.reverse(f, s);
+                    if let Some(nx) = self.next(s) {
+                        self.reverse(nx, f);
+                    }
+                }
+            }
+        }
+        self.set_entry(s, entry);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Checks every query against a plain array of entry endpoints.
+    fn agrees(list: &BlockList, model: &[u32]) {
+        assert_eq!(list.entries(), model);
+        for (i, &e) in model.iter().enumerate() {
+            let s = e / 2;
+            assert_eq!(list.position(s), i);
+            assert_eq!(list.entry(s), e);
+            assert_eq!(list.locate(e), (i, true));
+            assert_eq!(list.locate(e ^ 1), (i, false));
+            assert_eq!(list.stroke_at(i), s);
+            assert_eq!(list.next(s), model.get(i + 1).map(|e| e / 2));
+            assert_eq!(list.prev(s), i.checked_sub(1).map(|j| model[j] / 2));
+        }
+    }
+
+    proptest! {
+        /// Random reversals and relocations on small blocks (so splits, merges and re-blocking all
+        /// happen) give the same tour as the same moves on an array.
+        #[test]
+        fn moves_match_an_array(
+            n in 2usize..60,
+            size in 2usize..9,
+            moves in prop::collection::vec((any::<u32>(), any::<u32>(), any::<bool>(), any::<bool>()), 1..80),
+        ) {
+            let mut model: Vec<u32> = (0..n as u32).map(|s| 2 * s).collect();
+            let mut list = BlockList::new(&model, size);
+            for (x, y, relocate, side) in moves {
+                let (i, j) = (x as usize % n, y as usize % n);
+                if relocate {
+                    // Move the stroke at i to after the stroke at j (or to the front if i == j).
+                    let s = model[i] / 2;
+                    let after = (i != j).then(|| model[j] / 2);
+                    let entry = 2 * s + side as u32;
+                    list.relocate(s, after, entry);
+                    model.remove(i);
+                    let at = match after {
+                        Some(a) => model.iter().position(|&e| e / 2 == a).unwrap() + 1,
+                        None => 0,
+                    };
+                    model.insert(at, entry);
+                } else {
+                    let (lo, hi) = (i.min(j), i.max(j));
+                    list.reverse(model[lo] / 2, model[hi] / 2);
+                    model[lo..=hi].reverse();
+                    for e in &mut model[lo..=hi] {
+                        *e ^= 1;
+                    }
+                }
+                agrees(&list, &model);
+            }
+        }
+    }
+}
