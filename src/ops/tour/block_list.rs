@@ -199,12 +199,9 @@ impl BlockList {
         }
     }
 
-    /// Stores block `bi`'s strokes in tour order (clearing its reversal bit), O(block).
-    fn normalise(&mut self, bi: usize) {
-        if !self.blocks[bi].rev {
-            return;
-        }
-        self.blocks[bi].rev = false;
+    /// Reverses block `bi`'s storage and its reversal bit (the tour reads it the same), O(block).
+    fn turn(&mut self, bi: usize) {
+        self.blocks[bi].rev = !self.blocks[bi].rev;
         let items = &mut self.items[bi];
         items.reverse();
         for (k, &s) in items.iter().enumerate() {
@@ -220,61 +217,91 @@ impl BlockList {
         }
     }
 
-    /// Makes stroke `s` the first of its block, splitting the block if needed.
+    /// A block id for a new block (an emptied one if any), its storage empty.
+    fn new_block(&mut self) -> u32 {
+        match self.free.pop() {
+            Some(id) => id,
+            None => {
+                self.blocks.push(Block::default());
+                self.items.push(Vec::new());
+                (self.blocks.len() - 1) as u32
+            }
+        }
+    }
+
+    /// Makes stroke `s` the first of its block, splitting the block if needed. The strokes stored
+    /// after the cut move to a new block (the tour's head part if the block is read backwards), so
+    /// nothing is reversed in memory.
     fn split_before(&mut self, s: u32) {
         let off = self.offset(s);
         if off == 0 {
             return;
         }
         let bi = self.loc[s as usize].block as usize;
-        self.normalise(bi);
-        let tail: Vec<u32> = self.items[bi].split_off(off);
-        let nb = self.free.pop().unwrap_or_else(|| {
-            self.blocks.push(Block::default());
-            self.items.push(Vec::new());
-            (self.blocks.len() - 1) as u32
-        });
+        let b = self.blocks[bi];
+        let len = b.len as usize;
+        let cut = if b.rev { len - off } else { off };
+        let nb = self.new_block();
+        let mut tail = std::mem::take(&mut self.items[nb as usize]);
+        tail.clear();
+        tail.extend_from_slice(&self.items[bi][cut..]);
+        self.items[bi].truncate(cut);
         for (k, &t) in tail.iter().enumerate() {
             let l = &mut self.loc[t as usize];
             *l = Loc { block: nb, slot: (l.slot & SIDE) | k as u32 };
         }
-        let rank = self.blocks[bi].rank as usize + 1;
-        let start = self.blocks[bi].start + off as u32;
-        self.blocks[bi].len = off as u32;
-        self.blocks[nb as usize] = Block { start, rank: rank as u32, len: tail.len() as u32, rev: false };
+        let r = b.rank as usize;
+        let moved = tail.len() as u32;
         self.items[nb as usize] = tail;
-        self.seq.insert(rank, nb);
-        self.rerank(rank + 1);
+        if b.rev {
+            // The moved strokes are the first `off` of the tour's reading: the new block goes first.
+            self.blocks[nb as usize] = Block { start: b.start, rank: r as u32, len: moved, rev: true };
+            self.blocks[bi] =
+                Block { start: b.start + off as u32, rank: r as u32 + 1, len: cut as u32, rev: true };
+            self.seq.insert(r, nb);
+        } else {
+            self.blocks[nb as usize] =
+                Block { start: b.start + off as u32, rank: r as u32 + 1, len: moved, rev: false };
+            self.blocks[bi].len = cut as u32;
+            self.seq.insert(r + 1, nb);
+        }
+        self.rerank(r + 1);
     }
 
-    /// Merges the block at rank `r` with the one after it if both fit in one nominal block.
+    /// Merges the block at rank `r` with the one after it if both fit in one nominal block: the
+    /// second's strokes are appended to the first's storage (the first's prepended to the second's
+    /// if both are read backwards), a block that reads the other way round being turned first, the
+    /// smaller one if that choice exists.
     fn merge_at(&mut self, r: usize) {
         if r + 1 >= self.seq.len() {
             return;
         }
-        let (bi, ni) = (self.seq[r] as usize, self.seq[r + 1] as usize);
-        if (self.blocks[bi].len + self.blocks[ni].len) as usize > self.size {
+        let (x, y) = (self.seq[r] as usize, self.seq[r + 1] as usize);
+        if (self.blocks[x].len + self.blocks[y].len) as usize > self.size {
             return;
         }
-        self.normalise(bi);
-        let rev = self.blocks[ni].rev;
-        let mut ordered = std::mem::take(&mut self.items[ni]);
-        if rev {
-            ordered.reverse();
+        if self.blocks[x].rev != self.blocks[y].rev {
+            self.turn(if self.blocks[x].len <= self.blocks[y].len { x } else { y });
         }
-        let base = self.items[bi].len();
-        for (k, &t) in ordered.iter().enumerate() {
+        // Both read the same way now. Forwards: y's strokes go after x's; backwards: x's after y's.
+        let (keep, gone) = if self.blocks[x].rev { (y, x) } else { (x, y) };
+        let mut moved = std::mem::take(&mut self.items[gone]);
+        let base = self.items[keep].len();
+        for (k, &t) in moved.iter().enumerate() {
             let l = &mut self.loc[t as usize];
-            let side = (l.slot & SIDE != 0) != rev;
-            *l = Loc { block: bi as u32, slot: (base + k) as u32 | if side { SIDE } else { 0 } };
+            *l = Loc { block: keep as u32, slot: (l.slot & SIDE) | (base + k) as u32 };
         }
-        self.blocks[bi].len += ordered.len() as u32;
-        self.items[bi].extend_from_slice(&ordered);
-        // Keep the emptied block's storage for reuse.
-        ordered.clear();
-        self.items[ni] = ordered;
+        self.items[keep].extend_from_slice(&moved);
+        moved.clear();
+        self.items[gone] = moved;
+        let (start, len) = (self.blocks[x].start, self.blocks[x].len + self.blocks[y].len);
+        let kb = &mut self.blocks[keep];
+        kb.len = len;
+        kb.start = start;
+        kb.rank = r as u32;
+        self.seq[r] = keep as u32;
         self.seq.remove(r + 1);
-        self.free.push(ni as u32);
+        self.free.push(gone as u32);
         self.rerank(r + 1);
     }
 
