@@ -174,7 +174,7 @@ struct OpsArgs {
     /// Do not move the seams of closed strokes.
     #[arg(long)]
     no_reloop: bool,
-    /// Improvement budget of the sort, in examinations per stroke (2-opt and Or-opt rounds stop early once nothing improves; default 30); 0 keeps the greedy order.
+    /// Improvement budget of the sort, in examinations per stroke (2-opt and Or-opt rounds stop early once a round gains under 0.1 %; default 30); 0 keeps the greedy order.
     #[arg(long, value_name = "N")]
     passes: Option<usize>,
     /// Simplify strokes (Douglas–Peucker) within this many mm.

@@ -20,8 +20,10 @@
 //! Cost: an examination is O(K) and a move of any span O(√n), the tour being a two-level list
 //! (`block_list`: blocks of about √n strokes with a reversal bit each; a plain array makes a move
 //! cost its span, and the moves that repair a greedy tour span a fair part of it). On random lines
-//! the rounds grow slowly with the drawing (with every round run to the end: 11 examinations a
-//! stroke at 10k strokes, 13 at 30k, 15 at 100k, 16 at 300k), so the search is close to n log n.
+//! the rounds needed grow slowly with the drawing when every round is run to the end (13, 15, 18,
+//! 19 and 19 examinations a stroke at 10k, 30k, 100k, 300k and 1M strokes), and the stop rule holds
+//! them at 7, 9, 9, 9 and 10 for 0.1 % more travel, so the search grows about as n√n in moves and n
+//! in examinations, close to n log n at these sizes.
 //! Every move strictly shortens the travel, so the result is never worse than the greedy start.
 
 mod block_list;
@@ -168,8 +170,8 @@ pub fn improve_by(
 }
 
 /// A round at full span that shortens the travel by less than this fraction ends the search: on
-/// random lines the rounds after that gain under 0.1 % together (1M strokes: 117,886 mm after the
-/// round that gained 0.085 %, 117,770 mm when no move is left, 10 rounds later).
+/// random lines the rounds after that gain under 0.1 % together, for as much work again (1M
+/// strokes: 117,949 mm after 10 examinations a stroke, 117,847 mm after 19, when no move is left).
 pub const CONVERGED: f64 = 1e-3;
 
 /// Block size of the tour's [`BlockList`]: about √n, which balances the two costs of a reversal (the
