@@ -76,7 +76,7 @@ impl Piece for Cubic {
     /// value in the common case, without its branches.
     #[inline(always)]
     fn estimate_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
-        let h = (b.t - a.t) / 3.0;
+        let h = (b.t - a.t) * (1.0 / 3.0);
         let v = b.p - a.p;
         let (e1, e2) = (a.d * h, b.p - b.d * h - a.p);
         let (pn, pd) = one_side_peak_sq(v.perp_dot(e1).abs(), v.perp_dot(e2).abs());
@@ -95,7 +95,7 @@ impl Piece for Cubic {
     #[inline(always)]
     fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
         // The piece over [a, b] in Bézier form from its Hermite data.
-        let h = (b.t - a.t) / 3.0;
+        let h = (b.t - a.t) * (1.0 / 3.0);
         cubic_deviation_sq(a.p, a.p + a.d * h, b.p - b.d * h, b.p)
     }
 }
