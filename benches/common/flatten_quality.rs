@@ -78,13 +78,11 @@ pub fn penplot(c: &[DVec2; 4], f: &mut penplot::curve::Flattener, out: &mut Vec<
 }
 
 pub fn kurbo_flat(c: &[DVec2; 4], eps: f64, out: &mut Vec<DVec2>) {
-    use kurbo::{BezPath, CubicBez, PathEl, Point};
+    use kurbo::{PathEl, Point};
     out.clear();
     let p = |v: DVec2| Point::new(v.x, v.y);
-    let mut path = BezPath::new();
-    path.move_to(p(c[0]));
-    let cb = CubicBez::new(p(c[0]), p(c[1]), p(c[2]), p(c[3]));
-    path.curve_to(cb.p1, cb.p2, cb.p3);
+    // The path as two elements on the stack (no BezPath to allocate).
+    let path = [PathEl::MoveTo(p(c[0])), PathEl::CurveTo(p(c[1]), p(c[2]), p(c[3]))];
     kurbo::flatten(path, eps, |el| match el {
         PathEl::MoveTo(q) | PathEl::LineTo(q) => out.push(DVec2::new(q.x, q.y)),
         _ => {}
