@@ -398,7 +398,15 @@ impl Flattener {
         let (c0, t0, t1) = (cs[*k], self.ts[*k], self.ts[*k + 1]);
         let r = self.dt_dc[*k];
         if r > 0.0 {
-            (t0 + (c - c0).max(0.0) * r).min(t1)
+            // Comparisons rather than `max`/`min`, which add NaN handling on every knot (a NaN
+            // here gives `t1`, as `min` would).
+            let dc = c - c0;
+            let t = t0 + (if dc > 0.0 { dc } else { 0.0 }) * r;
+            if t < t1 {
+                t
+            } else {
+                t1
+            }
         } else {
             t1
         }

@@ -87,9 +87,12 @@ impl Piece for Cubic {
         density_of(self.d1(t), d2)
     }
     fn at(&self, t: f64) -> Knot {
-        let t = t.min(1.0);
-        let p =
-            if t >= 1.0 { self.end } else { self.c[0] + (self.c[1] + (self.c[2] + self.c[3] * t) * t) * t };
+        // Not `t.min(1.0)`: its NaN handling costs more than the evaluation's first step.
+        let (t, p) = if t < 1.0 {
+            (t, self.c[0] + (self.c[1] + (self.c[2] + self.c[3] * t) * t) * t)
+        } else {
+            (1.0, self.end)
+        };
         Knot { t, c: 0.0, p, d: self.d1(t) }
     }
     #[inline(always)]
