@@ -97,7 +97,7 @@ pub struct Flattener {
     ts: Vec<f64>,
     cs: Vec<f64>,
     /// `dt/dc` over each quadrature interval `ts[k]..ts[k + 1]` (0 where the integral does not
-    /// grow), so [`Flattener::invert`] does not divide.
+    /// grow), so `place` does not divide.
     dt_dc: Vec<f64>,
     /// Scratch: the chord ends of a pass, the integral values planned for them, and the running
     /// sum of the chords' weights.
@@ -227,18 +227,22 @@ impl Flattener {
         if !all_fit || n2 + 1 < knots.len() {
             // Pass 2: equal steps of that measure, mapped into the integral linearly within each
             // chord of pass 1 (whose ends sit at `c_k`, the integral planned for them).
+            // Chord by chord, each placing the targets that fall in it (a target past the last
+            // chord, by rounding, would be the end point, which `place` adds anyway).
             plan.clear();
             let step2 = w / n2 as f64;
-            let mut j = 0usize;
-            for k in 1..n2 {
-                let target = k as f64 * step2;
-                while j + 2 < weights.len() && weights[j + 1] < target {
-                    j += 1;
+            let (mut k, mut target) = (1usize, step2);
+            for (pair, ws) in knots.windows(2).zip(weights.windows(2)) {
+                let (w0, w1) = (ws[0], ws[1]);
+                if w1 <= w0 {
+                    continue;
                 }
-                let (w0, w1) = (weights[j], weights[j + 1]);
-                let f = if w1 > w0 { ((target - w0) / (w1 - w0)).clamp(0.0, 1.0) } else { 1.0 };
-                let (c0, c1) = (knots[j].c, knots[j + 1].c);
-                plan.push(c0 + (c1 - c0) * f);
+                let slope = (pair[1].c - pair[0].c) / (w1 - w0);
+                while k < n2 && target < w1 {
+                    plan.push(pair[0].c + (target - w0) * slope);
+                    k += 1;
+                    target = k as f64 * step2;
+                }
             }
             self.place(piece, &plan, &mut knots);
         }
@@ -255,19 +259,37 @@ impl Flattener {
     }
 
     /// Replaces `knots` by the curve's start, the points where the cumulative integral reaches each
-    /// value of `plan` (increasing), and its end; repeated parameters are dropped.
+    /// value of `plan` (non-decreasing), and its end; repeated parameters are dropped. The integral
+    /// is inverted linearly between its samples, the search moving forward only, since the plan
+    /// does.
     fn place<P: Piece>(&self, piece: &P, plan: &[f64], knots: &mut Vec<Knot>) {
         knots.clear();
         knots.push(piece.at(0.0));
-        let (mut hint, mut last) = (0usize, 0.0f64);
+        // Sample `i` of the integral: `cs[i]` at parameter `ts[i]`; `dt_dc[i]` the slope after it.
+        let cs = &self.cs[..];
+        let n = cs.len();
+        let (ts, dt_dc) = (&self.ts[..n], &self.dt_dc[..n.saturating_sub(1)]);
+        let (mut k, mut last) = (0usize, 0.0f64);
         for &c in plan {
-            let t = self.invert(c, &mut hint);
+            while k + 1 < n && cs[k + 1] < c {
+                k += 1;
+            }
+            if k + 1 >= n {
+                // At or past the end point, as is every later value.
+                break;
+            }
+            let (t0, t1, r) = (ts[k], ts[k + 1], dt_dc[k]);
+            // Comparisons rather than `max`/`min`, which add NaN handling on every knot (a NaN
+            // here gives `t1`, as `min` would).
+            let dc = c - cs[k];
+            let t = t0 + (if dc > 0.0 { dc } else { 0.0 }) * r;
+            let t = if r > 0.0 && t < t1 { t } else { t1 };
             if t > last && t < 1.0 {
                 knots.push(Knot { c, ..piece.at(t) });
                 last = t;
             }
         }
-        knots.push(Knot { c: *self.cs.last().unwrap_or(&0.0), ..piece.at(1.0) });
+        knots.push(Knot { c: *cs.last().unwrap_or(&0.0), ..piece.at(1.0) });
     }
 
     fn emit(&mut self, out: &mut Vec<Point>, k: &Knot) {
@@ -378,37 +400,6 @@ impl Flattener {
         } else {
             self.simpson(piece, a, m, fa, flm, fm, left, tol, depth - 1, None);
             self.simpson(piece, m, b, fm, frm, fb, right, tol, depth - 1, None);
-        }
-    }
-
-    /// The parameter where the cumulative integral reaches `c` (linear between samples). `k` is a
-    /// search hint: the index of a sample at or before the answer, moved forward as chords advance.
-    #[inline(always)]
-    fn invert(&self, c: f64, k: &mut usize) -> f64 {
-        let cs = &self.cs;
-        if *k >= cs.len() || cs[*k] > c {
-            *k = 0;
-        }
-        while *k + 1 < cs.len() && cs[*k + 1] < c {
-            *k += 1;
-        }
-        if *k + 1 >= cs.len() {
-            return 1.0;
-        }
-        let (c0, t0, t1) = (cs[*k], self.ts[*k], self.ts[*k + 1]);
-        let r = self.dt_dc[*k];
-        if r > 0.0 {
-            // Comparisons rather than `max`/`min`, which add NaN handling on every knot (a NaN
-            // here gives `t1`, as `min` would).
-            let dc = c - c0;
-            let t = t0 + (if dc > 0.0 { dc } else { 0.0 }) * r;
-            if t < t1 {
-                t
-            } else {
-                t1
-            }
-        } else {
-            t1
         }
     }
 }
