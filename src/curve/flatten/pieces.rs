@@ -80,7 +80,8 @@ impl Piece for Cubic {
         let v = b.p - a.p;
         let (e1, e2) = (a.d * h, b.p - b.d * h - a.p);
         let (pn, pd) = one_side_peak_sq(v.perp_dot(e1).abs(), v.perp_dot(e2).abs());
-        (pn, (pd * v.length_squared()).max(f64::MIN_POSITIVE))
+        let den = pd * v.length_squared();
+        (pn, if den > f64::MIN_POSITIVE { den } else { f64::MIN_POSITIVE })
     }
     fn density(&self, t: f64) -> f64 {
         let d2 = self.c[2] * 2.0 + self.c[3] * (6.0 * t);
@@ -113,10 +114,12 @@ fn cubic_deviation_sq(q0: Point, q1: Point, q2: Point, q3: Point) -> (f64, f64) 
     let v = q3 - q0;
     let (e1, e2) = (q1 - q0, q2 - q0);
     let l2 = v.length_squared();
-    let scale2 = e1.length_squared().max(e2.length_squared()).max(l2);
-    if l2 <= scale2 * 1e-18 {
+    // The chord against the control polygon's size: their sum, not `max`, whose NaN handling costs
+    // more (the sum is at most three times the largest, so the threshold barely moves).
+    let (a2, b2) = (e1.length_squared(), e2.length_squared());
+    if l2 <= (a2 + b2 + l2) * 1e-18 {
         // A chord of (nearly) no length: the curve lies in the hull of its control points.
-        return (scale2, 1.0);
+        return (if a2 > b2 { a2 } else { b2 } + l2, 1.0);
     }
     // L·(distance from the chord's line) and L·(position along it) of the inner control points.
     let (pn, pd) = cubic_peak_sq(v.perp_dot(e1), v.perp_dot(e2));
