@@ -96,8 +96,8 @@ pub struct Flattener {
     inv_unit: f64,
     ts: Vec<f64>,
     cs: Vec<f64>,
-    /// `dt/dc` over each quadrature interval `ts[k]..ts[k + 1]` (0 where the integral does not
-    /// grow), so `place` does not divide.
+    /// `dt/dc` over each quadrature interval `ts[k]..ts[k + 1]` (infinite where the integral does
+    /// not grow, which sends a value there to the interval's end), so `place` does not divide.
     dt_dc: Vec<f64>,
     /// Scratch: the chord ends of a pass, the integral values planned for them, and the running
     /// sum of the chords' weights.
@@ -278,12 +278,12 @@ impl Flattener {
                 // At or past the end point, as is every later value.
                 break;
             }
-            let (t0, t1, r) = (ts[k], ts[k + 1], dt_dc[k]);
-            // Comparisons rather than `max`/`min`, which add NaN handling on every knot (a NaN
-            // here gives `t1`, as `min` would).
-            let dc = c - cs[k];
-            let t = t0 + (if dc > 0.0 { dc } else { 0.0 }) * r;
-            let t = if r > 0.0 && t < t1 { t } else { t1 };
+            // Here `cs[k] < c` (the plan starts above 0), and an interval over which the integral
+            // does not grow has an infinite slope, so it gives its end, as does a NaN. A
+            // comparison rather than `min`, whose NaN handling costs more on every knot.
+            let t = ts[k] + (c - cs[k]) * dt_dc[k];
+            let t1 = ts[k + 1];
+            let t = if t < t1 { t } else { t1 };
             if t > last && t < 1.0 {
                 knots.push(Knot { c, ..piece.at(t) });
                 last = t;
@@ -363,7 +363,7 @@ impl Flattener {
         self.dt_dc.clear();
         for k in 0..self.ts.len() - 1 {
             let (dt, dc) = (self.ts[k + 1] - self.ts[k], self.cs[k + 1] - self.cs[k]);
-            self.dt_dc.push(if dc > 0.0 { dt / dc } else { 0.0 });
+            self.dt_dc.push(if dc > 0.0 { dt / dc } else { f64::INFINITY });
         }
     }
 
