@@ -308,8 +308,8 @@ impl BlockList {
     /// Reverses the stretch of the tour from stroke `lo` to stroke `hi` (`lo` not after `hi`):
     /// their order and each one's direction.
     pub fn reverse(&mut self, lo: u32, hi: u32) {
-        let (plo, phi) = (self.position(lo), self.position(hi));
-        debug_assert!(plo <= phi);
+        let plo = self.position(lo);
+        debug_assert!(plo <= self.position(hi));
         let (llo, lhi) = (self.loc[lo as usize], self.loc[hi as usize]);
         if llo.block == lhi.block {
             // Within one block: reverse that part of its storage in place.

@@ -182,6 +182,17 @@ fn block_size(n: usize) -> usize {
 
 const EPS: f64 = 1e-12;
 
+/// The endpoints of a neighbour list (nearest first) whose move from `p` costs less than `bound`.
+fn closer_than<'a, D: Fn(Point, Point) -> f64>(
+    points: &'a [Point],
+    row: &'a [u32; K],
+    p: Point,
+    bound: f64,
+    d: &'a D,
+) -> impl Iterator<Item = u32> + 'a {
+    row.iter().copied().take_while(move |&c| c != u32::MAX && d(p, points[c as usize]) < bound)
+}
+
 /// Change of travel if the strokes from `lo` to `hi` were reversed: the moves (b_{lo−1} → a_lo) and
 /// (b_hi → a_{hi+1}) become (b_{lo−1} → b_hi) and (a_lo → a_{hi+1}).
 fn reversal_gain(t: &Tour, lo: u32, hi: u32, d: &impl Fn(Point, Point) -> f64) -> f64 {
@@ -215,15 +226,8 @@ fn two_opt(t: &mut Tour, q: u32, nb: &[[u32; K]], d: &impl Fn(Point, Point) -> f
     let ue = ps.map(|p| t.list.entry(p) ^ 1);
     for (from, p, from_u) in [(ue, u, true), (Some(ve), v, false)] {
         let Some(from) = from else { continue };
-        for &c in &nb[from as usize] {
-            if c == u32::MAX {
-                break;
-            }
-            let pc = t.point(c);
-            // The new move from p to c must be shorter than the one it replaces.
-            if d(p, pc) >= duv {
-                break;
-            }
+        // The new move from p to c must be shorter than the one it replaces.
+        for c in closer_than(&t.points, &nb[from as usize], p, duv, d) {
             let (j, c_is_entry) = t.list.locate(c);
             let cs = c / 2;
             // The block to reverse, as positions and as its first and last strokes.
@@ -269,14 +273,7 @@ fn or_opt(t: &mut Tour, s: u32, nb: &[[u32; K]], d: &impl Fn(Point, Point) -> f6
         let pe = t.point(e);
         // The stroke's other end.
         let po = t.point(e ^ 1);
-        for &c in &nb[e as usize] {
-            if c == u32::MAX {
-                break;
-            }
-            let pc = t.point(c);
-            if d(pe, pc) >= removed {
-                break;
-            }
+        for c in closer_than(&t.points, &nb[e as usize], pe, removed, d) {
             let (m, c_is_entry) = t.list.locate(c);
             let cs = c / 2;
             // Insert so that the stroke touches c with its endpoint e: before c's stroke if c is
