@@ -30,26 +30,30 @@
 //!
 //! For a smooth arc of curvature `κ`, a chord of length `ℓ` deviates by `κℓ²/8`; equal deviations of
 //! `ε` need `N* = (1/√(8ε)) ∫ √κ ds` chords. The flattener integrates the density
-//! `√κ · |dB/dt| = √(|B' × B''| / |B'|)` over the parameter by adaptive Simpson quadrature — the idea
-//! of Levien's parabola method ("Flattening quadratic Béziers", 2019), applied to the exact density
-//! of the curve instead of a parabola approximation, so it works alike for every degree and for
-//! rational curves — and places chords in two passes:
+//! `√κ · |dB/dt| = √(|B' × B''| / |B'|)` over the parameter — the idea of Levien's parabola method
+//! ("Flattening quadratic Béziers", 2019), applied to the exact density of the curve instead of a
+//! parabola approximation, so it works alike for every degree and for rational curves — and
+//! places chords in two passes:
 //!
-//! 1. `⌈∫ / √(8ε)⌉` chords at equal steps of the integral. Each one's deviation `e` says what
-//!    it is really worth, `(e/ε)^½` chords of deviation `ε` (deviation grows with the square of the
-//!    length): the leading-order estimate is off by up to a third where the curvature changes fast,
-//!    and that is what this measures.
-//! 2. If any chord of pass 1 failed, or their worths add up to fewer chords, `⌈W / 0.98⌉` chords at
-//!    equal steps of the measured worth `W` (linear within each chord of pass 1).
+//! 1. `min(⌈∫ / √(8ε)⌉, M)` chords at equal steps of the integral (`M` = 24 for the pieces of
+//!    degree up to 3, eight a degree above). Each one's deviation `e` says what it is really worth,
+//!    `(e/ε)^½` chords of deviation `ε` (deviation grows with the square of the length): this
+//!    corrects both the coarse integral and its leading-order model. The running worth `W(t)` at
+//!    the chords' ends is interpolated by a monotone cubic (Fritsch–Carlson), which follows the
+//!    worth of a cubic closely from a few dozen measurements, however many chords it needs: the
+//!    shape of `W(t)` does not depend on `ε`.
+//! 2. If any chord of pass 1 failed, or their worths add up to fewer chords, `⌈W / 0.99⌉` chords at
+//!    equal steps of `W`, their parameters read off the interpolant.
 //!
-//! Pass 1 estimates deviations with a cheaper formula (exact in the common case, see
-//! `Cubic::estimate_sq`); only the chords of the last pass are verified with the bound, and the few
-//! that fail are split into as many equal parameter steps as their deviation asks for. No chord's
-//! placement depends on the verification of the one before, so the processor overlaps the work of
-//! neighbouring chords (a walk that planned each chord after verifying the last took 1.7 times as
-//! long, for 2 % fewer chords). Because pass 1 corrects the placement of every chord, a curve
-//! worth many chords needs only a coarse integral (9 density samples; 17 for a curve worth fewer
-//! than 24 chords, whose chords each span much of it).
+//! Pass 1 estimates deviations with a cheaper bound (exact in the common case, see
+//! `Cubic::estimate_sq`). The chords of the last pass are verified first with that bound where it
+//! holds (no overshoot past the chord's ends), then, for the few it does not clear, with the exact
+//! one; the chords that fail are split into as many equal parameter steps as their deviation asks
+//! for. No chord's placement depends on the verification of another, so each pass is a few loops
+//! over arrays — evaluate every knot, measure every chord — that the compiler vectorises (a walk
+//! that planned each chord after verifying the last took 1.7 times as long, for 2 % fewer chords).
+//! The integral needs only a fixed grid of 9 density samples (17 for a curve worth fewer than 24
+//! chords, whose chords each span much of it), as pass 1 measures every chord it places.
 
 mod pieces;
 
@@ -61,16 +65,17 @@ use pieces::{Conic, Cubic, General, Piece, Quad, RationalCubic};
 
 /// The second pass plans `⌈W / margin⌉` chords for a measured worth of `W` tolerance-sized chords:
 /// slightly more than `W`, so that few of them fail (see the module docs).
-const SECOND_PASS_MARGIN: f64 = 0.98;
+const SECOND_PASS_MARGIN: f64 = 0.99;
 /// Fraction of the predicted longest chord taken when a failed chord is split.
 const STEP_SAFETY: f64 = 0.97;
 /// How often a failed chord's pieces may be split again (each split cuts a piece into as many as
 /// its deviation asks for, so a second level is already rare).
 const SPLIT_DEPTH: u32 = 24;
-/// A curve worth at least this many chords is integrated on a coarser grid (see `integrate`).
+/// The density quadrature's coarse grid, in intervals over the parameter range (even: Simpson
+/// panels are pairs of them); a curve worth fewer than `FINE_BELOW` chords gets twice as many.
+const COARSE_INTERVALS: usize = 8;
+/// See `COARSE_INTERVALS`.
 const FINE_BELOW: f64 = 24.0;
-/// Leaf accuracy of the density quadrature, in chords.
-const QUADRATURE_ACCURACY: f64 = 1.0;
 /// Relative slack against rounding when a bound is compared with the tolerance.
 const ROUNDING_SLACK: f64 = 1.0 - 1e-9;
 
@@ -91,19 +96,19 @@ pub fn flatten_path(path: &BezierPath, tolerance: f64) -> Polyline {
 #[derive(Clone, Debug)]
 pub struct Flattener {
     tolerance: f64,
-    unit: f64,
-    /// `1 / unit`, so the per-chord planning multiplies instead of dividing.
+    /// `1 / √(8ε)`: the density integral over a chord of deviation `ε` on a circle is `√(8ε)`.
     inv_unit: f64,
     ts: Vec<f64>,
     cs: Vec<f64>,
     /// `dt/dc` over each quadrature interval `ts[k]..ts[k + 1]` (infinite where the integral does
-    /// not grow, which sends a value there to the interval's end), so `place` does not divide.
+    /// not grow, which sends a value there to the interval's end), so inverting does not divide.
     dt_dc: Vec<f64>,
-    /// Scratch: the chord ends of a pass, the integral values planned for them, and the running
-    /// sum of the chords' weights.
-    knots: Vec<Knot>,
-    plan: Vec<f64>,
-    weights: Vec<f64>,
+    /// Scratch: for each knot of the first pass, the integral planned for it and the running worth
+    /// of the chords up to it.
+    marks: Vec<Mark>,
+    /// Scratch: the knots of a pass, and a value for each of its chords.
+    knots: Knots,
+    values: Vec<f64>,
     /// When recording, the parameter of every vertex emitted (see [`Flattener::flatten_segment_params`]).
     params: Option<Vec<f64>>,
 }
@@ -113,14 +118,13 @@ impl Flattener {
     pub fn new(tolerance: f64) -> Flattener {
         Flattener {
             tolerance,
-            unit: (8.0 * tolerance).sqrt(),
             inv_unit: 1.0 / (8.0 * tolerance).sqrt(),
             ts: Vec::new(),
             cs: Vec::new(),
             dt_dc: Vec::new(),
-            knots: Vec::new(),
-            plan: Vec::new(),
-            weights: Vec::new(),
+            marks: Vec::new(),
+            knots: Knots::default(),
+            values: Vec::new(),
             params: None,
         }
     }
@@ -191,217 +195,187 @@ impl Flattener {
         self.run(&Quad::new(p), out)
     }
 
-    /// Places chords along the curve in two passes of planning and verifying, and splits the few
-    /// chords that still fail (see the module documentation). Neither pass has a dependency from one
-    /// chord to the next, so the processor overlaps their work; a walk that moved each next chord
-    /// after verifying the last spent most of its time waiting.
+    /// Places chords along the curve in two passes of planning and measuring, verifies them and
+    /// splits the few that fail (see the module documentation). Each pass plans all its knots,
+    /// then evaluates them and measures their chords in loops over arrays, with no dependency from
+    /// one chord to the next.
     fn run<P: Piece>(&mut self, piece: &P, out: &mut Vec<Point>) {
         self.integrate(piece);
         let total = *self.cs.last().unwrap_or(&0.0);
         let tol = self.tolerance * ROUNDING_SLACK;
         let tol2 = tol * tol;
+        let mut marks = std::mem::take(&mut self.marks);
         let mut knots = std::mem::take(&mut self.knots);
-        let mut plan = std::mem::take(&mut self.plan);
-        let mut weights = std::mem::take(&mut self.weights);
+        let mut values = std::mem::take(&mut self.values);
 
-        // Pass 1: the fewest chords of at most one unit of the density integral, at equal steps.
-        let n1 = chord_count(total * self.inv_unit);
+        // Pass 1: chords at equal steps of the density integral, at most `piece.marks()` of them,
+        // each weighed by how many chords of exactly the tolerance it is worth.
+        let n1 = chord_count(total * self.inv_unit).min(piece.marks());
         let step = total / n1 as f64;
-        plan.clear();
-        plan.extend((1..n1).map(|k| k as f64 * step));
-        self.place(piece, &plan, &mut knots);
-
-        // How many chords of exactly the tolerance each one is worth: its deviation grows with the
-        // square of its length, so (e/ε)^½ = (e²/ε²)^¼. (Single precision: it is only a plan.)
-        weights.clear();
-        weights.push(0.0);
-        let (mut all_fit, mut w) = (true, 0.0f64);
-        for pair in knots.windows(2) {
-            let (num, den) = piece.estimate_sq(&pair[0], &pair[1], tol);
-            all_fit &= num <= tol2 * den;
-            let r = f64::from(((num / (tol2 * den)) as f32).sqrt().sqrt());
-            w += if r.is_finite() { r } else { 1.0 };
-            weights.push(w);
-        }
-        let n2 = chord_count(w / SECOND_PASS_MARGIN);
-        if !all_fit || n2 + 1 < knots.len() {
-            // Pass 2: equal steps of that measure, mapped into the integral linearly within each
-            // chord of pass 1 (whose ends sit at `c_k`, the integral planned for them).
-            // Chord by chord, each placing the targets that fall in it (a target past the last
-            // chord, by rounding, would be the end point, which `place` adds anyway).
-            plan.clear();
-            let step2 = w / n2 as f64;
-            let (mut k, mut target) = (1usize, step2);
-            for (pair, ws) in knots.windows(2).zip(weights.windows(2)) {
-                let (w0, w1) = (ws[0], ws[1]);
-                if w1 <= w0 {
-                    continue;
-                }
-                let slope = (pair[1].c - pair[0].c) / (w1 - w0);
-                while k < n2 && target < w1 {
-                    plan.push(pair[0].c + (target - w0) * slope);
-                    k += 1;
-                    target = k as f64 * step2;
-                }
-            }
-            self.place(piece, &plan, &mut knots);
-        }
-        for pair in knots.windows(2) {
-            let (num, den) = piece.deviation_sq(&pair[0], &pair[1], tol);
-            if num > tol2 * den {
-                self.split(piece, pair[0], pair[1], (num, den), tol, out, SPLIT_DEPTH);
-            }
-            self.emit(out, &pair[1]);
-        }
-        self.knots = knots;
-        self.plan = plan;
-        self.weights = weights;
-    }
-
-    /// Replaces `knots` by the curve's start, the points where the cumulative integral reaches each
-    /// value of `plan` (non-decreasing), and its end; repeated parameters are dropped. The integral
-    /// is inverted linearly between its samples, the search moving forward only, since the plan
-    /// does.
-    fn place<P: Piece>(&self, piece: &P, plan: &[f64], knots: &mut Vec<Knot>) {
-        knots.clear();
-        knots.push(piece.at(0.0));
-        // Sample `i` of the integral: `cs[i]` at parameter `ts[i]`; `dt_dc[i]` the slope after it.
-        let cs = &self.cs[..];
-        let n = cs.len();
-        let (ts, dt_dc) = (&self.ts[..n], &self.dt_dc[..n.saturating_sub(1)]);
-        let (mut k, mut last) = (0usize, 0.0f64);
-        for &c in plan {
-            while k + 1 < n && cs[k + 1] < c {
-                k += 1;
-            }
-            if k + 1 >= n {
-                // At or past the end point, as is every later value.
-                break;
-            }
-            // Here `cs[k] < c` (the plan starts above 0), and an interval over which the integral
-            // does not grow has an infinite slope, so it gives its end, as does a NaN. A
-            // comparison rather than `min`, whose NaN handling costs more on every knot.
-            let t = ts[k] + (c - cs[k]) * dt_dc[k];
-            let t1 = ts[k + 1];
-            let t = if t < t1 { t } else { t1 };
+        knots.t.clear();
+        knots.t.push(0.0);
+        let mut cursor = Inverse::new(&self.ts, &self.cs, &self.dt_dc);
+        // The step counts in floating point (a conversion from an integer takes several
+        // instructions on baseline x86-64).
+        let (mut kf, mut last) = (0.0, 0.0);
+        for _ in 1..n1 {
+            kf += 1.0;
+            let Some(t) = cursor.t_at(kf * step) else { break };
             if t > last && t < 1.0 {
-                knots.push(Knot { c, ..piece.at(t) });
+                knots.t.push(t);
                 last = t;
             }
         }
-        knots.push(Knot { c: *cs.last().unwrap_or(&0.0), ..piece.at(1.0) });
-    }
-
-    fn emit(&mut self, out: &mut Vec<Point>, k: &Knot) {
-        out.push(k.p);
-        if let Some(p) = self.params.as_mut() {
-            p.push(k.t);
+        knots.t.push(1.0);
+        piece.eval_all(&mut knots);
+        let all_fit = piece.worths(&knots, tol2, &mut values);
+        marks.clear();
+        let mut w = 0.0;
+        marks.push(Mark { t: 0.0, w, g: 0.0 });
+        for (&t, &r) in knots.t[1..].iter().zip(&values) {
+            w += r;
+            marks.push(Mark { t, w, g: 0.0 });
         }
-    }
 
-    /// Emits the vertices strictly between `a` and `b` that make every chord between them fit, given
-    /// the deviation `dev` of the chord `a b`: as many equal parameter steps as that deviation asks
-    /// for (it grows with the square of the length), and any step that still fails is split again.
-    #[allow(clippy::too_many_arguments)]
-    fn split<P: Piece>(
-        &mut self,
-        piece: &P,
-        a: Knot,
-        b: Knot,
-        dev: (f64, f64),
-        tol: f64,
-        out: &mut Vec<Point>,
-        depth: u32,
-    ) {
-        let tol2 = tol * tol;
-        let e2 = dev.0 / dev.1;
-        if !e2.is_finite() || depth == 0 {
-            // Only coordinates beyond 1e150 mm overflow the bound; nothing finer can be done.
-            return;
-        }
-        // Pieces of about the tolerance at once (deviation grows with the square of the length),
-        // so that splitting rarely goes a second level deep.
-        let m = ((e2 / tol2).sqrt().sqrt() / STEP_SAFETY).ceil().clamp(2.0, (1 << 20) as f64) as usize;
-        let mut prev = a;
-        for i in 1..=m {
-            let k = if i == m { b } else { piece.at(a.t + (b.t - a.t) * (i as f64 / m as f64)) };
-            let (num, den) = piece.deviation_sq(&prev, &k, tol);
-            if num > tol2 * den && depth > 0 && k.t - prev.t > 1e-15 {
-                self.split(piece, prev, k, (num, den), tol, out, depth - 1);
+        // Pass 2: `⌈W / margin⌉` chords at equal steps of the measured worth `W` — unless pass
+        // 1's chords all fit and are no more, in which case they are kept.
+        let n2 = chord_count(w / SECOND_PASS_MARGIN);
+        if !all_fit || n2 + 1 < marks.len() {
+            worth_slopes(&mut marks);
+            // Written by index into room for all of them: a `push` in the loop, with its call to
+            // grow the vector, would make the compiler keep the loop's values in memory.
+            knots.t.clear();
+            knots.t.resize(n2 + 1, 0.0);
+            let ts = &mut knots.t[..];
+            let step2 = w / n2 as f64;
+            let (mut k, mut kf, mut target, mut last, mut len) = (1usize, 1.0, step2, 0.0, 1usize);
+            for pair in marks.windows(2) {
+                let (a, b) = (pair[0], pair[1]);
+                let h = b.w - a.w;
+                if h.is_nan() || h <= 0.0 {
+                    continue;
+                }
+                let [c1, c2, c3] = a.interpolant(b);
+                // (A target past the last chord, by rounding, would be the end point, which is
+                // added anyway.) At most `n2 - 1` targets, so `len < n2` below.
+                while k < n2 && target < b.w {
+                    let x = target - a.w;
+                    let t = a.t + x * (c1 + x * (c2 + x * c3));
+                    if t > last && t < 1.0 {
+                        if let Some(slot) = ts.get_mut(len) {
+                            *slot = t;
+                        }
+                        len += 1;
+                        last = t;
+                    }
+                    k += 1;
+                    kf += 1.0;
+                    target = kf * step2;
+                }
             }
-            if i < m {
-                self.emit(out, &k);
-            }
-            prev = k;
+            knots.t.truncate(len);
+            knots.t.push(1.0);
+            piece.eval_all(&mut knots);
         }
+
+        // Verify every chord, split the ones that fail, emit.
+        piece.excess(&knots, tol2, &mut values);
+        let mut sink = Sink { out, params: self.params.as_mut() };
+        sink.out.reserve(knots.t.len());
+        // Runs of chords that fit are copied at once; the rest are checked with the exact bound.
+        let mut i = 0;
+        while i < values.len() {
+            let run = values[i..].iter().position(|&x| x > 0.0).unwrap_or(values.len() - i);
+            sink.extend(&knots, i + 1..i + 1 + run);
+            i += run;
+            if i < values.len() {
+                let (a, b) = (knots.get(i), knots.get(i + 1));
+                let (num, den) = piece.deviation_sq(&a, &b, tol);
+                if num > tol2 * den {
+                    split(piece, &mut sink, a, b, (num, den), tol, SPLIT_DEPTH);
+                }
+                sink.emit(&b);
+                i += 1;
+            }
+        }
+        self.marks = marks;
+        self.knots = knots;
+        self.values = values;
     }
 
-    /// Fills `ts`/`cs` with the cumulative density integral by adaptive Simpson quadrature.
+    /// Fills `ts`/`cs` with the cumulative density integral on a fixed grid — the eighths of the
+    /// parameter range, or the sixteenths for a curve worth fewer than `FINE_BELOW` chords, whose
+    /// few chords each span much of it — by composite Simpson quadrature over pairs of grid
+    /// intervals (the odd points by the half-panel rule, kept between the panel's ends), and
+    /// `dt_dc` with the inverse slopes. The density evaluations are one loop that the compiler
+    /// vectorises. The first pass measures every chord it places, so the integral only needs to
+    /// place them roughly: an adaptive quadrature gave 0.5 % fewer segments at ε = 0.01 mm and
+    /// 0.4 % more at 0.1 mm, for 15–25 % more instructions per curve.
     fn integrate<P: Piece>(&mut self, piece: &P) {
+        const N: usize = 2 * COARSE_INTERVALS;
+        let coarse_ts: [f64; COARSE_INTERVALS + 1] =
+            std::array::from_fn(|k| k as f64 / COARSE_INTERVALS as f64);
+        let mut coarse = [0.0; COARSE_INTERVALS + 1];
+        piece.densities(&coarse_ts, &mut coarse);
+        let estimate = cumulative(&coarse, None);
         self.ts.clear();
         self.cs.clear();
-        self.ts.push(0.0);
-        self.cs.push(0.0);
-        let tol = QUADRATURE_ACCURACY * self.unit;
-        // The density at every eighth of the parameter range. A curve worth many chords is then
-        // integrated from halves (these samples are their first subdivision): pass 1 measures and
-        // corrects the placement of every one of its many chords anyway. A curve worth few chords,
-        // whose chords each span much of it, is integrated from quarters, one level finer.
-        let f8: [f64; 9] = std::array::from_fn(|k| piece.density(k as f64 / 8.0));
-        let simpson = |a: f64, b: f64, fa: f64, fm: f64, fb: f64| (b - a) / 6.0 * (fa + 4.0 * fm + fb);
-        let coarse: f64 = (0..4)
-            .map(|i| simpson(i as f64 / 4.0, (i + 1) as f64 / 4.0, f8[2 * i], f8[2 * i + 1], f8[2 * i + 2]))
-            .sum();
-        let start = if coarse * self.inv_unit >= FINE_BELOW { 2 } else { 4 };
-        for i in 0..start {
-            let (a, b) = (i as f64 / start as f64, (i + 1) as f64 / start as f64);
-            let k = 8 / start;
-            let (fa, fm, fb) = (f8[k * i], f8[k * i + k / 2], f8[k * i + k]);
-            let inner = (start == 2).then(|| (f8[k * i + 1], f8[k * i + 3]));
-            self.simpson(piece, a, b, fa, fm, fb, simpson(a, b, fa, fm, fb), tol, 10, inner);
-        }
-        self.dt_dc.clear();
-        for k in 0..self.ts.len() - 1 {
-            let (dt, dc) = (self.ts[k + 1] - self.ts[k], self.cs[k + 1] - self.cs[k]);
-            self.dt_dc.push(if dc > 0.0 { dt / dc } else { f64::INFINITY });
-        }
-    }
-
-    /// One adaptive Simpson step over `[a, b]` (`whole` its one-interval value): halves it, with the
-    /// quarter-point densities `inner` if the caller has them, and recurses where the halves
-    /// disagree with `whole`.
-    #[allow(clippy::too_many_arguments)]
-    fn simpson<P: Piece>(
-        &mut self,
-        piece: &P,
-        a: f64,
-        b: f64,
-        fa: f64,
-        fm: f64,
-        fb: f64,
-        whole: f64,
-        tol: f64,
-        depth: u32,
-        inner: Option<(f64, f64)>,
-    ) {
-        let m = 0.5 * (a + b);
-        let (flm, frm) =
-            inner.unwrap_or_else(|| (piece.density(0.5 * (a + m)), piece.density(0.5 * (m + b))));
-        let left = (m - a) / 6.0 * (fa + 4.0 * flm + fm);
-        let right = (b - m) / 6.0 * (fm + 4.0 * frm + fb);
-        let sum = left + right;
-        if depth == 0 || (sum - whole).abs() <= 15.0 * tol || !sum.is_finite() {
-            let c = *self.cs.last().unwrap_or(&0.0);
-            let (left, right) = if sum.is_finite() { (left, right) } else { (0.0, 0.0) };
-            self.ts.push(m);
-            self.cs.push(c + left);
-            self.ts.push(b);
-            self.cs.push(c + left + right);
+        if estimate * self.inv_unit >= FINE_BELOW {
+            self.ts.extend_from_slice(&coarse_ts);
+            self.cs.resize(COARSE_INTERVALS + 1, 0.0);
+            cumulative(&coarse, Some(&mut self.cs));
         } else {
-            self.simpson(piece, a, m, fa, flm, fm, left, tol, depth - 1, None);
-            self.simpson(piece, m, b, fm, frm, fb, right, tol, depth - 1, None);
+            let mid_ts: [f64; COARSE_INTERVALS] = std::array::from_fn(|k| (2 * k + 1) as f64 / N as f64);
+            let mut mid = [0.0; COARSE_INTERVALS];
+            piece.densities(&mid_ts, &mut mid);
+            let f: [f64; N + 1] =
+                std::array::from_fn(|k| if k % 2 == 0 { coarse[k / 2] } else { mid[k / 2] });
+            self.ts.extend((0..=N).map(|k| k as f64 / N as f64));
+            self.cs.resize(N + 1, 0.0);
+            cumulative(&f, Some(&mut self.cs));
         }
+        let h = 1.0 / (self.ts.len() - 1) as f64;
+        self.dt_dc.clear();
+        self.dt_dc.extend(self.cs.windows(2).map(|w| {
+            let dc = w[1] - w[0];
+            if dc > 0.0 {
+                h / dc
+            } else {
+                f64::INFINITY
+            }
+        }));
     }
+}
+
+/// The integral over `[0, 1]` of the density sampled at the `f.len()` (odd) points of a uniform
+/// grid, by composite Simpson quadrature over pairs of intervals, and if asked the cumulative
+/// integral at every grid point into `cs` (the odd points by the half-panel rule
+/// `h/12·(5f₀ + 8f₁ − f₂)`, kept between the panel's ends). A density that is not a number, or a
+/// panel that overflows, counts as nothing.
+fn cumulative(f: &[f64], mut cs: Option<&mut [f64]>) -> f64 {
+    let h = 1.0 / (f.len() - 1) as f64;
+    let mut c = 0.0;
+    for p in 0..(f.len() - 1) / 2 {
+        let (f0, f1, f2) = (f[2 * p], f[2 * p + 1], f[2 * p + 2]);
+        let whole = h / 3.0 * (f0 + 4.0 * f1 + f2);
+        let whole = if (0.0..f64::MAX).contains(&whole) { whole } else { 0.0 };
+        if let Some(cs) = cs.as_deref_mut() {
+            let half = h / 12.0 * (5.0 * f0 + 8.0 * f1 - f2);
+            let half = if half > 0.0 {
+                if half < whole {
+                    half
+                } else {
+                    whole
+                }
+            } else {
+                0.0
+            };
+            cs[2 * p + 1] = c + half;
+            cs[2 * p + 2] = c + whole;
+        }
+        c += whole;
+    }
+    c
 }
 
 /// `⌈x⌉` chords for a worth of `x` (at least one; slightly below an integer counts as it, against
@@ -417,12 +391,185 @@ fn chord_count(x: f64) -> usize {
     }
 }
 
-/// A point of the curve with its parameter, (for polynomial pieces) its derivative, and the
-/// density integral planned for it (0 where none was).
+/// The inverse of the cumulative density integral sampled at the quadrature's points, searched
+/// forward only: the values asked of it never decrease.
+struct Inverse<'a> {
+    ts: &'a [f64],
+    cs: &'a [f64],
+    dt_dc: &'a [f64],
+    k: usize,
+}
+
+impl<'a> Inverse<'a> {
+    fn new(ts: &'a [f64], cs: &'a [f64], dt_dc: &'a [f64]) -> Inverse<'a> {
+        let n = cs.len().min(ts.len());
+        let dt_dc = &dt_dc[..n.saturating_sub(1).min(dt_dc.len())];
+        Inverse { ts: &ts[..n], cs: &cs[..n], dt_dc, k: 0 }
+    }
+
+    /// The parameter where the integral reaches `c > 0` (linear between samples), or `None` at or
+    /// past the end point.
+    #[inline(always)]
+    fn t_at(&mut self, c: f64) -> Option<f64> {
+        let n = self.dt_dc.len();
+        while self.k < n && self.cs[self.k + 1] < c {
+            self.k += 1;
+        }
+        let k = self.k;
+        if k >= n {
+            return None;
+        }
+        // Here `cs[k] < c`, and an interval over which the integral does not grow has an infinite
+        // slope, so it gives its end, as does a NaN. A comparison rather than `min`, whose NaN
+        // handling costs more on every knot.
+        let t = self.ts[k] + (c - self.cs[k]) * self.dt_dc[k];
+        let t1 = self.ts[k + 1];
+        Some(if t < t1 { t } else { t1 })
+    }
+}
+
+/// A knot of the first pass: its parameter `t`, the running worth `w` of the chords up to it, and
+/// (once [`worth_slopes`] has run) the slope `g = dt/dw` of an interpolant through them.
 #[derive(Clone, Copy, Debug)]
-struct Knot {
+struct Mark {
     t: f64,
-    c: f64,
+    w: f64,
+    g: f64,
+}
+
+impl Mark {
+    /// The cubic Hermite interpolant of `t` over `w` from this mark to `b` (whose worth must be
+    /// greater): `[c1, c2, c3]` with `t = self.t + x (c1 + x (c2 + x c3))` at the worth `x` past
+    /// this mark, matching both marks' parameters and slopes.
+    #[inline(always)]
+    fn interpolant(self, b: Mark) -> [f64; 3] {
+        let inv_h = 1.0 / (b.w - self.w);
+        let secant = (b.t - self.t) * inv_h;
+        let c2 = (3.0 * secant - 2.0 * self.g - b.g) * inv_h;
+        let c3 = (self.g + b.g - 2.0 * secant) * inv_h * inv_h;
+        [self.g, c2, c3]
+    }
+}
+
+/// Sets the slopes of the first pass's marks for a monotone cubic Hermite interpolant of `t`
+/// over `w` (Fritsch and Carlson, "Monotone piecewise cubic interpolation", SIAM J. Numer. Anal.
+/// 17, 1980): at an inner mark the harmonic mean of the secants on either side, at least 0 and at
+/// most twice the smaller, which keeps every piece monotone; at the ends the one secant. The worth
+/// grows smoothly along the curve, so this places the second pass's chords far better than
+/// straight lines between the marks would, from a first pass of fewer, longer chords.
+fn worth_slopes(marks: &mut [Mark]) {
+    let n = marks.len();
+    if n < 2 {
+        return;
+    }
+    // With `dt`, `dw` the steps on either side, 2 / (dw₀/dt₀ + dw₁/dt₁) without the divisions.
+    for i in 1..n - 1 {
+        let (dt0, dw0) = (marks[i].t - marks[i - 1].t, marks[i].w - marks[i - 1].w);
+        let (dt1, dw1) = (marks[i + 1].t - marks[i].t, marks[i + 1].w - marks[i].w);
+        let g = 2.0 * dt0 * dt1 / (dw0 * dt1 + dw1 * dt0);
+        marks[i].g = if g.is_finite() { g } else { 0.0 };
+    }
+    let end_slope = |a: Mark, b: Mark| {
+        let g = (b.t - a.t) / (b.w - a.w);
+        if g.is_finite() {
+            g
+        } else {
+            0.0
+        }
+    };
+    marks[0].g = end_slope(marks[0], marks[1]);
+    marks[n - 1].g = end_slope(marks[n - 2], marks[n - 1]);
+}
+
+/// Where the vertices go: the polyline, and when recording, their parameters.
+struct Sink<'o> {
+    out: &'o mut Vec<Point>,
+    params: Option<&'o mut Vec<f64>>,
+}
+
+impl Sink<'_> {
+    /// Emits the knots `range` of `k`.
+    fn extend(&mut self, k: &Knots, range: std::ops::Range<usize>) {
+        let (px, py) = (&k.px[range.clone()], &k.py[range.clone()]);
+        self.out.extend(px.iter().zip(py).map(|(&x, &y)| Point::new(x, y)));
+        if let Some(p) = self.params.as_mut() {
+            p.extend_from_slice(&k.t[range]);
+        }
+    }
+
+    /// Emits one knot.
+    #[inline(always)]
+    fn emit(&mut self, k: &Knot) {
+        self.out.push(k.p);
+        if let Some(p) = self.params.as_mut() {
+            p.push(k.t);
+        }
+    }
+}
+
+/// Emits the vertices strictly between `a` and `b` that make every chord between them fit, given
+/// the deviation `dev` of the chord `a b`: as many equal parameter steps as that deviation asks for
+/// (it grows with the square of the length), and any step that still fails is split again.
+#[inline(never)]
+fn split<P: Piece>(piece: &P, sink: &mut Sink<'_>, a: Knot, b: Knot, dev: (f64, f64), tol: f64, depth: u32) {
+    let tol2 = tol * tol;
+    let e2 = dev.0 / dev.1;
+    if !e2.is_finite() || depth == 0 {
+        // Only coordinates beyond 1e150 mm overflow the bound; nothing finer can be done.
+        return;
+    }
+    // Pieces of about the tolerance at once (deviation grows with the square of the length), so
+    // that splitting rarely goes a second level deep.
+    let m = ((e2 / tol2).sqrt().sqrt() / STEP_SAFETY).ceil().clamp(2.0, (1 << 20) as f64) as usize;
+    let mut prev = a;
+    for i in 1..=m {
+        let k = if i == m { b } else { piece.at(a.t + (b.t - a.t) * (i as f64 / m as f64)) };
+        let (num, den) = piece.deviation_sq(&prev, &k, tol);
+        if num > tol2 * den && k.t - prev.t > 1e-15 {
+            split(piece, sink, prev, k, (num, den), tol, depth - 1);
+        }
+        if i < m {
+            sink.emit(&k);
+        }
+        prev = k;
+    }
+}
+
+/// The knots of a pass, as a structure of arrays (parameters, points, derivatives), so that a
+/// piece can evaluate and measure them in loops that the compiler vectorises.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Knots {
+    pub(super) t: Vec<f64>,
+    pub(super) px: Vec<f64>,
+    pub(super) py: Vec<f64>,
+    pub(super) dx: Vec<f64>,
+    pub(super) dy: Vec<f64>,
+}
+
+impl Knots {
+    /// Makes room for as many points and derivatives as there are parameters (their values
+    /// unspecified; the vectors only grow, so that this is rarely more than a comparison). The
+    /// knots are the first `t.len()` entries.
+    pub(super) fn resize(&mut self) {
+        let n = self.t.len();
+        if self.px.len() < n {
+            for v in [&mut self.px, &mut self.py, &mut self.dx, &mut self.dy] {
+                v.resize(n, 0.0);
+            }
+        }
+    }
+
+    /// Knot `i` (which must exist).
+    #[inline(always)]
+    fn get(&self, i: usize) -> Knot {
+        Knot { t: self.t[i], p: Point::new(self.px[i], self.py[i]), d: Point::new(self.dx[i], self.dy[i]) }
+    }
+}
+
+/// A point of the curve with its parameter and (for polynomial pieces) its derivative.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Knot {
+    t: f64,
     p: Point,
     d: Point,
 }
@@ -435,6 +582,71 @@ pub fn eval_polygon(points: &[Point], t: f64) -> Point {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn the_quadrature_is_exact_for_cubic_densities() {
+        // Simpson's rule is exact for cubics at the panel ends; the half-panel rule for quadratics
+        // at the panels' middles.
+        for n in [9usize, 17] {
+            let grid = |k: usize| k as f64 / (n - 1) as f64;
+            let f: Vec<f64> =
+                (0..n).map(|k| 1.0 + 2.0 * grid(k) + 3.0 * grid(k).powi(2) + 4.0 * grid(k).powi(3)).collect();
+            let mut cs = vec![0.0; n];
+            let total = cumulative(&f, Some(&mut cs));
+            assert!((total - 4.0).abs() < 1e-12, "{total}");
+            for k in (0..n).step_by(2) {
+                let t = grid(k);
+                assert!((cs[k] - (t + t * t + t.powi(3) + t.powi(4))).abs() < 1e-12, "n {n}, k {k}");
+            }
+            let f: Vec<f64> = (0..n).map(|k| 1.0 + 3.0 * grid(k).powi(2)).collect();
+            cumulative(&f, Some(&mut cs));
+            for (k, c) in cs.iter().enumerate() {
+                let t = grid(k);
+                assert!((c - (t + t.powi(3))).abs() < 1e-12, "n {n}, k {k}");
+            }
+        }
+        // A density that is not a number counts as nothing, and the integral still grows.
+        let mut cs = vec![0.0; 9];
+        let total = cumulative(&[1.0, 1.0, f64::NAN, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0], Some(&mut cs));
+        assert!((total - 0.5).abs() < 1e-12 && cs.windows(2).all(|w| w[1] >= w[0]), "{total} {cs:?}");
+    }
+
+    proptest! {
+        /// The second pass's interpolant passes through every mark and never turns back between
+        /// two (so the parameters it gives at increasing worth increase): the Fritsch–Carlson
+        /// property of the slopes.
+        #[test]
+        fn the_worth_interpolant_is_monotone_through_the_marks(
+            steps in prop::collection::vec((0.001..1.0f64, prop_oneof![Just(0.0), 0.0..5.0f64]), 1..30),
+        ) {
+            let (mut t, mut w) = (0.0, 0.0);
+            let mut marks = vec![Mark { t, w, g: 0.0 }];
+            for (dt, dw) in steps {
+                t += dt;
+                w += dw;
+                marks.push(Mark { t, w, g: 0.0 });
+            }
+            worth_slopes(&mut marks);
+            for pair in marks.windows(2) {
+                let (a, b) = (pair[0], pair[1]);
+                prop_assert!(a.g >= 0.0 && a.g.is_finite());
+                let h = b.w - a.w;
+                if h <= 0.0 {
+                    continue;
+                }
+                let [c1, c2, c3] = a.interpolant(b);
+                let at = |x: f64| a.t + x * (c1 + x * (c2 + x * c3));
+                prop_assert!((at(h) - b.t).abs() <= 1e-9 * (b.t - a.t).max(1.0));
+                let mut last = a.t;
+                for i in 1..=64 {
+                    let v = at(h * i as f64 / 64.0);
+                    prop_assert!(v >= last - 1e-12 * b.t, "turns back between {:?} and {:?}", a, b);
+                    last = v;
+                }
+            }
+        }
+    }
 
     #[test]
     fn high_degree_curves_hold_the_tolerance() {

@@ -2,7 +2,7 @@
 //! a general (rational) Bézier of any degree — each with its density, evaluation and a rigorous
 //! bound on a chord's deviation (see the guarantee in the [parent module](super)).
 
-use super::Knot;
+use super::{Knot, Knots};
 use crate::curve::rational::{de_casteljau3, Scratch};
 use crate::geom::Point;
 use glam::DVec3;
@@ -23,6 +23,88 @@ pub(super) trait Piece {
     fn estimate_sq(&self, a: &Knot, b: &Knot, tol: f64) -> (f64, f64) {
         self.deviation_sq(a, b, tol)
     }
+    /// How many chords the first pass measures at most: enough for the second pass to interpolate
+    /// the worth of any piece of this kind (see the [parent module](super)).
+    fn marks(&self) -> usize {
+        24
+    }
+    /// The density at each of `ts`, into `out` (of the same length).
+    fn densities(&self, ts: &[f64], out: &mut [f64]) {
+        for (o, &t) in out.iter_mut().zip(ts) {
+            *o = self.density(t);
+        }
+    }
+    /// Fills the points and derivatives of `k` at its parameters (the last one, 1, exactly the end
+    /// point).
+    fn eval_all(&self, k: &mut Knots) {
+        let n = k.t.len();
+        k.resize();
+        let Knots { t, px, py, dx, dy } = k;
+        let (t, px, py, dx, dy) = (&t[..n], &mut px[..n], &mut py[..n], &mut dx[..n], &mut dy[..n]);
+        for i in 0..n {
+            let knot = self.at(t[i]);
+            (px[i], py[i], dx[i], dy[i]) = (knot.p.x, knot.p.y, knot.d.x, knot.d.y);
+        }
+    }
+    /// The worth `(e/ε)^½` of each chord between consecutive knots of `k` by
+    /// [`Piece::estimate_sq`] (1 where that is not a number), into `out`; whether every estimate
+    /// fits.
+    fn worths(&self, k: &Knots, tol2: f64, out: &mut Vec<f64>) -> bool {
+        out.clear();
+        let mut fit = true;
+        for i in 1..k.t.len() {
+            let (num, den) = self.estimate_sq(&k.get(i - 1), &k.get(i), tol2.sqrt());
+            fit &= num <= tol2 * den;
+            out.push(worth(num, tol2 * den));
+        }
+        fit
+    }
+    /// For each chord between consecutive knots of `k`, a value that is at most 0 only if the
+    /// chord fits (positive values are checked again with [`Piece::deviation_sq`]), into `out`.
+    fn excess(&self, k: &Knots, tol2: f64, out: &mut Vec<f64>) {
+        out.clear();
+        for i in 1..k.t.len() {
+            let (num, den) = self.deviation_sq(&k.get(i - 1), &k.get(i), tol2.sqrt());
+            out.push(num - tol2 * den);
+        }
+    }
+}
+
+/// The worth `(num / den)^¼` of a chord whose squared deviation over the squared tolerance is
+/// `num / den` (1 where that is not a number). Single precision: it is only a plan. (A comparison,
+/// not `is_finite`: it also sends a NaN to the else branch, and vectorises.)
+#[inline(always)]
+fn worth(num: f64, den: f64) -> f64 {
+    let r = ((num / den) as f32).sqrt().sqrt();
+    if r < f32::MAX {
+        f64::from(r)
+    } else {
+        1.0
+    }
+}
+
+/// The chord-frame quantities of the cubic piece between two knots from their Hermite data:
+/// `L·` the distances of the inner control points from the chord's line (`c1`, `c2`), `L·` their
+/// positions along it (`s1`, `s2`) and `L²`, for a chord of length `L`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn cubic_frame(
+    ta: f64,
+    tb: f64,
+    ax: f64,
+    ay: f64,
+    bx: f64,
+    by: f64,
+    adx: f64,
+    ady: f64,
+    bdx: f64,
+    bdy: f64,
+) -> [f64; 5] {
+    let h = (tb - ta) * (1.0 / 3.0);
+    let (vx, vy) = (bx - ax, by - ay);
+    let (e1x, e1y) = (adx * h, ady * h);
+    let (e2x, e2y) = (vx - bdx * h, vy - bdy * h);
+    [vx * e1y - vy * e1x, vx * e2y - vy * e2x, vx * e1x + vy * e1y, vx * e2x + vy * e2y, vx * vx + vy * vy]
 }
 
 /// The density from the first two derivatives. The last division and root are in single
@@ -50,9 +132,27 @@ fn homogeneous_density(n: DVec3, n1: DVec3, n2: DVec3) -> f64 {
     density_of(d1, d2)
 }
 
+/// The density of a rational curve from its homogeneous value `n` and first two derivatives, by
+/// the formula of [`Conic::densities`] (0 where it is not a number).
+#[inline(always)]
+fn homogeneous_density_fast(n: DVec3, n1: DVec3, n2: DVec3) -> f64 {
+    let (ax, ay) = (n1.x * n.z - n.x * n1.z, n1.y * n.z - n.y * n1.z);
+    let (bx, by) = (n2.x * n.z - n.x * n2.z, n2.y * n.z - n.y * n2.z);
+    let cross = (ax * by - ay * bx).abs();
+    let len = (ax * ax + ay * ay).sqrt();
+    let v = (cross / len).sqrt() / n.z.abs();
+    if v < f64::MAX {
+        v
+    } else {
+        0.0
+    }
+}
+
 /// A cubic in power form `c0 + c1 t + c2 t² + c3 t³`.
 pub(super) struct Cubic {
     c: [Point; 4],
+    /// The derivative's coefficients `c1, 2 c2, 3 c3`.
+    dc: [Point; 3],
     end: Point,
 }
 
@@ -62,10 +162,10 @@ impl Cubic {
         let c1 = (p[1] - p[0]) * 3.0;
         let c2 = (p[2] - p[1] * 2.0 + p[0]) * 3.0;
         let c3 = p[3] - p[0] + (p[1] - p[2]) * 3.0;
-        Cubic { c: [c0, c1, c2, c3], end: p[3] }
+        Cubic { c: [c0, c1, c2, c3], dc: [c1, c2 * 2.0, c3 * 3.0], end: p[3] }
     }
     fn d1(&self, t: f64) -> Point {
-        self.c[1] + (self.c[2] * 2.0 + self.c[3] * (3.0 * t)) * t
+        self.dc[0] + (self.dc[1] + self.dc[2] * t) * t
     }
 }
 
@@ -77,11 +177,97 @@ impl Piece for Cubic {
     #[inline(always)]
     fn estimate_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
         let h = (b.t - a.t) * (1.0 / 3.0);
-        let v = b.p - a.p;
-        let (e1, e2) = (a.d * h, b.p - b.d * h - a.p);
-        let (pn, pd) = one_side_peak_sq(v.perp_dot(e1).abs(), v.perp_dot(e2).abs());
-        let den = pd * v.length_squared();
+        let (vx, vy) = (b.p.x - a.p.x, b.p.y - a.p.y);
+        let (e1x, e1y) = (a.d.x * h, a.d.y * h);
+        let (e2x, e2y) = (vx - b.d.x * h, vy - b.d.y * h);
+        let c1 = (vx * e1y - vy * e1x).abs();
+        let c2 = (vx * e2y - vy * e2x).abs();
+        let (pn, pd) = one_side_peak_sq(c1, c2);
+        let den = pd * (vx * vx + vy * vy);
         (pn, if den > f64::MIN_POSITIVE { den } else { f64::MIN_POSITIVE })
+    }
+    /// [`Cubic::density`] at every parameter in one branch-free loop (double precision: it
+    /// vectorises, where the single-precision steps of `density_of` would not).
+    fn densities(&self, ts: &[f64], out: &mut [f64]) {
+        let [_, c1, c2, c3] = self.c;
+        let n = ts.len().min(out.len());
+        let (ts, out) = (&ts[..n], &mut out[..n]);
+        for i in 0..n {
+            let t = ts[i];
+            let (d1x, d1y) =
+                (c1.x + t * (2.0 * c2.x + t * 3.0 * c3.x), c1.y + t * (2.0 * c2.y + t * 3.0 * c3.y));
+            let (d2x, d2y) = (2.0 * c2.x + 6.0 * t * c3.x, 2.0 * c2.y + 6.0 * t * c3.y);
+            let cross = (d1x * d2y - d1y * d2x).abs();
+            let len = (d1x * d1x + d1y * d1y).sqrt();
+            let v = (cross / len).sqrt();
+            out[i] = if v < f64::MAX { v } else { 0.0 };
+        }
+    }
+    /// One loop over the parameters into slices of one length, which the compiler vectorises.
+    fn eval_all(&self, k: &mut Knots) {
+        let [c0, c1, c2, c3] = self.c;
+        let [d0, d1, d2] = self.dc;
+        let n = k.t.len();
+        k.resize();
+        let Knots { t, px, py, dx, dy } = k;
+        let (t, px, py, dx, dy) = (&t[..n], &mut px[..n], &mut py[..n], &mut dx[..n], &mut dy[..n]);
+        for i in 0..n {
+            let t = t[i];
+            px[i] = c0.x + t * (c1.x + t * (c2.x + t * c3.x));
+            py[i] = c0.y + t * (c1.y + t * (c2.y + t * c3.y));
+            dx[i] = d0.x + t * (d1.x + t * d2.x);
+            dy[i] = d0.y + t * (d1.y + t * d2.y);
+        }
+        // The ends exactly (the power form rounds).
+        if n > 0 {
+            (px[0], py[0]) = (c0.x, c0.y);
+            if t[n - 1] == 1.0 {
+                (px[n - 1], py[n - 1]) = (self.end.x, self.end.y);
+            }
+        }
+    }
+    /// [`Cubic::estimate_sq`] for every chord in one branch-free loop.
+    fn worths(&self, k: &Knots, tol2: f64, out: &mut Vec<f64>) -> bool {
+        let m = k.t.len().saturating_sub(1);
+        out.clear();
+        out.resize(m, 0.0);
+        let o = &mut out[..m];
+        let (t0, t1) = (&k.t[..m], &k.t[1..=m]);
+        let (x0, x1, y0, y1) = (&k.px[..m], &k.px[1..=m], &k.py[..m], &k.py[1..=m]);
+        let (dx0, dx1, dy0, dy1) = (&k.dx[..m], &k.dx[1..=m], &k.dy[..m], &k.dy[1..=m]);
+        // (An integer reduction, which the compiler vectorises where a floating-point one it
+        // would not.)
+        let mut fails = 0u32;
+        for i in 0..m {
+            let [c1, c2, _, _, l2] =
+                cubic_frame(t0[i], t1[i], x0[i], y0[i], x1[i], y1[i], dx0[i], dy0[i], dx1[i], dy1[i]);
+            let (num, pd) = one_side_peak_sq(c1.abs(), c2.abs());
+            let den = pd * l2;
+            let den = if den > f64::MIN_POSITIVE { den } else { f64::MIN_POSITIVE };
+            fails |= u32::from(num > tol2 * den);
+            o[i] = worth(num, tol2 * den);
+        }
+        fails == 0
+    }
+    /// The bound of [`Cubic::estimate_sq`] on the distance from the chord's line, which holds
+    /// whatever the signs, where the piece does not overshoot the chord's ends; infinite
+    /// elsewhere (and for a chord of no length), so that the exact bound decides there.
+    fn excess(&self, k: &Knots, tol2: f64, out: &mut Vec<f64>) {
+        let m = k.t.len().saturating_sub(1);
+        out.clear();
+        out.resize(m, 0.0);
+        let o = &mut out[..m];
+        let (t0, t1) = (&k.t[..m], &k.t[1..=m]);
+        let (x0, x1, y0, y1) = (&k.px[..m], &k.px[1..=m], &k.py[..m], &k.py[1..=m]);
+        let (dx0, dx1, dy0, dy1) = (&k.dx[..m], &k.dx[1..=m], &k.dy[..m], &k.dy[1..=m]);
+        for i in 0..m {
+            let [c1, c2, s1, s2, l2] =
+                cubic_frame(t0[i], t1[i], x0[i], y0[i], x1[i], y1[i], dx0[i], dy0[i], dx1[i], dy1[i]);
+            let (num, pd) = one_side_peak_sq(c1.abs(), c2.abs());
+            let den = pd * l2;
+            let inside = s1 >= 0.0 && s1 <= l2 && s2 >= 0.0 && s2 <= l2 && den > 0.0;
+            o[i] = if inside { num - tol2 * den } else { f64::INFINITY };
+        }
     }
     fn density(&self, t: f64) -> f64 {
         let d2 = self.c[2] * 2.0 + self.c[3] * (6.0 * t);
@@ -94,7 +280,7 @@ impl Piece for Cubic {
         } else {
             (1.0, self.end)
         };
-        Knot { t, c: 0.0, p, d: self.d1(t) }
+        Knot { t, p, d: self.d1(t) }
     }
     #[inline(always)]
     fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
@@ -114,22 +300,24 @@ fn cubic_deviation_sq(q0: Point, q1: Point, q2: Point, q3: Point) -> (f64, f64) 
     let v = q3 - q0;
     let (e1, e2) = (q1 - q0, q2 - q0);
     let l2 = v.length_squared();
-    // The chord against the control polygon's size: their sum, not `max`, whose NaN handling costs
-    // more (the sum is at most three times the largest, so the threshold barely moves).
-    let (a2, b2) = (e1.length_squared(), e2.length_squared());
-    if l2 <= (a2 + b2 + l2) * 1e-18 {
-        // A chord of (nearly) no length: the curve lies in the hull of its control points.
-        return (if a2 > b2 { a2 } else { b2 } + l2, 1.0);
-    }
     // L·(distance from the chord's line) and L·(position along it) of the inner control points.
     let (pn, pd) = cubic_peak_sq(v.perp_dot(e1), v.perp_dot(e2));
     let (s1, s2) = (v.dot(e1), v.dot(e2));
-    if s1 >= 0.0 && s1 <= l2 && s2 >= 0.0 && s2 <= l2 {
-        return (pn, pd * l2);
+    let den = pd * l2;
+    // Exact whenever the chord has a length: the subtraction `q3 − q0` is exact for nearby
+    // points, and the rest is scaled consistently by it (a zero chord, which leaves `0/0`, and one
+    // whose square underflows take the branch below).
+    if s1 >= 0.0 && s1 <= l2 && s2 >= 0.0 && s2 <= l2 && den > 0.0 {
+        return (pn, den);
     }
-    let (smin, smax) = bernstein3_range(0.0, s1, s2, l2);
-    let over = (-smin).max(smax - l2).max(0.0);
-    (pn + over * over * pd, pd * l2)
+    if den > 0.0 {
+        let (smin, smax) = bernstein3_range(0.0, s1, s2, l2);
+        let over = (-smin).max(smax - l2).max(0.0);
+        return (pn + over * over * pd, den);
+    }
+    // A chord of no length: the curve lies in the hull of its control points.
+    let (a2, b2) = (e1.length_squared(), e2.length_squared());
+    (if a2 > b2 { a2 } else { b2 } + l2, 1.0)
 }
 
 /// `max |p|²` over `[0, 1]` for `p(t) = 3t(1 − t)((1 − t)c1 + t c2)` (a cubic Bernstein polynomial
@@ -220,7 +408,7 @@ impl Piece for Quad {
     fn at(&self, t: f64) -> Knot {
         let t = t.min(1.0);
         let p = if t >= 1.0 { self.end } else { self.c[0] + (self.c[1] + self.c[2] * t) * t };
-        Knot { t, c: 0.0, p, d: self.d1(t) }
+        Knot { t, p, d: self.d1(t) }
     }
     #[inline]
     fn deviation_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
@@ -271,6 +459,23 @@ impl Conic {
 }
 
 impl Piece for Conic {
+    /// In one branch-free loop, from the homogeneous form without projecting: with `N` the
+    /// numerator and `w` the weight, `A = N′w − Nw′` and `A′ = N″w − Nw″`, the curve's `P′ = A/w²`
+    /// and `P′ × P″ = (A × A′)/w⁴`, so the density is `√(|A × A′| / |A|) / |w|`.
+    fn densities(&self, ts: &[f64], out: &mut [f64]) {
+        let h = &self.h;
+        let (e0, e1) = (h[1] - h[0], h[2] - h[1]);
+        let n2 = (e1 - e0) * 2.0;
+        let n = ts.len().min(out.len());
+        let (ts, out) = (&ts[..n], &mut out[..n]);
+        for i in 0..n {
+            let t = ts[i];
+            let s = 1.0 - t;
+            let q = h[0] * (s * s) + h[1] * (2.0 * s * t) + h[2] * (t * t);
+            let q1 = (e0 * s + e1 * t) * 2.0;
+            out[i] = homogeneous_density_fast(q, q1, n2);
+        }
+    }
     fn density(&self, t: f64) -> f64 {
         let s = 1.0 - t;
         let n = self.hom(t);
@@ -281,7 +486,7 @@ impl Piece for Conic {
     fn at(&self, t: f64) -> Knot {
         let t = t.min(1.0);
         let p = if t >= 1.0 { self.end } else { project(self.hom(t)) };
-        Knot { t, c: 0.0, p, d: Point::ZERO }
+        Knot { t, p, d: Point::ZERO }
     }
     /// The piece over `[a, b]` has the homogeneous control points `H(a)`, the blossom `H(a, b)` and
     /// `H(b)`; in standard form (end weights 1) its middle weight is `w = w₁/√(w₀w₂)`, and its
@@ -332,6 +537,22 @@ impl RationalCubic {
 }
 
 impl Piece for RationalCubic {
+    /// As [`Conic::densities`].
+    fn densities(&self, ts: &[f64], out: &mut [f64]) {
+        let h = &self.h;
+        let (e0, e1, e2) = (h[1] - h[0], h[2] - h[1], h[3] - h[2]);
+        let n = ts.len().min(out.len());
+        let (ts, out) = (&ts[..n], &mut out[..n]);
+        for i in 0..n {
+            let t = ts[i];
+            let s = 1.0 - t;
+            let q =
+                h[0] * (s * s * s) + h[1] * (3.0 * s * s * t) + h[2] * (3.0 * s * t * t) + h[3] * (t * t * t);
+            let q1 = (e0 * (s * s) + e1 * (2.0 * s * t) + e2 * (t * t)) * 3.0;
+            let q2 = ((e1 - e0) * s + (e2 - e1) * t) * 6.0;
+            out[i] = homogeneous_density_fast(q, q1, q2);
+        }
+    }
     fn density(&self, t: f64) -> f64 {
         let h = &self.h;
         let s = 1.0 - t;
@@ -344,7 +565,7 @@ impl Piece for RationalCubic {
     fn at(&self, t: f64) -> Knot {
         let t = t.min(1.0);
         let p = if t >= 1.0 { self.end } else { project(self.blossom(t, t, t)) };
-        Knot { t, c: 0.0, p, d: Point::ZERO }
+        Knot { t, p, d: Point::ZERO }
     }
     /// In the chord's frame the distance from the chord's line is `N(t)/D(t)` with
     /// `N = Σ wᵢdᵢBᵢ` (a cubic whose end coefficients are 0, bounded as for polynomial cubics) and
@@ -400,6 +621,10 @@ fn project(v: DVec3) -> Point {
 }
 
 impl Piece for General {
+    /// Eight a degree: the worth of a higher degree can turn more often along the curve.
+    fn marks(&self) -> usize {
+        8 * self.h.len().saturating_sub(1).max(3)
+    }
     fn density(&self, t: f64) -> f64 {
         let n = de_casteljau3(&self.h, t);
         let n1 = if self.dh.is_empty() { DVec3::ZERO } else { de_casteljau3(&self.dh, t) };
@@ -409,7 +634,7 @@ impl Piece for General {
     fn at(&self, t: f64) -> Knot {
         let t = t.min(1.0);
         let p = if t >= 1.0 { self.end } else { project(de_casteljau3(&self.h, t)) };
-        Knot { t, c: 0.0, p, d: Point::ZERO }
+        Knot { t, p, d: Point::ZERO }
     }
     fn deviation_sq(&self, ka: &Knot, kb: &Knot, tol: f64) -> (f64, f64) {
         (self.deviation(ka, kb, tol).powi(2), 1.0)
@@ -528,6 +753,95 @@ fn rational_exceeds(c: &[f64], w: &[f64], limit: f64, depth: u32) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// Knots of `piece` at the sorted parameters `ts` (with 0 and 1 added), by the batch method.
+    fn knots_of<P: Piece>(piece: &P, mut ts: Vec<f64>) -> Knots {
+        ts.retain(|t| *t > 0.0 && *t < 1.0);
+        ts.sort_by(f64::total_cmp);
+        ts.dedup();
+        let mut k = Knots {
+            t: std::iter::once(0.0).chain(ts).chain(std::iter::once(1.0)).collect(),
+            ..Knots::default()
+        };
+        piece.eval_all(&mut k);
+        k
+    }
+
+    fn point() -> impl Strategy<Value = Point> {
+        (0.0..100.0f64, 0.0..100.0f64).prop_map(|(x, y)| Point::new(x, y))
+    }
+
+    proptest! {
+        /// The cubic's vectorised loops compute what its per-chord methods do, and its fast
+        /// verification never clears a chord that the exact bound does not (the guarantee rests on
+        /// that).
+        #[test]
+        fn cubic_batches_agree_with_the_per_chord_bounds(
+            p in prop::array::uniform4(point()),
+            ts in prop::collection::vec(0.0..1.0f64, 0..40),
+            tol in 0.001..1.0f64,
+        ) {
+            let cubic = Cubic::new(p);
+            let k = knots_of(&cubic, ts);
+            let n = k.t.len();
+            for i in 0..n {
+                let want = cubic.at(k.t[i]);
+                let got = k.get(i);
+                prop_assert!((want.p - got.p).length() <= 1e-12 * (1.0 + want.p.length()));
+                prop_assert!((want.d - got.d).length() <= 1e-12 * (1.0 + want.d.length()));
+            }
+            prop_assert_eq!(k.get(0).p, p[0]);
+            prop_assert_eq!(k.get(n - 1).p, p[3]);
+            let tol2 = tol * tol;
+            let (mut worths, mut excess) = (Vec::new(), Vec::new());
+            let fit = cubic.worths(&k, tol2, &mut worths);
+            cubic.excess(&k, tol2, &mut excess);
+            prop_assert_eq!(worths.len(), n - 1);
+            prop_assert_eq!(excess.len(), n - 1);
+            let mut all = true;
+            for i in 0..n - 1 {
+                let (a, b) = (k.get(i), k.get(i + 1));
+                let (num, den) = cubic.estimate_sq(&a, &b, tol);
+                all &= num <= tol2 * den;
+                let r = worth(num, tol2 * den);
+                prop_assert!((worths[i] - r).abs() <= 1e-6 * r.max(1.0), "{} vs {}", worths[i], r);
+                if excess[i] <= 0.0 {
+                    let (num, den) = cubic.deviation_sq(&a, &b, tol);
+                    prop_assert!(num <= tol2 * den * (1.0 + 1e-9), "chord {} cleared but deviates", i);
+                }
+            }
+            prop_assert_eq!(fit, all);
+        }
+
+        /// The batched densities (double precision, rational ones without projecting) agree with
+        /// the per-point ones (single-precision last steps) for cubics, conics and rational cubics.
+        #[test]
+        fn batched_densities_agree_with_the_per_point_ones(
+            p in prop::array::uniform4(point()),
+            w in prop::array::uniform4(0.2..5.0f64),
+            ts in prop::collection::vec(0.0..=1.0f64, 1..20),
+        ) {
+            let h: Vec<DVec3> = p.iter().zip(&w).map(|(q, &w)| DVec3::new(q.x * w, q.y * w, w)).collect();
+            let cubic = Cubic::new(p);
+            let conic = Conic::new([h[0], h[1], h[2]]);
+            let rational = RationalCubic::new([h[0], h[1], h[2], h[3]]);
+            let mut out = vec![0.0; ts.len()];
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-5 * a.abs().max(b.abs()) + 1e-9;
+            cubic.densities(&ts, &mut out);
+            for (t, v) in ts.iter().zip(&out) {
+                prop_assert!(close(*v, cubic.density(*t)), "cubic at {}: {} vs {}", t, v, cubic.density(*t));
+            }
+            conic.densities(&ts, &mut out);
+            for (t, v) in ts.iter().zip(&out) {
+                prop_assert!(close(*v, conic.density(*t)), "conic at {}: {} vs {}", t, v, conic.density(*t));
+            }
+            rational.densities(&ts, &mut out);
+            for (t, v) in ts.iter().zip(&out) {
+                prop_assert!(close(*v, rational.density(*t)), "rational at {}: {} vs {}", t, v, rational.density(*t));
+            }
+        }
+    }
 
     #[test]
     fn sub_piece_is_the_curve_over_the_interval() {
