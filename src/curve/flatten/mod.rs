@@ -317,22 +317,23 @@ impl Flattener {
             std::array::from_fn(|k| k as f64 / COARSE_INTERVALS as f64);
         let mut coarse = [0.0; COARSE_INTERVALS + 1];
         piece.densities(&coarse_ts, &mut coarse);
-        let estimate = cumulative(&coarse, None);
+        let mut coarse_cs = [0.0; COARSE_INTERVALS + 1];
+        let estimate = cumulative(&coarse, &mut coarse_cs);
         self.ts.clear();
         self.cs.clear();
         if estimate * self.inv_unit >= FINE_BELOW {
             self.ts.extend_from_slice(&coarse_ts);
-            self.cs.resize(COARSE_INTERVALS + 1, 0.0);
-            cumulative(&coarse, Some(&mut self.cs));
+            self.cs.extend_from_slice(&coarse_cs);
         } else {
             let mid_ts: [f64; COARSE_INTERVALS] = std::array::from_fn(|k| (2 * k + 1) as f64 / N as f64);
             let mut mid = [0.0; COARSE_INTERVALS];
             piece.densities(&mid_ts, &mut mid);
             let f: [f64; N + 1] =
                 std::array::from_fn(|k| if k % 2 == 0 { coarse[k / 2] } else { mid[k / 2] });
+            let mut cs = [0.0; N + 1];
+            cumulative(&f, &mut cs);
             self.ts.extend((0..=N).map(|k| k as f64 / N as f64));
-            self.cs.resize(N + 1, 0.0);
-            cumulative(&f, Some(&mut self.cs));
+            self.cs.extend_from_slice(&cs);
         }
         let h = 1.0 / (self.ts.len() - 1) as f64;
         self.dt_dc.clear();
@@ -347,33 +348,31 @@ impl Flattener {
     }
 }
 
-/// The integral over `[0, 1]` of the density sampled at the `f.len()` (odd) points of a uniform
-/// grid, by composite Simpson quadrature over pairs of intervals, and if asked the cumulative
-/// integral at every grid point into `cs` (the odd points by the half-panel rule
-/// `h/12·(5f₀ + 8f₁ − f₂)`, kept between the panel's ends). A density that is not a number, or a
-/// panel that overflows, counts as nothing.
-fn cumulative(f: &[f64], mut cs: Option<&mut [f64]>) -> f64 {
-    let h = 1.0 / (f.len() - 1) as f64;
+/// The integral over `[0, 1]` of the density sampled at the `M` (odd) points of a uniform grid, by
+/// composite Simpson quadrature over pairs of intervals, and the cumulative integral at every grid
+/// point into `cs` (the odd points by the half-panel rule `h/12·(5f₀ + 8f₁ − f₂)`, kept between the
+/// panel's ends). A density that is not a number, or a panel that overflows, counts as nothing.
+/// (Arrays of a fixed size, so that the loop unrolls without bounds checks.)
+fn cumulative<const M: usize>(f: &[f64; M], cs: &mut [f64; M]) -> f64 {
+    let h = 1.0 / (M - 1) as f64;
     let mut c = 0.0;
-    for p in 0..(f.len() - 1) / 2 {
+    for p in 0..(M - 1) / 2 {
         let (f0, f1, f2) = (f[2 * p], f[2 * p + 1], f[2 * p + 2]);
         let whole = h / 3.0 * (f0 + 4.0 * f1 + f2);
         let whole = if (0.0..f64::MAX).contains(&whole) { whole } else { 0.0 };
-        if let Some(cs) = cs.as_deref_mut() {
-            let half = h / 12.0 * (5.0 * f0 + 8.0 * f1 - f2);
-            let half = if half > 0.0 {
-                if half < whole {
-                    half
-                } else {
-                    whole
-                }
+        let half = h / 12.0 * (5.0 * f0 + 8.0 * f1 - f2);
+        let half = if half > 0.0 {
+            if half < whole {
+                half
             } else {
-                0.0
-            };
-            cs[2 * p + 1] = c + half;
-            cs[2 * p + 2] = c + whole;
-        }
+                whole
+            }
+        } else {
+            0.0
+        };
+        cs[2 * p + 1] = c + half;
         c += whole;
+        cs[2 * p + 2] = c;
     }
     c
 }
@@ -584,31 +583,35 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// Checks [`cumulative`] on a grid of `M` points.
+    fn quadrature_is_exact<const M: usize>() {
+        let grid = |k: usize| k as f64 / (M - 1) as f64;
+        let f: [f64; M] =
+            std::array::from_fn(|k| 1.0 + 2.0 * grid(k) + 3.0 * grid(k).powi(2) + 4.0 * grid(k).powi(3));
+        let mut cs = [0.0; M];
+        let total = cumulative(&f, &mut cs);
+        assert!((total - 4.0).abs() < 1e-12, "{total}");
+        for k in (0..M).step_by(2) {
+            let t = grid(k);
+            assert!((cs[k] - (t + t * t + t.powi(3) + t.powi(4))).abs() < 1e-12, "M {M}, k {k}");
+        }
+        let f: [f64; M] = std::array::from_fn(|k| 1.0 + 3.0 * grid(k).powi(2));
+        cumulative(&f, &mut cs);
+        for (k, c) in cs.iter().enumerate() {
+            let t = grid(k);
+            assert!((c - (t + t.powi(3))).abs() < 1e-12, "M {M}, k {k}");
+        }
+    }
+
     #[test]
     fn the_quadrature_is_exact_for_cubic_densities() {
         // Simpson's rule is exact for cubics at the panel ends; the half-panel rule for quadratics
         // at the panels' middles.
-        for n in [9usize, 17] {
-            let grid = |k: usize| k as f64 / (n - 1) as f64;
-            let f: Vec<f64> =
-                (0..n).map(|k| 1.0 + 2.0 * grid(k) + 3.0 * grid(k).powi(2) + 4.0 * grid(k).powi(3)).collect();
-            let mut cs = vec![0.0; n];
-            let total = cumulative(&f, Some(&mut cs));
-            assert!((total - 4.0).abs() < 1e-12, "{total}");
-            for k in (0..n).step_by(2) {
-                let t = grid(k);
-                assert!((cs[k] - (t + t * t + t.powi(3) + t.powi(4))).abs() < 1e-12, "n {n}, k {k}");
-            }
-            let f: Vec<f64> = (0..n).map(|k| 1.0 + 3.0 * grid(k).powi(2)).collect();
-            cumulative(&f, Some(&mut cs));
-            for (k, c) in cs.iter().enumerate() {
-                let t = grid(k);
-                assert!((c - (t + t.powi(3))).abs() < 1e-12, "n {n}, k {k}");
-            }
-        }
+        quadrature_is_exact::<9>();
+        quadrature_is_exact::<17>();
         // A density that is not a number counts as nothing, and the integral still grows.
-        let mut cs = vec![0.0; 9];
-        let total = cumulative(&[1.0, 1.0, f64::NAN, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0], Some(&mut cs));
+        let mut cs = [0.0; 9];
+        let total = cumulative(&[1.0, 1.0, f64::NAN, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0], &mut cs);
         assert!((total - 0.5).abs() < 1e-12 && cs.windows(2).all(|w| w[1] >= w[0]), "{total} {cs:?}");
     }
 

@@ -188,6 +188,7 @@ impl Piece for Cubic {
     }
     /// [`Cubic::density`] at every parameter in one branch-free loop (double precision: it
     /// vectorises, where the single-precision steps of `density_of` would not).
+    #[inline(always)]
     fn densities(&self, ts: &[f64], out: &mut [f64]) {
         let [_, c1, c2, c3] = self.c;
         let n = ts.len().min(out.len());
@@ -204,6 +205,7 @@ impl Piece for Cubic {
         }
     }
     /// One loop over the parameters into slices of one length, which the compiler vectorises.
+    #[inline(always)]
     fn eval_all(&self, k: &mut Knots) {
         let [c0, c1, c2, c3] = self.c;
         let [d0, d1, d2] = self.dc;
@@ -227,6 +229,7 @@ impl Piece for Cubic {
         }
     }
     /// [`Cubic::estimate_sq`] for every chord in one branch-free loop.
+    #[inline(always)]
     fn worths(&self, k: &Knots, tol2: f64, out: &mut Vec<f64>) -> bool {
         let m = k.t.len().saturating_sub(1);
         out.clear();
@@ -252,6 +255,7 @@ impl Piece for Cubic {
     /// The bound of [`Cubic::estimate_sq`] on the distance from the chord's line, which holds
     /// whatever the signs, where the piece does not overshoot the chord's ends; infinite
     /// elsewhere (and for a chord of no length), so that the exact bound decides there.
+    #[inline(always)]
     fn excess(&self, k: &Knots, tol2: f64, out: &mut Vec<f64>) {
         let m = k.t.len().saturating_sub(1);
         out.clear();
