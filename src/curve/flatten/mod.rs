@@ -282,10 +282,11 @@ impl Flattener {
         piece.excess(&knots, tol2, &mut values);
         let mut sink = Sink { out, params: self.params.as_mut() };
         sink.out.reserve(knots.t.len());
-        // Runs of chords that fit are copied at once; the rest are checked with the exact bound.
+        // Runs of chords that fit are copied at once; the rest (and any whose value is not a
+        // number) are checked with the exact bound.
         let mut i = 0;
         while i < values.len() {
-            let run = values[i..].iter().position(|&x| x > 0.0).unwrap_or(values.len() - i);
+            let run = values[i..].iter().position(|&x| x > 0.0 || x.is_nan()).unwrap_or(values.len() - i);
             sink.extend(&knots, i + 1..i + 1 + run);
             i += run;
             if i < values.len() {
