@@ -12,6 +12,8 @@ use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
 
+/// How long the link must have been quiet before a simulator told to stop does so.
+pub const QUIET_BEFORE_STOP: Duration = Duration::from_millis(100);
 /// Faults to inject, at positions counted in bytes received.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Faults {
@@ -130,8 +132,8 @@ impl Simulator {
         Simulator { config }
     }
 
-    /// Serves `port` until `stop()` returns true and the buffer is empty, or the link closes (or the
-    /// simulated cable is pulled).
+    /// Serves `port` until `stop()` returns true, the buffer is empty and nothing has arrived for
+    /// [`QUIET_BEFORE_STOP`], or the link closes (or the simulated cable is pulled).
     pub fn run(&self, port: &mut (impl Read + Write), stop: impl Fn() -> bool) -> SimReport {
         let cfg = &self.config;
         let f = &cfg.faults;
@@ -145,6 +147,7 @@ impl Simulator {
         let mut last = Instant::now();
         let mut inbuf = [0u8; 4096];
         let mut stalled_until: Option<Instant> = None;
+        let mut quiet_since = Instant::now();
         let mut xoff_sent = false;
         let mut xoff_threshold = 81usize;
         let mut block = 80usize;
@@ -372,7 +375,13 @@ impl Simulator {
                     break;
                 }
             }
-            if buf.is_empty() && stop() {
+            // Stop once told to, the buffer is empty and the link has been quiet for a while: bytes
+            // the host wrote last (the pen lift after a Ctrl-C) may reach the pseudo-terminal's
+            // other end a moment after the host's write returned, on a busy machine.
+            if n > 0 {
+                quiet_since = Instant::now();
+            }
+            if buf.is_empty() && stop() && quiet_since.elapsed() >= QUIET_BEFORE_STOP {
                 break;
             }
             if n == 0 {
