@@ -248,7 +248,9 @@ impl Flattener {
             knots.t.resize(n2 + 1, 0.0);
             let ts = &mut knots.t[..];
             let step2 = w / n2 as f64;
-            let (mut k, mut kf, mut target, mut last, mut len) = (1usize, 1.0, step2, 0.0, 1usize);
+            // The target's index counts in floating point, as in pass 1.
+            let n2f = n2 as f64;
+            let (mut kf, mut target, mut last, mut len) = (1.0, step2, 0.0, 1usize);
             for pair in marks.windows(2) {
                 let (a, b) = (pair[0], pair[1]);
                 let h = b.w - a.w;
@@ -258,7 +260,7 @@ impl Flattener {
                 let [c1, c2, c3] = a.interpolant(b);
                 // (A target past the last chord, by rounding, would be the end point, which is
                 // added anyway.) At most `n2 - 1` targets, so `len < n2` below.
-                while k < n2 && target < b.w {
+                while kf < n2f && target < b.w {
                     let x = target - a.w;
                     let t = a.t + x * (c1 + x * (c2 + x * c3));
                     if t > last && t < 1.0 {
@@ -268,7 +270,6 @@ impl Flattener {
                         len += 1;
                         last = t;
                     }
-                    k += 1;
                     kf += 1.0;
                     target = kf * step2;
                 }

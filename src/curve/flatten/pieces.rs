@@ -148,6 +148,32 @@ fn homogeneous_density_fast(n: DVec3, n1: DVec3, n2: DVec3) -> f64 {
     }
 }
 
+/// Fills `out` with `f` of the [`cubic_frame`] of every chord between consecutive knots of `k`,
+/// in one loop over slices of one length, which the compiler vectorises.
+#[inline(always)]
+fn map_cubic_frames(k: &Knots, out: &mut Vec<f64>, mut f: impl FnMut([f64; 5]) -> f64) {
+    let m = k.t.len().saturating_sub(1);
+    out.clear();
+    out.resize(m, 0.0);
+    let o = &mut out[..m];
+    let (t0, t1) = (&k.t[..m], &k.t[1..=m]);
+    let (x0, x1, y0, y1) = (&k.px[..m], &k.px[1..=m], &k.py[..m], &k.py[1..=m]);
+    let (dx0, dx1, dy0, dy1) = (&k.dx[..m], &k.dx[1..=m], &k.dy[..m], &k.dy[1..=m]);
+    for i in 0..m {
+        o[i] = f(cubic_frame(t0[i], t1[i], x0[i], y0[i], x1[i], y1[i], dx0[i], dy0[i], dx1[i], dy1[i]));
+    }
+}
+
+/// The estimate of [`Cubic::estimate_sq`] from a chord's [`cubic_frame`]: the bound of
+/// [`one_side_peak_sq`] on the offsets' magnitudes, as `(num, den)` with `den` at least the
+/// smallest normal number (a chord of no length weighs as a long one, and fails).
+#[inline(always)]
+fn estimate_of([c1, c2, _, _, l2]: [f64; 5]) -> (f64, f64) {
+    let (num, pd) = one_side_peak_sq(c1.abs(), c2.abs());
+    let den = pd * l2;
+    (num, if den > f64::MIN_POSITIVE { den } else { f64::MIN_POSITIVE })
+}
+
 /// A cubic in power form `c0 + c1 t + c2 t² + c3 t³`.
 pub(super) struct Cubic {
     c: [Point; 4],
@@ -176,15 +202,7 @@ impl Piece for Cubic {
     /// value in the common case, without its branches.
     #[inline(always)]
     fn estimate_sq(&self, a: &Knot, b: &Knot, _tol: f64) -> (f64, f64) {
-        let h = (b.t - a.t) * (1.0 / 3.0);
-        let (vx, vy) = (b.p.x - a.p.x, b.p.y - a.p.y);
-        let (e1x, e1y) = (a.d.x * h, a.d.y * h);
-        let (e2x, e2y) = (vx - b.d.x * h, vy - b.d.y * h);
-        let c1 = (vx * e1y - vy * e1x).abs();
-        let c2 = (vx * e2y - vy * e2x).abs();
-        let (pn, pd) = one_side_peak_sq(c1, c2);
-        let den = pd * (vx * vx + vy * vy);
-        (pn, if den > f64::MIN_POSITIVE { den } else { f64::MIN_POSITIVE })
+        estimate_of(cubic_frame(a.t, b.t, a.p.x, a.p.y, b.p.x, b.p.y, a.d.x, a.d.y, b.d.x, b.d.y))
     }
     /// [`Cubic::density`] at every parameter in one branch-free loop (double precision: it
     /// vectorises, where the single-precision steps of `density_of` would not).
@@ -231,25 +249,14 @@ impl Piece for Cubic {
     /// [`Cubic::estimate_sq`] for every chord in one branch-free loop.
     #[inline(always)]
     fn worths(&self, k: &Knots, tol2: f64, out: &mut Vec<f64>) -> bool {
-        let m = k.t.len().saturating_sub(1);
-        out.clear();
-        out.resize(m, 0.0);
-        let o = &mut out[..m];
-        let (t0, t1) = (&k.t[..m], &k.t[1..=m]);
-        let (x0, x1, y0, y1) = (&k.px[..m], &k.px[1..=m], &k.py[..m], &k.py[1..=m]);
-        let (dx0, dx1, dy0, dy1) = (&k.dx[..m], &k.dx[1..=m], &k.dy[..m], &k.dy[1..=m]);
         // (An integer reduction, which the compiler vectorises where a floating-point one it
         // would not.)
         let mut fails = 0u32;
-        for i in 0..m {
-            let [c1, c2, _, _, l2] =
-                cubic_frame(t0[i], t1[i], x0[i], y0[i], x1[i], y1[i], dx0[i], dy0[i], dx1[i], dy1[i]);
-            let (num, pd) = one_side_peak_sq(c1.abs(), c2.abs());
-            let den = pd * l2;
-            let den = if den > f64::MIN_POSITIVE { den } else { f64::MIN_POSITIVE };
+        map_cubic_frames(k, out, |frame| {
+            let (num, den) = estimate_of(frame);
             fails |= u32::from(num > tol2 * den);
-            o[i] = worth(num, tol2 * den);
-        }
+            worth(num, tol2 * den)
+        });
         fails == 0
     }
     /// The bound of [`Cubic::estimate_sq`] on the distance from the chord's line, which holds
@@ -257,21 +264,16 @@ impl Piece for Cubic {
     /// elsewhere (and for a chord of no length), so that the exact bound decides there.
     #[inline(always)]
     fn excess(&self, k: &Knots, tol2: f64, out: &mut Vec<f64>) {
-        let m = k.t.len().saturating_sub(1);
-        out.clear();
-        out.resize(m, 0.0);
-        let o = &mut out[..m];
-        let (t0, t1) = (&k.t[..m], &k.t[1..=m]);
-        let (x0, x1, y0, y1) = (&k.px[..m], &k.px[1..=m], &k.py[..m], &k.py[1..=m]);
-        let (dx0, dx1, dy0, dy1) = (&k.dx[..m], &k.dx[1..=m], &k.dy[..m], &k.dy[1..=m]);
-        for i in 0..m {
-            let [c1, c2, s1, s2, l2] =
-                cubic_frame(t0[i], t1[i], x0[i], y0[i], x1[i], y1[i], dx0[i], dy0[i], dx1[i], dy1[i]);
+        map_cubic_frames(k, out, |[c1, c2, s1, s2, l2]| {
             let (num, pd) = one_side_peak_sq(c1.abs(), c2.abs());
             let den = pd * l2;
             let inside = s1 >= 0.0 && s1 <= l2 && s2 >= 0.0 && s2 <= l2 && den > 0.0;
-            o[i] = if inside { num - tol2 * den } else { f64::INFINITY };
-        }
+            if inside {
+                num - tol2 * den
+            } else {
+                f64::INFINITY
+            }
+        });
     }
     fn density(&self, t: f64) -> f64 {
         let d2 = self.c[2] * 2.0 + self.c[3] * (6.0 * t);
