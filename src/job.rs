@@ -38,6 +38,23 @@ pub struct Options {
     pub ops: ops::Optimize,
     /// Hatch the filled shapes of SVG input with these settings (`--fill hatch`).
     pub fill_hatch: Option<ops::hatch::Hatch>,
+    /// Let scene items read files outside the scene's folder (`--allow-outside-files`).
+    pub allow_outside_files: bool,
+}
+
+impl Options {
+    /// Names the device that will be used for `format` when none is named: [`DEFAULT_DEVICE`] for
+    /// HP-GL, [`DEFAULT_GCODE_DEVICE`] for G-code. Everything that depends on the device — `--fit`
+    /// onto its paper, the sort by its speeds, its pens — then sees the device the output is for.
+    pub fn resolve_device_for(&mut self, format: Format) {
+        if self.device.is_none() {
+            self.device = match format {
+                Format::Hpgl => Some(DEFAULT_DEVICE.to_string()),
+                Format::Gcode => Some(DEFAULT_GCODE_DEVICE.to_string()),
+                Format::Svg | Format::Png => None,
+            };
+        }
+    }
 }
 
 /// The default device for G-code output.
@@ -77,12 +94,11 @@ pub fn device(opts: &Options) -> Result<Option<Profile>> {
 }
 
 fn read_input(path: &str) -> Result<Vec<u8>> {
+    use crate::input::file::{read_file, read_limited, MAX_INPUT_BYTES};
     if path == "-" {
-        let mut buf = Vec::new();
-        std::io::Read::read_to_end(&mut std::io::stdin(), &mut buf).map_err(|e| Error::io("<stdin>", &e))?;
-        return Ok(buf);
+        return read_limited(std::io::stdin(), "<stdin>", MAX_INPUT_BYTES);
     }
-    std::fs::read(path).map_err(|e| Error::io(path, &e))
+    read_file(Path::new(path), path, MAX_INPUT_BYTES)
 }
 
 /// What loading an input gives.
@@ -112,16 +128,16 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
         InputKind::Scene => {
             let text = String::from_utf8(bytes)
                 .map_err(|_| Error::input(format!("{path}: not a text file (a scene is UTF-8 TOML)")))?;
-            let scene = Scene::parse(&text, path)?;
+            let scene_opts = crate::scene::SceneOptions { allow_outside_files: opts.allow_outside_files };
+            let scene = Scene::parse_with(&text, path, &scene_opts)?;
             dimensions =
                 scene.items.iter().filter_map(|i| i.dimension.map(|d| (i.label.clone(), d))).collect();
             scene.render(opts.tolerance)?
         }
         InputKind::Svg => {
             let tol = match opts.tolerance {
-                Some(t) if t.is_finite() && t > 0.0 => t,
                 Some(t) => {
-                    return Err(Error::usage(format!("--tolerance {t}: give a positive number of mm")))
+                    crate::scene::check_tolerance(t).map_err(|m| Error::usage(format!("--tolerance: {m}")))?
                 }
                 None => crate::scene::DEFAULT_TOLERANCE,
             };
@@ -204,6 +220,7 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
         }
         ops::optimize(&mut drawing, &o);
     }
+    let warnings = crate::convert::name_warnings(path, warnings);
     Ok(Loaded { drawing, warnings, dimensions })
 }
 

@@ -23,6 +23,7 @@
 
 #![warn(missing_docs)]
 
+pub mod convert;
 pub mod curve;
 pub mod device;
 pub mod error;

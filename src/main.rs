@@ -13,6 +13,9 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Let scene items name files (models, SVG) outside the scene's folder.
+    #[arg(long, global = true)]
+    allow_outside_files: bool,
 }
 
 #[derive(Subcommand)]
@@ -26,14 +29,14 @@ enum Command {
         output: String,
         #[command(flatten)]
         dev: DeviceArgs,
-        /// Flattening tolerance in mm on the page (default: the scene's, else 0.05).
-        #[arg(long, value_name = "MM")]
+        /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
+        #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
         tolerance: Option<f64>,
         /// Keep the items in file order and direction (no stroke sorting).
         #[arg(long)]
         no_optimize: bool,
         /// PNG resolution in dots per inch.
-        #[arg(long, default_value_t = 150.0, value_name = "N")]
+        #[arg(long, default_value_t = 150.0, value_name = "N", value_parser = dpi)]
         dpi: f64,
         #[command(flatten)]
         fmt: RenderFormatArgs,
@@ -58,7 +61,7 @@ enum Command {
         #[arg(long)]
         fit: bool,
         /// Margin for --fit, mm.
-        #[arg(long, default_value_t = 10.0, value_name = "MM")]
+        #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative)]
         margin: f64,
         /// Parallel conversions (default: one per core).
         #[arg(long, short = 'j', value_name = "N")]
@@ -81,8 +84,11 @@ enum Command {
         /// Also draw the pen-up moves (SVG: in a group id="travel").
         #[arg(long)]
         travel: bool,
+        /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
+        #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
+        tolerance: Option<f64>,
         /// PNG resolution in dots per inch.
-        #[arg(long, default_value_t = 150.0, value_name = "N")]
+        #[arg(long, default_value_t = 150.0, value_name = "N", value_parser = dpi)]
         dpi: f64,
         #[command(flatten)]
         dev: DeviceArgs,
@@ -103,6 +109,9 @@ enum Command {
         /// Also estimate the drawing's box-counting dimension.
         #[arg(long)]
         dimension: bool,
+        /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
+        #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
+        tolerance: Option<f64>,
         #[command(flatten)]
         ops: OpsArgs,
     },
@@ -120,10 +129,10 @@ enum Command {
         #[command(flatten)]
         dev: DeviceArgs,
         /// Baud rate (default: the profile's).
-        #[arg(long, value_name = "N")]
+        #[arg(long, value_name = "N", value_parser = baud)]
         baud: Option<u32>,
         /// Simulator speed-up over the real byte rate (1 = as fast as the plotter would take it).
-        #[arg(long, default_value_t = 1.0, value_name = "X")]
+        #[arg(long, default_value_t = 1.0, value_name = "X", value_parser = speed_up)]
         speed: f64,
         /// Flow control: buffer-query, xonxoff, hardware, enq-ack (HP-GL plotters), grbl, marlin
         /// (default: the profile's).
@@ -150,16 +159,83 @@ enum Command {
         #[arg(long, value_name = "OUT.svg")]
         render: String,
         /// Seconds without data, after the first byte, that end the session.
-        #[arg(long, default_value_t = 5.0, value_name = "S")]
+        #[arg(long, default_value_t = 5.0, value_name = "S", value_parser = idle_seconds)]
         idle: f64,
         /// Speed-up over the real byte rate.
-        #[arg(long, default_value_t = 1.0, value_name = "X")]
+        #[arg(long, default_value_t = 1.0, value_name = "X", value_parser = speed_up)]
         speed: f64,
     },
     /// List serial ports.
     Ports,
     /// List the device profiles (shipped and your own) with their papers.
     Devices,
+}
+
+/// Value parsers for the numeric flags: every number is checked here, once, before any work, so
+/// `NaN`, infinities and out-of-range values end as a usage error (exit 2) naming the flag's rule.
+fn number(s: &str) -> std::result::Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("`{s}` is not a finite number"))
+    }
+}
+
+fn in_range(s: &str, lo: f64, hi: f64, what: &str) -> std::result::Result<f64, String> {
+    let v = number(s)?;
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is out of range: give {what} from {lo} to {hi}"))
+    }
+}
+
+fn finite(s: &str) -> std::result::Result<f64, String> {
+    number(s)
+}
+
+fn non_negative(s: &str) -> std::result::Result<f64, String> {
+    in_range(s, 0.0, 1e5, "mm")
+}
+
+fn positive(s: &str) -> std::result::Result<f64, String> {
+    let v = in_range(s, 0.0, 1e5, "mm")?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err("give a positive number of mm".into())
+    }
+}
+
+fn tolerance_mm(s: &str) -> std::result::Result<f64, String> {
+    let (lo, hi) = penplot::scene::TOLERANCE_RANGE;
+    in_range(s, lo, hi, "a tolerance in mm")
+}
+
+fn hatch_spacing(s: &str) -> std::result::Result<f64, String> {
+    in_range(s, 0.05, 1e4, "a spacing in mm")
+}
+
+fn dpi(s: &str) -> std::result::Result<f64, String> {
+    in_range(s, 1.0, 2400.0, "dots per inch")
+}
+
+fn speed_up(s: &str) -> std::result::Result<f64, String> {
+    in_range(s, 0.01, 1e6, "a speed-up factor")
+}
+
+fn idle_seconds(s: &str) -> std::result::Result<f64, String> {
+    in_range(s, 0.01, 86_400.0, "seconds")
+}
+
+fn baud(s: &str) -> std::result::Result<u32, String> {
+    let v: u32 = s.trim().parse().map_err(|_| format!("`{s}` is not a whole number"))?;
+    if (50..=4_000_000).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is out of range: give a baud rate from 50 to 4000000"))
+    }
 }
 
 /// The toolpath operations (all but the last three on by default).
@@ -178,7 +254,7 @@ struct OpsArgs {
     #[arg(long, value_name = "N")]
     passes: Option<usize>,
     /// Simplify strokes (Douglas–Peucker) within this many mm.
-    #[arg(long, value_name = "MM")]
+    #[arg(long, value_name = "MM", value_parser = positive)]
     simplify: Option<f64>,
     /// Draw overlapping collinear segments only once.
     #[arg(long)]
@@ -241,7 +317,7 @@ struct FormatArgs {
     #[arg(long, default_value = "inkscape", value_name = "MODE")]
     layers: String,
     /// Flattening tolerance for SVG and scene curves, mm.
-    #[arg(long, value_name = "MM")]
+    #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
     tolerance: Option<f64>,
     /// G-code: fit G2/G3 arcs where the device's dialect understands them.
     #[arg(long)]
@@ -253,10 +329,10 @@ struct FormatArgs {
     #[arg(long, default_value = "outline", value_name = "MODE")]
     fill: String,
     /// Hatch line spacing, mm.
-    #[arg(long, default_value_t = 0.5, value_name = "MM")]
+    #[arg(long, default_value_t = 0.5, value_name = "MM", value_parser = hatch_spacing)]
     hatch_spacing: f64,
     /// Hatch angle, degrees.
-    #[arg(long, default_value_t = 45.0, value_name = "DEG")]
+    #[arg(long, default_value_t = 45.0, value_name = "DEG", value_parser = finite)]
     hatch_angle: f64,
     /// Cross-hatch (a second set at +90°).
     #[arg(long)]
@@ -315,8 +391,18 @@ struct DeviceArgs {
     paper: Option<String>,
 }
 
+/// `--allow-outside-files`, a global flag, set once by `main`.
+static ALLOW_OUTSIDE_FILES: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 fn options(dev: DeviceArgs, tolerance: Option<f64>, no_optimize: bool) -> Options {
-    Options { device: dev.device, paper: dev.paper, tolerance, optimize: !no_optimize, ..Options::default() }
+    Options {
+        device: dev.device,
+        paper: dev.paper,
+        tolerance,
+        optimize: !no_optimize,
+        allow_outside_files: ALLOW_OUTSIDE_FILES.load(std::sync::atomic::Ordering::Relaxed),
+        ..Options::default()
+    }
 }
 
 /// Prints a line on standard output; a closed pipe (`penplot stats … | head`) ends quietly instead
@@ -349,9 +435,10 @@ fn run(cli: Cli) -> Result<()> {
             let mut opts = options(dev, tolerance, no_optimize);
             fmt.apply(&mut opts)?;
             ops.apply(&mut opts)?;
+            let out = if output == "-" { "-.svg" } else { output.as_str() };
+            opts.resolve_device_for(penplot::output::Format::from_path(out)?);
             let (drawing, w) = job::load(&scene, &opts)?;
             warn(&w);
-            let out = if output == "-" { "-.svg" } else { output.as_str() };
             let (bytes, w) = job::emit(&drawing, out, &opts, false, dpi)?;
             warn(&w);
             penplot::output::write_atomic(&output, &bytes)
@@ -364,8 +451,8 @@ fn run(cli: Cli) -> Result<()> {
             opts.margin = margin;
             convert(&inputs, &output, &opts, format.as_deref(), jobs)
         }
-        Command::Preview { input, output, travel, dpi, dev } => {
-            let opts = options(dev, None, false);
+        Command::Preview { input, output, travel, tolerance, dpi, dev } => {
+            let opts = options(dev, tolerance, false);
             let (drawing, w) = job::load(&input, &opts)?;
             warn(&w);
             match penplot::output::Format::from_path(&output)? {
@@ -379,8 +466,8 @@ fn run(cli: Cli) -> Result<()> {
             let (bytes, _) = job::emit(&drawing, &output, &opts, travel, dpi)?;
             penplot::output::write_atomic(&output, &bytes)
         }
-        Command::Stats { input, dev, json, no_optimize, dimension, ops } => {
-            let mut opts = options(dev, None, no_optimize);
+        Command::Stats { input, dev, json, no_optimize, dimension, tolerance, ops } => {
+            let mut opts = options(dev, tolerance, no_optimize);
             ops.apply(&mut opts)?;
             let loaded = job::load_full(&input, &opts)?;
             warn(&loaded.warnings);
@@ -968,7 +1055,7 @@ fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f6
 }
 
 /// `penplot convert`: one output file, or a directory of them converted in parallel with a progress
-/// bar; each file's error is reported as it happens and the batch goes on.
+/// bar; in a batch each file's error is reported as it happens and the batch goes on.
 fn convert(
     inputs: &[String],
     output: &str,
@@ -977,94 +1064,36 @@ fn convert(
     jobs: Option<usize>,
 ) -> Result<()> {
     use indicatif::{ProgressBar, ProgressStyle};
-    use penplot::output::Format;
     use rayon::prelude::*;
-    use std::path::Path;
-    let dir_mode = inputs.len() > 1 || output.ends_with('/') || Path::new(output).is_dir();
-    let device_format = || -> Result<Format> {
-        Ok(match job::device(opts)?.map(|p| p.language) {
-            Some(penplot::profile::Language::Gcode) => Format::Gcode,
-            _ => Format::Hpgl,
-        })
-    };
-    let format = match format {
-        Some("svg") => Format::Svg,
-        Some("png") => Format::Png,
-        Some("hpgl") | Some("plt") => Format::Hpgl,
-        Some("gcode") => Format::Gcode,
-        Some(other) => return Err(Error::usage(format!("--format {other}: use svg, png, hpgl or gcode"))),
-        None if dir_mode => device_format()?,
-        None => Format::from_path(output)?,
-    };
-    let ext = match format {
-        Format::Svg => "svg",
-        Format::Png => "png",
-        Format::Hpgl => "hpgl",
-        Format::Gcode => "gcode",
-    };
-    if dir_mode {
-        std::fs::create_dir_all(output).map_err(|e| Error::io(output, &e))?;
+    let plan = penplot::convert::plan(inputs, output, format, opts)?;
+    if let Some(dir) = &plan.dir {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, &e))?;
     }
-    // Output names: the input's stem; inputs with the same stem (from different folders) get their
-    // parent folder's name in front, then a number, so no output overwrites another.
-    let mut names: Vec<String> = Vec::with_capacity(inputs.len());
-    if dir_mode {
-        let stem = |p: &str| Path::new(p).file_stem().and_then(|s| s.to_str()).unwrap_or("out").to_string();
-        let mut count: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
-        for i in inputs {
-            *count.entry(stem(i)).or_insert(0) += 1;
+    if let [(input, out)] = &plan.jobs[..] {
+        if plan.dir.is_none() {
+            warn(&penplot::convert::convert_one(input, out, plan.format, opts)?);
+            return Ok(());
         }
-        let mut taken = std::collections::HashSet::new();
-        for i in inputs {
-            let s = stem(i);
-            let mut name = if count[&s] > 1 {
-                let parent =
-                    Path::new(i).parent().and_then(|p| p.file_name()).and_then(|p| p.to_str()).unwrap_or("");
-                if parent.is_empty() {
-                    s.clone()
-                } else {
-                    format!("{parent}_{s}")
-                }
-            } else {
-                s.clone()
-            };
-            let base = name.clone();
-            let mut k = 2;
-            while !taken.insert(name.clone()) {
-                name = format!("{base}-{k}");
-                k += 1;
-            }
-            names.push(Path::new(output).join(format!("{name}.{ext}")).display().to_string());
-        }
-    } else {
-        names.push(output.to_string());
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.unwrap_or(0))
         .build()
         .map_err(|e| Error::usage(format!("--jobs: {e}")))?;
-    let bar = ProgressBar::new(inputs.len() as u64);
+    let bar = ProgressBar::new(plan.jobs.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} files  {elapsed} elapsed, {eta} left  {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let failures: Vec<String> = pool.install(|| {
-        inputs
+    let failures = pool.install(|| {
+        plan.jobs
             .par_iter()
-            .zip(names.par_iter())
-            .filter_map(|(input, out)| {
-                let result = job::load(input, opts)
-                    .and_then(|(d, w)| {
-                        job::emit_format(&d, format, opts, false, 150.0).map(|(b, w2)| (b, w, w2))
-                    })
-                    .and_then(|(bytes, w, w2)| penplot::output::write_atomic(out, &bytes).map(|_| (w, w2)));
+            .filter(|(input, out)| {
+                let result = penplot::convert::convert_one(input, out, plan.format, opts);
                 bar.inc(1);
                 match result {
-                    Ok((w, w2)) => {
-                        for m in w.iter().chain(&w2) {
-                            bar.suspend(|| eprintln!("penplot: warning: {m}"));
-                        }
-                        None
+                    Ok(w) => {
+                        bar.suspend(|| warn(&w));
+                        false
                     }
                     Err(e) => {
                         let msg = if e.message.contains(input.as_str()) {
@@ -1073,37 +1102,38 @@ fn convert(
                             format!("{input}: {}", e.message)
                         };
                         bar.suspend(|| eprintln!("penplot: error: {msg}"));
-                        Some(msg)
+                        true
                     }
                 }
             })
-            .collect()
+            .count()
     });
     bar.finish_and_clear();
-    if inputs.len() > 1 {
-        eprintln!(
-            "penplot: converted {} of {} files{}",
-            inputs.len() - failures.len(),
-            inputs.len(),
-            if failures.is_empty() { String::new() } else { format!(", {} failed", failures.len()) }
-        );
-    }
-    if failures.is_empty() {
+    let n = plan.jobs.len();
+    eprintln!(
+        "penplot: converted {} of {n} files{}",
+        n - failures,
+        if failures == 0 { String::new() } else { format!(", {failures} failed") }
+    );
+    if failures == 0 {
         Ok(())
-    } else if inputs.len() == 1 {
-        Err(Error::input(failures[0].clone()))
     } else {
-        Err(Error::input(format!(
-            "{} of {} files could not be converted (see above)",
-            failures.len(),
-            inputs.len()
-        )))
+        Err(Error::input(format!("{failures} of {n} files could not be converted (see above)")))
     }
 }
 
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("error")).init();
     let cli = Cli::parse();
+    ALLOW_OUTSIDE_FILES.store(cli.allow_outside_files, std::sync::atomic::Ordering::Relaxed);
+    // `plot` installs its own handler (a safe stop of the plotter); elsewhere Ctrl-C ends the
+    // program at once, removing the temporary file of any output being written.
+    if !matches!(cli.command, Command::Plot { .. } | Command::Simulate { .. }) {
+        let _ = ctrlc::set_handler(|| {
+            penplot::output::remove_partial_files();
+            std::process::exit(130);
+        });
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -1,5 +1,6 @@
 //! Readers of drawings made elsewhere: SVG (through usvg), HP-GL and G-code.
 
+pub mod file;
 pub mod gcode;
 pub mod hpgl;
 pub mod svg;

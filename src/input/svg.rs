@@ -44,6 +44,9 @@ impl Default for SvgOptions {
 /// CSS pixels per millimetre (SVG user units are CSS pixels, 96 per inch).
 pub const PX_PER_MM: f64 = 96.0 / 25.4;
 
+/// The deepest element nesting read (real drawings stay below a few dozen levels).
+pub const MAX_DEPTH: usize = 256;
+
 const INKSCAPE_NS: &str = "http://www.inkscape.org/namespaces/inkscape";
 const LAYER_ID_PREFIX: &str = "__penplot_layer_";
 
@@ -63,30 +66,35 @@ pub fn read_svg(
     base: Option<&Path>,
     opts: &SvgOptions,
 ) -> Result<(Drawing, SvgReport)> {
+    if !(opts.tolerance.is_finite() && opts.tolerance >= 1e-4) {
+        return Err(Error::usage(format!("tolerance {} mm: give at least 0.0001 mm", opts.tolerance)));
+    }
     let mut report = SvgReport::default();
-    let gz = data.starts_with(&[0x1f, 0x8b]);
-    let (text_owned, layers) = if gz {
-        (None, Vec::new())
+    let inflated;
+    let data = if data.starts_with(&[0x1f, 0x8b]) {
+        inflated = crate::input::file::gunzip(data, name)?;
+        &inflated[..]
     } else {
-        let text = std::str::from_utf8(data).map_err(|e| {
-            Error::input(format!("{name}: not UTF-8 text at byte {} (is it an SVG file?)", e.valid_up_to()))
-        })?;
-        let (t, l) = mark_layers(text, name)?;
-        (Some(t), l)
+        data
     };
+    let text = std::str::from_utf8(data).map_err(|e| {
+        Error::input(format!("{name}: not UTF-8 text at byte {} (is it an SVG file?)", e.valid_up_to()))
+    })?;
+    let (text, layers) = mark_layers(text, name)?;
     let mut uopt = usvg::Options::default();
     if let Some(b) = base {
         uopt.resources_dir = Some(b.to_path_buf());
     }
-    let has_text = gz || text_owned.as_deref().is_some_and(|t| t.contains("<text") || t.contains(":text"));
-    if has_text {
-        uopt.fontdb_mut().load_system_fonts();
+    // A plotter draws no raster images, so none is opened: an `<image href>` naming any file on the
+    // machine (or a FIFO that blocks) is never read. Such images are counted and reported.
+    uopt.image_href_resolver = usvg::ImageHrefResolver {
+        resolve_data: Box::new(|_, _, _| None),
+        resolve_string: Box::new(|_, _| None),
+    };
+    if text.contains("<text") || text.contains(":text") {
+        load_fonts(&mut uopt);
     }
-    let tree = match &text_owned {
-        Some(t) => usvg::Tree::from_str(t, &uopt),
-        None => usvg::Tree::from_data(data, &uopt),
-    }
-    .map_err(|e| Error::input(format!("{name}: {e}")))?;
+    let tree = usvg::Tree::from_str(&text, &uopt).map_err(|e| Error::input(format!("{name}: {e}")))?;
     let size = tree.size();
     let page = PageSize::new(size.width() as f64 / PX_PER_MM, size.height() as f64 / PX_PER_MM);
     if !(page.width > 0.0 && page.height > 0.0 && page.width < 1e6 && page.height < 1e6) {
@@ -117,7 +125,7 @@ pub fn read_svg(
         }
     }
     if texts > 0 {
-        report.warnings.push(format!("{name}: {texts} text element(s) not drawn: no font found for them (install fonts, or convert text to paths)"));
+        report.warnings.push(format!("{name}: {texts} text element(s) not drawn: no font found for them (install a font such as fonts-dejavu, or convert text to paths)"));
     }
     if images > 0 {
         report
@@ -136,6 +144,48 @@ pub fn read_svg(
     Ok((drawing, report))
 }
 
+/// Loads the system's fonts and maps the generic families (`serif`, `sans-serif`, `monospace`, and
+/// the default for text with no family) to fonts that are installed, so such text is drawn wherever
+/// any font is; fontdb's own defaults name fonts (Times New Roman, Arial) most Linux systems lack.
+fn load_fonts(uopt: &mut usvg::Options) {
+    let db = uopt.fontdb_mut();
+    db.load_system_fonts();
+    let families: Vec<String> = db.faces().flat_map(|f| f.families.iter().map(|(n, _)| n.clone())).collect();
+    let pick = |wanted: &[&str], fallback: &dyn Fn(&str) -> bool| -> Option<String> {
+        wanted
+            .iter()
+            .find_map(|w| families.iter().find(|f| f.eq_ignore_ascii_case(w)).cloned())
+            .or_else(|| families.iter().find(|f| fallback(f)).cloned())
+            .or_else(|| families.first().cloned())
+    };
+    let sans =
+        pick(&["DejaVu Sans", "Liberation Sans", "Noto Sans", "Arial", "Helvetica", "FreeSans"], &|f| {
+            f.contains("Sans") && !f.contains("Mono")
+        });
+    let serif =
+        pick(&["DejaVu Serif", "Liberation Serif", "Noto Serif", "Times New Roman", "FreeSerif"], &|f| {
+            f.contains("Serif") && !f.contains("Sans")
+        });
+    let mono =
+        pick(&["DejaVu Sans Mono", "Liberation Mono", "Noto Sans Mono", "Courier New", "FreeMono"], &|f| {
+            f.contains("Mono")
+        });
+    if let Some(f) = &sans {
+        db.set_sans_serif_family(f.clone());
+        db.set_cursive_family(f.clone());
+        db.set_fantasy_family(f.clone());
+    }
+    if let Some(f) = &serif {
+        db.set_serif_family(f.clone());
+    }
+    if let Some(f) = &mono {
+        db.set_monospace_family(f.clone());
+    }
+    if let Some(f) = serif.or(sans) {
+        uopt.font_family = f;
+    }
+}
+
 struct LayerGroup {
     id: String,
     label: Option<String>,
@@ -150,6 +200,21 @@ fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>)> {
     )
     .map_err(|e| Error::input(format!("{name}: broken XML: {e}")))?;
     let root = doc.root_element();
+    // usvg converts the tree recursively: refuse nesting that would exhaust the stack, before it.
+    let mut deepest = 0;
+    let mut stack = vec![(root, 1usize)];
+    while let Some((n, d)) = stack.pop() {
+        deepest = deepest.max(d);
+        if d > MAX_DEPTH {
+            break;
+        }
+        stack.extend(n.children().filter(|c| c.is_element()).map(|c| (c, d + 1)));
+    }
+    if deepest > MAX_DEPTH {
+        return Err(Error::input(format!(
+            "{name}: elements nested more than {MAX_DEPTH} deep, more than penplot reads"
+        )));
+    }
     let mut layers = Vec::new();
     let mut inserts: Vec<(usize, String)> = Vec::new();
     for g in root.children().filter(|n| n.is_element() && n.tag_name().name() == "g") {

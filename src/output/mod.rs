@@ -35,16 +35,58 @@ pub enum Format {
 impl Format {
     /// The format of a path by its extension (`.svg`, `.png`, `.hpgl`/`.plt`/`.hpg`/`.hp`, `.gcode`/`.nc`).
     pub fn from_path(path: &str) -> Result<Format> {
+        if path == "-" {
+            return Ok(Format::Svg);
+        }
         let ext = Path::new(path).extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         match ext.as_str() {
             "svg" => Ok(Format::Svg),
             "png" => Ok(Format::Png),
             "hpgl" | "plt" | "hpg" | "hp" => Ok(Format::Hpgl),
-            "gcode" | "nc" => Ok(Format::Gcode),
+            "gcode" | "nc" | "ngc" => Ok(Format::Gcode),
+            "" => Err(Error::usage(format!(
+                "{path}: no extension to pick the output format: name it .svg, .png, .hpgl/.plt or .gcode (or - for SVG on standard output)"
+            ))),
             _ => Err(Error::usage(format!(
-                "{path}: unknown output format `.{ext}`: use .svg, .png, .hpgl/.plt or .gcode"
+                "{path}: unknown output format `.{ext}`: use .svg, .png, .hpgl/.plt or .gcode (or - for SVG on standard output)"
             ))),
         }
+    }
+}
+
+/// Temporary files being written by [`write_atomic`], so that a program stopped by a signal can
+/// remove them ([`remove_partial_files`]) instead of leaving `.tmp` files behind.
+static PARTIAL_FILES: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// A temporary file's entry in [`PARTIAL_FILES`], removed when the write ends either way.
+struct Partial(std::path::PathBuf);
+
+impl Partial {
+    fn register(path: &Path) -> Partial {
+        if let Ok(mut v) = PARTIAL_FILES.lock() {
+            v.push(path.to_path_buf());
+        }
+        Partial(path.to_path_buf())
+    }
+}
+
+impl Drop for Partial {
+    fn drop(&mut self) {
+        if let Ok(mut v) = PARTIAL_FILES.lock() {
+            v.retain(|p| p != &self.0);
+        }
+    }
+}
+
+/// Removes the temporary files of writes still under way: for a signal handler that is about to
+/// end the program (the library itself never exits). Finished outputs are never touched.
+pub fn remove_partial_files() {
+    let paths = match PARTIAL_FILES.lock() {
+        Ok(mut v) => std::mem::take(&mut *v),
+        Err(_) => return,
+    };
+    for p in paths {
+        let _ = std::fs::remove_file(p);
     }
 }
 
@@ -62,6 +104,7 @@ pub fn write_atomic(path: &str, bytes: &[u8]) -> Result<()> {
     };
     let mut tmp =
         tempfile::NamedTempFile::new_in(dir).map_err(|e| Error::io(&dir.display().to_string(), &e))?;
+    let _partial = Partial::register(tmp.path());
     tmp.write_all(bytes).and_then(|_| tmp.flush()).map_err(|e| Error::io(path, &e))?;
     // Temporary files are private (0600); the output gets the usual mode, or the mode of the file
     // it replaces.

@@ -19,6 +19,13 @@ pub const SHIPPED: &[(&str, &str)] = &[
     ("marlin", include_str!("../../profiles/marlin.toml")),
 ];
 
+/// The most pens a profile may have (HP-GL `SP` takes at most 255 on any HP plotter).
+pub const MAX_PENS: u32 = 255;
+/// The fastest speed a profile may give, mm/s (10 m/s: beyond any plotter).
+pub const MAX_SPEED_MM_S: f64 = 10_000.0;
+/// The largest paper a profile may give, mm (a 100 m roll).
+pub const MAX_PAPER_MM: f64 = 100_000.0;
+
 /// The plotter language a device speaks.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
@@ -172,24 +179,108 @@ impl Profile {
             let line = e.span().map(|s| line_of(text, s.start)).unwrap_or(1);
             Error::at(origin, line, e.message().trim())
         })?;
-        if !(p.unit_mm.is_finite() && p.unit_mm > 0.0) {
-            return Err(Error::input(format!("{origin}: unit_mm must be a positive number")));
-        }
-        if p.language == Language::Gcode && p.gcode.is_none() {
-            return Err(Error::input(format!("{origin}: a G-code profile needs a [gcode] table (pen_up, pen_down, header, footer, dwell_s)")));
-        }
-        if p.papers.is_empty() {
-            return Err(Error::input(format!("{origin}: a profile needs at least one [[paper]]")));
-        }
-        for paper in &p.papers {
-            if paper.x_range[1] <= paper.x_range[0] || paper.y_range[1] <= paper.y_range[0] {
-                return Err(Error::input(format!(
-                    "{origin}: paper `{}` has an empty hard-clip range",
-                    paper.name
-                )));
+        p.validate().map_err(|m| Error::input(format!("{origin}: {m}")))?;
+        Ok(p)
+    }
+
+    /// Checks every value a profile carries against the range a real plotter could have, so that
+    /// nothing absurd (a NaN speed, a zero baud rate, a hard-clip range of ±9.2·10¹⁸ units) ever
+    /// reaches the writers, the time model or a serial port. Returns what is wrong and the range
+    /// that is accepted.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        fn range(key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> std::result::Result<(), String> {
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("`{key}` = {v} is out of range: give {lo} to {hi} {unit}"))
             }
         }
-        Ok(p)
+        fn positive(key: &str, v: f64, hi: f64, unit: &str) -> std::result::Result<(), String> {
+            range(key, v, 0.0, hi, unit)?;
+            if v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("`{key}` must be positive (up to {hi} {unit})"))
+            }
+        }
+        if self.name.trim().is_empty() {
+            return Err("`name` is empty".into());
+        }
+        range("unit_mm", self.unit_mm, 1e-4, 10.0, "mm")?;
+        range("pens", self.pens as f64, 1.0, MAX_PENS as f64, "pens")?;
+        let s = &self.speed;
+        positive("speed.pen_down_mm_s", s.pen_down_mm_s, MAX_SPEED_MM_S, "mm/s")?;
+        positive("speed.pen_up_mm_s", s.pen_up_mm_s, MAX_SPEED_MM_S, "mm/s")?;
+        positive("speed.accel_mm_s2", s.accel_mm_s2, 1e6, "mm/s²")?;
+        range("speed.pen_lift_s", s.pen_lift_s, 0.0, 60.0, "s")?;
+        range("speed.pen_change_s", s.pen_change_s, 0.0, 600.0, "s")?;
+        if let Some([x, y]) = s.axis_mm_s {
+            positive("speed.axis_mm_s[0]", x, MAX_SPEED_MM_S, "mm/s")?;
+            positive("speed.axis_mm_s[1]", y, MAX_SPEED_MM_S, "mm/s")?;
+        }
+        if let Some([x, y]) = s.axis_accel_mm_s2 {
+            positive("speed.axis_accel_mm_s2[0]", x, 1e6, "mm/s²")?;
+            positive("speed.axis_accel_mm_s2[1]", y, 1e6, "mm/s²")?;
+        }
+        let ser = &self.serial;
+        range("serial.baud", ser.baud as f64, 50.0, 4_000_000.0, "baud")?;
+        const FLOWS: &[&str] = &["xonxoff", "hardware", "buffer-query", "enq-ack", "grbl", "marlin"];
+        if !FLOWS.contains(&ser.flow.as_str()) {
+            return Err(format!("`serial.flow` = `{}`: use one of {}", ser.flow, FLOWS.join(", ")));
+        }
+        range("serial.buffer", ser.buffer as f64, 16.0, 16_777_216.0, "bytes")?;
+        if ser.reserve >= ser.buffer {
+            return Err(format!(
+                "`serial.reserve` = {} must be smaller than `serial.buffer` = {}",
+                ser.reserve, ser.buffer
+            ));
+        }
+        for ps in &self.pen_settings {
+            range("pen.pen", ps.pen as f64, 1.0, self.pens as f64, "(the profile's pens)")?;
+            if let Some(v) = ps.velocity_cm_s {
+                positive("pen.velocity_cm_s", v, 1000.0, "cm/s")?;
+            }
+            if let Some(f) = ps.force {
+                range("pen.force", f as f64, 1.0, 255.0, "")?;
+            }
+        }
+        if self.language == Language::Gcode && self.gcode.is_none() {
+            return Err(
+                "a G-code profile needs a [gcode] table (pen_up, pen_down, header, footer, dwell_s)".into()
+            );
+        }
+        if let Some(g) = &self.gcode {
+            range("gcode.dwell_s", g.dwell_s, 0.0, 60.0, "s")?;
+            range("gcode.decimals", g.decimals as f64, 0.0, 6.0, "decimals")?;
+            for line in g.pen_up.iter().chain(&g.pen_down).chain(&g.header).chain(&g.footer) {
+                if line.contains(['\n', '\r']) || line.len() > 100 {
+                    return Err(format!("[gcode] line `{line}` holds a line break or is over 100 bytes"));
+                }
+            }
+        }
+        if self.papers.is_empty() {
+            return Err("a profile needs at least one [[paper]]".into());
+        }
+        for paper in &self.papers {
+            let key = |k: &str| format!("paper `{}` {k}", paper.name);
+            positive(&key("size_mm[0]"), paper.size_mm[0], MAX_PAPER_MM, "mm")?;
+            positive(&key("size_mm[1]"), paper.size_mm[1], MAX_PAPER_MM, "mm")?;
+            for (k, r) in [("x_range", paper.x_range), ("y_range", paper.y_range)] {
+                if r[1] <= r[0] {
+                    return Err(format!("paper `{}` has an empty hard-clip range", paper.name));
+                }
+                for v in r {
+                    range(
+                        &key(k),
+                        v as f64 * self.unit_mm,
+                        -MAX_PAPER_MM,
+                        MAX_PAPER_MM,
+                        "mm (in plotter units)",
+                    )?;
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Finds a profile: a path (containing `/` or ending in `.toml`), else a user profile of that

@@ -15,6 +15,8 @@ pub struct Source<'a> {
     pub name: &'a str,
     /// Its text.
     pub text: &'a str,
+    /// Whether items may name files outside the scene's folder.
+    pub allow_outside: bool,
 }
 
 impl Source<'_> {

@@ -1,0 +1,67 @@
+//! Reading input files within a budget: one place where penplot opens what a user names, so every
+//! reader refuses the same things the same way — something that is not a regular file (a FIFO, a
+//! device, a directory would block or never end), a file larger than the budget (checked from its
+//! size before reading, and again while reading in case it grows), and a compressed stream that
+//! inflates past the budget.
+
+use crate::error::{Error, Result};
+use std::io::Read;
+use std::path::Path;
+
+/// The largest input file penplot reads, bytes (256 MiB: larger than any plot a pen can draw).
+pub const MAX_INPUT_BYTES: u64 = 256 << 20;
+/// The largest a gzip-compressed SVG (`.svgz`) may inflate to, bytes.
+pub const MAX_INFLATED_BYTES: u64 = 256 << 20;
+
+/// Reads a whole regular file of at most `limit` bytes; `shown` names it in messages.
+///
+/// ```
+/// let e = penplot::input::file::read_file("/dev/null".as_ref(), "/dev/null", 1024).unwrap_err();
+/// assert!(e.message.contains("not a regular file"));
+/// ```
+pub fn read_file(path: &Path, shown: &str, limit: u64) -> Result<Vec<u8>> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(shown, &e))?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() { "a directory" } else { "not a regular file (a pipe or a device?)" };
+        return Err(Error::input(format!("{shown}: {what}: give a file")));
+    }
+    if meta.len() > limit {
+        return Err(too_big(shown, meta.len(), limit));
+    }
+    let f = std::fs::File::open(path).map_err(|e| Error::io(shown, &e))?;
+    read_limited(f, shown, limit)
+}
+
+/// Reads a stream to its end, refusing more than `limit` bytes.
+pub fn read_limited(r: impl Read, shown: &str, limit: u64) -> Result<Vec<u8>> {
+    let mut buf = Vec::new();
+    r.take(limit + 1).read_to_end(&mut buf).map_err(|e| Error::io(shown, &e))?;
+    if buf.len() as u64 > limit {
+        return Err(too_big(shown, buf.len() as u64, limit));
+    }
+    Ok(buf)
+}
+
+/// Inflates gzip data (an `.svgz`) of at most [`MAX_INFLATED_BYTES`].
+pub fn gunzip(data: &[u8], shown: &str) -> Result<Vec<u8>> {
+    let mut buf = Vec::new();
+    flate2::read::GzDecoder::new(data)
+        .take(MAX_INFLATED_BYTES + 1)
+        .read_to_end(&mut buf)
+        .map_err(|e| Error::input(format!("{shown}: broken gzip data: {e}")))?;
+    if buf.len() as u64 > MAX_INFLATED_BYTES {
+        return Err(Error::input(format!(
+            "{shown}: inflates to more than {} MiB: not a drawing penplot reads",
+            MAX_INFLATED_BYTES >> 20
+        )));
+    }
+    Ok(buf)
+}
+
+fn too_big(shown: &str, len: u64, limit: u64) -> Error {
+    Error::input(format!(
+        "{shown}: {} bytes is more than the {} MiB penplot reads from one input",
+        len,
+        limit >> 20
+    ))
+}

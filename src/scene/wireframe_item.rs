@@ -1,0 +1,581 @@
+//! `[[wireframe]]` items: 3D models projected onto the page with hidden lines removed.
+
+use super::reader::Item;
+use super::*;
+
+/// Reads one 3D object of a wireframe item: a model with parameters, rotated, scaled and translated.
+/// One 3D object: its mesh, and for patch models the patches whose iso-curves are drawn instead of
+/// the mesh's edges (the mesh then only hides).
+struct WireObject {
+    mesh: crate::wire::Mesh,
+    patches: Option<(Vec<crate::wire::patch::Patch>, usize, f64)>,
+    /// A surface of revolution drawn as exact parallels and meridians: profile, meridians, the
+    /// object's transform, and the occluding tessellation's chordal slack.
+    lathe: Option<(Vec<glam::DVec2>, usize, glam::DMat4, f64)>,
+}
+
+fn wire_object(item: &Item) -> Result<WireObject> {
+    use crate::wire::{primitives as pr, transform as tf};
+    use glam::DVec3;
+    let model = item.str("model")?.ok_or_else(|| item.error("missing key `model` (cube, box, pyramid, cylinder, cone, sphere, torus, ellipsoid, superellipsoid)"))?;
+    let params = item.table("params")?;
+    let num = |k: &str, d: f64| -> Result<f64> {
+        match &params {
+            Some(p) => Ok(p.f64(k)?.unwrap_or(d)),
+            None => Ok(d),
+        }
+    };
+    let vec3 = |k: &str, d: DVec3| -> Result<DVec3> {
+        match &params {
+            Some(p) => match p.numbers(k)? {
+                Some(v) if v.len() == 3 => Ok(DVec3::new(v[0], v[1], v[2])),
+                Some(_) => Err(p.key_error(k, "expected [x, y, z]")),
+                None => Ok(d),
+            },
+            None => Ok(d),
+        }
+    };
+    let count = |k: &str, d: f64| -> Result<usize> {
+        let v = num(k, d)?;
+        if !(3.0..=2000.0).contains(&v) {
+            return Err(item.key_error("params", format!("`{k}` {v}: give 3 to 2000")));
+        }
+        Ok(v as usize)
+    };
+    let pos = |k: &str, d: f64| -> Result<f64> {
+        let v = num(k, d)?;
+        if !(v > 0.0 && v <= COORDINATE_LIMIT) {
+            return Err(item.key_error("params", format!("`{k}` {v}: give a positive size")));
+        }
+        Ok(v)
+    };
+    let mut patches: Option<(Vec<crate::wire::patch::Patch>, usize)> = None;
+    let mut lathe: Option<(Vec<glam::DVec2>, usize, f64)> = None;
+    let mut mesh = match model {
+        "cube" => pr::cuboid(DVec3::splat(pos("size", 1.0)?)),
+        "box" => {
+            let s = vec3("size", DVec3::ONE)?;
+            if s.min_element() <= 0.0 {
+                return Err(item.key_error("params", "box sizes must be positive"));
+            }
+            pr::cuboid(s)
+        }
+        "pyramid" => pr::pyramid(pos("base", 1.0)?, pos("height", 1.0)?),
+        "cylinder" => pr::cylinder(pos("radius", 1.0)?, pos("height", 2.0)?, count("segments", 32.0)?),
+        "cone" => pr::cone(pos("radius", 1.0)?, pos("height", 2.0)?, count("segments", 32.0)?),
+        "sphere" => pr::sphere(pos("radius", 1.0)?, count("segments", 24.0)?, count("rings", 12.0)?),
+        "torus" => {
+            pr::torus(pos("radius", 2.0)?, pos("tube", 0.5)?, count("segments", 32.0)?, count("rings", 16.0)?)
+        }
+        "ellipsoid" => {
+            let r = vec3("radii", DVec3::ONE)?;
+            let mut m = pr::sphere(1.0, count("segments", 24.0)?, count("rings", 12.0)?);
+            m.transform(&glam::DMat4::from_scale(r));
+            m
+        }
+        "superellipsoid" => pr::superellipsoid(
+            vec3("radii", DVec3::ONE)?,
+            pos("e1", 1.0)?,
+            pos("e2", 1.0)?,
+            count("segments", 24.0)?,
+            count("rings", 12.0)?,
+        ),
+        "teapot" => {
+            let p = crate::wire::patch::read_patches(TEAPOT).map_err(|m| item.key_error("model", m))?;
+            patches = Some((p, count("segments", 8.0)?));
+            crate::wire::Mesh::default()
+        }
+        "bspline-surface" => {
+            let Some(pi) = &params else {
+                return Err(item
+                    .error("a bspline-surface needs params = { degree = 3, points = [[[x, y, z], …], …] }"));
+            };
+            let raw = pi
+                .raw("points")
+                .ok_or_else(|| pi.error("missing key `points` (rows of [x, y, z] control points)"))?;
+            let bad =
+                || pi.key_error("points", "expected rows of [x, y, z] control points, all rows as long");
+            let rows_v = raw.get_ref().as_array().ok_or_else(bad)?;
+            let mut grid: Vec<Vec<DVec3>> = Vec::new();
+            for row in rows_v.iter() {
+                let r = row.get_ref().as_array().ok_or_else(bad)?;
+                let mut out = Vec::new();
+                for q in r.iter() {
+                    let c = q.get_ref().as_array().ok_or_else(bad)?;
+                    let nums: Vec<f64> = c
+                        .iter()
+                        .filter_map(|x| match x.get_ref() {
+                            DeValue::Integer(i) => i.as_str().parse::<f64>().ok(),
+                            DeValue::Float(f) => f.as_str().parse::<f64>().ok(),
+                            _ => None,
+                        })
+                        .filter(|v| v.is_finite())
+                        .collect();
+                    if nums.len() != 3 {
+                        return Err(bad());
+                    }
+                    out.push(DVec3::new(nums[0], nums[1], nums[2]));
+                }
+                grid.push(out);
+            }
+            let cols = grid.first().map(|r| r.len()).unwrap_or(0);
+            if grid.len() < 2 || cols < 2 || grid.iter().any(|r| r.len() != cols) {
+                return Err(bad());
+            }
+            let d = pi.f64("degree")?.unwrap_or(3.0);
+            if !(1.0..=9.0).contains(&d) || d.fract() != 0.0 {
+                return Err(pi.key_error("degree", "give a whole degree from 1 to 9"));
+            }
+            let (dp, dq) = ((d as usize).min(grid.len() - 1), (d as usize).min(cols - 1));
+            let surf = crate::wire::patch::BSplineSurface {
+                degree: (dp, dq),
+                rows: grid.len(),
+                cols,
+                ctrl: grid.concat(),
+            };
+            patches = Some((surf.to_patches(), count("segments", 4.0)?));
+            crate::wire::Mesh::default()
+        }
+        "lathe" | "extrude" => {
+            let Some(p) = &params else {
+                return Err(item.error(format!(
+                    "a {model} needs params = {{ {} }}",
+                    if model == "lathe" {
+                        "profile = [[r, z], …], segments = 32"
+                    } else {
+                        "outline = [[x, y], …], height = 1"
+                    }
+                )));
+            };
+            if model == "lathe" {
+                let prof = p
+                    .points("profile")?
+                    .ok_or_else(|| p.error("missing key `profile` (a list of [r, z] points, r ≥ 0)"))?;
+                if prof.len() < 2 || prof.iter().any(|q| q.x < 0.0 || !q.is_finite()) {
+                    return Err(p.key_error("profile", "give at least two [r, z] points with r ≥ 0"));
+                }
+                let closed = p.bool("closed")?.unwrap_or(false);
+                let profile: Vec<glam::DVec2> = prof.iter().map(|q| glam::DVec2::new(q.x, q.y)).collect();
+                let meridians = count("segments", 32.0)?;
+                if closed {
+                    // A closed profile (a torus-like ring) is drawn from its mesh.
+                    pr::lathe(&profile, meridians, true)
+                } else {
+                    // Drawn as exact curves; the mesh, four times finer, only hides.
+                    let fine = (meridians * 4).max(64);
+                    let rmax = profile.iter().fold(0.0f64, |m, q| m.max(q.x));
+                    lathe = Some((
+                        profile.clone(),
+                        meridians,
+                        rmax * (1.0 - (std::f64::consts::PI / fine as f64).cos()) * 8.0,
+                    ));
+                    pr::lathe(&profile, fine, false)
+                }
+            } else {
+                let out = p
+                    .points("outline")?
+                    .ok_or_else(|| p.error("missing key `outline` (a closed list of [x, y] points)"))?;
+                if out.len() < 3 || out.iter().any(|q| !q.is_finite()) {
+                    return Err(p.key_error("outline", "give at least three [x, y] points"));
+                }
+                // Counter-clockwise outlines make outward faces.
+                let area: f64 = (0..out.len()).map(|i| out[i].perp_dot(out[(i + 1) % out.len()])).sum();
+                let mut o: Vec<glam::DVec2> = out.iter().map(|q| glam::DVec2::new(q.x, q.y)).collect();
+                if area < 0.0 {
+                    o.reverse();
+                }
+                let h = pos("height", 1.0)?;
+                let mut m = pr::extrude(&o, h);
+                m.transform(&tf::translate(DVec3::new(0.0, 0.0, -h / 2.0)));
+                m
+            }
+        }
+        path if path.ends_with(".obj") || path.ends_with(".stl") || path.ends_with(".bpt") => {
+            let (data, full) = read_item_file(item, "model", path)?;
+            let shown = full.display().to_string();
+            let r = if path.ends_with(".obj") {
+                crate::wire::io::read_obj(&String::from_utf8_lossy(&data))
+            } else if path.ends_with(".stl") {
+                crate::wire::io::read_stl(&data)
+            } else {
+                match crate::wire::patch::read_patches(&String::from_utf8_lossy(&data)) {
+                    Ok(p) => {
+                        patches = Some((p, count("segments", 8.0)?));
+                        Ok(crate::wire::Mesh::default())
+                    }
+                    Err(e) => Err(e),
+                }
+            };
+            r.map_err(|m| item.key_error("model", format!("{shown}: {m}")))?
+        }
+        other => {
+            return Err(item.key_error(
+                "model",
+                format!("unknown model `{other}`: use a primitive, teapot, or a path to .obj, .stl or .bpt"),
+            ))
+        }
+    };
+    if let Some(p) = &params {
+        p.finish(&[
+            "size", "base", "height", "radius", "tube", "radii", "segments", "rings", "e1", "e2", "profile",
+            "closed", "outline", "points", "degree",
+        ])?;
+    }
+    let v3 = |k: &str| -> Result<Option<DVec3>> {
+        match item.numbers(k)? {
+            Some(v) if v.len() == 3 => Ok(Some(DVec3::new(v[0], v[1], v[2]))),
+            Some(_) => Err(item.key_error(k, "expected [x, y, z]")),
+            None => Ok(None),
+        }
+    };
+    let mut m = glam::DMat4::IDENTITY;
+    if let Some(r) = v3("rotate")? {
+        m = tf::rotate_z(r.z) * tf::rotate_y(r.y) * tf::rotate_x(r.x);
+    }
+    match item.raw("scale").map(|v| v.get_ref()) {
+        None => {}
+        Some(DeValue::Array(_)) => {
+            if let Some(s) = v3("scale")? {
+                m = glam::DMat4::from_scale(s) * m;
+            }
+        }
+        Some(_) => {
+            let s = item.req_f64("scale")?;
+            m = glam::DMat4::from_scale(DVec3::splat(s)) * m;
+        }
+    }
+    if let Some(t) = v3("translate")? {
+        m = tf::translate(t) * m;
+    }
+    let patches = match patches {
+        Some((mut ps, steps)) => {
+            for p in &mut ps {
+                for c in &mut p.ctrl {
+                    *c = m.transform_point3(*c);
+                }
+            }
+            let (tess, chord) = crate::wire::patch::tessellate(&ps, (steps * 2).min(64));
+            mesh = tess;
+            Some((ps, steps, chord))
+        }
+        None => {
+            mesh.transform(&m);
+            None
+        }
+    };
+    if mesh.vertices.iter().any(|v| !v.is_finite()) {
+        return Err(item.error("the transformed model is not finite"));
+    }
+    let lathe = lathe.map(|(p, n, slack)| (p, n, m, slack));
+    Ok(WireObject { mesh, patches, lathe })
+}
+
+/// Builds a `[[wireframe]]` item: one object (`model` …) or several (`objects = [{ model … }, …]`)
+/// under one projection, hidden lines removed together, placed on the page by `at` (default the
+/// page centre) and `size` (width, default 100 mm). Dashed hidden lines go on the next pen.
+pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<SceneItem> {
+    use crate::wire::{projection as pj, Hidden};
+    use glam::DVec3;
+    let label = item.label.clone();
+    let item = &*item;
+    let mut objects: Vec<WireObject> = Vec::new();
+    if let Some(objs) = item.raw("objects") {
+        let arr = objs
+            .get_ref()
+            .as_array()
+            .ok_or_else(|| item.key_error("objects", "expected a list of { model = …, … } tables"))?;
+        for (k, o) in arr.iter().enumerate() {
+            let t = o
+                .get_ref()
+                .as_table()
+                .ok_or_else(|| item.key_error("objects", format!("object {} is not a table", k + 1)))?;
+            let sub = Item::new(item.src(), t, format!("{label} object {}", k + 1), o.span().start);
+            objects.push(wire_object(&sub)?);
+            sub.finish(&["model", "params", "rotate", "scale", "translate"])?;
+        }
+    } else {
+        objects.push(wire_object(item)?);
+    }
+    let projection = item.str("projection")?.unwrap_or("isometric");
+    let proj = match projection {
+        "front" => pj::front(),
+        "top" => pj::top(),
+        "side" => pj::side(),
+        "isometric" => pj::isometric(),
+        "dimetric" => pj::dimetric(),
+        "trimetric" => pj::trimetric(item.f64("turn")?.unwrap_or(30.0), item.f64("tilt")?.unwrap_or(20.0)),
+        "cavalier" => pj::cavalier(item.f64("angle")?.unwrap_or(45.0)),
+        "cabinet" => pj::cabinet(item.f64("angle")?.unwrap_or(45.0)),
+        "oblique" => pj::oblique(item.f64("angle")?.unwrap_or(45.0), item.f64("factor")?.unwrap_or(0.5)),
+        "perspective" => {
+            let cam = item.table("camera")?.ok_or_else(|| item.error("a perspective needs `camera = { eye = [x, y, z], target = [x, y, z], up = [0, 0, 1], fov = 40 }`"))?;
+            let v = |k: &str, d: Option<DVec3>| -> Result<DVec3> {
+                match cam.numbers(k)? {
+                    Some(v) if v.len() == 3 => Ok(DVec3::new(v[0], v[1], v[2])),
+                    Some(_) => Err(cam.key_error(k, "expected [x, y, z]")),
+                    None => d.ok_or_else(|| cam.error(format!("missing key `{k}`"))),
+                }
+            };
+            // `vanishing = 1 | 2 | 3` places the camera for a one-, two- or three-point perspective
+            // of the objects' bounding box (looking along y; level at a vertical edge; from above a
+            // corner), `distance` away (default three times the box's radius).
+            let (eye, target) = match cam.f64("vanishing")? {
+                Some(k) => {
+                    let (lo, hi) =
+                        objects.iter().flat_map(|o| o.mesh.vertices.iter()).fold(
+                            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                            |(a, b), v| (a.min(*v), b.max(*v)),
+                        );
+                    let c = (lo + hi) / 2.0;
+                    let r = ((hi - lo).length() / 2.0).max(1e-9);
+                    let d = cam.f64("distance")?.unwrap_or(3.0 * r);
+                    let dir = match k as i64 {
+                        1 => DVec3::new(0.0, -1.0, 0.0),
+                        2 => DVec3::new(1.0, -1.0, 0.0).normalize(),
+                        3 => DVec3::new(1.0, -1.0, 1.0).normalize(),
+                        _ => return Err(cam.key_error("vanishing", "give 1, 2 or 3 vanishing points")),
+                    };
+                    (c + dir * d, c)
+                }
+                None => (v("eye", None)?, v("target", Some(DVec3::ZERO))?),
+            };
+            let up = v("up", Some(DVec3::Z))?;
+            let fov = cam.f64("fov")?.unwrap_or(40.0);
+            cam.finish(&["eye", "target", "up", "fov", "vanishing", "distance"])?;
+            let p = pj::perspective(eye, target, up, fov).map_err(|m| item.key_error("camera", m))?;
+            // The eye inside an object sees nothing sensible: refuse with a clear message.
+            for m in &objects {
+                if inside_closed(&m.mesh, eye) {
+                    return Err(item.key_error("camera", "the eye is inside an object: move it outside"));
+                }
+            }
+            p
+        }
+        "multiview" => pj::front(),
+        other => return Err(item.key_error("projection", format!("unknown projection `{other}`"))),
+    };
+    let hidden = match item.str("hidden")?.unwrap_or("remove") {
+        "show" => Hidden::Show,
+        "remove" => Hidden::Remove,
+        "dashed" => Hidden::Dashed,
+        other => return Err(item.key_error("hidden", format!("`{other}`: use show, remove or dashed"))),
+    };
+    let (pen, mut placement) = common(item)?;
+    item.finish(&[
+        "model",
+        "params",
+        "rotate",
+        "scale",
+        "translate",
+        "objects",
+        "projection",
+        "camera",
+        "hidden",
+        "pen",
+        "at",
+        "size",
+        "transform",
+        "turn",
+        "tilt",
+        "angle",
+        "factor",
+    ])?;
+    placement.size = placement.size.or(Some(100.0));
+    placement.at = placement.at.or(Some(Point::new(page.width / 2.0, page.height / 2.0)));
+    let wf = Wireframe { objects, projection: proj, multiview: projection == "multiview", hidden, placement };
+    Ok(SceneItem {
+        label,
+        pen,
+        geometry: Geometry::Wireframe(std::sync::Arc::new(wf)),
+        dimension: None,
+        placement: Placement::default(),
+        clip: true,
+    })
+}
+
+/// A parsed `[[wireframe]]` item, drawn when the scene is rendered so that the tolerance it is
+/// drawn at is the one the user asked for (the scene's or `--tolerance`), however given.
+pub struct Wireframe {
+    objects: Vec<WireObject>,
+    projection: crate::wire::Projection,
+    multiview: bool,
+    hidden: crate::wire::Hidden,
+    /// With `size` and `at` always set (defaults: 100 mm wide, the page's centre).
+    placement: Placement,
+}
+
+impl std::fmt::Debug for Wireframe {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Wireframe")
+            .field("objects", &self.objects.len())
+            .field("multiview", &self.multiview)
+            .field("hidden", &self.hidden)
+            .field("placement", &self.placement)
+            .finish()
+    }
+}
+
+impl Wireframe {
+    /// The visible and the hidden (dashed) strokes on the page, within `tolerance` mm: the curved
+    /// models' iso-curves are flattened in the image at the tolerance scaled by the placement's
+    /// factor, so the page-space deviation is at most `tolerance`.
+    pub fn strokes(&self, tolerance: f64) -> (Vec<Polyline>, Vec<Polyline>) {
+        let size_mm = self.placement.size.unwrap_or(100.0);
+        let view = |p: &crate::wire::Projection| -> crate::wire::Lines {
+            let meshes: Vec<crate::wire::Mesh> = self.objects.iter().map(|o| o.mesh.clone()).collect();
+            let draw: Vec<bool> =
+                self.objects.iter().map(|o| o.patches.is_none() && o.lathe.is_none()).collect();
+            // Iso-curves within the page tolerance: the image's width maps to `size` mm.
+            let (lo, hi) = meshes
+                .iter()
+                .flat_map(|m| m.vertices.iter())
+                .filter_map(|v| p.project(*v))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.0), b.max(q.0)));
+            let tol_img = tolerance * ((hi - lo).max(1e-12) / size_mm);
+            let curves: Vec<crate::wire::Curve3> = self
+                .objects
+                .iter()
+                .filter_map(|o| o.patches.as_ref())
+                .flat_map(|(ps, lines, chord)| {
+                    crate::wire::patch::iso_curves(ps, p, *lines, tol_img, 2.0 * chord)
+                })
+                .chain(self.objects.iter().filter_map(|o| o.lathe.as_ref()).flat_map(
+                    |(prof, n, xf, slack)| crate::wire::patch::lathe_curves(prof, *n, xf, p, tol_img, *slack),
+                ))
+                .collect();
+            crate::wire::hidden_lines_with(&meshes, &draw, &curves, p, self.hidden)
+        };
+        let lines = if self.multiview { multiview(&view) } else { view(&self.projection) };
+        // Dashes of 1 mm on the page: the image's width maps to `size` mm.
+        let image_width = lines
+            .visible
+            .iter()
+            .chain(&lines.hidden)
+            .flat_map(|s| [s[0].x, s[1].x])
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+        let dash_len = (image_width.1 - image_width.0).max(1e-9) / size_mm;
+        let to_strokes = |segs: &[[glam::DVec2; 2]], dashed: bool| -> Vec<Polyline> {
+            let mut v: Vec<Polyline> = segs
+                .iter()
+                .map(|s| Polyline::new(vec![Point::new(s[0].x, -s[0].y), Point::new(s[1].x, -s[1].y)]))
+                .collect();
+            v = crate::ops::merge::merge_strokes(v, 0.0);
+            if dashed {
+                v = v.iter().flat_map(|p| dash(p, dash_len)).collect();
+            }
+            v
+        };
+        let mut visible = to_strokes(&lines.visible, false);
+        let mut hidden = to_strokes(&lines.hidden, true);
+        // One placement for both (the hidden lines use the visible ones' bounds, or their own if none).
+        let all: Vec<&Polyline> = visible.iter().chain(hidden.iter()).collect();
+        let t = self.placement.affine(
+            || all.iter().fold(Rect::EMPTY, |r, p| r.union(&p.bounds())),
+            |a| {
+                all.iter().fold(Rect::EMPTY, |r, p| {
+                    let mut q = (*p).clone();
+                    q.transform(&a);
+                    r.union(&q.bounds())
+                })
+            },
+        );
+        for s in visible.iter_mut().chain(hidden.iter_mut()) {
+            s.transform(&t);
+        }
+        (visible, hidden)
+    }
+}
+
+/// The Utah teapot's 32 bicubic patches (Newell's data), shipped so `model = "teapot"` works anywhere.
+const TEAPOT: &str = include_str!("../../examples/teapot.bpt");
+
+/// The engineering sheet of third-angle projection: the front view, the top view above it and the
+/// right side view to its right, each with its own hidden-line removal, 10 % of the object's size
+/// apart.
+fn multiview(view: &dyn Fn(&crate::wire::Projection) -> crate::wire::Lines) -> crate::wire::Lines {
+    use crate::wire::projection as pj;
+    use glam::DVec2;
+    let views = [pj::front(), pj::top(), pj::side()];
+    let results: Vec<crate::wire::Lines> = views.iter().map(view).collect();
+    let bounds = |l: &crate::wire::Lines| {
+        l.visible
+            .iter()
+            .chain(&l.hidden)
+            .flat_map(|s| s.iter())
+            .fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
+                (lo.min(*p), hi.max(*p))
+            })
+    };
+    let (f_lo, f_hi) = bounds(&results[0]);
+    let (t_lo, _) = bounds(&results[1]);
+    let (s_lo, _) = bounds(&results[2]);
+    let gap = 0.1 * (f_hi - f_lo).max_element().max(1e-9);
+    // Top view above the front view (same x), side view right of it (same y).
+    let offsets =
+        [DVec2::ZERO, DVec2::new(0.0, f_hi.y + gap - t_lo.y), DVec2::new(f_hi.x + gap - s_lo.x, 0.0)];
+    let mut out = crate::wire::Lines::default();
+    for (l, o) in results.iter().zip(offsets) {
+        out.visible.extend(l.visible.iter().map(|s| [s[0] + o, s[1] + o]));
+        out.hidden.extend(l.hidden.iter().map(|s| [s[0] + o, s[1] + o]));
+        out.edges_considered += l.edges_considered;
+    }
+    out
+}
+
+/// Dashes a stroke: pieces of `dash` (in the stroke's own units) with equal gaps.
+fn dash(p: &Polyline, dash: f64) -> Vec<Polyline> {
+    let total = p.length();
+    if total <= 0.0 {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    let mut s = 0.0;
+    while s < total {
+        let e = (s + dash).min(total);
+        out.push(Polyline::new(vec![point_at(p, s), point_at(p, e)]));
+        s += 2.0 * dash;
+    }
+    out
+}
+
+fn point_at(p: &Polyline, s: f64) -> Point {
+    let mut acc = 0.0;
+    for w in p.points.windows(2) {
+        let l = w[0].distance(w[1]);
+        if acc + l >= s {
+            return w[0].lerp(w[1], if l > 0.0 { (s - acc) / l } else { 0.0 });
+        }
+        acc += l;
+    }
+    *p.points.last().unwrap_or(&Point::ZERO)
+}
+
+/// Whether `p` is inside a closed mesh (ray parity along a skewed direction).
+fn inside_closed(m: &crate::wire::Mesh, p: glam::DVec3) -> bool {
+    if m.check().boundary_edges != 0 {
+        return false;
+    }
+    let dir = glam::DVec3::new(0.5773, 0.5774, 0.5771).normalize();
+    let mut hits = 0;
+    for f in &m.faces {
+        for k in 1..f.len().saturating_sub(1) {
+            let (a, b, c) =
+                (m.vertices[f[0] as usize], m.vertices[f[k] as usize], m.vertices[f[k + 1] as usize]);
+            let (e1, e2) = (b - a, c - a);
+            let h = dir.cross(e2);
+            let det = e1.dot(h);
+            if det.abs() < 1e-15 {
+                continue;
+            }
+            let s = p - a;
+            let u = s.dot(h) / det;
+            let q = s.cross(e1);
+            let v = dir.dot(q) / det;
+            let t = e2.dot(q) / det;
+            if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0 {
+                hits += 1;
+            }
+        }
+    }
+    hits % 2 == 1
+}
