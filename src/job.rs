@@ -158,6 +158,12 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
             let text = String::from_utf8_lossy(&bytes);
             let profile = device(opts)?;
             let plot = crate::input::parse_gcode(&text, profile.as_ref().and_then(|p| p.gcode.as_ref()));
+            if let Some(ln) = plot.over_budget {
+                return Err(Error::input(format!(
+                    "{path}:{ln}: the program draws more than {} points (arcs of tiny chords?), more than penplot reads",
+                    crate::input::gcode::MAX_POINTS
+                )));
+            }
             if plot.bad_count > 0 {
                 let (ln, l) = &plot.bad_lines[0];
                 warnings.push(format!(
@@ -170,6 +176,12 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
         }
         InputKind::Hpgl => {
             let plot = parse_hpgl(&bytes);
+            if let Some(at) = plot.over_budget {
+                return Err(Error::input(format!(
+                    "{path}: stopped at byte {at}: the file draws more than {} points (arcs and circles of tiny chords?), more than penplot reads",
+                    crate::input::hpgl::MAX_POINTS
+                )));
+            }
             if !plot.unsupported.is_empty() {
                 let list: Vec<String> = plot.unsupported.iter().map(|(k, n)| format!("{k}×{n}")).collect();
                 warnings.push(format!(
@@ -191,6 +203,9 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
             }
         }
     };
+    drawing.check_range(crate::scene::COORDINATE_LIMIT).map_err(|m| {
+        Error::input(format!("{path}: {m}: the file holds a number too large to plot"))
+    })?;
     if opts.fit {
         let page = match device(opts)? {
             // On a device, the page is the paper's plottable (hard-clip) area, so nothing fitted
@@ -240,7 +255,7 @@ fn gcode_drawing(
     profile: Option<&Profile>,
     opts: &Options,
 ) -> Result<Drawing> {
-    use crate::geom::{Point, Polyline};
+    use crate::geom::Polyline;
     match profile {
         Some(p) => {
             let paper = p.paper(opts.paper.as_deref())?;
@@ -255,28 +270,7 @@ fn gcode_drawing(
             }
             Ok(d)
         }
-        None => {
-            let mut b = crate::geom::Rect::EMPTY;
-            for s in &plot.strokes {
-                for q in s {
-                    b.include(*q);
-                }
-            }
-            if b.is_empty() {
-                b = crate::geom::Rect::from_corners(Point::ZERO, Point::ZERO);
-            }
-            let m = 10.0;
-            let mut d = Drawing::new(crate::geom::PageSize::new(b.width() + 2.0 * m, b.height() + 2.0 * m));
-            for s in &plot.strokes {
-                d.add(
-                    1,
-                    Polyline::new(
-                        s.iter().map(|q| Point::new(q.x - b.min.x + m, b.max.y - q.y + m)).collect(),
-                    ),
-                );
-            }
-            Ok(d)
-        }
+        None => Ok(crate::input::unmapped_drawing(plot.strokes.iter().map(|s| (1, &s[..])))),
     }
 }
 
@@ -293,6 +287,7 @@ pub fn to_hpgl(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<String
 /// [`to_hpgl`] for a given profile (for example one whose paper limits were read from the plotter).
 pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Result<(Vec<u8>, Vec<String>)> {
     let profile = profile.clone();
+    check_pens(drawing, &profile)?;
     let paper = profile.paper(opts.paper.as_deref())?;
     let map = PlotterMap::new(&profile, paper, drawing.page);
     match profile.language {
@@ -309,6 +304,19 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
             Ok((text.into_bytes(), clip_warning(report.clipped_segments, &paper.name, &profile.name)))
         }
     }
+}
+
+/// Refuses a drawing that uses a pen the HP-GL device does not have: `SP7` on a six-pen carousel
+/// would fail on the plotter, so it never reaches it. (Dashed hidden lines of a wireframe go on
+/// the item's pen + 1, and an SVG's layers on consecutive pens.)
+pub fn check_pens(drawing: &Drawing, profile: &Profile) -> Result<()> {
+    if let Some(l) = drawing.layers.iter().find(|l| !l.paths.is_empty() && (l.pen == 0 || l.pen > profile.pens)) {
+        return Err(Error::input(format!(
+            "the drawing uses pen {} but `{}` has pens 1–{}: renumber the items' `pen` (dashed hidden lines use pen + 1), or give a device with more pens",
+            l.pen, profile.name, profile.pens
+        )));
+    }
+    Ok(())
 }
 
 /// G-code for a drawing on a G-code device (default [`DEFAULT_GCODE_DEVICE`]).
@@ -345,6 +353,7 @@ pub fn emit_format(
     travel: bool,
     dpi: f64,
 ) -> Result<(Vec<u8>, Vec<String>)> {
+    drawing.check_range(crate::scene::COORDINATE_LIMIT).map_err(Error::input)?;
     match format {
         Format::Svg => Ok((output::write_svg(drawing, travel).into_bytes(), Vec::new())),
         Format::Png => Ok((output::write_png(drawing, dpi, travel)?, Vec::new())),

@@ -778,6 +778,20 @@ fn plot(a: PlotArgs) -> Result<()> {
         let name = std::path::Path::new(&a.input).file_name().and_then(|n| n.to_str()).unwrap_or("plot");
         format!("{name}.checkpoint")
     });
+    // The checkpoint is what makes an interrupted plot resumable: check now, before the pen
+    // moves, that its folder exists and takes files, rather than claim later that it was kept.
+    {
+        let dir = match std::path::Path::new(&cp_path).parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => std::path::Path::new("."),
+        };
+        if let Err(e) = tempfile::NamedTempFile::new_in(dir) {
+            return Err(Error::usage(format!(
+                "--checkpoint {cp_path}: cannot write in {}: {e}; give a folder that exists and is writable",
+                dir.display()
+            )));
+        }
+    }
     let start = if a.resume {
         if profile.language == Language::Hpgl2 {
             return Err(Error::usage(
@@ -972,7 +986,16 @@ fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f6
     master.set_timeout(Duration::from_millis(5)).map_err(|e| Error::device(e.to_string()))?;
     let name = slave.name().unwrap_or_default();
     if let Some(l) = link {
-        let _ = std::fs::remove_file(l);
+        // Only a link left by an earlier simulator is replaced; any other file is the user's.
+        match std::fs::symlink_metadata(l) {
+            Ok(m) if !m.file_type().is_symlink() => {
+                return Err(Error::usage(format!("{l} exists and is not a link: give --pty a new path")));
+            }
+            Ok(_) => {
+                let _ = std::fs::remove_file(l);
+            }
+            Err(_) => {}
+        }
         std::os::unix::fs::symlink(&name, l)
             .map_err(|e| Error::device(format!("{l}: cannot link the port: {e}")))?;
     }
@@ -1038,7 +1061,9 @@ fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f6
         }
     };
     if let Some(l) = link {
-        let _ = std::fs::remove_file(l);
+        if std::fs::read_link(l).is_ok_and(|t| t == std::path::Path::new(&name)) {
+            let _ = std::fs::remove_file(l);
+        }
     }
     let paper = profile.paper(opts.paper.as_deref())?;
     let page = penplot::geom::PageSize::new(paper.size_mm[0], paper.size_mm[1]);

@@ -69,6 +69,35 @@ impl LSystem {
             .fold(0u128, |a, b| a.saturating_add(b))
     }
 
+    /// The largest number of symbols the turtle visits (every symbol of every level of the
+    /// expansion, drawing or not), counted without expanding: the work of [`LSystem::strokes`]. A
+    /// system whose symbols never draw still costs this much, so the budget counts it.
+    pub fn max_symbols(&self) -> u128 {
+        let mut memo: HashMap<(char, u32), u128> = HashMap::new();
+        self.axiom
+            .chars()
+            .map(|c| self.symbols(c, self.depth, &mut memo))
+            .fold(0u128, |a, b| a.saturating_add(b))
+    }
+
+    fn symbols(&self, c: char, d: u32, memo: &mut HashMap<(char, u32), u128>) -> u128 {
+        if let Some(&v) = memo.get(&(c, d)) {
+            return v;
+        }
+        let v = match self.rules.get(&c) {
+            Some(succ) if d > 0 => succ
+                .iter()
+                .map(|(_, w)| {
+                    w.chars().map(|s| self.symbols(s, d - 1, memo)).fold(1u128, |a, b| a.saturating_add(b))
+                })
+                .max()
+                .unwrap_or(1),
+            _ => 1,
+        };
+        memo.insert((c, d), v);
+        v
+    }
+
     fn steps(&self, c: char, d: u32, memo: &mut HashMap<(char, u32), u128>) -> u128 {
         if let Some(&v) = memo.get(&(c, d)) {
             return v;

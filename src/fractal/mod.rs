@@ -14,6 +14,10 @@ pub use lsystem::{LSystem, Rng};
 
 use crate::geom::{Point, Polyline};
 
+/// The default work budget: elementary steps (symbols visited, samples × iterations), about a
+/// minute of work at most.
+pub const DEFAULT_WORK_BUDGET: u128 = 4_000_000_000;
+
 /// The default segment budget.
 pub const DEFAULT_BUDGET: u128 = 10_000_000;
 
@@ -204,6 +208,19 @@ impl Fractal {
         }
     }
 
+    /// The elementary steps generating the fractal takes (symbols visited, grid samples times
+    /// iterations), an upper bound computed without generating it: what a budget on time checks.
+    pub fn work(&self) -> u128 {
+        match self {
+            Fractal::LSystem { system, .. } => system.max_symbols().max(system.max_steps()),
+            Fractal::EscapeTime(e) => {
+                let n = e.resolution as u128 + 1;
+                n * n * u128::from(e.iterations.max(1))
+            }
+            _ => self.segment_count(),
+        }
+    }
+
     /// The similarity dimension `D = log N / log(1/s)` where the construction is self-similar.
     pub fn dimension(&self) -> Option<f64> {
         match self {
@@ -219,6 +236,18 @@ impl Fractal {
     /// Generates the strokes in unit coordinates, or refuses (before any work) when the output would
     /// exceed `budget` segments, saying how many it would have produced.
     pub fn generate(&self, budget: u128) -> Result<Vec<Polyline>, String> {
+        self.generate_within(budget, DEFAULT_WORK_BUDGET)
+    }
+
+    /// [`Fractal::generate`] with a budget on the work as well ([`Fractal::work`]), checked first.
+    pub fn generate_within(&self, budget: u128, work_budget: u128) -> Result<Vec<Polyline>, String> {
+        let w = self.work();
+        if w > work_budget {
+            return Err(format!(
+                "this item would take {} steps to generate, over the work budget of {work_budget}: lower the depth (or resolution × iterations), or raise `max_work`",
+                if w == u128::MAX { "more than 10^38".to_string() } else { w.to_string() }
+            ));
+        }
         let n = self.segment_count();
         if n > budget {
             return Err(format!(

@@ -74,6 +74,30 @@ impl Drawing {
         self.paths().map(Polyline::segment_count).sum()
     }
 
+    /// Checks that the page and every vertex are finite numbers within `limit` mm of the origin:
+    /// the one check that stands between any reader and every writer or device, so nothing
+    /// non-finite or absurd is ever written or sent. Returns what is wrong.
+    pub fn check_range(&self, limit: f64) -> Result<(), String> {
+        let ok = |v: f64| v.is_finite() && v.abs() <= limit;
+        if !(ok(self.page.width) && ok(self.page.height) && self.page.width > 0.0 && self.page.height > 0.0) {
+            return Err(format!("the page of {} × {} mm is out of range", self.page.width, self.page.height));
+        }
+        for (l, layer) in self.layers.iter().enumerate() {
+            for (k, p) in layer.paths.iter().enumerate() {
+                if let Some(q) = p.points.iter().find(|q| !(ok(q.x) && ok(q.y))) {
+                    return Err(format!(
+                        "stroke {} of pen {} has a point at ({}, {}) mm, beyond ±{limit} mm",
+                        k + 1,
+                        self.layers[l].pen,
+                        q.x,
+                        q.y
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Bounds of all vertices (empty for an empty drawing).
     pub fn bounds(&self) -> Rect {
         self.paths().fold(Rect::EMPTY, |r, p| r.union(&p.bounds()))

@@ -13,7 +13,12 @@ pub struct GcodePlot {
     pub bad_lines: Vec<(usize, String)>,
     /// How many lines could not be read.
     pub bad_count: usize,
+    /// Set when reading stopped at [`MAX_POINTS`]: the line it stopped at.
+    pub over_budget: Option<usize>,
 }
+
+/// The most points one G-code program may produce (arcs multiply one line into many points).
+pub const MAX_POINTS: usize = 20_000_000;
 
 fn normalise(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ").to_ascii_uppercase()
@@ -35,6 +40,7 @@ pub fn parse_gcode(text: &str, dialect: Option<&GcodeDialect>) -> GcodePlot {
     let mut scale = 1.0; // mm per program unit
     let mut motion = 0u32;
     let mut cur: Vec<Point> = Vec::new();
+    let mut points = 0usize;
     let flush = |cur: &mut Vec<Point>, plot: &mut GcodePlot| {
         if cur.len() >= 2 {
             plot.strokes.push(std::mem::take(cur));
@@ -176,6 +182,19 @@ pub fn parse_gcode(text: &str, dialect: Option<&GcodeDialect>) -> GcodePlot {
         } else {
             pos + Point::new(gx.unwrap_or(0.0), gy.unwrap_or(0.0)) * scale
         };
+        // A move to a place no machine has (a number that overflows once converted from inches,
+        // or sums past the range) is a bad line, never a point.
+        if !(target.is_finite() && target.abs().max_element() <= crate::scene::COORDINATE_LIMIT) {
+            plot.bad_count += 1;
+            if plot.bad_lines.len() < 100 {
+                plot.bad_lines.push((ln + 1, raw.to_string()));
+            }
+            continue;
+        }
+        if points > MAX_POINTS {
+            plot.over_budget = Some(ln + 1);
+            break;
+        }
         let drawing = match pen {
             Some(d) => d && (motion != 0 || dialect.is_some()),
             None => motion != 0,
@@ -214,6 +233,7 @@ pub fn parse_gcode(text: &str, dialect: Option<&GcodeDialect>) -> GcodePlot {
                     / (2.0 * (1.0 - 0.005 / r.max(0.01)).clamp(-1.0, 1.0).acos()).max(1e-3))
                 .ceil()
                 .clamp(1.0, 100_000.0) as usize;
+                points += steps;
                 for k in 1..steps {
                     let a = a0 + (a1 - a0) * k as f64 / steps as f64;
                     cur.push(c + Point::new(a.cos(), a.sin()) * r);
@@ -221,6 +241,7 @@ pub fn parse_gcode(text: &str, dialect: Option<&GcodeDialect>) -> GcodePlot {
             }
         }
         cur.push(target);
+        points += 1;
         pos = target;
     }
     flush(&mut cur, &mut plot);

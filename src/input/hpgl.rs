@@ -17,6 +17,8 @@ pub struct HpglPlot {
     pub strokes: Vec<(u32, Vec<Point>)>,
     /// Instructions that were not understood, with how often they occurred.
     pub unsupported: BTreeMap<String, usize>,
+    /// Set when reading stopped at [`MAX_POINTS`]: the byte offset it stopped at.
+    pub over_budget: Option<usize>,
 }
 
 struct State {
@@ -33,7 +35,13 @@ struct State {
     /// Polygon mode: strokes collected until `EP`/`FP`.
     polygon: Option<Vec<Vec<Point>>>,
     chord_deg: f64,
+    /// Points produced so far, against [`MAX_POINTS`].
+    points: usize,
 }
+
+/// The most points one HP-GL program may produce (arcs and circles multiply a few bytes into many
+/// points): 20 million, a few hundred megabytes, far beyond a real plot. Reading stops there.
+pub const MAX_POINTS: usize = 20_000_000;
 
 impl State {
     fn new() -> State {
@@ -48,6 +56,7 @@ impl State {
             window: None,
             polygon: None,
             chord_deg: 5.0,
+            points: 0,
         }
     }
 
@@ -93,6 +102,7 @@ impl State {
     }
 
     fn move_to(&mut self, p: Point, plot: &mut HpglPlot) {
+        self.points += 1;
         if self.down {
             if self.current.is_empty() {
                 self.current.push(self.pos);
@@ -151,6 +161,10 @@ pub fn parse_hpgl(data: &[u8]) -> HpglPlot {
     let n = data.len();
     let mut i = 0;
     while i < n {
+        if st.points > MAX_POINTS {
+            plot.over_budget = Some(i);
+            break;
+        }
         let c = data[i];
         if c == 0x1b {
             // Device control: ESC . X [params] [:]; PCL escapes (ESC E, ESC % …) too.
@@ -395,7 +409,7 @@ fn parse_pe(data: &[u8], mut i: usize, st: &mut State, plot: &mut HpglPlot) -> u
         }
         None
     };
-    while i < n {
+    while i < n && st.points <= MAX_POINTS {
         let c = data[i];
         match c {
             b';' => {
@@ -479,28 +493,9 @@ impl HpglPlot {
                 }
             }
             None => {
-                let mut b = crate::geom::Rect::EMPTY;
-                for (_, pts) in &self.strokes {
-                    for &p in pts {
-                        b.include(p);
-                    }
-                }
-                if b.is_empty() {
-                    b = crate::geom::Rect::from_corners(Point::ZERO, Point::ZERO);
-                }
-                let margin = 10.0;
-                let page =
-                    PageSize::new(b.width() * unit_mm + 2.0 * margin, b.height() * unit_mm + 2.0 * margin);
-                d = Drawing::new(page);
-                for (pen, pts) in &self.strokes {
-                    let mapped = pts
-                        .iter()
-                        .map(|p| {
-                            Point::new((p.x - b.min.x) * unit_mm + margin, (b.max.y - p.y) * unit_mm + margin)
-                        })
-                        .collect();
-                    d.add(*pen, Polyline::new(mapped));
-                }
+                let mm: Vec<(u32, Vec<Point>)> =
+                    self.strokes.iter().map(|(pen, pts)| (*pen, pts.iter().map(|&p| p * unit_mm).collect())).collect();
+                d = crate::input::unmapped_drawing(mm.iter().map(|(pen, pts)| (*pen, &pts[..])));
             }
         }
         d

@@ -8,3 +8,25 @@ pub mod svg;
 pub use gcode::{parse_gcode, GcodePlot};
 pub use hpgl::{parse_hpgl, HpglPlot};
 pub use svg::{read_svg, LayerMode, SvgOptions};
+
+/// A plot read without a device profile, on a page of its own: points are plotter millimetres
+/// (y up); the page runs from the plotter's origin (or the drawing's lowest corner, if it lies
+/// below or left of it) to the drawing's far corner, with a 10 mm margin, y turned down. Keeping the
+/// origin on the page keeps where the drawing is: two files that draw the same square at different
+/// places have different bounds.
+pub fn unmapped_drawing<'a>(strokes: impl Iterator<Item = (u32, &'a [crate::geom::Point])> + Clone) -> crate::geom::Drawing {
+    use crate::geom::{Drawing, PageSize, Point, Polyline, Rect};
+    let mut b = Rect::from_corners(Point::ZERO, Point::ZERO);
+    for (_, pts) in strokes.clone() {
+        for &p in pts {
+            b.include(p);
+        }
+    }
+    let margin = 10.0;
+    let mut d = Drawing::new(PageSize::new(b.width() + 2.0 * margin, b.height() + 2.0 * margin));
+    for (pen, pts) in strokes {
+        let mapped = pts.iter().map(|p| Point::new(p.x - b.min.x + margin, b.max.y - p.y + margin)).collect();
+        d.add(pen, Polyline::new(mapped));
+    }
+    d
+}

@@ -3,6 +3,9 @@
 use super::reader::Item;
 use super::*;
 
+/// The largest sweep of an `arc` item, degrees.
+pub const MAX_ARC_SWEEP_DEG: f64 = 3600.0;
+
 /// Builds one `[[curve]]` item: its type's geometry in exact Bézier form, its pen and placement.
 pub fn build_curve(item: &mut Item) -> Result<SceneItem> {
     let ty = item
@@ -124,6 +127,14 @@ pub fn build_curve(item: &mut Item) -> Result<SceneItem> {
             let end = item.req_f64("end")?;
             if start == end {
                 return Err(item.key_error("end", "the arc has no extent: `end` equals `start`"));
+            }
+            // The sweep is the one value whose size sets the work (a Bézier piece per quarter turn):
+            // bounded before any work. More than ten turns only redraws the same ellipse.
+            if !((end - start).abs() <= MAX_ARC_SWEEP_DEG) {
+                return Err(item.key_error(
+                    "end",
+                    format!("the arc sweeps {}°, more than {MAX_ARC_SWEEP_DEG}° (ten turns)", (end - start).abs()),
+                ));
             }
             let rot = item.f64("rotation")?.unwrap_or(0.0);
             let arc =

@@ -59,7 +59,7 @@ pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
                     system: LSystem { axiom: axiom.into(), rules, angle, depth: depth()?, seed },
                     dimension: None,
                 },
-                &["axiom", "rules", "angle", "depth", "seed", "max_segments"],
+                &["axiom", "rules", "angle", "depth", "seed", "max_segments", "max_work"],
             )
         }
         "ifs" => {
@@ -87,7 +87,7 @@ pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
                 .then(|| (lens.len() as f64).ln() / (1.0 / lens[0]).ln());
             (
                 Fractal::InitiatorGenerator { initiator, generator: gen, depth: depth()?, dimension },
-                &["initiator", "generator", "depth", "max_segments"],
+                &["initiator", "generator", "depth", "max_segments", "max_work"],
             )
         }
         "terrain" => {
@@ -100,7 +100,7 @@ pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
             }
             (
                 Fractal::Terrain { depth: depth()?, roughness: h, seed },
-                &["depth", "roughness", "seed", "max_segments"],
+                &["depth", "roughness", "seed", "max_segments", "max_work"],
             )
         }
         "mandelbrot" | "julia" => {
@@ -126,13 +126,13 @@ pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
             let levels = item.numbers("levels")?.unwrap_or_else(|| vec![3.0, 5.0, 8.0, 13.0, 21.0]);
             (
                 Fractal::EscapeTime(EscapeTime { julia, center, extent, resolution, iterations, levels }),
-                &["c", "center", "extent", "resolution", "iterations", "levels", "max_segments"],
+                &["c", "center", "extent", "resolution", "iterations", "levels", "max_segments", "max_work"],
             )
         }
         name => match Fractal::named(name, 0) {
             Some(_) => (
                 Fractal::named(name, depth()?).unwrap_or(Fractal::Cantor { depth: 0 }),
-                &["depth", "max_segments"],
+                &["depth", "max_segments", "max_work"],
             ),
             None => {
                 return Err(item.key_error(
@@ -145,7 +145,8 @@ pub fn build_fractal(item: &mut Item, page: PageSize) -> Result<SceneItem> {
     let (pen, mut placement) = common(item)?;
     let accepted: Vec<&str> = COMMON.iter().chain(keys.iter()).chain(["seed"].iter()).copied().collect();
     item.finish(&accepted)?;
-    let strokes = fractal.generate(budget).map_err(|m| item.key_error("depth", m))?;
+    let work = item.uint("max_work")?.map(u128::from).unwrap_or(crate::fractal::DEFAULT_WORK_BUDGET);
+    let strokes = fractal.generate_within(budget, work).map_err(|m| item.key_error("depth", m))?;
     placement.size = placement.size.or(Some(100.0));
     placement.at = placement.at.or(Some(Point::new(page.width / 2.0, page.height / 2.0)));
     Ok(SceneItem {
