@@ -203,9 +203,9 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
             }
         }
     };
-    drawing.check_range(crate::scene::COORDINATE_LIMIT).map_err(|m| {
-        Error::input(format!("{path}: {m}: the file holds a number too large to plot"))
-    })?;
+    drawing
+        .check_range(crate::scene::COORDINATE_LIMIT)
+        .map_err(|m| Error::input(format!("{path}: {m}: the file holds a number too large to plot")))?;
     if opts.fit {
         let page = match device(opts)? {
             // On a device, the page is the paper's plottable (hard-clip) area, so nothing fitted
@@ -310,7 +310,9 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
 /// would fail on the plotter, so it never reaches it. (Dashed hidden lines of a wireframe go on
 /// the item's pen + 1, and an SVG's layers on consecutive pens.)
 pub fn check_pens(drawing: &Drawing, profile: &Profile) -> Result<()> {
-    if let Some(l) = drawing.layers.iter().find(|l| !l.paths.is_empty() && (l.pen == 0 || l.pen > profile.pens)) {
+    if let Some(l) =
+        drawing.layers.iter().find(|l| !l.paths.is_empty() && (l.pen == 0 || l.pen > profile.pens))
+    {
         return Err(Error::input(format!(
             "the drawing uses pen {} but `{}` has pens 1–{}: renumber the items' `pen` (dashed hidden lines use pen + 1), or give a device with more pens",
             l.pen, profile.name, profile.pens

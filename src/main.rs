@@ -576,7 +576,8 @@ struct PlotArgs {
 /// and the checkpoint file kept up to date as the plotter confirms.
 struct CliMonitor {
     bar: indicatif::ProgressBar,
-    model_s: f64,
+    eta: penplot::ops::eta::TimeLeft,
+    began: std::time::Instant,
     /// Byte offset where each unit of the stream ends, and the strokes begun up to it.
     ends: Vec<(usize, usize)>,
     strokes: usize,
@@ -603,7 +604,8 @@ impl penplot::device::Monitor for CliMonitor {
     fn progress(&mut self, sent: usize, total: usize) {
         self.bar.set_length(total as u64);
         self.bar.set_position(sent as u64);
-        let left = self.model_s * (1.0 - sent as f64 / total.max(1) as f64);
+        self.eta.total_bytes = total;
+        let left = self.eta.left(sent, self.began.elapsed().as_secs_f64());
         let k = self.ends.partition_point(|e| e.0 < sent).min(self.ends.len().saturating_sub(1));
         let done = self.ends.get(k).map_or(0, |e| e.1);
         self.bar.set_message(format!("stroke {done} of {}, about {} left", self.strokes, human_time(left)));
@@ -842,7 +844,14 @@ fn plot(a: PlotArgs) -> Result<()> {
     }
     let mut mon = CliMonitor {
         bar,
-        model_s: left,
+        eta: penplot::ops::eta::TimeLeft {
+            motion_s: left,
+            total_bytes: 0,
+            byte_rate: line_rate,
+            link_only: a.simulate.is_some(),
+            start_bytes: 0,
+        },
+        began: std::time::Instant::now(),
         strokes: begun,
         ends,
         checkpoint: Checkpoint {
@@ -1147,9 +1156,37 @@ fn convert(
     }
 }
 
+/// Prints clap's help and version as clap does; a usage error as one line (DESIGN §7), exit 2.
+fn usage_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind as K;
+    if matches!(e.kind(), K::DisplayHelp | K::DisplayVersion | K::DisplayHelpOnMissingArgumentOrSubcommand) {
+        let _ = e.print();
+        return if e.kind() == K::DisplayHelpOnMissingArgumentOrSubcommand {
+            ExitCode::from(2)
+        } else {
+            ExitCode::SUCCESS
+        };
+    }
+    let text = e.render().to_string();
+    // The message and the lines that continue it (the missing arguments), up to the first blank.
+    let first: Vec<&str> = text
+        .lines()
+        .skip_while(|l| l.trim().is_empty())
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    let first = first.join(" ");
+    let first = first.trim_start_matches("error: ");
+    eprintln!("penplot: error: {first} (see `penplot --help`)");
+    ExitCode::from(2)
+}
+
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("error")).init();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return usage_error(e),
+    };
     ALLOW_OUTSIDE_FILES.store(cli.allow_outside_files, std::sync::atomic::Ordering::Relaxed);
     // `plot` installs its own handler (a safe stop of the plotter); elsewhere Ctrl-C ends the
     // program at once, removing the temporary file of any output being written.

@@ -81,7 +81,12 @@ fn readme_main_command_renders_the_demo() {
     }
     assert!(svg.contains("width=\"297mm\" height=\"210mm\" viewBox=\"0 0 297 210\""));
     assert_eq!(svg.matches("inkscape:groupmode=\"layer\"").count(), 3);
-    assert_eq!(svg_length(&svg).1, 12);
+    // One stroke per item: the demo has one of each of the fifteen curve families, no two touching.
+    assert_eq!(svg_length(&svg).1, 15);
+    let families = std::fs::read_to_string(root.join("examples/demo.toml")).unwrap();
+    for ty in penplot::scene::CURVE_TYPES {
+        assert!(families.contains(&format!("type = \"{ty}\"")), "the demo lacks {ty}");
+    }
 }
 
 #[test]

@@ -89,7 +89,7 @@ fn plot_to_the_simulator_from_the_command_line() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(&out).unwrap();
-    assert_eq!(svg.matches("<polyline").count(), 12);
+    assert_eq!(svg.matches("<polyline").count(), 15);
     // A wrong port is a device failure: one line naming the port, exit code 3.
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
         .args(["plot", "examples/demo.toml", "--device", "hp7475a", "--port", "/dev/penplot-no-such-port"])
@@ -197,7 +197,7 @@ fn simulate_command_serves_a_real_port_that_plot_opens() {
         let status = sim.wait().unwrap();
         assert!(status.success(), "{device}");
         let svg = std::fs::read_to_string(&out).unwrap();
-        assert_eq!(svg.matches("<polyline").count(), 12, "{device}");
+        assert_eq!(svg.matches("<polyline").count(), 15, "{device}");
     }
 }
 

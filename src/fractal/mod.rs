@@ -241,18 +241,18 @@ impl Fractal {
 
     /// [`Fractal::generate`] with a budget on the work as well ([`Fractal::work`]), checked first.
     pub fn generate_within(&self, budget: u128, work_budget: u128) -> Result<Vec<Polyline>, String> {
-        let w = self.work();
-        if w > work_budget {
-            return Err(format!(
-                "this item would take {} steps to generate, over the work budget of {work_budget}: lower the depth (or resolution × iterations), or raise `max_work`",
-                if w == u128::MAX { "more than 10^38".to_string() } else { w.to_string() }
-            ));
-        }
         let n = self.segment_count();
         if n > budget {
             return Err(format!(
                 "this depth would produce {} segments, over the budget of {budget}: lower the depth or raise `max_segments`",
                 if n == u128::MAX { "more than 10^38".to_string() } else { n.to_string() }
+            ));
+        }
+        let w = self.work();
+        if w > work_budget {
+            return Err(format!(
+                "this item would take {} steps to generate, over the work budget of {work_budget}: lower the depth (or resolution × iterations), or raise `max_work`",
+                if w == u128::MAX { "more than 10^38".to_string() } else { w.to_string() }
             ));
         }
         Ok(match self {

@@ -493,8 +493,11 @@ impl HpglPlot {
                 }
             }
             None => {
-                let mm: Vec<(u32, Vec<Point>)> =
-                    self.strokes.iter().map(|(pen, pts)| (*pen, pts.iter().map(|&p| p * unit_mm).collect())).collect();
+                let mm: Vec<(u32, Vec<Point>)> = self
+                    .strokes
+                    .iter()
+                    .map(|(pen, pts)| (*pen, pts.iter().map(|&p| p * unit_mm).collect()))
+                    .collect();
                 d = crate::input::unmapped_drawing(mm.iter().map(|(pen, pts)| (*pen, &pts[..])));
             }
         }

@@ -14,7 +14,9 @@ pub use svg::{read_svg, LayerMode, SvgOptions};
 /// below or left of it) to the drawing's far corner, with a 10 mm margin, y turned down. Keeping the
 /// origin on the page keeps where the drawing is: two files that draw the same square at different
 /// places have different bounds.
-pub fn unmapped_drawing<'a>(strokes: impl Iterator<Item = (u32, &'a [crate::geom::Point])> + Clone) -> crate::geom::Drawing {
+pub fn unmapped_drawing<'a>(
+    strokes: impl Iterator<Item = (u32, &'a [crate::geom::Point])> + Clone,
+) -> crate::geom::Drawing {
     use crate::geom::{Drawing, PageSize, Point, Polyline, Rect};
     let mut b = Rect::from_corners(Point::ZERO, Point::ZERO);
     for (_, pts) in strokes.clone() {

@@ -4,6 +4,7 @@
 pub mod clip;
 pub mod dedupe;
 pub mod dimension;
+pub mod eta;
 pub mod hatch;
 pub mod layout;
 pub mod merge;

@@ -133,7 +133,10 @@ pub fn build_curve(item: &mut Item) -> Result<SceneItem> {
             if !((end - start).abs() <= MAX_ARC_SWEEP_DEG) {
                 return Err(item.key_error(
                     "end",
-                    format!("the arc sweeps {}°, more than {MAX_ARC_SWEEP_DEG}° (ten turns)", (end - start).abs()),
+                    format!(
+                        "the arc sweeps {}°, more than {MAX_ARC_SWEEP_DEG}° (ten turns)",
+                        (end - start).abs()
+                    ),
                 ));
             }
             let rot = item.f64("rotation")?.unwrap_or(0.0);

@@ -1,0 +1,49 @@
+//! The time left while plotting: what the progress bar shows.
+//!
+//! Before the plot has shown its pace, the estimate is a prior: the larger of the plot-time model
+//! (motion) and the bytes still to send at the link's byte rate (a plot of many short strokes at
+//! 9600 baud is bound by the line, not the pen) — or, on a simulator, which consumes at the byte
+//! rate and moves no motors, the byte time alone. As the plot goes on, the estimate moves to the
+//! pace actually observed (bytes confirmed per second), which is the truth for any device, fully so
+//! by a fifth of the way.
+
+/// Estimates the time left of a stream.
+#[derive(Clone, Debug)]
+pub struct TimeLeft {
+    /// The model's time for the whole job, s.
+    pub motion_s: f64,
+    /// Bytes in the whole job.
+    pub total_bytes: usize,
+    /// Bytes per second the link carries.
+    pub byte_rate: f64,
+    /// The device moves no motors (a simulator): only the bytes take time.
+    pub link_only: bool,
+    /// Bytes already done when this stream started (a resumed plot).
+    pub start_bytes: usize,
+}
+
+impl TimeLeft {
+    /// Seconds left when `sent` of the job's bytes are done, `elapsed` seconds into this stream.
+    ///
+    /// ```
+    /// let t = penplot::ops::eta::TimeLeft {
+    ///     motion_s: 100.0, total_bytes: 1000, byte_rate: 10.0, link_only: false, start_bytes: 0,
+    /// };
+    /// assert_eq!(t.left(0, 0.0), 100.0); // the model and the link both say 100 s
+    /// // Half done in 10 s: the pace says 10 s more, and by now it is trusted entirely.
+    /// assert!((t.left(500, 10.0) - 10.0).abs() < 1e-9);
+    /// ```
+    pub fn left(&self, sent: usize, elapsed: f64) -> f64 {
+        let total = self.total_bytes.max(1) as f64;
+        let remaining = (self.total_bytes.saturating_sub(sent)) as f64;
+        let link = remaining / self.byte_rate.max(1e-9);
+        let prior = if self.link_only { link } else { (self.motion_s * remaining / total).max(link) };
+        let done_here = sent.saturating_sub(self.start_bytes) as f64;
+        if done_here <= 0.0 || elapsed <= 0.0 {
+            return prior;
+        }
+        let observed = remaining * elapsed / done_here;
+        let w = (1.0 - (done_here / total) / 0.2).clamp(0.0, 1.0);
+        w * prior + (1.0 - w) * observed
+    }
+}
