@@ -45,7 +45,7 @@ pub fn read_limited(r: impl Read, shown: &str, limit: u64) -> Result<Vec<u8>> {
 /// Inflates gzip data (an `.svgz`) of at most [`MAX_INFLATED_BYTES`].
 pub fn gunzip(data: &[u8], shown: &str) -> Result<Vec<u8>> {
     let mut buf = Vec::new();
-    flate2::read::GzDecoder::new(data)
+    flate2::read::MultiGzDecoder::new(data)
         .take(MAX_INFLATED_BYTES + 1)
         .read_to_end(&mut buf)
         .map_err(|e| Error::input(format!("{shown}: broken gzip data: {e}")))?;

@@ -144,6 +144,76 @@ pub fn read_svg(
     Ok((drawing, report))
 }
 
+/// Scans XML text for element nesting deeper than `limit`, without parsing it: counts start tags
+/// and end tags, passing over comments, CDATA, processing instructions, declarations and quoted
+/// attribute values. Returns the depth reached once it passes `limit`. Malformed text is left for
+/// the real parser to report.
+fn nesting_over(t: &[u8], limit: usize) -> Option<usize> {
+    let find = |from: usize, pat: &[u8]| -> usize {
+        t[from.min(t.len())..]
+            .windows(pat.len())
+            .position(|w| w == pat)
+            .map_or(t.len(), |k| from + k + pat.len())
+    };
+    let (mut i, mut depth) = (0usize, 0usize);
+    while i < t.len() {
+        if t[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        let rest = &t[i..];
+        if rest.starts_with(b"<!--") {
+            i = find(i + 4, b"-->");
+        } else if rest.starts_with(b"<![CDATA[") {
+            i = find(i + 9, b"]]>");
+        } else if rest.starts_with(b"<?") {
+            i = find(i + 2, b"?>");
+        } else if rest.starts_with(b"<!") {
+            // A declaration, with an internal subset in brackets.
+            let mut j = i + 2;
+            let mut bracket = 0i32;
+            while j < t.len() {
+                match t[j] {
+                    b'[' => bracket += 1,
+                    b']' => bracket -= 1,
+                    b'>' if bracket <= 0 => break,
+                    _ => {}
+                }
+                j += 1;
+            }
+            i = j + 1;
+        } else if rest.starts_with(b"</") {
+            depth = depth.saturating_sub(1);
+            i = find(i + 2, b">");
+        } else {
+            // A start tag: to its `>`, past quoted values; `/>` closes it at once.
+            let mut j = i + 1;
+            let mut quote = 0u8;
+            while j < t.len() {
+                let c = t[j];
+                if quote != 0 {
+                    if c == quote {
+                        quote = 0;
+                    }
+                } else if c == b'"' || c == b'\'' {
+                    quote = c;
+                } else if c == b'>' {
+                    break;
+                }
+                j += 1;
+            }
+            if !(j > i + 1 && t[j - 1] == b'/') {
+                depth += 1;
+                if depth > limit {
+                    return Some(depth);
+                }
+            }
+            i = j + 1;
+        }
+    }
+    None
+}
+
 /// Loads the system's fonts and maps the generic families (`serif`, `sans-serif`, `monospace`, and
 /// the default for text with no family) to fonts that are installed, so such text is drawn wherever
 /// any font is; fontdb's own defaults name fonts (Times New Roman, Arial) most Linux systems lack.
@@ -194,27 +264,19 @@ struct LayerGroup {
 /// Finds the top-level Inkscape layers and gives each an id usvg will keep (usvg keeps every `<g>`
 /// with its id), returning the edited text.
 fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>)> {
+    // The XML parser and usvg's converter both recurse per level: refuse nesting that would
+    // exhaust the stack, before either runs.
+    if let Some(depth) = nesting_over(text.as_bytes(), MAX_DEPTH) {
+        return Err(Error::input(format!(
+            "{name}: elements nested {depth} deep, more than the {MAX_DEPTH} levels penplot reads"
+        )));
+    }
     let doc = roxmltree::Document::parse_with_options(
         text,
         roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() },
     )
     .map_err(|e| Error::input(format!("{name}: broken XML: {e}")))?;
     let root = doc.root_element();
-    // usvg converts the tree recursively: refuse nesting that would exhaust the stack, before it.
-    let mut deepest = 0;
-    let mut stack = vec![(root, 1usize)];
-    while let Some((n, d)) = stack.pop() {
-        deepest = deepest.max(d);
-        if d > MAX_DEPTH {
-            break;
-        }
-        stack.extend(n.children().filter(|c| c.is_element()).map(|c| (c, d + 1)));
-    }
-    if deepest > MAX_DEPTH {
-        return Err(Error::input(format!(
-            "{name}: elements nested more than {MAX_DEPTH} deep, more than penplot reads"
-        )));
-    }
     let mut layers = Vec::new();
     let mut inserts: Vec<(usize, String)> = Vec::new();
     for g in root.children().filter(|n| n.is_element() && n.tag_name().name() == "g") {

@@ -7,6 +7,8 @@ use tiny_skia::{Color, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Stroke, Tr
 
 /// Largest preview side in pixels; beyond it `--dpi` is too high for the page.
 pub const MAX_SIDE: u32 = 20_000;
+/// The most pixels a preview may have (400 MB of image in memory).
+pub const MAX_PIXELS: u64 = 100_000_000;
 
 /// Renders `drawing` at `dpi` on a white page; with `travel`, pen-up moves in grey.
 pub fn write_png(drawing: &Drawing, dpi: f64, travel: bool) -> Result<Vec<u8>> {
@@ -15,9 +17,10 @@ pub fn write_png(drawing: &Drawing, dpi: f64, travel: bool) -> Result<Vec<u8>> {
     }
     let scale = dpi / 25.4;
     let (w, h) = ((drawing.page.width * scale).ceil(), (drawing.page.height * scale).ceil());
-    if !(w >= 1.0 && h >= 1.0 && w <= MAX_SIDE as f64 && h <= MAX_SIDE as f64) {
+    if !(w >= 1.0 && h >= 1.0 && w <= MAX_SIDE as f64 && h <= MAX_SIDE as f64 && w * h <= MAX_PIXELS as f64) {
         return Err(Error::usage(format!(
-            "a {w}×{h} pixel preview is out of range (1–{MAX_SIDE} px a side): choose a smaller --dpi"
+            "a {w}×{h} pixel preview is out of range (1–{MAX_SIDE} px a side, {} million pixels in all): choose a smaller --dpi",
+            MAX_PIXELS / 1_000_000
         )));
     }
     let mut pixmap =
