@@ -759,8 +759,12 @@ fn plot(a: PlotArgs) -> Result<()> {
         Flow::Grbl => {
             let pen_up = profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
             let o = penplot::device::grbl::GrblOptions { pen_up, ..Default::default() };
-            penplot::device::grbl::stream_grbl_units(&mut port, &units, preamble, start, &o, &mut mon)
-                .map(|r| format!("{} lines", r.lines))
+            penplot::device::grbl::stream_grbl_units(&mut port, &units, preamble, start, &o, &mut mon).map(
+                |r| {
+                    r.notes.iter().for_each(|n| eprintln!("penplot: note: {n}"));
+                    format!("{} lines", r.lines)
+                },
+            )
         }
         Flow::Marlin => {
             let pen_up = profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();

@@ -324,7 +324,11 @@ fn grbl_survives_fifty_seeded_fault_runs() {
             let sim = std::thread::spawn(move || {
                 GrblSim { rate: RATE / 4.0, faults }.run(&mut master, || s2.load(Ordering::SeqCst))
             });
-            let o = GrblOptions { timeout: Duration::from_millis(600), pen_up: pen_up.to_vec() };
+            let o = GrblOptions {
+                timeout: Duration::from_millis(600),
+                pen_up: pen_up.to_vec(),
+                ..GrblOptions::default()
+            };
             let r = stream_grbl_units(&mut slave, units, pre, start, &o, rec);
             stop.store(true, Ordering::SeqCst);
             let rep = sim.join().unwrap();

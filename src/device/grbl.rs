@@ -34,6 +34,8 @@ pub struct GrblReport {
     pub bytes: usize,
     /// Replies that did not parse (taken as a corrupted `ok`).
     pub garbled: usize,
+    /// Things the user should know that did not stop the plot (an Alarm unlocked on resume).
+    pub notes: Vec<String>,
 }
 
 /// The meaning of Grbl 1.1 error codes (the common ones).
@@ -67,61 +69,388 @@ pub fn grbl_alarm(code: u32) -> &'static str {
     }
 }
 
-/// Streaming settings for Grbl.
-#[derive(Clone, Debug)]
-pub struct GrblOptions {
-    /// How long Grbl may stay silent (no banner, no reply) before the link is given up.
-    pub timeout: Duration,
-    /// The dialect's pen-up lines, sent after a stop.
-    pub pen_up: Vec<String>,
-}
-
-impl Default for GrblOptions {
-    fn default() -> Self {
-        GrblOptions { timeout: Duration::from_secs(10), pen_up: vec!["M5".into()] }
-    }
-}
-
 fn read_line(port: &mut dyn ReadWrite, pending: &mut Vec<u8>, deadline: Instant) -> Result<Option<String>> {
     super::stream::read_protocol_line(port, pending, deadline, "Grbl")
 }
 
-fn wait_banner(port: &mut dyn ReadWrite, pending: &mut Vec<u8>, timeout: Duration) -> Result<()> {
-    let deadline = Instant::now() + timeout;
-    loop {
-        match read_line(port, pending, deadline)? {
-            Some(l) if l.starts_with("Grbl") => return Ok(()),
-            Some(_) => continue,
-            None => {
-                return Err(Error::device(format!(
-                    "no Grbl banner within {:.0} s: is it a Grbl board, at the right baud rate?",
-                    timeout.as_secs_f64()
-                )))
-            }
+/// Streaming settings for Grbl.
+#[derive(Clone, Debug)]
+pub struct GrblOptions {
+    /// How long Grbl may stay silent — no reply and no status report, though it is asked `?` every
+    /// [`GrblOptions::poll`] — before the link is given up. A Grbl that never answers `?` is given
+    /// this plus the time of the motion it holds (see [`motion_seconds`]).
+    pub timeout: Duration,
+    /// The dialect's pen-up lines, sent after a stop.
+    pub pen_up: Vec<String>,
+    /// How often to ask `?` (a status report) while lines are in flight.
+    pub poll: Duration,
+    /// Longest wait, after a feed hold, for the machine to come to rest (`Hold:0`) before the reset.
+    pub hold_timeout: Duration,
+    /// Rapid (`G0`) rate in mm/min for the motion estimate: no faster than the machine's.
+    pub rapid_mm_min: f64,
+    /// Acceleration in mm/s² for the motion estimate: no higher than the machine's.
+    pub accel_mm_s2: f64,
+}
+
+impl Default for GrblOptions {
+    fn default() -> Self {
+        GrblOptions {
+            timeout: Duration::from_secs(10),
+            pen_up: vec!["M5".into()],
+            poll: Duration::from_millis(250),
+            hold_timeout: Duration::from_secs(10),
+            rapid_mm_min: 1000.0,
+            accel_mm_s2: 100.0,
         }
     }
 }
 
-/// Sends lines one at a time, each waiting for its reply (set-up and the pen lift after a stop).
-fn send_and_wait(port: &mut dyn ReadWrite, pending: &mut Vec<u8>, lines: &[String], timeout: Duration) {
-    for l in lines {
-        if port.write_all(format!("{l}\n").as_bytes()).is_err() {
-            return;
+/// Grbl's machine state, from a status report (`<Idle|MPos:…>` in 1.1, `<Idle,MPos:…>` in 0.9).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GrblState {
+    /// At rest, nothing to do.
+    Idle,
+    /// Moving (`Run`, also `Jog` and `Home`).
+    Run,
+    /// A feed hold; `complete` once the machine has come to rest (`Hold:0`, 0.9's `Queue`).
+    Hold {
+        /// Whether the deceleration is over.
+        complete: bool,
+    },
+    /// In Alarm: G-code is locked out until `$X` or `$H`.
+    Alarm,
+    /// The safety door is open (`Door:N`).
+    Door,
+    /// Any other state (`Check`, `Sleep`, or one this version does not know).
+    Other,
+}
+
+/// A parsed status report: the state and, when the report has it (`Bf:`), the free planner blocks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GrblStatus {
+    /// The machine state.
+    pub state: GrblState,
+    /// Free planner blocks (`Bf:<blocks>,<bytes>`), if reported.
+    pub free_blocks: Option<u32>,
+}
+
+/// Parses a status report line (`<…>`); `None` for any other line.
+pub fn parse_status(line: &str) -> Option<GrblStatus> {
+    let body = line.trim().strip_prefix('<')?.strip_suffix('>')?;
+    let mut fields = body.split('|');
+    let first = fields.next()?;
+    let name = first.split(',').next().unwrap_or(first);
+    let (word, sub) = name.split_once(':').unwrap_or((name, ""));
+    let state = match word {
+        "Idle" => GrblState::Idle,
+        "Run" | "Jog" | "Home" => GrblState::Run,
+        "Hold" => GrblState::Hold { complete: sub == "0" },
+        "Queue" => GrblState::Hold { complete: true },
+        "Alarm" => GrblState::Alarm,
+        "Door" => GrblState::Door,
+        _ => GrblState::Other,
+    };
+    let free_blocks = body
+        .split('|')
+        .find_map(|f| f.strip_prefix("Bf:"))
+        .and_then(|b| b.split(',').next())
+        .and_then(|b| b.trim().parse().ok());
+    Some(GrblStatus { state, free_blocks })
+}
+
+/// Seconds each G-code line keeps the machine busy, by a simple model that errs long: the length at
+/// the line's feed (`G0` at `rapid_mm_min`), plus a stop and a start at `accel_mm_s2` per move, plus
+/// `G4` dwells. Arcs count as their whole circle.
+pub fn motion_seconds(lines: &[String], rapid_mm_min: f64, accel_mm_s2: f64) -> Vec<f64> {
+    let (mut x, mut y, mut z) = (0.0f64, 0.0f64, 0.0f64);
+    let mut feed = 0.0f64;
+    let mut relative = false;
+    let mut motion = 0u32; // modal G0/G1/G2/G3
+    let rapid = rapid_mm_min.max(1.0) / 60.0;
+    let accel = accel_mm_s2.max(1.0);
+    lines
+        .iter()
+        .map(|line| {
+            let mut words: Vec<(char, f64)> = Vec::new();
+            for w in line.split_whitespace() {
+                let mut c = w.chars();
+                if let Some(l) = c.next() {
+                    if let Ok(v) = c.as_str().parse::<f64>() {
+                        words.push((l.to_ascii_uppercase(), v));
+                    }
+                }
+            }
+            let mut dwell = false;
+            for &(l, v) in &words {
+                match (l, v as i64) {
+                    ('G', 0..=3) if v.fract() == 0.0 => motion = v as u32,
+                    ('G', 4) => dwell = true,
+                    ('G', 90) => relative = false,
+                    ('G', 91) => relative = true,
+                    ('F', _) => feed = v,
+                    _ => {}
+                }
+            }
+            let word = |c: char| words.iter().find(|w| w.0 == c).map(|w| w.1);
+            if dwell {
+                return word('P').unwrap_or(0.0).max(0.0);
+            }
+            let (nx, ny, nz) = match (word('X'), word('Y'), word('Z')) {
+                (None, None, None) => return 0.0,
+                (wx, wy, wz) if relative => {
+                    (x + wx.unwrap_or(0.0), y + wy.unwrap_or(0.0), z + wz.unwrap_or(0.0))
+                }
+                (wx, wy, wz) => (wx.unwrap_or(x), wy.unwrap_or(y), wz.unwrap_or(z)),
+            };
+            let mut d = ((nx - x).powi(2) + (ny - y).powi(2) + (nz - z).powi(2)).sqrt();
+            if motion >= 2 {
+                let r =
+                    word('I').unwrap_or(0.0).hypot(word('J').unwrap_or(0.0)).max(word('R').unwrap_or(0.0));
+                d = d.max(std::f64::consts::TAU * r.abs());
+            }
+            (x, y, z) = (nx, ny, nz);
+            let v = if motion == 0 || feed <= 0.0 { rapid } else { feed / 60.0 };
+            d / v + v / accel
+        })
+        .collect()
+}
+
+/// How a stream ended badly, and what it takes to leave the machine safe.
+enum Stop {
+    /// Still moving (or may be): feed hold, wait for rest, reset, pen up.
+    HoldReset,
+    /// Grbl stopped on its own (an alarm, a restart): pen up only.
+    PenUp,
+    /// The link itself failed: try the pen lift, expecting it to fail.
+    LinkDown,
+}
+
+/// The host's side of a Grbl link: reads lines, remembers when Grbl last spoke and the last status.
+struct Link<'a> {
+    port: &'a mut dyn ReadWrite,
+    pending: Vec<u8>,
+    /// When Grbl last sent anything (a reply, a status report, a message).
+    heard: Instant,
+    /// The last status report, and how many there were.
+    status: Option<GrblStatus>,
+    reports: usize,
+    /// Idle reports in a row.
+    idle_reports: usize,
+    polled: Option<Instant>,
+}
+
+impl<'a> Link<'a> {
+    fn new(port: &'a mut dyn ReadWrite) -> Link<'a> {
+        Link {
+            port,
+            pending: Vec::new(),
+            heard: Instant::now(),
+            status: None,
+            reports: 0,
+            idle_reports: 0,
+            polled: None,
         }
-        let _ = port.flush();
+    }
+
+    fn write(&mut self, bytes: &[u8]) -> Result<()> {
+        self.port
+            .write_all(bytes)
+            .and_then(|_| super::stream::flush(self.port))
+            .map_err(|e| Error::device(format!("writing to Grbl failed: {e}")))
+    }
+
+    /// Asks `?` when the last ask is `every` old (or there was none).
+    fn poll(&mut self, every: Duration) -> Result<()> {
+        if self.polled.is_none_or(|t| t.elapsed() >= every) {
+            self.polled = Some(Instant::now());
+            self.write(b"?")?;
+        }
+        Ok(())
+    }
+
+    /// The next line before `deadline`; a status report is recorded on the way.
+    fn line(&mut self, deadline: Instant) -> Result<Option<String>> {
+        let l = read_line(self.port, &mut self.pending, deadline)?;
+        if let Some(l) = &l {
+            self.heard = Instant::now();
+            if let Some(s) = parse_status(l) {
+                self.idle_reports = if s.state == GrblState::Idle { self.idle_reports + 1 } else { 0 };
+                self.status = Some(s);
+                self.reports += 1;
+            }
+        }
+        Ok(l)
+    }
+
+    fn state(&self) -> Option<GrblState> {
+        self.status.map(|s| s.state)
+    }
+
+    /// Whether the last report says the machine has nothing left to do: idle with an empty planner
+    /// (or, without `Bf:`, idle twice in a row).
+    fn at_rest(&self) -> bool {
+        self.state() == Some(GrblState::Idle)
+            && match self.status.and_then(|s| s.free_blocks) {
+                Some(free) => free as usize >= GRBL_PLANNER - 1,
+                None => self.idle_reports >= 2,
+            }
+    }
+
+    fn wait_banner(&mut self, timeout: Duration) -> Result<()> {
         let deadline = Instant::now() + timeout;
-        while let Ok(Some(r)) = read_line(port, pending, deadline) {
-            if r == "ok" || r.starts_with("error") {
-                break;
+        loop {
+            match self.line(deadline)? {
+                Some(l) if l.starts_with("Grbl") => {
+                    self.status = None;
+                    self.idle_reports = 0;
+                    return Ok(());
+                }
+                Some(_) => continue,
+                None => {
+                    return Err(Error::device(format!(
+                        "no Grbl banner within {:.0} s: is it a Grbl board, at the right baud rate?",
+                        timeout.as_secs_f64()
+                    )))
+                }
+            }
+        }
+    }
+
+    /// Asks for a status report and waits up to `timeout` for one (`None`: Grbl does not answer `?`).
+    fn query(&mut self, timeout: Duration) -> Result<Option<GrblStatus>> {
+        self.polled = None;
+        self.poll(Duration::ZERO)?;
+        let deadline = Instant::now() + timeout;
+        while let Some(l) = self.line(deadline)? {
+            if let Some(s) = parse_status(&l) {
+                return Ok(Some(s));
+            }
+        }
+        Ok(None)
+    }
+
+    /// Sends lines one at a time, each waiting for its reply; whether every one was acknowledged.
+    fn send_and_wait(&mut self, lines: &[String], timeout: Duration) -> bool {
+        for l in lines {
+            if self.write(format!("{l}\n").as_bytes()).is_err() {
+                return false;
+            }
+            let deadline = Instant::now() + timeout;
+            loop {
+                match self.line(deadline) {
+                    Ok(Some(r)) if r == "ok" => break,
+                    Ok(Some(r)) if r.starts_with("error") => return false,
+                    Ok(Some(_)) => {}
+                    _ => return false,
+                }
+            }
+        }
+        true
+    }
+
+    /// After a feed hold: polls until the machine is at rest (`Hold:0`, or idle twice, or stopped by
+    /// an alarm), at most `limit`. Whether it came to rest.
+    fn wait_rest(&mut self, limit: Duration) -> Result<bool> {
+        let until = Instant::now() + limit;
+        self.polled = None;
+        self.idle_reports = 0;
+        loop {
+            self.poll(Duration::from_millis(50))?;
+            if let Some(l) = self.line(Instant::now() + Duration::from_millis(50))? {
+                if parse_status(&l).is_some() {
+                    match self.state() {
+                        Some(GrblState::Hold { complete: true } | GrblState::Alarm) => return Ok(true),
+                        Some(GrblState::Idle) if self.idle_reports >= 2 => return Ok(true),
+                        _ => {}
+                    }
+                }
+            }
+            if Instant::now() >= until {
+                return Ok(false);
+            }
+        }
+    }
+
+    /// Leaves the machine safe after `e`, as `how` says, and returns the error with what became of
+    /// the pen.
+    fn stop(&mut self, mut e: Error, how: Stop, opts: &GrblOptions) -> Error {
+        let interrupted = e.kind == ErrorKind::Interrupted;
+        let outcome: std::result::Result<(), String> = match how {
+            Stop::HoldReset => {
+                // Hold, wait until the machine is at rest (a reset in motion is ALARM:3), reset
+                // (discarding what is buffered and planned; Grbl keeps its position after a
+                // completed hold), lift the pen.
+                let rested = self.write(b"!").and_then(|_| self.wait_rest(opts.hold_timeout));
+                match rested {
+                    Err(_) => Err("the pen lift could not be sent: the link is down".into()),
+                    Ok(rested) => {
+                        let reset =
+                            self.write(&[0x18]).and_then(|_| self.wait_banner(Duration::from_secs(3)));
+                        match (reset, rested) {
+                            (Err(_), _) => Err("Grbl did not come back from the reset: check the pen".into()),
+                            (Ok(()), rested) => {
+                                let up = self.send_and_wait(&opts.pen_up, Duration::from_secs(3));
+                                match (up, rested) {
+                                    (true, true) => Ok(()),
+                                    (true, false) => Err(format!(
+                                        "the pen is up, but the machine did not come to rest within {:.0} s of the hold and was reset anyway: it may be in Alarm (`--resume` unlocks it)",
+                                        opts.hold_timeout.as_secs_f64()
+                                    )),
+                                    (false, _) => Err(
+                                        "Grbl refused the pen lift (in Alarm?): lift the pen by hand; `--resume` unlocks it".into(),
+                                    ),
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            Stop::PenUp => {
+                if self.send_and_wait(&opts.pen_up, Duration::from_secs(3)) {
+                    Ok(())
+                } else {
+                    Err("Grbl did not take the pen lift (in Alarm it refuses G-code): check the pen".into())
+                }
+            }
+            Stop::LinkDown => {
+                if self.send_and_wait(&opts.pen_up, Duration::from_secs(1)) {
+                    Ok(())
+                } else {
+                    Err("the pen lift could not be sent: the link is down".into())
+                }
+            }
+        };
+        match (interrupted, outcome) {
+            (true, Ok(())) => e,
+            (true, Err(why)) => Error::device(format!("{}; {why}", e.message)),
+            (false, Ok(())) => {
+                e.message.push_str("; the pen is up");
+                e
+            }
+            (false, Err(why)) => {
+                e.message.push_str(&format!("; {why}"));
+                e
             }
         }
     }
 }
 
 /// Streams G-code `units` to Grbl (from [`super::PlotJob::from_unit`]: `preamble` of them replay the
-/// state, the rest start at job unit `first`): waits for the banner (opening the port resets many
-/// boards; one that stays silent gets a soft reset), then sends by character counting. An `error:N` or `ALARM:N` stops the stream with the
-/// line and what the code means; a banner in mid-stream (the board restarted) stops it too.
+/// state, the rest start at job unit `first`).
+///
+/// Waits for the banner (opening the port resets many boards; one that stays silent gets a soft
+/// reset) and asks the machine's state: a resumed job (`first > 0` or a preamble) unlocks an Alarm
+/// with `$X` — the preamble then moves to where the job stopped — and a new one stops with what to
+/// do. Then it sends by character counting, asking `?` every [`GrblOptions::poll`] while lines are in
+/// flight: a status report is a sign of life, so a long move (Grbl answers nothing while its planner
+/// is full, and `M3`/`M5`/`G4` only once the motion before them is done) never looks like a dead
+/// link, and Grbl idle with lines unanswered for longer than the motion it holds is a stall. At the
+/// end it waits until the machine is idle.
+///
+/// An `error:N` or `ALARM:N` stops the stream with the line and what the code means; a banner in
+/// mid-stream (the board restarted) stops it too. Every way out leaves the machine safe where the
+/// link allows: while it may be moving, feed hold, wait for `Hold:0`, reset, pen up; after an alarm
+/// or a restart, pen up; the error says what became of the pen.
 pub fn stream_grbl_units(
     port: &mut dyn ReadWrite,
     units: &[Vec<u8>],
@@ -135,71 +464,153 @@ pub fn stream_grbl_units(
         .map(|u| String::from_utf8_lossy(u).trim().to_string())
         .filter(|l| !l.is_empty())
         .collect();
-    let total: usize = lines.iter().map(|l| l.len() + 1).sum();
-    let mut pending = Vec::new();
+    let mut link = Link::new(port);
+    let mut rep = GrblReport::default();
+    connect(&mut link, opts, first > 0 || preamble > 0, &mut rep)?;
+    match stream_lines(&mut link, &lines, preamble, first, opts, monitor, &mut rep) {
+        Ok(()) => {
+            monitor.confirmed(first + lines.len().saturating_sub(preamble));
+            Ok(rep)
+        }
+        Err((e, how)) => Err(link.stop(e, how, opts)),
+    }
+}
+
+/// The banner, then the machine's state; an Alarm is unlocked when `resuming`, refused otherwise.
+fn connect(link: &mut Link, opts: &GrblOptions, resuming: bool, rep: &mut GrblReport) -> Result<()> {
     // Opening the port resets most boards, which then print the banner; one that does not reset is
     // asked with a soft reset (harmless while idle).
-    if wait_banner(port, &mut pending, opts.timeout.min(Duration::from_secs(2))).is_err() {
-        let _ = port.write_all(&[0x18]);
-        let _ = port.flush();
-        wait_banner(port, &mut pending, opts.timeout)?;
+    if link.wait_banner(opts.timeout.min(Duration::from_secs(2))).is_err() {
+        link.write(&[0x18])?;
+        link.wait_banner(opts.timeout)?;
     }
+    let Some(status) = link.query(Duration::from_secs(2))? else {
+        rep.notes.push("Grbl does not answer status requests (`?`): long moves are timed by estimate".into());
+        return Ok(());
+    };
+    if status.state != GrblState::Alarm {
+        return Ok(());
+    }
+    if !resuming {
+        return Err(Error::device(
+            "Grbl is in Alarm: home it with $H (or, after checking the machine, unlock it with $X), then plot again",
+        ));
+    }
+    // A resume after a stop that left the machine in Alarm (a reset in motion, ALARM:3): unlock it;
+    // the resume preamble lifts the pen and moves to where the job stopped.
+    if !link.send_and_wait(&["$X".to_string()], Duration::from_secs(3)) {
+        return Err(Error::device(
+            "Grbl is in Alarm and did not unlock with $X: home it with $H, then plot again with --resume",
+        ));
+    }
+    rep.notes.push(
+        "Grbl was in Alarm (reset while moving?); unlocked it with $X — if the machine was moved by hand since, home it and plot afresh"
+            .into(),
+    );
+    Ok(())
+}
+
+type Failure = (Error, Stop);
+
+fn stream_lines(
+    link: &mut Link,
+    lines: &[String],
+    preamble: usize,
+    first: usize,
+    opts: &GrblOptions,
+    monitor: &mut dyn Monitor,
+    rep: &mut GrblReport,
+) -> std::result::Result<(), Failure> {
+    let total: usize = lines.iter().map(|l| l.len() + 1).sum();
+    let link_down = |e: Error| (e, Stop::LinkDown);
     let confirmed = |acked: usize| first + acked.saturating_sub(GRBL_PLANNER).saturating_sub(preamble);
+    // Motion time up to each line: what Grbl holds is the lines sent minus those certainly done.
+    let mut ends = vec![0.0f64];
+    for s in motion_seconds(lines, opts.rapid_mm_min, opts.accel_mm_s2) {
+        ends.push(ends[ends.len() - 1] + s);
+    }
     let mut inflight: VecDeque<(usize, usize)> = VecDeque::new(); // (line index, bytes)
     let mut used = 0usize;
     let mut next = 0usize;
-    let mut rep = GrblReport::default();
-    let mut last_reply = Instant::now();
+    let mut acked_at = Instant::now();
     let mut holding = false;
-    let result: Result<()> = loop {
-        if next >= lines.len() && inflight.is_empty() {
-            break Ok(());
+    loop {
+        let given = Duration::from_secs_f64(ends[next] - ends[rep.lines.saturating_sub(GRBL_PLANNER)]);
+        if next >= lines.len() && inflight.is_empty() && (link.reports == 0 || link.at_rest()) {
+            return Ok(());
         }
         if monitor.cancelled() {
-            break Err(Error::interrupted("stopped by Ctrl-C"));
+            return Err((Error::interrupted("stopped by Ctrl-C"), Stop::HoldReset));
         }
         let hold = monitor.hold();
         if hold != holding {
-            let _ = port.write_all(if hold { b"!" } else { b"~" });
-            let _ = port.flush();
+            link.write(if hold { b"!" } else { b"~" }).map_err(link_down)?;
             holding = hold;
         }
         // The line and its newline must fit in the buffer, one byte kept spare: ≤ 127 bytes in flight.
+        let mut batch = Vec::new();
         while !holding && next < lines.len() && used + lines[next].len() < GRBL_RX - 1 {
-            let l = format!("{}\n", lines[next]);
-            if let Err(e) = port.write_all(l.as_bytes()) {
-                return Err(Error::device(format!("writing to Grbl failed: {e}")));
-            }
-            used += l.len();
-            rep.bytes += l.len();
-            inflight.push_back((next, l.len()));
+            let n = lines[next].len() + 1;
+            batch.extend_from_slice(lines[next].as_bytes());
+            batch.push(b'\n');
+            used += n;
+            rep.bytes += n;
+            inflight.push_back((next, n));
             next += 1;
         }
-        let _ = port.flush();
-        let r = read_line(port, &mut pending, Instant::now() + Duration::from_millis(50))?;
+        if !batch.is_empty() {
+            link.write(&batch).map_err(link_down)?;
+        }
+        if link.reports > 0 && (!inflight.is_empty() || next >= lines.len() || holding) {
+            link.poll(opts.poll).map_err(link_down)?;
+        }
+        let r = link.line(Instant::now() + Duration::from_millis(50)).map_err(link_down)?;
         match r {
             Some(r) if r.starts_with("error:") => {
                 let code: u32 = r[6..].trim().parse().unwrap_or(0);
                 let line = inflight.front().map(|(i, _)| lines[*i].clone()).unwrap_or_default();
                 monitor.confirmed(confirmed(rep.lines));
-                break Err(Error::device(format!(
-                    "Grbl refused line `{line}`: error {code} ({}); fix it, then plot again with --resume",
-                    grbl_error(code)
-                )));
+                let e = if code == 9 {
+                    Error::device(format!(
+                        "Grbl is in Alarm and refused line `{line}` (error 9): check the machine, then plot again with --resume (it unlocks with $X)"
+                    ))
+                } else {
+                    Error::device(format!(
+                        "Grbl refused line `{line}`: error {code} ({}); fix it, then plot again with --resume",
+                        grbl_error(code)
+                    ))
+                };
+                return Err((e, Stop::HoldReset));
             }
             Some(r) if r.starts_with("ALARM:") => {
                 let code: u32 = r[6..].trim().parse().unwrap_or(0);
-                return Err(Error::device(format!(
-                    "Grbl raised {r} ({}): the machine stopped; clear it with $X after checking, then plot again with --resume",
-                    grbl_alarm(code)
-                )));
-            }
-            Some(r) if r.starts_with("Grbl") => {
-                return Err(Error::device(
-                    "Grbl restarted in mid-plot (a reset or a power cycle): check the pen, then plot again with --resume",
+                return Err((
+                    Error::device(format!(
+                        "Grbl raised {r} ({}): the machine stopped; check it, then plot again with --resume (it unlocks with $X)",
+                        grbl_alarm(code)
+                    )),
+                    Stop::PenUp,
                 ));
             }
-            Some(r) if r.starts_with('<') || r.starts_with('[') || r.starts_with('$') || r.is_empty() => {}
+            Some(r) if r.starts_with("Grbl") => {
+                return Err((
+                    Error::device(
+                        "Grbl restarted in mid-plot (a reset or a power cycle): check the pen, then plot again with --resume",
+                    ),
+                    Stop::PenUp,
+                ));
+            }
+            Some(r) if r.starts_with('<') => {
+                if link.state() == Some(GrblState::Alarm) {
+                    return Err((
+                        Error::device(
+                            "Grbl went into Alarm: the machine stopped; check it, then plot again with --resume (it unlocks with $X)",
+                        ),
+                        Stop::PenUp,
+                    ));
+                }
+            }
+            Some(r) if r.starts_with('[') || r.starts_with('$') || r.is_empty() => {}
             Some(r) => {
                 // `ok`, or a reply garbled on the way (Grbl's only replies are ok and error:N).
                 if r != "ok" {
@@ -210,40 +621,39 @@ pub fn stream_grbl_units(
                     rep.lines += 1;
                     monitor.progress(rep.bytes - used, total);
                     monitor.confirmed(confirmed(rep.lines));
+                    acked_at = Instant::now();
+                    // The status from before this line is stale: ask again before calling it done.
+                    link.idle_reports = 0;
+                    link.status = link.status.map(|s| GrblStatus { state: GrblState::Run, ..s });
                 }
-                last_reply = Instant::now();
             }
             None => {
-                if !holding && last_reply.elapsed() > opts.timeout {
-                    return Err(Error::device(format!(
-                        "Grbl stopped answering for {:.0} s",
-                        opts.timeout.as_secs_f64()
-                    )));
+                let silent = link.heard.elapsed();
+                // Without status reports, silence is normal for as long as the motion Grbl holds.
+                let limit = if link.reports > 0 { opts.timeout } else { opts.timeout + given };
+                if silent > limit && (link.reports > 0 || !holding) {
+                    return Err((
+                        Error::device(format!(
+                            "Grbl stopped answering for {:.0} s (no reply, no status report)",
+                            silent.as_secs_f64()
+                        )),
+                        Stop::HoldReset,
+                    ));
+                }
+                if link.state() == Some(GrblState::Idle)
+                    && !inflight.is_empty()
+                    && acked_at.elapsed() > opts.timeout + given
+                {
+                    let line = inflight.front().map(|(i, _)| lines[*i].clone()).unwrap_or_default();
+                    return Err((
+                        Error::device(format!(
+                            "Grbl is idle but has not answered line `{line}` for {:.0} s",
+                            acked_at.elapsed().as_secs_f64()
+                        )),
+                        Stop::HoldReset,
+                    ));
                 }
             }
-        }
-    };
-    match result {
-        Ok(()) => {
-            monitor.confirmed(first + lines.len().saturating_sub(preamble));
-            Ok(rep)
-        }
-        Err(e) if e.kind == ErrorKind::Interrupted || e.message.starts_with("Grbl refused") => {
-            // Hold, reset (Grbl keeps its position after a hold; the reset discards the lines
-            // behind a refused one, which would otherwise run on), lift the pen.
-            let _ = port.write_all(b"!");
-            let _ = port.flush();
-            std::thread::sleep(Duration::from_millis(200));
-            let _ = port.write_all(&[0x18]);
-            let _ = port.flush();
-            if wait_banner(port, &mut pending, Duration::from_secs(3)).is_ok() {
-                send_and_wait(port, &mut pending, &opts.pen_up, Duration::from_secs(2));
-            }
-            Err(e)
-        }
-        Err(e) => {
-            send_and_wait(port, &mut pending, &opts.pen_up, Duration::from_secs(2));
-            Err(e)
         }
     }
 }
@@ -345,7 +755,13 @@ impl GrblSim {
                     b'?' => out.extend_from_slice(
                         format!(
                             "<{}|MPos:0,0,0|Bf:{},{}>\r\n",
-                            if held { "Hold:0" } else { "Run" },
+                            if held {
+                                "Hold:0"
+                            } else if planner.is_empty() && !rx.contains(&b'\n') {
+                                "Idle"
+                            } else {
+                                "Run"
+                            },
                             16 - planner.len().min(16),
                             GRBL_RX - rx.len()
                         )
