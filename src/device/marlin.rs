@@ -39,6 +39,13 @@ pub const MARLIN_QUEUE: usize = 20;
 /// [`super::PlotJob::from_unit`]: `preamble` of them replay the state, the rest start at job unit
 /// `first`), reporting to `monitor`. A `start` message in mid-stream (the board restarted) or a
 /// halting error stops it; Ctrl-C sends `M410` (quick stop) and the pen-up lines.
+///
+/// Marlin acknowledges a move once it is in its planner and says nothing while the planner is full,
+/// so the wait for a reply is `timeout` plus the motion Marlin holds (the lines of its queue, by
+/// [`super::grbl::motion_seconds`] at its conservative default rates); `echo:busy` keep-alives
+/// restart the wait. The job ends with `M400` (wait for the moves to finish), answered once the
+/// last move is drawn, with keep-alives meanwhile. Every way out of a failed stream sends the quick
+/// stop and the pen lift where the link allows, and the error says so.
 pub fn stream_marlin_units(
     port: &mut dyn super::stream::ReadWrite,
     units: &[Vec<u8>],
@@ -52,45 +59,106 @@ pub fn stream_marlin_units(
     lines.extend(
         units.iter().map(|u| String::from_utf8_lossy(u).trim().to_string()).filter(|l| !l.is_empty()),
     );
+    let job_lines = lines.len();
+    // The last line waits for the moves to finish: the job is done when it is answered.
+    lines.push("M400".into());
     let mut pending = Vec::new();
     let mut rep = MarlinReport::default();
-    let mut i = 0usize; // index into `lines`; line number N = i (M110 N0 is line 0)
-    let total = lines.len();
+    let mut i = 0usize;
+    let r = stream_lines(
+        port,
+        &lines,
+        job_lines,
+        preamble,
+        first,
+        timeout,
+        monitor,
+        &mut pending,
+        &mut rep,
+        &mut i,
+    );
+    match r {
+        Ok(()) => {
+            monitor.confirmed(first + (job_lines - 1).saturating_sub(preamble));
+            Ok(rep)
+        }
+        Err(mut e) => {
+            // Quick stop, pen up: numbered after the last line sent.
+            let mut sent = true;
+            // After Ctrl-C line `i` was not sent yet; after a failure it was.
+            let from = if e.kind == crate::error::ErrorKind::Interrupted { i } else { i + 1 };
+            for (k, cmd) in (from..).zip(std::iter::once("M410").chain(pen_up.iter().map(String::as_str))) {
+                sent &= port.write_all(numbered(k, cmd).as_bytes()).is_ok();
+            }
+            sent &= super::stream::flush(port).is_ok();
+            if e.kind == crate::error::ErrorKind::Interrupted {
+                if !sent {
+                    e = Error::device(format!(
+                        "{}; the pen lift could not be sent: the link is down",
+                        e.message
+                    ));
+                }
+            } else if sent {
+                e.message.push_str("; quick stop (M410) and pen lift sent");
+            } else {
+                e.message.push_str("; the pen lift could not be sent: the link is down");
+            }
+            Err(e)
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn stream_lines(
+    port: &mut dyn super::stream::ReadWrite,
+    lines: &[String],
+    job_lines: usize,
+    preamble: usize,
+    first: usize,
+    timeout: Duration,
+    monitor: &mut dyn super::Monitor,
+    pending: &mut Vec<u8>,
+    rep: &mut MarlinReport,
+    i: &mut usize,
+) -> Result<()> {
+    let total = job_lines;
     // Job units certainly carried out once line `i` is acknowledged (line 0 is M110).
     let confirmed = |acked: usize| first + acked.saturating_sub(1 + MARLIN_QUEUE).saturating_sub(preamble);
-    let stop_safely = |port: &mut dyn super::stream::ReadWrite, n: usize| {
-        for (k, cmd) in (n..).zip(std::iter::once("M410").chain(pen_up.iter().map(String::as_str))) {
-            let _ = port.write_all(numbered(k, cmd).as_bytes());
-        }
-        let _ = port.flush();
-    };
+    // Motion up to each line, for the wait: Marlin holds up to its queue's worth of acknowledged lines.
+    let mut ends = vec![0.0f64];
+    for s in super::grbl::motion_seconds(lines, 1000.0, 100.0) {
+        ends.push(ends[ends.len() - 1] + s);
+    }
     // Opening the port resets most boards: wait for their `start` (not every board resets).
     let wait = Instant::now() + timeout.min(Duration::from_millis(1500));
-    while let Some(l) = read_line(port, &mut pending, wait)? {
+    while let Some(l) = read_line(port, pending, wait)? {
         if l == "start" {
             // Let the rest of the start-up chatter arrive and drop it.
-            while read_line(port, &mut pending, Instant::now() + Duration::from_millis(100))?.is_some() {}
+            while read_line(port, pending, Instant::now() + Duration::from_millis(100))?.is_some() {}
             break;
         }
     }
-    while i < lines.len() {
+    while *i < lines.len() {
         if monitor.cancelled() {
-            stop_safely(port, i);
             return Err(Error::interrupted("stopped by Ctrl-C"));
         }
         // Line 0 is `N0 M110 N0*…`: it resets Marlin's counter, checksummed like the rest.
-        let msg = numbered(i, &lines[i]);
+        let msg = numbered(*i, &lines[*i]);
         port.write_all(msg.as_bytes())
             .and_then(|_| super::stream::flush(port))
             .map_err(|e| Error::device(format!("writing to Marlin failed: {e}")))?;
-        let mut deadline = Instant::now() + timeout;
+        let held = ends[*i + 1] - ends[(*i).saturating_sub(MARLIN_QUEUE)];
+        let patience = timeout + Duration::from_secs_f64(held);
+        let mut deadline = Instant::now() + patience;
         loop {
-            match read_line(port, &mut pending, deadline)? {
+            match read_line(port, pending, deadline)? {
                 Some(r) if r.starts_with("ok") => {
-                    i += 1;
-                    rep.lines += 1;
-                    monitor.progress(i, total);
-                    monitor.confirmed(confirmed(i));
+                    *i += 1;
+                    if *i <= job_lines {
+                        rep.lines += 1;
+                        monitor.progress(*i, total);
+                        monitor.confirmed(confirmed(*i));
+                    }
                     break;
                 }
                 Some(r)
@@ -101,19 +169,20 @@ pub fn stream_marlin_units(
                         .split(|c: char| !c.is_ascii_digit())
                         .find(|s| !s.is_empty())
                         .and_then(|s| s.parse().ok())
-                        .unwrap_or(i);
-                    if n > i {
+                        .unwrap_or(*i);
+                    if n > *i {
                         return Err(Error::device(format!(
-                            "Marlin asked to resend line {n}, but line {i} was the last sent"
+                            "Marlin asked to resend line {n}, but line {} was the last sent",
+                            *i
                         )));
                     }
                     // Marlin follows a resend request with an `ok` for the bad line: skip it.
-                    let _ = read_line(port, &mut pending, Instant::now() + Duration::from_millis(200))?;
-                    i = n;
+                    let _ = read_line(port, pending, Instant::now() + Duration::from_millis(200))?;
+                    *i = n;
                     rep.resent += 1;
                     break;
                 }
-                Some(r) if r.contains("busy") => deadline = Instant::now() + timeout, // keep-alive
+                Some(r) if r.contains("busy") => deadline = Instant::now() + patience, // keep-alive
                 Some(r) if r == "start" => {
                     return Err(Error::device(
                         "Marlin restarted in mid-plot (a reset or a power cycle): check the pen, then plot again with --resume",
@@ -123,24 +192,23 @@ pub fn stream_marlin_units(
                     if r.contains("checksum") || r.contains("Line Number") || r.contains("line number") {
                         continue; // the Resend that follows handles it
                     }
-                    stop_safely(port, i + 1);
                     return Err(Error::device(format!(
-                        "Marlin reported `{r}` at line {i} (`{}`); fix it, then plot again with --resume",
-                        lines[i]
+                        "Marlin reported `{r}` at line {} (`{}`); fix it, then plot again with --resume",
+                        *i, lines[*i]
                     )));
                 }
                 Some(_) => {} // echo:, start banners
                 None => {
                     return Err(Error::device(format!(
-                        "Marlin did not answer line {i} within {:.0} s",
-                        timeout.as_secs_f64()
+                        "Marlin did not answer line {} within {:.0} s (no reply, no busy keep-alive)",
+                        *i,
+                        patience.as_secs_f64()
                     )))
                 }
             }
         }
     }
-    monitor.confirmed(first + (lines.len() - 1).saturating_sub(preamble));
-    Ok(rep)
+    Ok(())
 }
 
 /// Streams a whole G-code text to Marlin (no resume), calling `progress(lines done, total)`.
@@ -234,7 +302,11 @@ impl MarlinSim {
                             "Error:Printer halted. kill() called!\n".to_string()
                         }
                         (true, Some(nn)) if nn == expected => {
-                            executed.push(body.split_once(' ').map(|x| x.1).unwrap_or("").to_string());
+                            let cmd = body.split_once(' ').map(|x| x.1).unwrap_or("");
+                            // M400 only waits for the moves to finish (all done here at once).
+                            if cmd.trim() != "M400" {
+                                executed.push(cmd.to_string());
+                            }
                             expected += 1;
                             "ok\n".to_string()
                         }

@@ -1,0 +1,555 @@
+//! penplot against the real Grbl 1.1h firmware (`../shared/firmware/grbl`, its parser, planner and
+//! stepper timing run on this machine by the grbl-sim harness), on a pseudo-terminal.
+//!
+//! The firmware is built once into `target/tmp/grbl` (a lock directory keeps parallel test runs from
+//! building it twice) and runs with its clock sped up (`-t`); everything is checked on the
+//! firmware's own execution log (`SIM_EXEC_LOG`: every planner block the stepper starts, with the
+//! position in steps and the pen's PWM, and every machine state change), never on wall time. Each
+//! test waits on events — a line from the firmware, a line in its log, the exit of a process — and
+//! never sleeps to synchronise. Where the firmware cannot be built (no firmware sources, no C
+//! compiler or make) each test prints one line saying why and passes.
+
+use serialport::{SerialPort, TTYPort};
+use std::io::{Read, Write};
+use std::os::fd::{AsRawFd, FromRawFd, IntoRawFd, OwnedFd};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::{Mutex, OnceLock};
+use std::time::{Duration, Instant};
+
+/// Grbl's steps per mm on every axis in the shipped settings (`$100`–`$102`).
+const STEPS_PER_MM: f64 = 250.0;
+/// Planner blocks (Grbl 1.1 on an ATmega328p).
+const PLANNER: usize = 16;
+/// The firmware's clock runs this many times faster than the wall clock (as far as the host keeps up).
+const SPEEDUP: &str = "10";
+/// Grbl's `sys.state` values in the execution log.
+const STATE_ALARM: u32 = 1;
+const STATE_HOLD: u32 = 16;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn firmware_sources() -> PathBuf {
+    std::env::var_os("PENPLOT_GRBL_FIRMWARE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("../shared/firmware/grbl"))
+}
+
+fn on_path(tool: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
+}
+
+/// The built firmware's folder (`grbl_sim.exe`, `EEPROM.DAT`), or why there is none.
+fn firmware() -> Result<&'static Path, &'static str> {
+    static BUILT: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+    BUILT
+        .get_or_init(|| {
+            let src = firmware_sources();
+            if !src.join("build.sh").is_file() {
+                return Err(format!("no Grbl firmware sources at {}", src.display()));
+            }
+            if !on_path("cc") && !on_path("gcc") {
+                return Err("no C compiler (cc) to build the Grbl firmware".into());
+            }
+            if !on_path("make") {
+                return Err("no make to build the Grbl firmware".into());
+            }
+            let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("grbl");
+            let exe = out.join("grbl_sim.exe");
+            // Built before (the sources are read-only): reuse it.
+            if exe.is_file() && out.join("EEPROM.DAT").is_file() {
+                return Ok(out);
+            }
+            // One build at a time across test processes: a lock directory.
+            let lock = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("grbl.lock");
+            let waited = Instant::now();
+            while std::fs::create_dir(&lock).is_err() {
+                if exe.is_file() {
+                    return Ok(out);
+                }
+                if waited.elapsed() > Duration::from_secs(300) {
+                    let _ = std::fs::remove_dir(&lock); // a stale lock
+                }
+                std::thread::sleep(Duration::from_millis(100));
+            }
+            let tmp =
+                PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("grbl.build.{}", std::process::id()));
+            let built = Command::new("bash")
+                .arg(src.join("build.sh"))
+                .arg(&tmp)
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .output();
+            let result = match built {
+                Ok(o) if o.status.success() => {
+                    let _ = std::fs::remove_dir_all(&out);
+                    std::fs::rename(&tmp, &out).map(|_| out.clone()).map_err(|e| e.to_string())
+                }
+                Ok(o) => Err(format!(
+                    "the Grbl firmware did not build: {}",
+                    String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("")
+                )),
+                Err(e) => Err(format!("cannot run build.sh: {e}")),
+            };
+            let _ = std::fs::remove_dir(&lock);
+            result
+        })
+        .as_deref()
+        .map_err(String::as_str)
+}
+
+/// The firmware eats a core while it runs: one firmware test at a time.
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static ONE: Mutex<()> = Mutex::new(());
+    ONE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Skips (with one line saying why) where the firmware cannot be built.
+macro_rules! firmware_or_skip {
+    () => {
+        match firmware() {
+            Ok(dir) => dir,
+            Err(why) => {
+                println!("skipped: {why}");
+                return;
+            }
+        }
+    };
+}
+
+/// A running firmware on a pseudo-terminal: `port` is the end penplot opens.
+struct Firmware {
+    child: Child,
+    /// The test's own handle on penplot's end: kept open so that the firmware keeps running between
+    /// two penplot runs (it stops when the last handle closes).
+    tty: TTYPort,
+    port: String,
+    dir: tempfile::TempDir,
+}
+
+fn cloexec(fd: &impl AsRawFd) {
+    // SAFETY: fcntl on a descriptor this test owns, setting only FD_CLOEXEC.
+    unsafe {
+        libc::fcntl(fd.as_raw_fd(), libc::F_SETFD, libc::FD_CLOEXEC);
+    }
+}
+
+impl Firmware {
+    /// Starts the firmware, waits for its banner and applies `settings` (`$120=100`…).
+    fn start(build: &Path, settings: &[&str]) -> Firmware {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::copy(build.join("EEPROM.DAT"), dir.path().join("EEPROM.DAT")).unwrap();
+        let (master, mut tty) = TTYPort::pair().expect("a pseudo-terminal");
+        // Neither end may leak into other processes (penplot): the firmware's death must close the link.
+        cloexec(&master);
+        cloexec(&tty);
+        let port = tty.name().expect("the pty's name");
+        // SAFETY: the descriptor is the master end of the pair, owned from here on by this OwnedFd.
+        let master = unsafe { OwnedFd::from_raw_fd(master.into_raw_fd()) };
+        let stdout = master.try_clone().unwrap();
+        let child = Command::new(build.join("grbl_sim.exe"))
+            .args(["-n", "-t", SPEEDUP, "-r", "0", "-s", "/dev/null", "-b", "blocks.out"])
+            .current_dir(dir.path())
+            .env("SIM_EXEC_LOG", dir.path().join("exec.out"))
+            .stdin(Stdio::from(master))
+            .stdout(Stdio::from(stdout))
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("grbl_sim.exe starts");
+        tty.set_timeout(Duration::from_millis(200)).unwrap();
+        let mut fw = Firmware { child, tty, port, dir };
+        fw.expect_line(|l| l.starts_with("Grbl 1.1"), "the banner");
+        for s in settings {
+            fw.tty.write_all(format!("{s}\n").as_bytes()).unwrap();
+            fw.expect_line(|l| l == "ok", s);
+        }
+        fw
+    }
+
+    /// Reads the firmware's lines until one matches (it ignores input for its first simulated second
+    /// and may run slower than the wall clock on a busy machine: a generous limit, not a timing).
+    fn expect_line(&mut self, want: impl Fn(&str) -> bool, what: &str) {
+        let limit = Instant::now() + Duration::from_secs(120);
+        let mut text = Vec::new();
+        let mut b = [0u8; 256];
+        while Instant::now() < limit {
+            match self.tty.read(&mut b) {
+                Ok(n) => text.extend_from_slice(&b[..n]),
+                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+                Err(e) => panic!("reading the firmware: {e}"),
+            }
+            while let Some(i) = text.iter().position(|&c| c == b'\n') {
+                let line: Vec<u8> = text.drain(..=i).collect();
+                let line = String::from_utf8_lossy(&line).trim().to_string();
+                assert!(!line.starts_with("error") && !line.starts_with("ALARM"), "{what}: {line}");
+                if want(&line) {
+                    return;
+                }
+            }
+        }
+        panic!("no answer from the firmware for {what}");
+    }
+
+    /// Lets a new penplot open the port: it sets the tty exclusive, which would otherwise stay set
+    /// while the test holds it open.
+    fn release(&self) {
+        // SAFETY: TIOCNXCL on a tty descriptor this test owns.
+        unsafe {
+            libc::ioctl(self.tty.as_raw_fd(), libc::TIOCNXCL);
+        }
+    }
+
+    fn penplot(&self, args: &[&str], cwd: &Path) -> Child {
+        self.release();
+        Command::new(env!("CARGO_BIN_EXE_penplot"))
+            .args(args)
+            .args(["--port", &self.port])
+            .current_dir(cwd)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
+    fn exec_log(&self) -> String {
+        std::fs::read_to_string(self.dir.path().join("exec.out")).unwrap_or_default()
+    }
+
+    /// Waits until the execution log satisfies `done` (the firmware flushes it line by line).
+    fn wait_log(&self, what: &str, done: impl Fn(&Log) -> bool) -> Log {
+        let limit = Instant::now() + Duration::from_secs(300);
+        loop {
+            let log = Log::parse(&self.exec_log());
+            if done(&log) {
+                return log;
+            }
+            assert!(Instant::now() < limit, "the firmware's log never showed {what}");
+            std::thread::sleep(Duration::from_millis(5)); // polling a file, not a timing
+        }
+    }
+}
+
+impl Drop for Firmware {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// One event of the firmware's execution log.
+#[derive(Clone, Debug)]
+enum Event {
+    /// The stepper started a planner block: firmware time, position (steps), pen PWM.
+    Block { t: f64, at: (i64, i64), pwm: i64 },
+    /// The machine state changed: firmware time, state, position.
+    State { t: f64, state: u32, at: (i64, i64) },
+}
+
+struct Log {
+    events: Vec<Event>,
+}
+
+impl Log {
+    fn parse(text: &str) -> Log {
+        let mut events = Vec::new();
+        // Only whole lines (the firmware may be writing the last one).
+        let whole = text.rfind('\n').map_or("", |i| &text[..i]);
+        for l in whole.lines() {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            let num = |i: usize| f.get(i).and_then(|s| s.parse::<f64>().ok()).unwrap_or(0.0);
+            match f.first() {
+                Some(&"B") => events.push(Event::Block {
+                    t: num(1),
+                    at: (num(2) as i64, num(3) as i64),
+                    pwm: num(5) as i64,
+                }),
+                Some(&"S") => events.push(Event::State {
+                    t: num(1),
+                    state: num(2) as u32,
+                    at: (num(3) as i64, num(4) as i64),
+                }),
+                _ => {}
+            }
+        }
+        Log { events }
+    }
+
+    fn blocks(&self) -> usize {
+        self.events.iter().filter(|e| matches!(e, Event::Block { .. })).count()
+    }
+
+    fn states(&self) -> Vec<u32> {
+        self.events
+            .iter()
+            .filter_map(|e| if let Event::State { state, .. } = e { Some(*state) } else { None })
+            .collect()
+    }
+
+    /// Idle after having moved: the firmware has nothing left to do.
+    fn finished(&self) -> bool {
+        self.blocks() > 0 && matches!(self.events.last(), Some(Event::State { state: 0, .. }))
+    }
+
+    /// The executed blocks as segments in steps, `(from, to, pen down, firmware seconds)`: each runs
+    /// from where its block started to the last position logged before the next block.
+    fn segments(&self) -> Vec<((i64, i64), (i64, i64), bool, f64)> {
+        let mut out: Vec<((i64, i64), (i64, i64), bool, f64)> = Vec::new();
+        let mut open: Option<((i64, i64), bool, f64)> = None;
+        let mut last = ((0, 0), 0.0);
+        for e in &self.events {
+            match *e {
+                Event::Block { t, at, pwm } => {
+                    if let Some((from, down, t0)) = open.take() {
+                        out.push((from, at, down, t - t0));
+                    }
+                    open = Some((at, pwm > 0, t));
+                    last = (at, t);
+                }
+                Event::State { t, at, .. } => last = (at, t),
+            }
+        }
+        if let Some((from, down, t0)) = open {
+            out.push((from, last.0, down, last.1 - t0));
+        }
+        out
+    }
+}
+
+/// The pen-down segments of a G-code text, in steps (as Grbl rounds its targets), zero-step ones
+/// left out (Grbl plans no block for them).
+fn drawn_segments(gcode: &str) -> Vec<((i64, i64), (i64, i64))> {
+    let (mut x, mut y, mut down) = (0i64, 0i64, false);
+    let mut out = Vec::new();
+    for l in gcode.lines() {
+        let l = l.split(';').next().unwrap_or("").trim();
+        if l.starts_with("M3") {
+            down = true;
+        } else if l.starts_with("M5") {
+            down = false;
+        }
+        if !(l.starts_with("G0 ") || l.starts_with("G1 ")) {
+            continue;
+        }
+        let word = |c: char| {
+            l.split_whitespace().find(|w| w.starts_with(c)).and_then(|w| w[1..].parse::<f64>().ok())
+        };
+        let nx = word('X').map_or(x, |v| (v * STEPS_PER_MM).round() as i64);
+        let ny = word('Y').map_or(y, |v| (v * STEPS_PER_MM).round() as i64);
+        if down && l.starts_with("G1") && (nx, ny) != (x, y) {
+            out.push(((x, y), (nx, ny)));
+        }
+        (x, y) = (nx, ny);
+    }
+    out
+}
+
+fn near(a: (i64, i64), b: (i64, i64)) -> bool {
+    (a.0 - b.0).abs() <= 2 && (a.1 - b.1).abs() <= 2
+}
+
+/// Whether `x` is a piece of `e` from its start (a block cut short by a hold).
+fn part_of(x: ((i64, i64), (i64, i64)), e: ((i64, i64), (i64, i64))) -> bool {
+    let (d, v) = ((e.1 .0 - e.0 .0) as f64, (e.1 .1 - e.0 .1) as f64);
+    let (w, z) = ((x.1 .0 - e.0 .0) as f64, (x.1 .1 - e.0 .1) as f64);
+    let len2 = d * d + v * v;
+    let s = (w * d + z * v) / len2.max(1.0);
+    let off = (w * v - z * d).abs() / len2.sqrt().max(1.0);
+    near(x.0, e.0) && (-0.01..=1.01).contains(&s) && off <= 2.0
+}
+
+/// Checks the firmware drew every pen-down segment of `gcode`, in order, with repeats (a resume
+/// drawing again what the planner held) of at most `max_repeats` blocks. Returns (blocks drawn,
+/// repeats).
+///
+/// The harness's stepper sometimes ends a block a few steps short (around its starvation freezes,
+/// PATCH 5: seen 240 steps of 62,500 on a 250 mm move); Grbl's planner does not know, so every later
+/// position is off by as much. The check follows that drift: each block is compared from the
+/// drifted start, its end within 2 steps plus 6 % of its length.
+fn check_drawn(log: &Log, gcode: &str, max_repeats: usize) -> (usize, usize) {
+    let want = drawn_segments(gcode);
+    let got: Vec<_> = log.segments().into_iter().filter(|s| s.2 && s.0 != s.1).collect();
+    let (mut j, mut repeats) = (0usize, 0usize);
+    let mut drift = (0i64, 0i64);
+    let ends_near = |x: ((i64, i64), (i64, i64)), e: ((i64, i64), (i64, i64))| {
+        let len = ((e.1 .0 - e.0 .0) as f64).hypot((e.1 .1 - e.0 .1) as f64);
+        let tol = 2.0 + 0.06 * len;
+        near(x.0, e.0) && ((x.1 .0 - e.1 .0) as f64).hypot((x.1 .1 - e.1 .1) as f64) <= tol
+    };
+    for (k, x) in got.iter().enumerate() {
+        let x = ((x.0 .0 - drift.0, x.0 .1 - drift.1), (x.1 .0 - drift.0, x.1 .1 - drift.1));
+        if j < want.len() && ends_near(x, want[j]) {
+            drift = (drift.0 + x.1 .0 - want[j].1 .0, drift.1 + x.1 .1 - want[j].1 .1);
+            j += 1;
+        } else if j < want.len() && part_of(x, want[j]) {
+            // The block a hold cut short; the resume draws it again whole.
+        } else if (j.saturating_sub(4 * PLANNER)..j).any(|i| ends_near(x, want[i]) || part_of(x, want[i])) {
+            repeats += 1;
+        } else {
+            panic!(
+                "executed block {k} {x:?} (drift {drift:?}) is not the next segment of the drawing ({j}: {:?})",
+                want.get(j)
+            );
+        }
+    }
+    assert_eq!(j, want.len(), "the firmware drew {j} of the {} pen-down segments", want.len());
+    assert!(repeats <= max_repeats, "{repeats} blocks drawn twice (at most {max_repeats})");
+    (got.len(), repeats)
+}
+
+/// The G-code penplot streams for `input` on `device` (the same conversion as `plot`).
+fn gcode_of(input: &str, device: &str, cwd: &Path) -> String {
+    let out = cwd.join("job.gcode");
+    let o = Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args(["render", input, "--device", device, "-o"])
+        .arg(&out)
+        .current_dir(cwd)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "render: {}", String::from_utf8_lossy(&o.stderr));
+    std::fs::read_to_string(out).unwrap()
+}
+
+fn finish(child: Child) -> (i32, String) {
+    let o: Output = child.wait_with_output().unwrap();
+    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+/// A scene of straight strokes, written to `dir/name`.
+fn scene(dir: &Path, name: &str, strokes: &[Vec<[f64; 2]>]) -> String {
+    let mut s = String::from("[page]\nsize = \"a4\"\nlandscape = true\nmargin = 0.0\n");
+    for p in strokes {
+        let pts: Vec<String> = p.iter().map(|q| format!("[{}, {}]", q[0], q[1])).collect();
+        s.push_str(&format!("\n[[curve]]\ntype = \"polyline\"\npoints = [{}]\npen = 1\n", pts.join(", ")));
+    }
+    std::fs::write(dir.join(name), s).unwrap();
+    name.to_string()
+}
+
+#[test]
+fn the_demo_plots_on_the_real_firmware() {
+    let build = firmware_or_skip!();
+    let _one = serial();
+    let t0 = Instant::now();
+    let fw = Firmware::start(build, &[]);
+    let work = tempfile::tempdir().unwrap();
+    let demo = root().join("examples/demo.toml");
+    let demo = demo.to_str().unwrap();
+    let gcode = gcode_of(demo, "grbl-servo", work.path());
+    let (code, err) = finish(fw.penplot(&["plot", demo, "--device", "grbl-servo"], work.path()));
+    assert_eq!(code, 0, "{err}");
+    let log = fw.wait_log("the end of the demo", Log::finished);
+    let (blocks, _) = check_drawn(&log, &gcode, 0);
+    assert!(!log.states().contains(&STATE_ALARM), "no Alarm");
+    let fw_s = match log.events.last() {
+        Some(Event::State { t, .. }) => *t,
+        _ => 0.0,
+    };
+    println!(
+        "demo: {blocks} pen-down blocks drawn in order, {} blocks in all, {fw_s:.1} s of firmware time, {:.1} s wall",
+        log.blocks(),
+        t0.elapsed().as_secs_f64()
+    );
+}
+
+#[test]
+fn a_sixty_second_move_is_not_a_dead_link() {
+    let build = firmware_or_skip!();
+    let _one = serial();
+    let t0 = Instant::now();
+    let fw = Firmware::start(build, &[]);
+    let work = tempfile::tempdir().unwrap();
+    // The grbl-servo profile with a 4 mm/s pen: one 250 mm stroke is 62.5 s of silence from Grbl.
+    let profile = std::fs::read_to_string(root().join("profiles/grbl-servo.toml"))
+        .unwrap()
+        .replace("name = \"grbl-servo\"", "name = \"grbl-slow\"")
+        .replace("pen_down_mm_s = 50.0", "pen_down_mm_s = 4.0");
+    std::fs::write(work.path().join("grbl-slow.toml"), profile).unwrap();
+    let input = scene(work.path(), "long.toml", &[vec![[20.0, 100.0], [270.0, 100.0]]]);
+    let gcode = gcode_of(&input, "./grbl-slow.toml", work.path());
+    let (code, err) = finish(fw.penplot(&["plot", &input, "--device", "./grbl-slow.toml"], work.path()));
+    assert_eq!(code, 0, "{err}");
+    let log = fw.wait_log("the end of the long move", Log::finished);
+    check_drawn(&log, &gcode, 0);
+    let longest = log.segments().iter().map(|s| s.3).fold(0.0, f64::max);
+    assert!(longest >= 60.0, "the long move took {longest:.1} s of firmware time");
+    println!(
+        "long move: {longest:.1} s of firmware time in one block, {:.1} s wall",
+        t0.elapsed().as_secs_f64()
+    );
+}
+
+#[test]
+fn ctrl_c_in_a_long_move_leaves_no_alarm_and_resume_finishes() {
+    let build = firmware_or_skip!();
+    let _one = serial();
+    let t0 = Instant::now();
+    // A slow deceleration: 0.5 s from 50 mm/s, where a reset before the hold is over is ALARM:3.
+    let fw = Firmware::start(build, &["$120=100", "$121=100"]);
+    let work = tempfile::tempdir().unwrap();
+    // Short strokes, one long stroke (5 s), more short strokes.
+    let mut strokes: Vec<Vec<[f64; 2]>> =
+        (0..6).map(|i| vec![[20.0 + 5.0 * i as f64, 20.0], [22.0 + 5.0 * i as f64, 30.0]]).collect();
+    strokes.push(vec![[20.0, 100.0], [270.0, 100.0]]);
+    strokes.extend((0..6).map(|i| vec![[200.0 + 5.0 * i as f64, 150.0], [202.0 + 5.0 * i as f64, 160.0]]));
+    let input = scene(work.path(), "stop.toml", &strokes);
+    let gcode = gcode_of(&input, "grbl-servo", work.path());
+    // The long stroke's start, in steps.
+    let long = drawn_segments(&gcode)
+        .into_iter()
+        .max_by_key(|s| (s.1 .0 - s.0 .0).abs() + (s.1 .1 - s.0 .1).abs())
+        .unwrap();
+    let args = ["plot", &input, "--device", "grbl-servo", "--checkpoint", "stop.checkpoint"];
+    let child = fw.penplot(&args, work.path());
+    // Ctrl-C once the stepper is in the long stroke.
+    fw.wait_log("the long stroke", |l| {
+        l.events.iter().any(|e| matches!(e, Event::Block { at, pwm, .. } if *pwm > 0 && near(*at, long.0)))
+    });
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let (code, err) = finish(child);
+    assert_eq!(code, 130, "Ctrl-C exits 130: {err}");
+    assert!(err.contains("stopped by Ctrl-C"), "{err}");
+    let log = Log::parse(&fw.exec_log());
+    assert!(log.states().contains(&STATE_HOLD), "the stop was a feed hold in motion: {:?}", log.states());
+    assert!(!log.states().contains(&STATE_ALARM), "no Alarm after the stop: {:?}", log.states());
+    assert!(work.path().join("stop.checkpoint").is_file(), "a checkpoint was left");
+    let blocks_before = log.blocks();
+    // --resume finishes the drawing.
+    let mut resume = args.to_vec();
+    resume.push("--resume");
+    let (code, err) = finish(fw.penplot(&resume, work.path()));
+    assert_eq!(code, 0, "--resume: {err}");
+    let log = fw.wait_log("the end of the resumed plot", |l| l.finished() && l.blocks() > blocks_before);
+    assert!(!log.states().contains(&STATE_ALARM), "no Alarm: {:?}", log.states());
+    let (drawn, repeats) = check_drawn(&log, &gcode, PLANNER);
+    println!(
+        "Ctrl-C and --resume: {drawn} pen-down blocks, all {} segments in order, {repeats} drawn again, no Alarm; {:.1} s wall",
+        drawn_segments(&gcode).len(),
+        t0.elapsed().as_secs_f64()
+    );
+}
+
+#[test]
+fn a_firmware_that_dies_mid_plot_is_detected() {
+    let build = firmware_or_skip!();
+    let _one = serial();
+    let t0 = Instant::now();
+    let mut fw = Firmware::start(build, &[]);
+    let work = tempfile::tempdir().unwrap();
+    let demo = root().join("examples/demo.toml");
+    let child = fw.penplot(&["plot", demo.to_str().unwrap(), "--device", "grbl-servo"], work.path());
+    fw.wait_log("a few blocks", |l| l.blocks() >= 5);
+    fw.child.kill().unwrap();
+    fw.child.wait().unwrap();
+    let (code, err) = finish(child);
+    assert_eq!(code, 3, "a dead firmware is a device failure: {err}");
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one line: {err}");
+    assert!(
+        lines[0].contains("Grbl") && lines[0].contains("pen"),
+        "says what happened and to the pen: {err}"
+    );
+    println!("killed firmware: exit 3, `{}`; {:.1} s wall", lines[0], t0.elapsed().as_secs_f64());
+}
