@@ -251,6 +251,9 @@ struct Log {
     events: Vec<Event>,
 }
 
+/// An executed block: from, to (steps), pen down, firmware seconds.
+type Executed = ((i64, i64), (i64, i64), bool, f64);
+
 impl Log {
     fn parse(text: &str) -> Log {
         let mut events = Vec::new();
@@ -294,8 +297,8 @@ impl Log {
 
     /// The executed blocks as segments in steps, `(from, to, pen down, firmware seconds)`: each runs
     /// from where its block started to the last position logged before the next block.
-    fn segments(&self) -> Vec<((i64, i64), (i64, i64), bool, f64)> {
-        let mut out: Vec<((i64, i64), (i64, i64), bool, f64)> = Vec::new();
+    fn segments(&self) -> Vec<Executed> {
+        let mut out: Vec<Executed> = Vec::new();
         let mut open: Option<((i64, i64), bool, f64)> = None;
         let mut last = ((0, 0), 0.0);
         for e in &self.events {
