@@ -159,6 +159,28 @@ fn marlin_resends_corrupted_lines_over_fifty_seeded_runs() {
 }
 
 #[test]
+fn marlin_that_always_asks_to_resend_ends_the_stream() {
+    use penplot::device::{stream_marlin, MarlinSim};
+    // Every line corrupted: Marlin asks for the same line for ever. The streamer gives up after a
+    // bounded streak, with a device error naming the line.
+    let code: String = (0..10).map(|i| format!("G1 X{i} Y{i}\n")).collect();
+    let (mut master, mut slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(2)).unwrap();
+    slave.set_timeout(Duration::from_millis(5)).unwrap();
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let sim = std::thread::spawn(move || {
+        MarlinSim { corrupt_every: 1, seed: 7, faults: Default::default() }.run(&mut master, || d2.load(Ordering::SeqCst))
+    });
+    let e = stream_marlin(&mut slave, &code, Duration::from_secs(5), |_, _| {}).unwrap_err();
+    done.store(true, Ordering::SeqCst);
+    let executed = sim.join().unwrap();
+    assert!(executed.is_empty(), "{executed:?}");
+    assert_eq!(e.exit_code(), 3);
+    assert!(e.message.contains("resend line") && e.message.contains("times without progress"), "{}", e.message);
+}
+
+#[test]
 fn simulate_command_serves_a_real_port_that_plot_opens() {
     for device in ["hp7475a", "grbl-servo", "marlin"] {
         let dir = tempfile::tempdir().unwrap();

@@ -138,6 +138,10 @@ fn stream_lines(
             break;
         }
     }
+    // A Marlin that asks for the same line again and again (a broken cable, a wrong baud rate, a
+    // firmware bug) must not keep the plot in a loop: the streak of resends without progress is
+    // bounded.
+    let (mut furthest, mut streak) = (0usize, 0usize);
     while *i < lines.len() {
         if monitor.cancelled() {
             return Err(Error::interrupted("stopped by Ctrl-C"));
@@ -149,11 +153,19 @@ fn stream_lines(
             .map_err(|e| Error::device(format!("writing to Marlin failed: {e}")))?;
         let held = ends[*i + 1] - ends[(*i).saturating_sub(MARLIN_QUEUE)];
         let patience = timeout + Duration::from_secs_f64(held);
-        let mut deadline = Instant::now() + patience;
+        let written = Instant::now();
+        let mut deadline = written + patience;
+        // `busy` keep-alives renew the wait, but not past twice the motion Marlin holds plus five
+        // minutes: a firmware that says busy forever is a hang too.
+        let busy_limit = written + patience + Duration::from_secs_f64(held) + Duration::from_secs(300);
         loop {
             match read_line(port, pending, deadline)? {
                 Some(r) if r.starts_with("ok") => {
                     *i += 1;
+                    if *i > furthest {
+                        furthest = *i;
+                        streak = 0;
+                    }
                     if *i <= job_lines {
                         rep.lines += 1;
                         monitor.progress(*i, total);
@@ -176,13 +188,22 @@ fn stream_lines(
                             *i
                         )));
                     }
+                    streak += 1;
+                    if streak > MAX_RESEND_STREAK {
+                        return Err(Error::device(format!(
+                            "Marlin asked to resend line {n} {streak} times without progress: check the cable and the baud rate, then plot again with --resume"
+                        )));
+                    }
                     // Marlin follows a resend request with an `ok` for the bad line: skip it.
                     let _ = read_line(port, pending, Instant::now() + Duration::from_millis(200))?;
                     *i = n;
                     rep.resent += 1;
                     break;
                 }
-                Some(r) if r.contains("busy") => deadline = Instant::now() + patience, // keep-alive
+                Some(r) if r.contains("busy") => {
+                    // keep-alive
+                    deadline = (Instant::now() + patience).min(busy_limit);
+                }
                 Some(r) if r == "start" => {
                     return Err(Error::device(
                         "Marlin restarted in mid-plot (a reset or a power cycle): check the pen, then plot again with --resume",
@@ -221,6 +242,9 @@ pub fn stream_marlin(
     let job = super::PlotJob::gcode(text, None);
     stream_marlin_units(port, &job.units, 0, 0, timeout, &[], &mut super::control::OnProgress(progress))
 }
+
+/// The most resend requests in a row without a new line confirmed before the stream gives up.
+pub const MAX_RESEND_STREAK: usize = 20;
 
 /// A simulated Marlin: checks line numbers and checksums, asks for resends, optionally corrupting
 /// one incoming byte in `corrupt_every` lines (seeded), and records the commands it executed.
