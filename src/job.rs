@@ -199,7 +199,10 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
                     let map = PlotterMap::new(&p, paper, page);
                     plot.to_drawing(Some((&map, page)), p.unit_mm)
                 }
-                None => plot.to_drawing(None, Profile::find(DEFAULT_DEVICE)?.unit_mm),
+                None => {
+                    let p = Profile::find(DEFAULT_DEVICE)?;
+                    plot.to_drawing_in(None, p.unit_mm, paper_mm(&p))
+                }
             }
         }
     };
@@ -239,6 +242,15 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
     Ok(Loaded { drawing, warnings, dimensions })
 }
 
+/// The plottable area of a profile's first paper, mm.
+fn paper_mm(p: &Profile) -> crate::geom::Point {
+    let paper = &p.papers[0];
+    crate::geom::Point::new(
+        (paper.x_range[1] - paper.x_range[0]) as f64 * p.unit_mm,
+        (paper.y_range[1] - paper.y_range[0]) as f64 * p.unit_mm,
+    )
+}
+
 fn clip_warning(clipped: usize, paper: &str, device: &str) -> Vec<String> {
     if clipped == 0 {
         return Vec::new();
@@ -270,7 +282,10 @@ fn gcode_drawing(
             }
             Ok(d)
         }
-        None => Ok(crate::input::unmapped_drawing(plot.strokes.iter().map(|s| (1, &s[..])))),
+        None => {
+            let frame = paper_mm(&Profile::find(DEFAULT_GCODE_DEVICE)?);
+            Ok(crate::input::unmapped_drawing(plot.strokes.iter().map(|s| (1, &s[..])), frame))
+        }
     }
 }
 

@@ -7,7 +7,8 @@ use penplot::profile::Profile;
 use penplot::{Error, Result};
 use std::process::ExitCode;
 
-/// penplot — pen-plotter toolpaths: curves and drawings to HP-GL, with SVG/PNG previews.
+/// penplot — pen-plotter toolpaths: scenes of curves, fractals and 3D wireframes, SVG, HP-GL and
+/// G-code to HP-GL, HP-GL/2 or G-code (with SVG/PNG previews), streamed to a plotter or a simulator.
 #[derive(Parser)]
 #[command(name = "penplot", version, about, long_about = None, propagate_version = true)]
 struct Cli {
@@ -24,7 +25,7 @@ enum Command {
     Render {
         /// The scene (.toml), or - for standard input.
         scene: String,
-        /// Output: .svg, .png or .hpgl/.plt; - writes to standard output (SVG).
+        /// Output: .svg, .png, .hpgl/.plt or .gcode; - writes SVG to standard output.
         #[arg(short, long)]
         output: String,
         #[command(flatten)]
@@ -43,13 +44,14 @@ enum Command {
         #[command(flatten)]
         ops: OpsArgs,
     },
-    /// Convert SVG, HP-GL or scene files into plotter files or previews; many inputs go into a
-    /// directory, converted in parallel.
+    /// Convert SVG, HP-GL, G-code or scene files into plotter files or previews; many inputs go
+    /// into a directory, converted in parallel.
     Convert {
-        /// Input files (.svg, .hpgl/.plt, .toml).
+        /// Input files: .svg/.svgz, .hpgl/.plt/.hp/.hpg, .gcode/.nc/.ngc, .toml scenes.
         #[arg(required = true)]
         inputs: Vec<String>,
-        /// Output file, or a directory (ending in / or existing) for several inputs.
+        /// Output file (.svg, .png, .hpgl/.plt, .gcode; - for SVG on standard output), or a
+        /// directory (ending in / or existing), which several inputs need.
         #[arg(short, long)]
         output: String,
         #[command(flatten)]
@@ -57,7 +59,8 @@ enum Command {
         /// Output format in directory mode: svg, png, hpgl, gcode (default: the device's language).
         #[arg(long, value_name = "F")]
         format: Option<String>,
-        /// Scale and centre each drawing onto the device's paper (or its own page).
+        /// Scale and centre each drawing onto the paper of the device it is for (the default device
+        /// of the output's language when none is given; an SVG or PNG without --device: its own page).
         #[arg(long)]
         fit: bool,
         /// Margin for --fit, mm.
@@ -74,11 +77,11 @@ enum Command {
         #[command(flatten)]
         ops: OpsArgs,
     },
-    /// Preview a scene, SVG or HP-GL file as SVG or PNG.
+    /// Preview a scene, SVG, HP-GL or G-code file as SVG or PNG.
     Preview {
-        /// A scene (.toml) or HP-GL file (.hpgl, .plt, .hp, .hpg).
+        /// A scene (.toml), SVG (.svg, .svgz), HP-GL (.hpgl, .plt, .hp, .hpg) or G-code (.gcode, .nc).
         input: String,
-        /// Output .svg or .png.
+        /// Output .svg or .png; - writes SVG to standard output.
         #[arg(short, long)]
         output: String,
         /// Also draw the pen-up moves (SVG: in a group id="travel").
@@ -96,7 +99,7 @@ enum Command {
     /// Print statistics: strokes, segments, pen-down and pen-up lengths, bounds; with --device also
     /// the estimated plot time and the plotter file's size.
     Stats {
-        /// A scene (.toml) or HP-GL file.
+        /// A scene (.toml), SVG, HP-GL or G-code file.
         input: String,
         #[command(flatten)]
         dev: DeviceArgs,
@@ -118,7 +121,7 @@ enum Command {
     /// Plot on a plotter over a serial port, or on the simulated one (`--simulate OUT.svg`), with the
     /// device's flow control, a progress bar, Ctrl-C that stops safely and `--resume`.
     Plot {
-        /// A scene, SVG or HP-GL file.
+        /// A scene, SVG, HP-GL or G-code file.
         input: String,
         /// Serial port of the plotter (see `penplot ports`).
         #[arg(long, value_name = "PATH", conflicts_with = "simulate", required_unless_present = "simulate")]

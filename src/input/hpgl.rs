@@ -481,9 +481,16 @@ fn parse_numbers(bytes: &[u8]) -> Vec<f64> {
 }
 
 impl HpglPlot {
+    /// [`HpglPlot::to_drawing_in`] with the plotter's origin as the only fixed point.
+    pub fn to_drawing(&self, map: Option<(&PlotterMap, PageSize)>, unit_mm: f64) -> Drawing {
+        self.to_drawing_in(map, unit_mm, Point::ZERO)
+    }
+
     /// The strokes on a page: through `map` when the device and paper are known, else with the
     /// plotter unit `unit_mm`, y flipped, on a page that fits the strokes with a 10 mm margin.
-    pub fn to_drawing(&self, map: Option<(&PlotterMap, PageSize)>, unit_mm: f64) -> Drawing {
+    /// Without a map, `frame` (mm) is the plotter area kept on the page whatever the drawing covers
+    /// (see [`crate::input::unmapped_drawing`]).
+    pub fn to_drawing_in(&self, map: Option<(&PlotterMap, PageSize)>, unit_mm: f64, frame: Point) -> Drawing {
         let mut d;
         match map {
             Some((m, page)) => {
@@ -498,7 +505,7 @@ impl HpglPlot {
                     .iter()
                     .map(|(pen, pts)| (*pen, pts.iter().map(|&p| p * unit_mm).collect()))
                     .collect();
-                d = crate::input::unmapped_drawing(mm.iter().map(|(pen, pts)| (*pen, &pts[..])));
+                d = crate::input::unmapped_drawing(mm.iter().map(|(pen, pts)| (*pen, &pts[..])), frame);
             }
         }
         d

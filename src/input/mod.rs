@@ -10,15 +10,16 @@ pub use hpgl::{parse_hpgl, HpglPlot};
 pub use svg::{read_svg, LayerMode, SvgOptions};
 
 /// A plot read without a device profile, on a page of its own: points are plotter millimetres
-/// (y up); the page runs from the plotter's origin (or the drawing's lowest corner, if it lies
-/// below or left of it) to the drawing's far corner, with a 10 mm margin, y turned down. Keeping the
-/// origin on the page keeps where the drawing is: two files that draw the same square at different
-/// places have different bounds.
+/// (y up); the page covers the plotter's area from its origin to `frame` (the default device's
+/// paper, mm) and the drawing wherever it goes beyond, with a 10 mm margin, y turned down. A fixed
+/// frame keeps where the drawing is: two files that draw the same square at different places have
+/// different bounds, along both axes.
 pub fn unmapped_drawing<'a>(
     strokes: impl Iterator<Item = (u32, &'a [crate::geom::Point])> + Clone,
+    frame: crate::geom::Point,
 ) -> crate::geom::Drawing {
     use crate::geom::{Drawing, PageSize, Point, Polyline, Rect};
-    let mut b = Rect::from_corners(Point::ZERO, Point::ZERO);
+    let mut b = Rect::from_corners(Point::ZERO, frame);
     for (_, pts) in strokes.clone() {
         for &p in pts {
             b.include(p);

@@ -117,3 +117,23 @@ pub fn write_atomic(path: &str, bytes: &[u8]) -> Result<()> {
     tmp.persist(target).map_err(|e| Error::io(path, &e.error))?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn partial_files_are_removed_on_request_and_finished_ones_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        // A write under way: its temporary file is registered until the write ends.
+        let tmp = tempfile::NamedTempFile::new_in(dir.path()).unwrap();
+        let (_, path) = tmp.keep().unwrap();
+        let guard = Partial::register(&path);
+        write_atomic(dir.path().join("done.svg").to_str().unwrap(), b"<svg/>").unwrap();
+        remove_partial_files();
+        assert!(!path.exists(), "the partial file is gone");
+        assert_eq!(std::fs::read(dir.path().join("done.svg")).unwrap(), b"<svg/>");
+        drop(guard);
+        assert!(PARTIAL_FILES.lock().unwrap().iter().all(|p| p != &path));
+    }
+}
