@@ -1111,10 +1111,8 @@ fn convert(
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, &e))?;
     }
     if let [(input, out)] = &plan.jobs[..] {
-        if plan.dir.is_none() {
-            warn(&penplot::convert::convert_one(input, out, plan.format, opts)?);
-            return Ok(());
-        }
+        warn(&penplot::convert::convert_one(input, out, plan.format, opts)?);
+        return Ok(());
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.unwrap_or(0))
