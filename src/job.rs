@@ -291,6 +291,22 @@ fn gcode_drawing(
 
 /// HP-GL (HP-GL/2 with `PE` for HP-GL/2 devices) for a drawing on a device (default
 /// [`DEFAULT_DEVICE`]), with warnings about clipping.
+///
+/// ```
+/// use penplot::geom::{Drawing, PageSize, Point, Polyline};
+/// let mut d = Drawing::new(PageSize::named("a4").unwrap().landscape());
+/// d.add(2, Polyline::new(vec![Point::new(100.0, 100.0), Point::new(150.0, 100.0)]));
+/// let (hpgl, warnings) = penplot::job::to_hpgl(&d, &penplot::job::Options::default())?;
+/// let text = String::from_utf8(hpgl).unwrap();
+/// assert!(text.starts_with("IN;") && text.contains("SP2;") && text.ends_with("PU;SP0;"));
+/// assert!(warnings.is_empty());
+/// // Read back with the HP-GL reader: one stroke of 50 mm in plotter units (±½ unit).
+/// let back = penplot::input::parse_hpgl(text.as_bytes());
+/// let s = &back.strokes[0].1;
+/// let unit = penplot::profile::Profile::find("hp7475a")?.unit_mm;
+/// assert!(((s[1].x - s[0].x) * unit - 50.0).abs() < unit);
+/// # Ok::<(), penplot::Error>(())
+/// ```
 pub fn to_hpgl(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<String>)> {
     let profile = match device(opts)? {
         Some(p) => p,
@@ -337,6 +353,17 @@ pub fn check_pens(drawing: &Drawing, profile: &Profile) -> Result<()> {
 }
 
 /// G-code for a drawing on a G-code device (default [`DEFAULT_GCODE_DEVICE`]).
+///
+/// ```
+/// use penplot::geom::{Drawing, PageSize, Point, Polyline};
+/// let mut d = Drawing::new(PageSize::named("a4").unwrap());
+/// d.add(1, Polyline::new(vec![Point::new(50.0, 50.0), Point::new(60.0, 50.0), Point::new(60.0, 60.0)]));
+/// let (code, _) = penplot::job::to_gcode(&d, &penplot::job::Options::default())?;
+/// let back = penplot::input::parse_gcode(&String::from_utf8(code).unwrap(), None);
+/// assert_eq!(back.strokes.len(), 1);
+/// assert_eq!(back.strokes[0].len(), 3);
+/// # Ok::<(), penplot::Error>(())
+/// ```
 pub fn to_gcode(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<String>)> {
     let profile = match device(opts)? {
         Some(p) => p,

@@ -103,6 +103,17 @@ fn lsys(axiom: &str, rules: &[(char, &str)], angle: f64, depth: u32) -> LSystem 
 impl Fractal {
     /// A named fractal with its classic construction, `None` for names that need more parameters
     /// (`lsystem`, `ifs`, `terrain`, `mandelbrot`, `julia`).
+    ///
+    /// ```
+    /// use penplot::fractal::Fractal;
+    /// // The Koch curve of depth 3: 4³ segments, counted before any work, then generated.
+    /// let koch = Fractal::named("koch", 3).unwrap();
+    /// assert_eq!(koch.segment_count(), 64);
+    /// let strokes = koch.generate(penplot::fractal::DEFAULT_BUDGET).unwrap();
+    /// assert_eq!(strokes.iter().map(|s| s.points.len() - 1).sum::<usize>(), 64);
+    /// // Its similarity dimension, log 4 / log 3.
+    /// assert!((koch.dimension().unwrap() - 4f64.ln() / 3f64.ln()).abs() < 1e-12);
+    /// ```
     pub fn named(name: &str, depth: u32) -> Option<Fractal> {
         let h = 3f64.sqrt() / 6.0;
         let koch_gen = vec![

@@ -77,6 +77,13 @@ impl Drawing {
     /// Checks that the page and every vertex are finite numbers within `limit` mm of the origin:
     /// the one check that stands between any reader and every writer or device, so nothing
     /// non-finite or absurd is ever written or sent. Returns what is wrong.
+    ///
+    /// ```
+    /// use penplot::geom::{Drawing, PageSize, Point, Polyline};
+    /// let mut d = Drawing::new(PageSize::new(100.0, 100.0));
+    /// d.add(1, Polyline::new(vec![Point::new(0.0, 0.0), Point::new(f64::NAN, 1.0)]));
+    /// assert!(d.check_range(1e6).unwrap_err().contains("NaN"));
+    /// ```
     pub fn check_range(&self, limit: f64) -> Result<(), String> {
         let ok = |v: f64| v.is_finite() && v.abs() <= limit;
         if !(ok(self.page.width) && ok(self.page.height) && self.page.width > 0.0 && self.page.height > 0.0) {

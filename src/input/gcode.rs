@@ -27,6 +27,13 @@ fn normalise(s: &str) -> String {
 /// Reads G-code text. With a dialect, a line equal to one of its pen-down (pen-up) commands lowers
 /// (lifts) the pen; without one, `M3`/`M4` lower and `M5` lifts, a `Z` at or below 0 lowers and above 0
 /// lifts, and where nothing says, `G1`–`G3` draw and `G0` travels.
+///
+/// ```
+/// let p = penplot::input::parse_gcode("G21\nG90\nG0 X10 Y10\nM3\nG1 X20 Y10\nG1 X20 Y20\nM5\nG0 X0 Y0\n", None);
+/// assert_eq!(p.strokes.len(), 1);
+/// assert_eq!(p.strokes[0].len(), 3);
+/// assert_eq!(p.bad_count, 0);
+/// ```
 pub fn parse_gcode(text: &str, dialect: Option<&GcodeDialect>) -> GcodePlot {
     let mut plot = GcodePlot::default();
     let downs: Vec<String> =

@@ -154,6 +154,15 @@ const IGNORED: &[&str] = &[
 ];
 
 /// Parses HP-GL (and HP-GL/2) bytes into strokes in plotter units.
+///
+/// ```
+/// // A square in absolute moves, then one relative stroke on pen 2.
+/// let p = penplot::input::parse_hpgl(b"IN;SP1;PU0,0;PD100,0,100,100,0,100,0,0;PU;SP2;PR10,10;PD50,0;");
+/// assert_eq!(p.strokes.len(), 2);
+/// assert_eq!(p.strokes[0].1.len(), 5);
+/// assert_eq!(p.strokes[1].0, 2);
+/// assert_eq!(p.strokes[1].1.last().map(|q| (q.x, q.y)), Some((60.0, 10.0)));
+/// ```
 pub fn parse_hpgl(data: &[u8]) -> HpglPlot {
     let mut plot = HpglPlot::default();
     let mut st = State::new();

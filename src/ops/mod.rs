@@ -91,6 +91,21 @@ pub fn reverse(drawing: &mut Drawing) {
 }
 
 /// Runs the chosen operations on every layer: dedupe, simplify, merge, sort, reloop, multipass.
+///
+/// ```
+/// use penplot::geom::{Drawing, PageSize, Point, Polyline};
+/// use penplot::ops::{optimize, Optimize, Stats};
+/// // Three strokes in a bad order: sorted, they are plotted left to right (or right to left).
+/// let mut d = Drawing::new(PageSize::new(300.0, 200.0));
+/// for x in [0.0, 200.0, 100.0] {
+///     d.add(1, Polyline::new(vec![Point::new(x, 10.0), Point::new(x + 10.0, 10.0)]));
+/// }
+/// let before = Stats::of(&d).pen_up_mm;
+/// optimize(&mut d, &Optimize::default());
+/// let xs: Vec<f64> = d.paths().map(|p| p.points[0].x.min(p.points[1].x)).collect();
+/// assert!(xs == [0.0, 100.0, 200.0] || xs == [200.0, 100.0, 0.0], "{xs:?}");
+/// assert!(Stats::of(&d).pen_up_mm < before);
+/// ```
 pub fn optimize(drawing: &mut Drawing, opts: &Optimize) {
     for l in &mut drawing.layers {
         l.paths.retain(|p| p.points.len() >= 2 && p.is_finite());

@@ -46,6 +46,16 @@ pub struct ItemDimension {
 
 impl Stats {
     /// Measures a drawing (without device figures).
+    ///
+    /// ```
+    /// use penplot::geom::{Drawing, PageSize, Point, Polyline};
+    /// let mut d = Drawing::new(PageSize::new(100.0, 100.0));
+    /// d.add(1, Polyline::new(vec![Point::new(0.0, 0.0), Point::new(30.0, 40.0)]));
+    /// d.add(2, Polyline::new(vec![Point::new(30.0, 40.0), Point::new(30.0, 50.0)]));
+    /// let s = penplot::ops::Stats::of(&d);
+    /// assert_eq!((s.paths, s.segments, s.pen_changes), (2, 2, 1));
+    /// assert!((s.pen_down_mm - 60.0).abs() < 1e-12);
+    /// ```
     pub fn of(drawing: &Drawing) -> Stats {
         let mut pen_up = 0.0;
         let mut last: Option<(Point, u32)> = None;

@@ -285,6 +285,15 @@ impl Profile {
 
     /// Finds a profile: a path (containing `/` or ending in `.toml`), else a user profile of that
     /// name, else a shipped one.
+    ///
+    /// ```
+    /// let p = penplot::profile::Profile::find("hp7475a")?;
+    /// assert_eq!(p.pens, 6);
+    /// // The A4 hard-clip range of DESIGN §6, in plotter units of 0.02488 mm.
+    /// assert_eq!(p.paper(Some("A4"))?.x_range, [0, 11040]);
+    /// assert!(penplot::profile::Profile::find("no-such-plotter").is_err());
+    /// # Ok::<(), penplot::Error>(())
+    /// ```
     pub fn find(name: &str) -> Result<Profile> {
         if name.contains('/') || name.ends_with(".toml") {
             let text = std::fs::read_to_string(name).map_err(|e| Error::io(name, &e))?;

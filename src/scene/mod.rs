@@ -148,6 +148,18 @@ pub(crate) fn read_item_file(item: &Item, key: &str, rel: &str) -> Result<(Vec<u
 
 impl Scene {
     /// Parses a scene; `name` is used in messages and its folder holds the files items name.
+    ///
+    /// ```
+    /// // A cube under an isometric projection, hidden edges removed: 9 of its 12 edges are seen.
+    /// let scene = penplot::scene::Scene::parse(
+    ///     "[[wireframe]]\nmodel = \"cube\"\nprojection = \"isometric\"\nat = [100, 100]\nsize = 50\n",
+    ///     "cube.toml",
+    /// )?;
+    /// let d = scene.render(None)?;
+    /// let segments: usize = d.paths().map(|p| p.points.len() - 1).sum();
+    /// assert_eq!(segments, 9);
+    /// # Ok::<(), penplot::Error>(())
+    /// ```
     pub fn parse(text: &str, name: &str) -> Result<Scene> {
         Scene::parse_with(text, name, &SceneOptions::default())
     }

@@ -115,6 +115,19 @@ pub struct Flattener {
 
 impl Flattener {
     /// A flattener for `tolerance` mm (must be positive and finite; see [`flatten_path`]).
+    ///
+    /// ```
+    /// use penplot::curve::{Bezier, Flattener, Segment};
+    /// use penplot::geom::Point;
+    /// // A cubic flattened within 0.01 mm: every vertex lies on the curve, chords stay within ε.
+    /// let b = Bezier { points: vec![Point::new(0.0, 0.0), Point::new(30.0, 60.0), Point::new(70.0, -60.0), Point::new(100.0, 0.0)] };
+    /// // The segment's points are appended after the start, which the caller has.
+    /// let mut pts = vec![b.points[0]];
+    /// Flattener::new(0.01).flatten_segment(&Segment::Poly(b.clone()), &mut pts);
+    /// assert_eq!(pts.first(), Some(&Point::new(0.0, 0.0)));
+    /// assert_eq!(pts.last(), Some(&Point::new(100.0, 0.0)));
+    /// assert!(pts.len() > 20);
+    /// ```
     pub fn new(tolerance: f64) -> Flattener {
         Flattener {
             tolerance,
