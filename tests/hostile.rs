@@ -150,7 +150,6 @@ fn hostile_inputs_end_cleanly_within_limits() {
     write(d, "svg_outside.toml", &scene("[[svg]]\nfile = \"../outside.svg\"\n"));
 
     // HP-GL and G-code: arcs that multiply bytes into points, numbers that overflow.
-    write(d, "arcs.hpgl", "IN;SP1;PA0,0;PD;".to_string().repeat(1).as_bytes());
     {
         let mut arcs = b"IN;SP1;PA1000,1000;PD;".to_vec();
         while arcs.len() < 170_000 {

@@ -30,7 +30,7 @@ pub fn dedupe(paths: &[Polyline], tol: f64) -> Vec<Polyline> {
             let (a, b) = (w[0], w[1]);
             let d = b - a;
             let len = d.length();
-            if !(len > tol) {
+            if len.is_nan() || len <= tol {
                 continue;
             }
             let mut u = d / len;

@@ -130,7 +130,7 @@ pub fn build_curve(item: &mut Item) -> Result<SceneItem> {
             }
             // The sweep is the one value whose size sets the work (a Bézier piece per quarter turn):
             // bounded before any work. More than ten turns only redraws the same ellipse.
-            if !((end - start).abs() <= MAX_ARC_SWEEP_DEG) {
+            if (end - start).abs().is_nan() || (end - start).abs() > MAX_ARC_SWEEP_DEG {
                 return Err(item.key_error(
                     "end",
                     format!(
