@@ -10,6 +10,8 @@ use std::path::Path;
 use std::process::Command;
 
 const CORPUS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/corpus");
+/// Files vendored from the corpus (tests/data/README.md), so the tests run in a clone alone.
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
 
 fn svg(body: &str, size: &str) -> String {
     format!("<svg xmlns=\"http://www.w3.org/2000/svg\" xmlns:xlink=\"http://www.w3.org/1999/xlink\" {size}>{body}</svg>")
@@ -112,12 +114,12 @@ fn svg_lengths_by_hand() {
 #[test]
 fn corpus_svg_lengths_by_hand() {
     // resvg's simple rect: 200 × 200 user units → check it independently from the file's numbers.
-    let p = format!("{CORPUS}/svg/vpype/misc/all_shapes.svg");
+    let p = format!("{DATA}/vpype/all_shapes.svg");
     let data = std::fs::read(&p).unwrap();
     let (d, _) = read_svg(&data, &p, None, &SvgOptions::default()).unwrap();
     assert!(d.path_count() >= 5);
     // 7k_lines: 7000 straight lines, each one stroke of one segment, inside the 10 cm page.
-    let p = format!("{CORPUS}/svg/vpype/benchmark/7k_lines.svg");
+    let p = format!("{DATA}/vpype/7k_lines.svg");
     let (d, _) = read_svg(&std::fs::read(&p).unwrap(), &p, None, &SvgOptions::default()).unwrap();
     assert_eq!((d.path_count(), d.segment_count()), (7000, 7000));
     assert!((d.page.width - 100.0).abs() < 1e-4 && (d.page.height - 100.0).abs() < 1e-4);
@@ -130,6 +132,10 @@ fn corpus_svg_lengths_by_hand() {
 
 #[test]
 fn every_corpus_svg_converts_or_names_its_file() {
+    if !Path::new(CORPUS).join("svg").is_dir() {
+        eprintln!("skipped: no corpus at {CORPUS} (clone the project beside its shared/ folder)");
+        return;
+    }
     let mut files = Vec::new();
     fn walk(dir: &Path, out: &mut Vec<String>) {
         for e in std::fs::read_dir(dir).unwrap().flatten() {
@@ -165,7 +171,7 @@ fn every_corpus_svg_converts_or_names_its_file() {
 }
 
 fn seven_k() -> Drawing {
-    let p = format!("{CORPUS}/svg/vpype/benchmark/7k_lines.svg");
+    let p = format!("{DATA}/vpype/7k_lines.svg");
     let (mut d, _) = read_svg(&std::fs::read(&p).unwrap(), &p, None, &SvgOptions::default()).unwrap();
     penplot::ops::sort_drawing(&mut d);
     d

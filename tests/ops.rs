@@ -7,10 +7,11 @@ use penplot::ops::hatch::{hatch, inside, FillRule, Hatch};
 use penplot::ops::{optimize, Optimize, Stats};
 use std::collections::HashMap;
 
-const CORPUS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/corpus");
+/// Files vendored from the corpus (tests/data/README.md), so the tests run in a clone alone.
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
 
 fn load(rel: &str) -> Drawing {
-    let p = format!("{CORPUS}/{rel}");
+    let p = format!("{DATA}/{rel}");
     read_svg(&std::fs::read(&p).unwrap(), &p, None, &SvgOptions::default()).unwrap().0
 }
 
@@ -54,9 +55,9 @@ fn same_drawing(input: &Drawing, output: &Drawing, merge_tol: f64) {
 #[test]
 fn optimised_corpus_drawings_are_the_same_drawing_with_less_travel() {
     for (rel, limit_m) in [
-        ("svg/bench/random_lines_10k.svg", 11.8),
-        ("svg/vpype/benchmark/multi_skull.svg", 11.16),
-        ("svg/vpype/benchmark/7k_lines.svg", 5.30),
+        ("bench/random_lines_10k.svg", 11.8),
+        ("vpype/multi_skull.svg", 11.16),
+        ("vpype/7k_lines.svg", 5.30),
     ] {
         let input = load(rel);
         let mut out = input.clone();
@@ -72,9 +73,9 @@ fn optimised_corpus_drawings_are_the_same_drawing_with_less_travel() {
 
 #[test]
 fn no_optimize_keeps_every_path_as_one_polyline_in_order() {
-    let input = load("svg/vpype/benchmark/multi_skull.svg");
+    let input = load("vpype/multi_skull.svg");
     let d = penplot::job::load(
-        &format!("{CORPUS}/svg/vpype/benchmark/multi_skull.svg"),
+        &format!("{DATA}/vpype/multi_skull.svg"),
         &penplot::job::Options::default(),
     )
     .unwrap()
