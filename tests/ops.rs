@@ -54,11 +54,9 @@ fn same_drawing(input: &Drawing, output: &Drawing, merge_tol: f64) {
 
 #[test]
 fn optimised_corpus_drawings_are_the_same_drawing_with_less_travel() {
-    for (rel, limit_m) in [
-        ("bench/random_lines_10k.svg", 11.8),
-        ("vpype/multi_skull.svg", 11.16),
-        ("vpype/7k_lines.svg", 5.30),
-    ] {
+    for (rel, limit_m) in
+        [("bench/random_lines_10k.svg", 11.8), ("vpype/multi_skull.svg", 11.16), ("vpype/7k_lines.svg", 5.30)]
+    {
         let input = load(rel);
         let mut out = input.clone();
         optimize(&mut out, &Optimize::default());
@@ -74,12 +72,9 @@ fn optimised_corpus_drawings_are_the_same_drawing_with_less_travel() {
 #[test]
 fn no_optimize_keeps_every_path_as_one_polyline_in_order() {
     let input = load("vpype/multi_skull.svg");
-    let d = penplot::job::load(
-        &format!("{DATA}/vpype/multi_skull.svg"),
-        &penplot::job::Options::default(),
-    )
-    .unwrap()
-    .0;
+    let d = penplot::job::load(&format!("{DATA}/vpype/multi_skull.svg"), &penplot::job::Options::default())
+        .unwrap()
+        .0;
     assert_eq!(d, input);
 }
 

@@ -228,6 +228,16 @@ fn simulate_command_serves_a_real_port_that_plot_opens() {
     }
 }
 
+/// Waits until `path` exists: the event a plot's checkpoint marks (polling the file system, which
+/// has no notification here; bounded so a plot that never confirms fails the test).
+fn wait_for_file(path: &std::path::Path) {
+    let limit = std::time::Instant::now() + Duration::from_secs(60);
+    while !path.exists() {
+        assert!(std::time::Instant::now() < limit, "{} never appeared", path.display());
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 /// Runs `penplot` with `args` in the crate's root.
 fn penplot(args: &[&str], cwd: &std::path::Path) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_penplot")).args(args).current_dir(cwd).output().unwrap()
@@ -238,21 +248,22 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_drawing() {
     let dir = tempfile::tempdir().unwrap();
     let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
     let out = dir.path().join("plotted.svg");
-    // At the real 9600 baud the demo takes about 3 s: interrupt it after one.
+    // At the real 9600 baud the demo takes about 3.5 s: interrupt it once the plotter has
+    // confirmed something (the checkpoint appears; it is written at most every 0.5 s).
+    let checkpoint = dir.path().join("demo.toml.checkpoint");
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
         .args(["plot", demo, "--device", "hp7475a", "--simulate", out.to_str().unwrap()])
         .current_dir(dir.path())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(1200));
+    wait_for_file(&checkpoint);
     let killed = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
     assert!(killed.success());
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{err}");
     assert!(err.contains("stopped by Ctrl-C") && err.contains("--resume"), "{err}");
-    let checkpoint = dir.path().join("demo.toml.checkpoint");
     let cp = std::fs::read_to_string(&checkpoint).unwrap();
     assert!(cp.contains("confirmed = ") && !cp.contains("confirmed = 0\n"), "{cp}");
     // The pen was lifted and put away after the abort: the sheet ends with PU;SP0;.
@@ -263,7 +274,7 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_drawing() {
         String::from_utf8_lossy(&sheet[sheet.len().saturating_sub(40)..])
     );
     let first = std::fs::read_to_string(&out).unwrap().matches("<polyline").count();
-    assert!(first > 0 && first < 12, "{first} strokes before the interruption");
+    assert!(first > 0 && first < 15, "{first} strokes before the interruption");
     // Resume: the sheet then holds every segment of the demo.
     let o = penplot(
         &[
@@ -538,14 +549,15 @@ fn ctrl_c_stops_a_grbl_plot_from_the_command_line() {
     let dir = tempfile::tempdir().unwrap();
     let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
     let out = dir.path().join("g.svg");
-    // About 8 s at 9600 baud: a real SIGINT in mid-plot, while reads are waiting on the port.
+    // About 8 s at 9600 baud: a real SIGINT in mid-plot, while reads are waiting on the port,
+    // once the controller has confirmed something (the checkpoint appears).
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
         .args(["plot", demo, "--device", "grbl-servo", "--baud", "9600", "--simulate", out.to_str().unwrap()])
         .current_dir(dir.path())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
+    wait_for_file(&dir.path().join("demo.toml.checkpoint"));
     assert!(std::process::Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
