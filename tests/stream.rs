@@ -170,14 +170,19 @@ fn marlin_that_always_asks_to_resend_ends_the_stream() {
     let done = Arc::new(AtomicBool::new(false));
     let d2 = done.clone();
     let sim = std::thread::spawn(move || {
-        MarlinSim { corrupt_every: 1, seed: 7, faults: Default::default() }.run(&mut master, || d2.load(Ordering::SeqCst))
+        MarlinSim { corrupt_every: 1, seed: 7, faults: Default::default() }
+            .run(&mut master, || d2.load(Ordering::SeqCst))
     });
     let e = stream_marlin(&mut slave, &code, Duration::from_secs(5), |_, _| {}).unwrap_err();
     done.store(true, Ordering::SeqCst);
     let executed = sim.join().unwrap();
     assert!(executed.is_empty(), "{executed:?}");
     assert_eq!(e.exit_code(), 3);
-    assert!(e.message.contains("resend line") && e.message.contains("times without progress"), "{}", e.message);
+    assert!(
+        e.message.contains("resend line") && e.message.contains("times without progress"),
+        "{}",
+        e.message
+    );
 }
 
 #[test]

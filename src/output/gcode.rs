@@ -7,14 +7,38 @@ use crate::ops::clip::clip_drawing;
 use crate::profile::{GcodeDialect, Profile};
 use std::fmt::Write;
 
+/// What the G-code writer produced besides the text.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GcodeReport {
+    /// Segments cut or dropped because they left the bed's hard-clip area.
+    pub clipped_segments: usize,
+    /// Strokes not plotted because their whole extent is below the device's resolution
+    /// ([`Profile::resolution`], one motor step): each would have cost a pen lift for a dot.
+    pub dropped_strokes: usize,
+}
+
 /// Writes `drawing` as G-code for a G-code profile. Returns the text and the number of clipped
-/// segments.
+/// segments ([`write_gcode_report`] also counts the strokes left out as below the resolution).
 ///
 /// Coordinates are in mm (the plotter unit only sets the rounding), absolute (`G90`), the page mapped
 /// by `map` (so the bed's origin and axis direction come from the profile). Pen-up moves are `G0`,
 /// pen-down moves `G1` with the pen-down feed; where the dialect allows arcs and `arcs` is set, runs
-/// of at least four vertices within `arc_tolerance` mm of one circle become one `G2`/`G3`.
+/// of at least four vertices within `arc_tolerance` mm of one circle become one `G2`/`G3`. A stroke
+/// whose extent after rounding is below the device's resolution ([`Profile::resolution`]) is left
+/// out, so no pen lift is spent on it.
 pub fn write_gcode(drawing: &Drawing, profile: &Profile, map: &PlotterMap, arcs: bool) -> (String, usize) {
+    let (text, rep) = write_gcode_report(drawing, profile, map, arcs);
+    (text, rep.clipped_segments)
+}
+
+/// [`write_gcode`], with the report of what was clipped and what was left out as below the
+/// device's resolution.
+pub fn write_gcode_report(
+    drawing: &Drawing,
+    profile: &Profile,
+    map: &PlotterMap,
+    arcs: bool,
+) -> (String, GcodeReport) {
     let dialect = profile.gcode.clone().unwrap_or_else(|| GcodeDialect {
         pen_up: vec!["M5".into()],
         pen_down: vec!["M3 S30".into()],
@@ -35,10 +59,12 @@ pub fn write_gcode(drawing: &Drawing, profile: &Profile, map: &PlotterMap, arcs:
     }
     let feed_down = profile.speed.pen_down_mm_s * 60.0;
     let feed_up = profile.speed.pen_up_mm_s * 60.0;
-    let mm = |p: Point| -> Point {
+    let units = |p: Point| -> (i64, i64) {
         let q = map.to_device(p);
-        Point::new(q.x.round() * unit, q.y.round() * unit)
+        (q.x.round() as i64, q.y.round() as i64)
     };
+    let resolution = profile.resolution();
+    let mut dropped = 0;
     let fmt = |v: f64| -> String {
         let s = format!("{v:.dec$}");
         let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
@@ -61,8 +87,17 @@ pub fn write_gcode(drawing: &Drawing, profile: &Profile, map: &PlotterMap, arcs:
             let _ = writeln!(out, "; pen {}", layer.pen);
         }
         for path in &layer.paths {
-            let pts: Vec<Point> = path.points.iter().map(|&p| mm(p)).collect();
-            let Some(&s) = pts.first() else { continue };
+            if path.points.is_empty() {
+                continue;
+            }
+            let dev: Vec<(i64, i64)> = path.points.iter().map(|&p| units(p)).collect();
+            if super::hpgl::below_resolution(&dev, unit, resolution) {
+                dropped += 1;
+                continue;
+            }
+            let pts: Vec<Point> =
+                dev.iter().map(|&(x, y)| Point::new(x as f64 * unit, y as f64 * unit)).collect();
+            let s = pts[0];
             let _ = writeln!(out, "G0 X{} Y{} F{}", fmt(s.x), fmt(s.y), fmt(feed_up));
             for l in &dialect.pen_down {
                 let _ = writeln!(out, "{l}");
@@ -110,7 +145,7 @@ pub fn write_gcode(drawing: &Drawing, profile: &Profile, map: &PlotterMap, arcs:
     for l in &dialect.footer {
         let _ = writeln!(out, "{l}");
     }
-    (out, clipped)
+    (out, GcodeReport { clipped_segments: clipped, dropped_strokes: dropped })
 }
 
 /// The longest run of vertices from `start` (at least 4 points, at most a half turn) that lies within

@@ -14,6 +14,24 @@ pub struct HpglReport {
     pub clipped_segments: usize,
     /// Points written.
     pub points: usize,
+    /// Strokes not plotted because their whole extent is below the device's resolution
+    /// ([`Profile::resolution`]): each would have cost a pen lift for a dot.
+    pub dropped_strokes: usize,
+}
+
+/// Whether a stroke, as device points in whole plotter units of `unit_mm`, lies below the device's
+/// resolution: both sides of its bounding box shorter than `resolution_mm` (a stroke of exactly one
+/// resolution is kept). A single point is below any resolution.
+pub(crate) fn below_resolution(points: &[(i64, i64)], unit_mm: f64, resolution_mm: f64) -> bool {
+    let Some(&(x0, y0)) = points.first() else { return true };
+    let (mut lo, mut hi) = ((x0, y0), (x0, y0));
+    for &(x, y) in points {
+        lo = (lo.0.min(x), lo.1.min(y));
+        hi = (hi.0.max(x), hi.1.max(y));
+    }
+    let extent = (hi.0 - lo.0).max(hi.1 - lo.1) as f64 * unit_mm;
+    // A relative margin, so that 4 × 0.001 mm is not below 0.004 mm by a rounding error.
+    extent < resolution_mm * (1.0 - 1e-9)
 }
 
 /// Writes `drawing` as HP-GL for `profile`, mapped by `map`.
@@ -27,7 +45,8 @@ pub struct HpglReport {
 /// coordinate is relative (`PR`), and each relative step is the difference of *absolutely rounded*
 /// positions, so rounding never accumulates: every vertex lands within half a unit of its exact place.
 /// Strokes are clipped to the hard-clip area first (reported, never sent outside). Ends with a pen
-/// lift and `SP0;` (pen put away).
+/// lift and `SP0;` (pen put away). Strokes whose extent after rounding is below the device's
+/// resolution ([`Profile::resolution`]) are left out and counted.
 pub fn write_hpgl(drawing: &Drawing, profile: &Profile, map: &PlotterMap) -> (String, HpglReport) {
     let mut d = drawing.clone();
     let clipped = clip_drawing(&mut d, &map.clip_rect());
@@ -49,11 +68,20 @@ pub fn write_hpgl(drawing: &Drawing, profile: &Profile, map: &PlotterMap) -> (St
     };
     let mut pos: Option<(i64, i64)> = None;
     let mut points = 0;
+    let mut dropped = 0;
+    let resolution = profile.resolution();
     for layer in &d.layers {
         let _ = write!(out, "SP{};", layer.pen);
         for path in &layer.paths {
-            let Some(&first) = path.points.first() else { continue };
-            let start = clamp(first);
+            if path.points.is_empty() {
+                continue;
+            }
+            let pts: Vec<(i64, i64)> = path.points.iter().map(|&p| clamp(p)).collect();
+            if below_resolution(&pts, map.unit(), resolution) {
+                dropped += 1;
+                continue;
+            }
+            let start = pts[0];
             match pos {
                 None => {
                     let _ = write!(out, "PU{},{};PR;", start.0, start.1);
@@ -67,8 +95,7 @@ pub fn write_hpgl(drawing: &Drawing, profile: &Profile, map: &PlotterMap) -> (St
             let mut cur = start;
             out.push_str("PD");
             let mut first_coord = true;
-            for &pt in &path.points[1..] {
-                let q = clamp(pt);
+            for &q in &pts[1..] {
                 if !first_coord {
                     out.push(',');
                 }
@@ -81,7 +108,7 @@ pub fn write_hpgl(drawing: &Drawing, profile: &Profile, map: &PlotterMap) -> (St
         }
     }
     out.push_str("PU;SP0;");
-    (out, HpglReport { clipped_segments: clipped, points })
+    (out, HpglReport { clipped_segments: clipped, points, dropped_strokes: dropped })
 }
 
 /// A number without a trailing `.0`.

@@ -38,10 +38,33 @@ pub fn encode_number(v: i64, base: PeBase, out: &mut Vec<u8>) {
     }
 }
 
+/// What the HP-GL/2 writer produced besides the bytes.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PeReport {
+    /// Segments cut or dropped because they left the paper's hard-clip area.
+    pub clipped_segments: usize,
+    /// Strokes not plotted because their whole extent is below the device's resolution.
+    pub dropped_strokes: usize,
+}
+
 /// Writes `drawing` as HP-GL/2 with `PE` coordinates: `IN;`, then one `PE` per layer (its pen selected
-/// inside), and a final `PU;SP0;`. Strokes are clipped to the hard-clip area first; returns the bytes
-/// and how many segments were clipped.
+/// inside), and a final `PU;SP0;`. Strokes are clipped to the hard-clip area first; strokes that
+/// round to a single plotter unit are left out (see [`write_hpgl2_report`] for a coarser
+/// resolution). Returns the bytes and how many segments were clipped.
 pub fn write_hpgl2(drawing: &Drawing, map: &PlotterMap, base: PeBase) -> (Vec<u8>, usize) {
+    let (bytes, rep) = write_hpgl2_report(drawing, map, base, map.unit());
+    (bytes, rep.clipped_segments)
+}
+
+/// [`write_hpgl2`] for a device of resolution `resolution_mm` (the profile's
+/// [`crate::profile::Profile::resolution`]): strokes whose extent after rounding is below it are left
+/// out, and counted in the report with the clipped segments.
+pub fn write_hpgl2_report(
+    drawing: &Drawing,
+    map: &PlotterMap,
+    base: PeBase,
+    resolution_mm: f64,
+) -> (Vec<u8>, PeReport) {
     let mut d = drawing.clone();
     let clipped = clip_drawing(&mut d, &map.clip_rect());
     let mut out = Vec::with_capacity(d.segment_count() * 4 + 64);
@@ -53,14 +76,22 @@ pub fn write_hpgl2(drawing: &Drawing, map: &PlotterMap, base: PeBase) -> (Vec<u8
     };
     let mut pos = (0i64, 0i64);
     let mut first = true;
+    let mut dropped = 0;
     for layer in &d.layers {
         out.extend_from_slice(format!("SP{};PE", layer.pen).as_bytes());
         if base == PeBase::B32 {
             out.push(b'7');
         }
         for path in &layer.paths {
-            let Some(&start) = path.points.first() else { continue };
-            let s = round(start);
+            if path.points.is_empty() {
+                continue;
+            }
+            let pts: Vec<(i64, i64)> = path.points.iter().map(|&p| round(p)).collect();
+            if super::hpgl::below_resolution(&pts, map.unit(), resolution_mm) {
+                dropped += 1;
+                continue;
+            }
+            let s = pts[0];
             if first {
                 // The first move is absolute: `<` (pen up) and `=` (absolute).
                 out.extend_from_slice(b"<=");
@@ -73,8 +104,7 @@ pub fn write_hpgl2(drawing: &Drawing, map: &PlotterMap, base: PeBase) -> (Vec<u8
                 encode_number(s.1 - pos.1, base, &mut out);
             }
             pos = s;
-            for &p in &path.points[1..] {
-                let q = round(p);
+            for &q in &pts[1..] {
                 encode_number(q.0 - pos.0, base, &mut out);
                 encode_number(q.1 - pos.1, base, &mut out);
                 pos = q;
@@ -83,7 +113,7 @@ pub fn write_hpgl2(drawing: &Drawing, map: &PlotterMap, base: PeBase) -> (Vec<u8
         out.push(b';');
     }
     out.extend_from_slice(b"PU;SP0;");
-    (out, clipped)
+    (out, PeReport { clipped_segments: clipped, dropped_strokes: dropped })
 }
 
 #[cfg(test)]

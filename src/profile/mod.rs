@@ -151,6 +151,10 @@ pub struct Profile {
     pub language: Language,
     /// One plotter unit in mm.
     pub unit_mm: f64,
+    /// The smallest distance the device really moves, mm (one motor step): strokes whose whole
+    /// extent is below it are not plotted. Without it, one plotter unit ([`Profile::resolution`]).
+    #[serde(default)]
+    pub resolution_mm: Option<f64>,
     /// Number of pens.
     pub pens: u32,
     /// Where plotter (0, 0) is.
@@ -207,6 +211,9 @@ impl Profile {
             return Err("`name` is empty".into());
         }
         range("unit_mm", self.unit_mm, 1e-4, 10.0, "mm")?;
+        if let Some(r) = self.resolution_mm {
+            range("resolution_mm", r, 1e-4, 1.0, "mm")?;
+        }
         range("pens", self.pens as f64, 1.0, MAX_PENS as f64, "pens")?;
         let s = &self.speed;
         positive("speed.pen_down_mm_s", s.pen_down_mm_s, MAX_SPEED_MM_S, "mm/s")?;
@@ -281,6 +288,12 @@ impl Profile {
             }
         }
         Ok(())
+    }
+
+    /// The device's resolution in mm: `resolution_mm`, else one plotter unit (`unit_mm`). The
+    /// writers drop a stroke whose extent after rounding is below it.
+    pub fn resolution(&self) -> f64 {
+        self.resolution_mm.unwrap_or(self.unit_mm)
     }
 
     /// Finds a profile: a path (containing `/` or ending in `.toml`), else a user profile of that
@@ -393,6 +406,23 @@ mod tests {
         let p = Profile::find("hp7475a").unwrap();
         assert_eq!(p.paper(Some("A3")).unwrap().x_range, [0, 16158]);
         assert!(Profile::find("hp9999").unwrap_err().message.contains("unknown device"));
+    }
+
+    #[test]
+    fn resolution_defaults_to_the_unit_and_is_validated() {
+        let hp = Profile::find("hp7475a").unwrap();
+        assert_eq!(hp.resolution(), hp.unit_mm);
+        // Grbl's $100/$101 = 250 steps/mm.
+        assert_eq!(Profile::find("grbl-servo").unwrap().resolution(), 0.004);
+        assert_eq!(Profile::find("grbl-z").unwrap().resolution(), 0.004);
+        let text = SHIPPED.iter().find(|(n, _)| *n == "hp7475a").map(|(_, t)| *t).unwrap();
+        for bad in ["0", "-0.01", "nan", "2.0"] {
+            let t = text.replacen("pens = 6", &format!("resolution_mm = {bad}\npens = 6"), 1);
+            let e = Profile::parse(&t, "p.toml").unwrap_err();
+            assert!(e.message.contains("resolution_mm"), "{bad}: {}", e.message);
+        }
+        let t = text.replacen("pens = 6", "resolution_mm = 0.05\npens = 6", 1);
+        assert_eq!(Profile::parse(&t, "p.toml").unwrap().resolution(), 0.05);
     }
 
     #[test]
