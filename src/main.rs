@@ -895,6 +895,7 @@ fn plot(a: PlotArgs) -> Result<()> {
                 reserve: profile.serial.reserve,
                 line_rate,
                 model: Some(model_of(&profile)),
+                pace: penplot::device::Pace::of(&profile),
                 ..StreamOptions::default()
             };
             penplot::device::stream_units(&mut port, &units, preamble, start, &so, &mut mon).map(|r| {

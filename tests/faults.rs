@@ -161,6 +161,8 @@ fn hp_campaign(flow: Flow) {
                 line_rate: RATE,
                 xoff_threshold: 256,
                 poll: Duration::from_millis(40),
+                // The profile's speeds, as `plot` passes them (the simulator moves instantly).
+                pace: penplot::device::Pace::of(&penplot::profile::Profile::find("hp7475a").unwrap()),
                 ..StreamOptions::default()
             };
             let mut rec = Recorder { confirmed: start, ..Recorder::default() };

@@ -390,7 +390,10 @@ fn device_faults_give_one_line_exit_3_and_leave_the_pen_up() {
     let got = h.join().unwrap();
     check(&o, &port, "RS-232 error 15");
     let tail = String::from_utf8_lossy(&got[got.len().saturating_sub(20)..]).into_owned();
-    assert!(got.ends_with(b"PU;"), "the pen is lifted last: {tail:?}");
+    assert!(
+        got.ends_with(b"\x1b.KPU;SP0;"),
+        "the buffer is discarded, the pen lifted and put away last: {tail:?}"
+    );
     // A port in use.
     let (master, mut slave) = TTYPort::pair().unwrap();
     slave.set_exclusive(true).unwrap();

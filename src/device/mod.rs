@@ -7,6 +7,7 @@ pub mod control;
 pub mod grbl;
 pub mod job;
 pub mod marlin;
+pub mod pace;
 pub mod sim;
 pub mod stream;
 
@@ -14,6 +15,7 @@ pub use control::{Monitor, Quiet, Recorder};
 pub use grbl::{stream_grbl, GrblReport, GrblSim, GrblSimReport};
 pub use job::{Checkpoint, PlotJob};
 pub use marlin::{numbered, stream_marlin, MarlinReport, MarlinSim};
+pub use pace::Pace;
 pub use sim::{Faults, SimConfig, SimReport, Simulator};
 pub use stream::{
     query_hard_clip, split_instructions, stream_hpgl, stream_units, Flow, ReadWrite, StreamOptions,

@@ -5,7 +5,11 @@
 //! instructions `OI` (model) and `OH` (hard-clip limits), answered once what precedes them is
 //! plotted. It records an overflow when abused, and can inject faults ([`Faults`]): reply delays,
 //! stalls, XOFF storms, corrupted replies and lost XONs, an RS-232 error, an unplugged cable, a
-//! power cycle.
+//! power cycle, a plotter that hangs (silent, or answering but taking nothing).
+//!
+//! With [`SimConfig::speed`] set, pen moves take time as on a real plotter: it takes an
+//! instruction's coordinate pair (or a `CI`) off its buffer, then carries the move out, taking
+//! nothing more meanwhile — a long stroke keeps the buffer full while the plotter answers queries.
 
 use super::stream::Flow;
 use std::collections::VecDeque;
@@ -38,6 +42,12 @@ pub struct Faults {
     pub power_cycle_at: Option<usize>,
     /// How long the power stays off, ms.
     pub off_ms: u64,
+    /// The plotter hangs after this many bytes, the cable still in: it answers nothing and plots
+    /// nothing more (what arrives is kept in [`SimReport::ignored`]).
+    pub silent_at: Option<usize>,
+    /// The plotter stops plotting after this many bytes but goes on answering: its buffer never
+    /// drains and `ESC.O` reports nothing (no VIEW, no paper lever).
+    pub wedged_at: Option<usize>,
 }
 
 impl Faults {
@@ -61,6 +71,8 @@ impl Faults {
             unplug_at: (seed % 3 == 1).then_some(fatal),
             power_cycle_at: (seed % 3 == 2).then_some(fatal),
             off_ms,
+            silent_at: None,
+            wedged_at: None,
         }
     }
 }
@@ -80,6 +92,9 @@ pub struct SimConfig {
     pub hard_clip: [i64; 4],
     /// Faults to inject.
     pub faults: Faults,
+    /// Plotter units per second a pen move takes, pen up or down (0: moves take no time). The
+    /// buffer drains at [`SimConfig::rate`] between moves and not at all during one.
+    pub speed: f64,
     /// What is already on the sheet (an earlier run of the same job): the plotter carries on from
     /// it, including an instruction cut off by an unplugged cable, and [`SimReport::plotted`] holds it
     /// all.
@@ -96,6 +111,7 @@ impl SimConfig {
             flow: Flow::BufferQuery,
             hard_clip: [0, 0, 10365, 7962],
             faults: Faults::default(),
+            speed: 0.0,
             sheet: Vec::new(),
         }
     }
@@ -116,6 +132,8 @@ pub struct SimReport {
     pub lost: usize,
     /// Whether the cable was pulled.
     pub unplugged: bool,
+    /// What arrived after the plotter went silent ([`Faults::silent_at`]).
+    pub ignored: Vec<u8>,
 }
 
 /// A simulated plotter on one end of a link.
@@ -160,6 +178,10 @@ impl Simulator {
         let mut storms = f.storm_at.clone();
         let mut stalls = f.stall_at.clone();
         let mut replies_made = 0u64;
+        let mut silent = false;
+        let mut wedged = false;
+        let mut motion = Motion::default();
+        let mut moving_until: Option<Instant> = None;
         let corrupt = |rng: &mut crate::fractal::Rng, made: &mut u64| -> bool {
             *made += 1;
             f.corrupt_every > 0 && (rng.next_f64() * f.corrupt_every as f64) < 1.0
@@ -175,8 +197,10 @@ impl Simulator {
                 match read_some(port, &mut inbuf[..want]) {
                     Some(n) => n,
                     None => {
-                        // The link is gone; a plotter goes on plotting what it has.
-                        rep.plotted.extend(buf.drain(..));
+                        // The link is gone; a plotter goes on plotting what it has (unless hung).
+                        if !silent && !wedged {
+                            rep.plotted.extend(buf.drain(..));
+                        }
                         break;
                     }
                 }
@@ -186,6 +210,14 @@ impl Simulator {
             for &b in &inbuf[..n] {
                 rep.received += 1;
                 let at = rep.received;
+                if silent || f.silent_at.is_some_and(|s| at >= s) {
+                    silent = true;
+                    rep.ignored.push(b);
+                    continue;
+                }
+                if f.wedged_at.is_some_and(|w| at >= w) {
+                    wedged = true;
+                }
                 if f.unplug_at.is_some_and(|u| at >= u) {
                     unplug = true;
                     break;
@@ -201,6 +233,8 @@ impl Simulator {
                     handshake = false;
                     xoff_sent = false;
                     enq_pending = false;
+                    motion = Motion::default();
+                    moving_until = None;
                     power_off(port, f.off_ms);
                     last = Instant::now();
                     break;
@@ -246,6 +280,7 @@ impl Simulator {
                             b'K' => {
                                 buf.clear();
                                 drop_partial(&mut rep.plotted);
+                                motion.abort();
                                 None
                             }
                             _ => None,
@@ -312,7 +347,10 @@ impl Simulator {
             if stalled_until.is_some_and(|t| now >= t) {
                 stalled_until = None;
             }
-            let stalled = stalled_until.is_some();
+            if moving_until.is_some_and(|t| now >= t) {
+                moving_until = None;
+            }
+            let stalled = stalled_until.is_some() || moving_until.is_some() || silent || wedged;
             credit += if stalled {
                 0.0
             } else if cfg.rate > 0.0 {
@@ -326,6 +364,14 @@ impl Simulator {
                 let b = buf.pop_front().unwrap_or(b';');
                 credit -= 1.0;
                 rep.plotted.push(b);
+                if let Some(units) = motion.feed(b) {
+                    if cfg.speed > 0.0 && units > 0.0 {
+                        // Carry the move out before taking anything more.
+                        let secs = (units / cfg.speed).min(3600.0);
+                        moving_until = Some(now + Duration::from_secs_f64(secs));
+                        credit = 0.0;
+                    }
+                }
                 if b == b';' || b.is_ascii_alphabetic() {
                     match tail {
                         [b'O', b'I'] => output_reply = Some(cfg.model.clone()),
@@ -344,8 +390,12 @@ impl Simulator {
             if let Some(r) = output_reply {
                 replies.extend_from_slice(format!("{r}\r").as_bytes());
             }
+            if silent {
+                replies.clear();
+            }
             let free = cfg.buffer - buf.len();
             match cfg.flow {
+                _ if silent => {}
                 Flow::XonXoff if handshake => {
                     if !xoff_sent && free < xoff_threshold {
                         replies.push(XOFF);
@@ -381,7 +431,7 @@ impl Simulator {
             if n > 0 {
                 quiet_since = Instant::now();
             }
-            if buf.is_empty() && stop() && quiet_since.elapsed() >= QUIET_BEFORE_STOP {
+            if (buf.is_empty() || silent || wedged) && stop() && quiet_since.elapsed() >= QUIET_BEFORE_STOP {
                 break;
             }
             if n == 0 {
@@ -389,6 +439,106 @@ impl Simulator {
             }
         }
         rep
+    }
+}
+
+/// The pen moves of the plotted bytes, as far as the simulator times them: the coordinate pairs of
+/// `PA`/`PR`/`PU`/`PD` (absolute or relative), each complete at the separator or letter after it,
+/// and `CI` (around the circle and back to its centre), complete at its end. Other instructions
+/// take no time; `PE` and `LB` data are skipped.
+#[derive(Default)]
+struct Motion {
+    mn: Vec<u8>,
+    in_params: bool,
+    skip_to: Option<u8>,
+    num: String,
+    nums: Vec<f64>,
+    pos: (f64, f64),
+    relative: bool,
+}
+
+impl Motion {
+    /// Feeds one plotted byte; the length of a move it completes, plotter units.
+    fn feed(&mut self, b: u8) -> Option<f64> {
+        if let Some(end) = self.skip_to {
+            if b == end {
+                self.skip_to = None;
+                self.in_params = false;
+                self.mn.clear();
+            }
+            return None;
+        }
+        if !self.in_params {
+            if b.is_ascii_alphabetic() {
+                self.mn.push(b.to_ascii_uppercase());
+                if self.mn.len() == 2 {
+                    self.begin();
+                }
+            }
+            return None;
+        }
+        if b.is_ascii_digit() || b == b'.' || b == b'-' || b == b'+' {
+            self.num.push(b as char);
+            return None;
+        }
+        let moved = self.end_number();
+        if b == b';' || b.is_ascii_alphabetic() {
+            let ended = self.end_instruction();
+            self.in_params = false;
+            self.mn.clear();
+            if b.is_ascii_alphabetic() {
+                self.mn.push(b.to_ascii_uppercase());
+            }
+            return moved.or(ended);
+        }
+        moved
+    }
+
+    /// Forgets the instruction in progress (`ESC.K`); the pen stays where it is.
+    fn abort(&mut self) {
+        *self = Motion { pos: self.pos, relative: self.relative, ..Motion::default() };
+    }
+
+    fn begin(&mut self) {
+        self.in_params = true;
+        self.nums.clear();
+        self.num.clear();
+        match self.mn.as_slice() {
+            b"PA" => self.relative = false,
+            b"PR" => self.relative = true,
+            b"IN" => self.relative = false,
+            b"PE" => self.skip_to = Some(b';'),
+            b"LB" => self.skip_to = Some(0x03),
+            _ => {}
+        }
+    }
+
+    fn end_number(&mut self) -> Option<f64> {
+        if self.num.is_empty() {
+            return None;
+        }
+        let v = self.num.parse::<f64>().unwrap_or(0.0);
+        self.num.clear();
+        self.nums.push(v);
+        let pairs = matches!(self.mn.as_slice(), b"PA" | b"PR" | b"PU" | b"PD");
+        if !pairs || self.nums.len() % 2 != 0 {
+            return None;
+        }
+        let (x, y) = (self.nums[self.nums.len() - 2], self.nums[self.nums.len() - 1]);
+        let to = if self.relative { (self.pos.0 + x, self.pos.1 + y) } else { (x, y) };
+        let d = (to.0 - self.pos.0).hypot(to.1 - self.pos.1);
+        self.pos = to;
+        Some(d)
+    }
+
+    fn end_instruction(&mut self) -> Option<f64> {
+        if self.mn.as_slice() == b"IN" {
+            self.relative = false;
+        }
+        match (self.mn.as_slice(), self.nums.first()) {
+            (b"CI", Some(r)) => Some(r.abs() * (2.0 + 2.0 * std::f64::consts::PI)),
+            _ => None,
+        }
     }
 }
 

@@ -20,14 +20,22 @@
 //! the void.
 //!
 //! Every flow measures a stall from the last sign of progress (free space changing, XON, ACK, a write
-//! going through), not from the start of the wait, so a slow plot is not a stall; on a stall it reads
-//! `ESC.O`: VIEW pressed means wait, the paper lever up means stop. `ESC.E` is checked every few
-//! kilobytes and at the end. Replies that do not parse are asked again (a corrupted byte is not a
-//! failure). A cancel (Ctrl-C) discards the plotter's buffer (`ESC.K`), lifts the pen and puts it
-//! away (`PU;SP0;`).
+//! going through), not from the start of the wait, so a slow plot is not a stall; and a long
+//! instruction is not one either: the limit is [`StreamOptions::stall`] plus the motion the plotter
+//! holds — the instruction it is carrying out and those still in its buffer, estimated from the
+//! job's bytes with the profile's speeds ([`StreamOptions::pace`], see [`super::pace`]). A 2 m `PD`
+//! keeps the buffer full for seconds without anything wrong. A plotter that stops answering is found
+//! all the same, because `ESC.B` and `ESC.O` are still asked and must be answered within
+//! [`StreamOptions::reply_timeout`] (with hardware flow, where a full plotter takes nothing, not even
+//! a query, within that plus the motion it holds). On a stall it reads `ESC.O`: VIEW pressed means
+//! wait, the paper lever up means stop. `ESC.E` is checked every few kilobytes and at the end.
+//! Replies that do not parse are asked again (a corrupted byte is not a failure). Whatever ends a
+//! stream early — a cancel (Ctrl-C), a device error, a stall — discards the plotter's buffer
+//! (`ESC.K`), lifts the pen and puts it away (`PU;SP0;`), as far as the link still carries them.
 
 use super::control::Monitor;
-use crate::error::{Error, ErrorKind, Result};
+use super::pace::{Pace, Timeline};
+use crate::error::{Error, Result};
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
 
@@ -89,7 +97,8 @@ pub struct StreamOptions {
     pub reserve: usize,
     /// Longest instruction sent in one piece (longer `PD`/`PU`/`PA`/`PR` are re-issued in parts).
     pub max_instruction: usize,
-    /// How long the plotter may show no progress, with data waiting, before it is stalled.
+    /// How long the plotter may show no progress, with data waiting, before it is stalled — beyond
+    /// the motion it holds (see [`StreamOptions::pace`]).
     pub stall: Duration,
     /// How long to wait for a reply line.
     pub reply_timeout: Duration,
@@ -102,6 +111,10 @@ pub struct StreamOptions {
     /// Xon/Xoff and hardware flow: ask `ESC.B` at least this often (besides every quarter buffer
     /// sent); its answer confirms what was plotted and shows the plotter is still there.
     pub poll: Duration,
+    /// The plotter's speeds ([`Pace::of`] the profile), to estimate the motion of the instructions
+    /// it holds: the stall limit is never shorter than that motion. The default is slow, so a stream
+    /// without it waits long rather than too little.
+    pub pace: Pace,
 }
 
 impl Default for StreamOptions {
@@ -116,6 +129,7 @@ impl Default for StreamOptions {
             xoff_threshold: 81,
             model: None,
             poll: Duration::from_millis(250),
+            pace: Pace::default(),
         }
     }
 }
@@ -387,15 +401,28 @@ struct Units<'a> {
     first: usize,
     /// `ends[i]` = bytes of units `0..i`.
     ends: Vec<usize>,
+    /// The motion of the units, by byte.
+    timeline: Timeline,
 }
 
 impl<'a> Units<'a> {
-    fn new(units: &'a [Vec<u8>], preamble: usize, first: usize) -> Units<'a> {
+    fn new(units: &'a [Vec<u8>], preamble: usize, first: usize, pace: &Pace) -> Units<'a> {
         let mut ends = vec![0];
         for u in units {
             ends.push(ends[ends.len() - 1] + u.len());
         }
-        Units { units, preamble, first, ends }
+        Units { units, preamble, first, ends, timeline: Timeline::new(units, pace) }
+    }
+    /// How long the plotter may be busy without taking data when it has certainly consumed
+    /// `consumed` of the `sent` bytes: the motion it holds, with half again as a margin (a plotter
+    /// slower than its profile).
+    fn held(&self, consumed: usize, sent: usize) -> Duration {
+        let s = self.timeline.held(consumed.min(sent), sent) * 1.5;
+        if s.is_finite() && s > 0.0 {
+            Duration::from_secs_f64(s.min(86_400.0))
+        } else {
+            Duration::ZERO
+        }
     }
     fn total(&self) -> usize {
         self.ends[self.ends.len() - 1]
@@ -476,7 +503,7 @@ pub fn stream_units(
         }
         Err(_) => rep.warnings.push("the plotter did not answer OI (its model): continuing".into()),
     }
-    let job = Units::new(units, preamble, first);
+    let job = Units::new(units, preamble, first, &opts.pace);
     let result = match opts.flow {
         Flow::BufferQuery => buffer_query(&mut link, &job, size, opts, monitor, &mut rep),
         Flow::XonXoff | Flow::Hardware => paced(&mut link, &job, size, opts, monitor, &mut rep),
@@ -484,26 +511,17 @@ pub fn stream_units(
         Flow::Grbl | Flow::Marlin => {
             return Err(Error::usage(format!("{} flow control is for G-code devices", opts.flow.name())))
         }
-    }
-    .and_then(|_| check_error(&mut link, opts));
-    match result {
-        Ok(()) => {}
-        Err(e) if e.kind == ErrorKind::Interrupted => {
-            // Stop safely: discard what is buffered, lift the pen and put it away.
-            let _ = link.send(b"\x1b.K");
-            std::thread::sleep(Duration::from_millis(50));
-            let _ = link.send(b"PU;SP0;");
-            return Err(e);
-        }
-        Err(e) => {
-            // Leave the pen up where the link still works. Flows that cut instructions first
-            // abort the one in progress (ESC.K), which the pen lift would otherwise complete.
-            if opts.flow != Flow::BufferQuery {
-                let _ = link.send(b"\x1b.K");
-            }
-            let _ = link.send(b"PU;");
-            return Err(e);
-        }
+    };
+    if let Err(e) = result {
+        // Stop safely, whatever ended the stream (Ctrl-C, a device error, a stall), as far as the
+        // link still carries it: discard what is buffered and the instruction in progress (ESC.K,
+        // which a pen lift would otherwise complete), lift the pen and put it away. What was
+        // discarded is not confirmed, so `--resume` plots it.
+        link.patience = opts.reply_timeout;
+        let _ = link.send(b"\x1b.K");
+        std::thread::sleep(Duration::from_millis(50));
+        let _ = link.send(b"PU;SP0;");
+        return Err(e);
     }
     monitor.confirmed(first + units.len().saturating_sub(preamble));
     Ok(rep)
@@ -525,10 +543,11 @@ fn rs232_error(err: usize) -> Error {
 
 /// Checks `ESC.E` (a plotter error stops the stream; `--resume` continues). Reading the error clears
 /// it, so a garbled answer cannot be asked again: it stops the stream too, to be safe.
-fn check_error(link: &mut HpLink, opts: &StreamOptions) -> Result<()> {
+/// `wait` is how long the answer may take.
+fn check_error(link: &mut HpLink, wait: Duration) -> Result<()> {
     link.lines.clear();
     link.send(b"\x1b.E")?;
-    let line = link.line(opts.reply_timeout)?;
+    let line = link.line(wait)?;
     match line.trim().parse::<usize>() {
         Ok(0) => Ok(()),
         Ok(err) => Err(rs232_error(err)),
@@ -568,12 +587,14 @@ fn buffer_query(
         if next >= job.units.len() {
             break;
         }
+        let limit = opts.stall + job.held(consumed, sent);
+        link.patience = limit;
         if free != last_free {
             last_free = free;
             last_change = Instant::now();
         }
         if sent - checked_at >= ERROR_CHECK_BYTES {
-            check_error(link, opts)?;
+            check_error(link, opts.reply_timeout)?;
             checked_at = sent;
         }
         if monitor.hold() {
@@ -600,7 +621,7 @@ fn buffer_query(
             }
         }
         if batch.is_empty() {
-            if last_change.elapsed() > opts.stall {
+            if last_change.elapsed() > limit {
                 if stall_error(link, opts, &mut rep.retries, last_change.elapsed())? {
                     last_change = Instant::now();
                 }
@@ -614,7 +635,7 @@ fn buffer_query(
         rep.bytes += batch.len();
         monitor.progress(sent, total);
     }
-    Ok(())
+    check_error(link, opts.reply_timeout)
 }
 
 /// Xon/Xoff and hardware flow: small paced writes.
@@ -644,6 +665,14 @@ fn paced(
     let mut polled = Instant::now();
     let mut polled_bytes = 0usize;
     let mut last_free = usize::MAX;
+    // What the plotter has certainly consumed, as of its last answer to ESC.B.
+    let mut consumed = 0usize;
+    // How long an answer may take: with hardware flow a full plotter takes nothing, not even a
+    // query, until the motion it holds frees room.
+    let answer_wait = |consumed: usize, sent: usize| match opts.flow {
+        Flow::Hardware => opts.reply_timeout + job.held(consumed, sent),
+        _ => opts.reply_timeout,
+    };
     while sent < total {
         if monitor.cancelled() {
             return Err(Error::interrupted("stopped by Ctrl-C"));
@@ -653,10 +682,12 @@ fn paced(
             // What the plotter has taken off its buffer is plotted; a plotter that does not answer
             // (unplugged, switched off) stops the stream here, before more is sent into the void.
             let _ = link.port.flush();
-            let free = link.query(b"\x1b.B", opts.reply_timeout, &mut rep.retries)?;
+            link.patience = opts.stall + job.held(consumed, sent);
+            let free = link.query(b"\x1b.B", answer_wait(consumed, sent), &mut rep.retries)?;
             rep.queries += 1;
             rep.min_free = rep.min_free.min(free);
-            monitor.confirmed(job.confirmed(sent.saturating_sub(size.saturating_sub(free))));
+            consumed = consumed.max(sent.saturating_sub(size.saturating_sub(free)));
+            monitor.confirmed(job.confirmed(consumed));
             // A lost XON: there is room again.
             if link.held && (free >= 2 * opts.xoff_threshold.max(1) || free * 2 >= size) {
                 link.held = false;
@@ -673,7 +704,7 @@ fn paced(
                 rep.pauses += 1;
                 was_held = true;
             }
-            if progress_at.elapsed() > opts.stall
+            if progress_at.elapsed() > opts.stall + job.held(consumed, sent)
                 && stall_error(link, opts, &mut rep.retries, progress_at.elapsed())?
             {
                 progress_at = Instant::now();
@@ -702,7 +733,7 @@ fn paced(
             Err(e) if is_wait(&e) => {
                 // Held by CTS (or the driver's own Xon/Xoff): a pause, not an error.
                 rep.pauses += 1;
-                if progress_at.elapsed() > opts.stall
+                if progress_at.elapsed() > opts.stall + job.held(consumed, sent)
                     && stall_error(link, opts, &mut rep.retries, progress_at.elapsed())?
                 {
                     progress_at = Instant::now();
@@ -712,12 +743,12 @@ fn paced(
         }
         if sent - checked_at >= ERROR_CHECK_BYTES && !link.held {
             let _ = link.port.flush();
-            check_error(link, opts)?;
+            check_error(link, answer_wait(consumed, sent))?;
             checked_at = sent;
         }
     }
     let _ = link.port.flush();
-    Ok(())
+    check_error(link, answer_wait(consumed, sent))
 }
 
 fn enq_ack(
@@ -734,6 +765,8 @@ fn enq_ack(
     let mut next = 0;
     let mut sent = 0usize;
     let mut checked_at = 0usize;
+    // What the plotter has certainly consumed (by its last ACK or answer to ESC.B).
+    let mut consumed = 0usize;
     while next < job.units.len() {
         if monitor.cancelled() {
             return Err(Error::interrupted("stopped by Ctrl-C"));
@@ -744,23 +777,34 @@ fn enq_ack(
         }
         link.acks = 0;
         link.send(&[ENQ])?;
-        let mut asked = Instant::now();
+        let asked = Instant::now();
         let mut resent = Instant::now();
         let mut unanswered = 0;
+        // The last sign of progress while no ACK comes: the ENQ, or the plotter's free space
+        // changing (it is taking data, only not a block's worth yet).
+        let mut progress_at = Instant::now();
+        let mut last_free = usize::MAX;
         while link.acks == 0 {
             if monitor.cancelled() {
                 return Err(Error::interrupted("stopped by Ctrl-C"));
             }
             link.pump()?;
-            if asked.elapsed() > opts.stall {
-                if stall_error(link, opts, &mut rep.retries, asked.elapsed())? {
-                    asked = Instant::now();
+            if progress_at.elapsed() > opts.stall + job.held(consumed, sent) {
+                if stall_error(link, opts, &mut rep.retries, progress_at.elapsed())? {
+                    progress_at = Instant::now();
                 }
             } else if resent.elapsed() > opts.reply_timeout {
                 // No ACK: is the plotter there, and has it room? Room without an ACK means it has
                 // forgotten the handshake — it was switched off and on, and lost its buffer.
                 let free = link.query(b"\x1b.B", opts.reply_timeout, &mut rep.retries)?;
                 rep.queries += 1;
+                consumed = consumed.max(sent.saturating_sub(size.saturating_sub(free)));
+                if free != last_free {
+                    if last_free != usize::MAX {
+                        progress_at = Instant::now();
+                    }
+                    last_free = free;
+                }
                 if link.acks > 0 {
                     break;
                 }
@@ -780,8 +824,11 @@ fn enq_ack(
             rep.pauses += 1;
         }
         // The ACK says a block fits: all but (size − block) of what was sent before is plotted. (A
-        // plotter that lost power has forgotten the handshake and sends no ACK.)
-        monitor.confirmed(job.confirmed(sent.saturating_sub(size - block)));
+        // plotter that lost power has forgotten the handshake and sends no ACK.) Only the ACK
+        // confirms: a plotter that lost power and its buffer reports it empty to ESC.B.
+        let acked = sent.saturating_sub(size - block);
+        consumed = consumed.max(acked);
+        monitor.confirmed(job.confirmed(acked));
         let mut budget = block;
         let mut batch = Vec::new();
         while next < job.units.len() && (job.units[next].len() <= budget || batch.is_empty()) {
@@ -794,11 +841,11 @@ fn enq_ack(
         rep.bytes += batch.len();
         monitor.progress(sent, total);
         if sent - checked_at >= ERROR_CHECK_BYTES {
-            check_error(link, opts)?;
+            check_error(link, opts.reply_timeout)?;
             checked_at = sent;
         }
     }
-    Ok(())
+    check_error(link, opts.reply_timeout)
 }
 
 /// Streams a whole HP-GL file by buffer query (no resume), calling `progress(sent, total)`.
