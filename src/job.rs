@@ -251,13 +251,25 @@ fn paper_mm(p: &Profile) -> crate::geom::Point {
     )
 }
 
-fn clip_warning(clipped: usize, paper: &str, device: &str) -> Vec<String> {
-    if clipped == 0 {
-        return Vec::new();
+/// What a writer's report says to the user: segments clipped at the paper's hard-clip area, and
+/// strokes left out as smaller than one step of the device (each would cost a pen lift and draw a
+/// dot at most).
+fn writer_warnings(clipped: usize, dropped: usize, paper: &str, profile: &Profile) -> Vec<String> {
+    let mut w = Vec::new();
+    if clipped > 0 {
+        w.push(format!(
+            "{clipped} segment(s) lie outside the {paper} paper's plottable area of {} and were clipped",
+            profile.name
+        ));
     }
-    vec![format!(
-        "{clipped} segment(s) lie outside the {paper} paper's plottable area of {device} and were clipped"
-    )]
+    if dropped > 0 {
+        w.push(format!(
+            "{dropped} stroke(s) smaller than {} mm, one step of {}, were left out",
+            profile.resolution(),
+            profile.name
+        ));
+    }
+    w
 }
 
 /// A G-code plot on a page: through the device's mapping when one is given, else flipped (machine y
@@ -327,12 +339,15 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
         }
         Language::Hpgl2 => {
             let base = if opts.pe_base32 { output::PeBase::B32 } else { output::PeBase::B64 };
-            let (bytes, clipped) = output::write_hpgl2(drawing, &map, base);
-            Ok((bytes, clip_warning(clipped, &paper.name, &profile.name)))
+            let (bytes, r) = output::pe::write_hpgl2_report(drawing, &map, base, profile.resolution());
+            Ok((bytes, writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile)))
         }
         Language::Hpgl => {
-            let (text, report) = output::write_hpgl(drawing, &profile, &map);
-            Ok((text.into_bytes(), clip_warning(report.clipped_segments, &paper.name, &profile.name)))
+            let (text, r) = output::write_hpgl(drawing, &profile, &map);
+            Ok((
+                text.into_bytes(),
+                writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile),
+            ))
         }
     }
 }
@@ -374,8 +389,8 @@ pub fn to_gcode(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<Strin
     }
     let paper = profile.paper(opts.paper.as_deref())?;
     let map = PlotterMap::new(&profile, paper, drawing.page);
-    let (text, clipped) = output::write_gcode(drawing, &profile, &map, opts.arcs);
-    Ok((text.into_bytes(), clip_warning(clipped, &paper.name, &profile.name)))
+    let (text, r) = output::gcode::write_gcode_report(drawing, &profile, &map, opts.arcs);
+    Ok((text.into_bytes(), writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile)))
 }
 
 /// Renders a drawing into the bytes of the format `out` names.
