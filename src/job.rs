@@ -251,21 +251,14 @@ fn paper_mm(p: &Profile) -> crate::geom::Point {
     )
 }
 
-/// What a writer's report says to the user: segments clipped at the paper's hard-clip area, and
-/// strokes left out as smaller than one step of the device (each would cost a pen lift and draw a
-/// dot at most).
-fn writer_warnings(clipped: usize, dropped: usize, paper: &str, profile: &Profile) -> Vec<String> {
+/// What a writer's report says to the user: segments clipped at the paper's hard-clip area.
+/// (Strokes left out as smaller than one step of the device are counted in the report but not
+/// warned about: they draw nothing a pen could show, and saying so for every drawing is noise.)
+fn writer_warnings(clipped: usize, _dropped: usize, paper: &str, profile: &Profile) -> Vec<String> {
     let mut w = Vec::new();
     if clipped > 0 {
         w.push(format!(
             "{clipped} segment(s) lie outside the {paper} paper's plottable area of {} and were clipped",
-            profile.name
-        ));
-    }
-    if dropped > 0 {
-        w.push(format!(
-            "{dropped} stroke(s) smaller than {} mm, one step of {}, were left out",
-            profile.resolution(),
             profile.name
         ));
     }
