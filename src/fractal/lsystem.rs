@@ -62,58 +62,48 @@ impl LSystem {
     /// The largest number of drawn steps the system can produce (over every stochastic choice),
     /// counted without expanding: `steps(c, d) = Σ steps(s, d − 1)` over the longest successor of `c`.
     pub fn max_steps(&self) -> u128 {
-        let mut memo: HashMap<(char, u32), u128> = HashMap::new();
-        self.axiom
-            .chars()
-            .map(|c| self.steps(c, self.depth, &mut memo))
-            .fold(0u128, |a, b| a.saturating_add(b))
+        self.max_weight(0, |c| u128::from(moves(c)))
     }
 
     /// The largest number of symbols the turtle visits (every symbol of every level of the
     /// expansion, drawing or not), counted without expanding: the work of [`LSystem::strokes`]. A
     /// system whose symbols never draw still costs this much, so the budget counts it.
     pub fn max_symbols(&self) -> u128 {
-        let mut memo: HashMap<(char, u32), u128> = HashMap::new();
+        self.max_weight(1, |_| 1)
+    }
+
+    /// The largest total weight of the expansion over every stochastic choice, memoised by symbol
+    /// and depth: a symbol that is expanded weighs `interior` plus the weights of its heaviest
+    /// successor's symbols one level down; a symbol left as it is weighs `leaf(c)`.
+    fn max_weight(&self, interior: u128, leaf: fn(char) -> u128) -> u128 {
+        fn go(
+            sys: &LSystem,
+            c: char,
+            d: u32,
+            w: (u128, fn(char) -> u128),
+            memo: &mut HashMap<(char, u32), u128>,
+        ) -> u128 {
+            if let Some(&v) = memo.get(&(c, d)) {
+                return v;
+            }
+            let v = match sys.rules.get(&c) {
+                Some(succ) if d > 0 => succ
+                    .iter()
+                    .map(|(_, word)| {
+                        word.chars().map(|s| go(sys, s, d - 1, w, memo)).fold(w.0, |a, b| a.saturating_add(b))
+                    })
+                    .max()
+                    .unwrap_or(w.0),
+                _ => (w.1)(c),
+            };
+            memo.insert((c, d), v);
+            v
+        }
+        let mut memo = HashMap::new();
         self.axiom
             .chars()
-            .map(|c| self.symbols(c, self.depth, &mut memo))
+            .map(|c| go(self, c, self.depth, (interior, leaf), &mut memo))
             .fold(0u128, |a, b| a.saturating_add(b))
-    }
-
-    fn symbols(&self, c: char, d: u32, memo: &mut HashMap<(char, u32), u128>) -> u128 {
-        if let Some(&v) = memo.get(&(c, d)) {
-            return v;
-        }
-        let v = match self.rules.get(&c) {
-            Some(succ) if d > 0 => succ
-                .iter()
-                .map(|(_, w)| {
-                    w.chars().map(|s| self.symbols(s, d - 1, memo)).fold(1u128, |a, b| a.saturating_add(b))
-                })
-                .max()
-                .unwrap_or(1),
-            _ => 1,
-        };
-        memo.insert((c, d), v);
-        v
-    }
-
-    fn steps(&self, c: char, d: u32, memo: &mut HashMap<(char, u32), u128>) -> u128 {
-        if let Some(&v) = memo.get(&(c, d)) {
-            return v;
-        }
-        let v = match self.rules.get(&c) {
-            Some(succ) if d > 0 => succ
-                .iter()
-                .map(|(_, w)| {
-                    w.chars().map(|s| self.steps(s, d - 1, memo)).fold(0u128, |a, b| a.saturating_add(b))
-                })
-                .max()
-                .unwrap_or(0),
-            _ => u128::from(moves(c)),
-        };
-        memo.insert((c, d), v);
-        v
     }
 
     /// Runs the turtle over the expanded word without building it (a stack of successor cursors, so
