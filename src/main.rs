@@ -149,6 +149,15 @@ enum Command {
         /// `.checkpoint`, in the current directory); removed when the plot completes.
         #[arg(long, value_name = "PATH")]
         checkpoint: Option<String>,
+        /// Scale and centre the drawing onto the device's paper within --margin (as `convert --fit`).
+        #[arg(long)]
+        fit: bool,
+        /// Margin for --fit, mm.
+        #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative)]
+        margin: f64,
+        /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
+        #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
+        tolerance: Option<f64>,
     },
     /// Run a simulated device (the profile's HP-GL plotter, Grbl or Marlin) on a pseudo-terminal: prints the port to plot to (or links it at
     /// --pty), plots what arrives, and writes the drawing when the link has been idle for --idle s.
@@ -509,9 +518,33 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Plot { input, port, simulate, dev, baud, speed, flow, resume, checkpoint } => {
-            plot(PlotArgs { input, port, simulate, dev, baud, speed, flow, resume, checkpoint })
-        }
+        Command::Plot {
+            input,
+            port,
+            simulate,
+            dev,
+            baud,
+            speed,
+            flow,
+            resume,
+            checkpoint,
+            fit,
+            margin,
+            tolerance,
+        } => plot(PlotArgs {
+            input,
+            port,
+            simulate,
+            dev,
+            baud,
+            speed,
+            flow,
+            resume,
+            checkpoint,
+            fit,
+            margin,
+            tolerance,
+        }),
         Command::Simulate { dev, pty, render, idle, speed } => {
             simulate(dev, pty.as_deref(), &render, idle, speed)
         }
@@ -573,6 +606,9 @@ struct PlotArgs {
     flow: Option<String>,
     resume: bool,
     checkpoint: Option<String>,
+    fit: bool,
+    margin: f64,
+    tolerance: Option<f64>,
 }
 
 /// The program's [`Monitor`]: a progress bar with the time left from the plot-time model, Ctrl-C,
@@ -659,7 +695,9 @@ fn plot(a: PlotArgs) -> Result<()> {
             std::process::exit(130);
         }
     });
-    let opts = options(a.dev, None, false);
+    let mut opts = options(a.dev, a.tolerance, false);
+    opts.fit = a.fit;
+    opts.margin = a.margin;
     let mut profile = job::device(&opts)?.ok_or_else(|| Error::usage("plot needs --device"))?;
     let flow = Flow::parse(a.flow.as_deref().unwrap_or(&profile.serial.flow))?;
     let gcode = profile.language == Language::Gcode;

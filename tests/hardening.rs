@@ -320,3 +320,23 @@ fn time_left_uses_the_link_on_a_simulator_and_the_pace_once_known() {
     // Half-way after 30 s: the observed pace says 30 s more, whatever the prior said.
     assert!((t.left(9_216, 30.0) - 30.0).abs() < 1e-9);
 }
+
+#[test]
+fn plot_fits_onto_the_devices_paper_when_asked() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    write(d, "big.svg", &page_rect_svg(594.0, 420.0));
+    let o = run(
+        &["plot", "big.svg", "--device", "hp7475a", "--fit", "--simulate", "sheet.svg", "--speed", "50"],
+        d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("clipped"), "{}", stderr(&o));
+    // What the simulated plotter received: one closed stroke inside the A4 hard-clip range.
+    let sheet = penplot::input::parse_hpgl(&std::fs::read(d.join("sheet.svg.sheet")).unwrap());
+    assert_eq!(sheet.strokes.len(), 1);
+    assert!(sheet.strokes[0]
+        .1
+        .iter()
+        .all(|p| (0.0..=11040.0).contains(&p.x) && (0.0..=7721.0).contains(&p.y)));
+}
