@@ -891,6 +891,9 @@ fn plot(a: PlotArgs) -> Result<()> {
             byte_rate: line_rate,
             link_only: a.simulate.is_some(),
             start_bytes: 0,
+            // What the device holds ahead of the pen: an HP-GL buffer less its reserve, Grbl's
+            // 128-byte receive buffer (its planner is not counted: lines, not bytes).
+            buffered: profile.serial.buffer.saturating_sub(profile.serial.reserve),
         },
         began: std::time::Instant::now(),
         strokes: begun,

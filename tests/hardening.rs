@@ -311,11 +311,19 @@ fn scene_files_stay_in_the_scenes_folder_unless_allowed() {
 fn time_left_uses_the_link_on_a_simulator_and_the_pace_once_known() {
     use penplot::ops::eta::TimeLeft;
     // 9,600 baud carries 960 bytes a second: 18 KiB take 19.2 s whatever the motion model says.
-    let t =
-        TimeLeft { motion_s: 94.0, total_bytes: 18_432, byte_rate: 960.0, link_only: true, start_bytes: 0 };
+    let t = TimeLeft {
+        motion_s: 94.0,
+        total_bytes: 18_432,
+        byte_rate: 960.0,
+        link_only: true,
+        start_bytes: 0,
+        buffered: 896,
+    };
     assert!((t.left(0, 0.0) - 19.2).abs() < 1e-9);
+    // 2 KiB sent, of which 896 bytes still wait in the plotter's buffer: 17,280 bytes to draw.
+    assert!((t.left(2_048, 1.2) - 18.0).abs() < 1e-9);
     // A real plotter: the larger of motion and link.
-    let t = TimeLeft { link_only: false, ..t };
+    let t = TimeLeft { link_only: false, buffered: 0, ..t };
     assert!((t.left(0, 0.0) - 94.0).abs() < 1e-9);
     // Half-way after 30 s: the observed pace says 30 s more, whatever the prior said.
     assert!((t.left(9_216, 30.0) - 30.0).abs() < 1e-9);

@@ -1,11 +1,12 @@
 //! The time left while plotting: what the progress bar shows.
 //!
-//! Before the plot has shown its pace, the estimate is a prior: the larger of the plot-time model
-//! (motion) and the bytes still to send at the link's byte rate (a plot of many short strokes at
-//! 9600 baud is bound by the line, not the pen) — or, on a simulator, which consumes at the byte
-//! rate and moves no motors, the byte time alone. As the plot goes on, the estimate moves to the
-//! pace actually observed (bytes confirmed per second), which is the truth for any device, fully so
-//! by a fifth of the way.
+//! Bytes sent are not bytes drawn: the device's buffer holds up to its size (less the reserve)
+//! ahead of the pen, so what is left counts from what was sent less that. Before the plot has shown
+//! its pace, the estimate is a prior: the larger of the plot-time model (motion) and those bytes at
+//! the link's byte rate (a plot of many short strokes at 9600 baud is bound by the line, not the
+//! pen) — or, on a simulator, which consumes at the byte rate and moves no motors, the byte time
+//! alone, which is then exact. On a real device the estimate moves to the pace actually observed,
+//! fully so by a fifth of the way.
 
 /// Estimates the time left of a stream.
 #[derive(Clone, Debug)]
@@ -20,6 +21,9 @@ pub struct TimeLeft {
     pub link_only: bool,
     /// Bytes already done when this stream started (a resumed plot).
     pub start_bytes: usize,
+    /// Bytes the device holds unplotted once its buffer is full (its buffer less the reserve kept
+    /// free): sent is not drawn until they drain.
+    pub buffered: usize,
 }
 
 impl TimeLeft {
@@ -28,6 +32,7 @@ impl TimeLeft {
     /// ```
     /// let t = penplot::ops::eta::TimeLeft {
     ///     motion_s: 100.0, total_bytes: 1000, byte_rate: 10.0, link_only: false, start_bytes: 0,
+    ///     buffered: 0,
     /// };
     /// assert_eq!(t.left(0, 0.0), 100.0); // the model and the link both say 100 s
     /// // Half done in 10 s: the pace says 10 s more, and by now it is trusted entirely.
@@ -35,10 +40,15 @@ impl TimeLeft {
     /// ```
     pub fn left(&self, sent: usize, elapsed: f64) -> f64 {
         let total = self.total_bytes.max(1) as f64;
-        let remaining = (self.total_bytes.saturating_sub(sent)) as f64;
+        // What has been drawn: what was sent, less what waits in the device's buffer.
+        let drawn = sent.saturating_sub(self.buffered).max(self.start_bytes.min(sent));
+        let remaining = (self.total_bytes.saturating_sub(drawn)) as f64;
         let link = remaining / self.byte_rate.max(1e-9);
-        let prior = if self.link_only { link } else { (self.motion_s * remaining / total).max(link) };
-        let done_here = sent.saturating_sub(self.start_bytes) as f64;
+        if self.link_only {
+            return link;
+        }
+        let prior = (self.motion_s * remaining / total).max(link);
+        let done_here = drawn.saturating_sub(self.start_bytes) as f64;
         if done_here <= 0.0 || elapsed <= 0.0 {
             return prior;
         }
