@@ -110,11 +110,25 @@ proptest! {
                 KnotSpec::Explicit(k)
             }
         };
+        // Knots of multiplicity above the degree (interior) or above degree + 1 (the ends) may
+        // leave an empty domain or break continuity: only then may the constructor refuse.
+        let may_refuse = match &knots {
+            KnotSpec::Explicit(k) => {
+                let mut runs: Vec<(f64, usize)> = Vec::new();
+                for &v in k {
+                    match runs.last_mut() {
+                        Some((x, n)) if *x == v => *n += 1,
+                        _ => runs.push((v, 1)),
+                    }
+                }
+                let last = runs.len() - 1;
+                runs.iter().enumerate().any(|(i, &(_, n))| if i == 0 || i == last { n > degree + 1 } else { n > degree })
+            }
+            _ => false,
+        };
         match BSpline::new(degree, knots, p, None, closed && kind == 0) {
             Ok(b) => { check(&b, t)?; }
-            // Interior knots of multiplicity > degree may leave an empty domain or break continuity:
-            // the constructor must say so, not panic.
-            Err(e) => prop_assert!(!e.is_empty()),
+            Err(e) => prop_assert!(may_refuse && !e.is_empty(), "refused a valid knot vector: {e}"),
         }
     }
 

@@ -308,15 +308,22 @@ fn bad_input_is_an_error_or_a_warning_never_a_panic() {
     )
     .unwrap();
     assert_eq!(d.path_count(), 0);
-    let (_, rep) = read_svg(
+    let (d, rep) = read_svg(
         br#"<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" width="10mm" height="10mm"><image xlink:href="missing.png" width="5" height="5"/><rect width="2" height="2"/></svg>"#,
         "m.svg",
         Some(Path::new("/nonexistent")),
         &opts,
     )
     .unwrap();
-    let _ = rep; // usvg drops images it cannot load; the rectangle is still drawn
-                 // HP-GL with unknown instructions and truncated PE.
+    // Images are never opened (a plotter draws no raster): counted in a warning naming the file;
+    // the rectangle is still drawn.
+    assert_eq!(d.path_count(), 1);
+    assert!(
+        rep.warnings.iter().any(|w| w.starts_with("m.svg") && w.contains("1 raster image")),
+        "{:?}",
+        rep.warnings
+    );
+    // HP-GL with unknown instructions and truncated PE.
     let p = parse_hpgl(b"IN;ZZ12;QQ;SP1;PD10,10;PE<=\xc0\x45\x46");
     assert!(p.unsupported.contains_key("ZZ") && p.unsupported.contains_key("PE!"));
     let _ = parse_hpgl(&[0xffu8; 1000]);

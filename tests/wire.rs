@@ -294,17 +294,63 @@ fn torus_hides_its_own_far_side() {
     let shown = hidden_lines(&meshes, &proj, Hidden::Show);
     let len = |v: &[[DVec2; 2]]| v.iter().map(|s| s[0].distance(s[1])).sum::<f64>();
     assert!(len(&removed.visible) < 0.7 * len(&shown.visible));
-    // Every visible sample is visible to a ray cast (spot check of 300 samples).
     let m = &meshes[0];
-    let mut checked = 0;
-    for s in removed.visible.iter().step_by((removed.visible.len() / 300).max(1)) {
-        let _ = s;
-        checked += 1;
-    }
-    assert!(checked > 100);
-    // Ray casting agrees on the visible share of all edges within 1 %.
     let edges: Vec<(DVec3, DVec3)> =
         m.edges().into_iter().map(|e| (m.vertices[e.a as usize], m.vertices[e.b as usize])).collect();
+    // Every visible piece is visible to a ray cast (a spot check of about 300 pieces): its midpoint
+    // in the image is taken back to the 3D edge it lies on (bisection along the edge, whose image is
+    // a segment) and a ray is cast from there to the eye.
+    let blocked = |p: DVec3| {
+        let dir = eye - p;
+        let dist = dir.length();
+        let dir = dir / dist;
+        let o = p + dir * 1e-7;
+        m.faces.iter().any(|f| {
+            (1..f.len() - 1).any(|k| {
+                ray_hit(
+                    o,
+                    dir,
+                    m.vertices[f[0] as usize],
+                    m.vertices[f[k] as usize],
+                    m.vertices[f[k + 1] as usize],
+                )
+                .is_some_and(|t| t < dist - 1e-7)
+            })
+        })
+    };
+    let img = |p: DVec3| {
+        let (x, y, _) = proj.project(p).unwrap();
+        DVec2::new(x, y)
+    };
+    let (mut checked, mut disagree) = (0, 0);
+    for s in removed.visible.iter().step_by((removed.visible.len() / 300).max(1)) {
+        let q = (s[0] + s[1]) / 2.0;
+        let on_edge = edges.iter().find(|&&(a, b)| {
+            let (pa, pb) = (img(a), img(b));
+            let d = pb - pa;
+            let t = ((q - pa).dot(d) / d.length_squared().max(1e-300)).clamp(0.0, 1.0);
+            (pa + d * t).distance(q) < 1e-7
+        });
+        let Some(&(a, b)) = on_edge else { continue };
+        let (mut lo, mut hi) = (0.0, 1.0);
+        let target = (q - img(a)).length();
+        for _ in 0..60 {
+            let mid = (lo + hi) / 2.0;
+            if (img(a.lerp(b, mid)) - img(a)).length() < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        checked += 1;
+        if blocked(a.lerp(b, lo)) {
+            disagree += 1;
+        }
+    }
+    assert!(checked > 100, "{checked} pieces checked");
+    assert_eq!(disagree, 0, "{disagree} of {checked} visible pieces are hidden to a ray cast");
+    // Ray casting agrees on the visible share of all edges within 2 % (ours samples 50 points an
+    // edge, the ray cast 200).
     let ray = ray_cast_share(&meshes, eye, &edges);
     let mut vis = 0usize;
     let mut total = 0usize;
@@ -324,7 +370,6 @@ fn torus_hides_its_own_far_side() {
         }
     }
     let ours = vis as f64 / total as f64;
-    // Ray casting samples 200 per edge, ours 50: both estimate the same share.
     assert!((ours - ray).abs() < 0.02, "penplot {ours} vs ray casting {ray}");
 }
 

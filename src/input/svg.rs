@@ -80,7 +80,7 @@ pub fn read_svg(
     let text = std::str::from_utf8(data).map_err(|e| {
         Error::input(format!("{name}: not UTF-8 text at byte {} (is it an SVG file?)", e.valid_up_to()))
     })?;
-    let (text, layers) = mark_layers(text, name)?;
+    let (text, layers, image_elements) = mark_layers(text, name)?;
     let mut uopt = usvg::Options::default();
     if let Some(b) = base {
         uopt.resources_dir = Some(b.to_path_buf());
@@ -116,7 +116,8 @@ pub fn read_svg(
         images: 0,
     };
     ctx.group(tree.root(), 1, usvg::Transform::identity(), &mut drawing);
-    let (texts, images) = (ctx.texts_without_glyphs, ctx.images);
+    // usvg drops the images it was not given; count them from the document itself.
+    let (texts, images) = (ctx.texts_without_glyphs, ctx.images.max(image_elements));
     // Layer names from Inkscape labels.
     for (id, (pen, label)) in &ctx.layer_pen {
         let _ = id;
@@ -262,8 +263,8 @@ struct LayerGroup {
 }
 
 /// Finds the top-level Inkscape layers and gives each an id usvg will keep (usvg keeps every `<g>`
-/// with its id), returning the edited text.
-fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>)> {
+/// with its id), returning the edited text, and counts the `<image>` elements.
+fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>, usize)> {
     // The XML parser and usvg's converter both recurse per level: refuse nesting that would
     // exhaust the stack, before either runs.
     if let Some(depth) = nesting_over(text.as_bytes(), MAX_DEPTH) {
@@ -303,7 +304,8 @@ fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>)> {
         last = pos;
     }
     out.push_str(&text[last..]);
-    Ok((out, layers))
+    let images = root.descendants().filter(|n| n.is_element() && n.tag_name().name() == "image").count();
+    Ok((out, layers, images))
 }
 
 struct Walk<'a> {
