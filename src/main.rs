@@ -120,45 +120,7 @@ enum Command {
     },
     /// Plot on a plotter over a serial port, or on the simulated one (`--simulate OUT.svg`), with the
     /// device's flow control, a progress bar, Ctrl-C that stops safely and `--resume`.
-    Plot {
-        /// A scene, SVG, HP-GL or G-code file.
-        input: String,
-        /// Serial port of the plotter (see `penplot ports`).
-        #[arg(long, value_name = "PATH", conflicts_with = "simulate", required_unless_present = "simulate")]
-        port: Option<String>,
-        /// Stream to a simulated plotter on a pseudo-terminal instead, and write what it plotted.
-        #[arg(long, value_name = "OUT.svg")]
-        simulate: Option<String>,
-        #[command(flatten)]
-        dev: DeviceArgs,
-        /// Baud rate (default: the profile's).
-        #[arg(long, value_name = "N", value_parser = baud)]
-        baud: Option<u32>,
-        /// Simulator speed-up over the real byte rate (1 = as fast as the plotter would take it).
-        #[arg(long, default_value_t = 1.0, value_name = "X", value_parser = speed_up)]
-        speed: f64,
-        /// Flow control: buffer-query, xonxoff, hardware, enq-ack (HP-GL plotters), grbl, marlin
-        /// (default: the profile's).
-        #[arg(long, value_name = "FLOW")]
-        flow: Option<String>,
-        /// Continue an interrupted plot (Ctrl-C, an unplugged cable, a power cycle, a plotter error)
-        /// from its checkpoint: nothing is lost, at most what was in the plotter's buffer is drawn again.
-        #[arg(long)]
-        resume: bool,
-        /// Where the checkpoint is kept while plotting (default: the input's file name +
-        /// `.checkpoint`, in the current directory); removed when the plot completes.
-        #[arg(long, value_name = "PATH")]
-        checkpoint: Option<String>,
-        /// Scale and centre the drawing onto the device's paper within --margin (as `convert --fit`).
-        #[arg(long)]
-        fit: bool,
-        /// Margin for --fit, mm.
-        #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative)]
-        margin: f64,
-        /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
-        #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
-        tolerance: Option<f64>,
-    },
+    Plot(PlotArgs),
     /// Run a simulated device (the profile's HP-GL plotter, Grbl or Marlin) on a pseudo-terminal: prints the port to plot to (or links it at
     /// --pty), plots what arrives, and writes the drawing when the link has been idle for --idle s.
     Simulate {
@@ -518,33 +480,7 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Plot {
-            input,
-            port,
-            simulate,
-            dev,
-            baud,
-            speed,
-            flow,
-            resume,
-            checkpoint,
-            fit,
-            margin,
-            tolerance,
-        } => plot(PlotArgs {
-            input,
-            port,
-            simulate,
-            dev,
-            baud,
-            speed,
-            flow,
-            resume,
-            checkpoint,
-            fit,
-            margin,
-            tolerance,
-        }),
+        Command::Plot(args) => plot(args),
         Command::Simulate { dev, pty, render, idle, speed } => {
             simulate(dev, pty.as_deref(), &render, idle, speed)
         }
@@ -596,18 +532,44 @@ fn run(cli: Cli) -> Result<()> {
 static CANCEL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// What `penplot plot` was asked.
+#[derive(clap::Args)]
 struct PlotArgs {
+    /// A scene, SVG, HP-GL or G-code file.
     input: String,
+    /// Serial port of the plotter (see `penplot ports`).
+    #[arg(long, value_name = "PATH", conflicts_with = "simulate", required_unless_present = "simulate")]
     port: Option<String>,
+    /// Stream to a simulated plotter on a pseudo-terminal instead, and write what it plotted.
+    #[arg(long, value_name = "OUT.svg")]
     simulate: Option<String>,
+    #[command(flatten)]
     dev: DeviceArgs,
+    /// Baud rate (default: the profile's).
+    #[arg(long, value_name = "N", value_parser = baud)]
     baud: Option<u32>,
+    /// Simulator speed-up over the real byte rate (1 = as fast as the plotter would take it).
+    #[arg(long, default_value_t = 1.0, value_name = "X", value_parser = speed_up)]
     speed: f64,
+    /// Flow control: buffer-query, xonxoff, hardware, enq-ack (HP-GL plotters), grbl, marlin
+    /// (default: the profile's).
+    #[arg(long, value_name = "FLOW")]
     flow: Option<String>,
+    /// Continue an interrupted plot (Ctrl-C, an unplugged cable, a power cycle, a plotter error)
+    /// from its checkpoint: nothing is lost, at most what was in the plotter's buffer is drawn again.
+    #[arg(long)]
     resume: bool,
+    /// Where the checkpoint is kept while plotting (default: the input's file name +
+    /// `.checkpoint`, in the current directory); removed when the plot completes.
+    #[arg(long, value_name = "PATH")]
     checkpoint: Option<String>,
+    /// Scale and centre the drawing onto the device's paper within --margin (as `convert --fit`).
+    #[arg(long)]
     fit: bool,
+    /// Margin for --fit, mm.
+    #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative)]
     margin: f64,
+    /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
+    #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
     tolerance: Option<f64>,
 }
 
@@ -1236,7 +1198,7 @@ fn main() -> ExitCode {
     ALLOW_OUTSIDE_FILES.store(cli.allow_outside_files, std::sync::atomic::Ordering::Relaxed);
     // `plot` installs its own handler (a safe stop of the plotter); elsewhere Ctrl-C ends the
     // program at once, removing the temporary file of any output being written.
-    if !matches!(cli.command, Command::Plot { .. } | Command::Simulate { .. }) {
+    if !matches!(cli.command, Command::Plot(_) | Command::Simulate { .. }) {
         let _ = ctrlc::set_handler(|| {
             penplot::output::remove_partial_files();
             std::process::exit(130);

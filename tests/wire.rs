@@ -202,33 +202,36 @@ fn ray_hit(o: DVec3, dir: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option<f64> {
     (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 1e-9).then_some(t)
 }
 
+/// Whether a face of `meshes` lies between `p` and the eye (a ray cast from just off `p`).
+fn ray_blocked(meshes: &[Mesh], eye: DVec3, p: DVec3) -> bool {
+    let dir = eye - p;
+    let dist = dir.length();
+    let dir = dir / dist;
+    let o = p + dir * 1e-7;
+    meshes.iter().any(|m| {
+        m.faces.iter().any(|f| {
+            (1..f.len() - 1).any(|k| {
+                ray_hit(
+                    o,
+                    dir,
+                    m.vertices[f[0] as usize],
+                    m.vertices[f[k] as usize],
+                    m.vertices[f[k + 1] as usize],
+                )
+                .is_some_and(|t| t < dist - 1e-7)
+            })
+        })
+    })
+}
+
 /// The visible share of all drawable edges by ray casting sample points toward the eye.
 fn ray_cast_share(meshes: &[Mesh], eye: DVec3, edges: &[(DVec3, DVec3)]) -> f64 {
     let mut vis = 0usize;
     let mut total = 0usize;
     for &(a, b) in edges {
         for k in 0..200 {
-            let p = a.lerp(b, (k as f64 + 0.5) / 200.0);
-            let dir = eye - p;
-            let dist = dir.length();
-            let dir = dir / dist;
-            let o = p + dir * 1e-7;
-            let blocked = meshes.iter().any(|m| {
-                m.faces.iter().any(|f| {
-                    (1..f.len() - 1).any(|k| {
-                        ray_hit(
-                            o,
-                            dir,
-                            m.vertices[f[0] as usize],
-                            m.vertices[f[k] as usize],
-                            m.vertices[f[k + 1] as usize],
-                        )
-                        .is_some_and(|t| t < dist - 1e-7)
-                    })
-                })
-            });
             total += 1;
-            if !blocked {
+            if !ray_blocked(meshes, eye, a.lerp(b, (k as f64 + 0.5) / 200.0)) {
                 vis += 1;
             }
         }
@@ -300,24 +303,6 @@ fn torus_hides_its_own_far_side() {
     // Every visible piece is visible to a ray cast (a spot check of about 300 pieces): its midpoint
     // in the image is taken back to the 3D edge it lies on (bisection along the edge, whose image is
     // a segment) and a ray is cast from there to the eye.
-    let blocked = |p: DVec3| {
-        let dir = eye - p;
-        let dist = dir.length();
-        let dir = dir / dist;
-        let o = p + dir * 1e-7;
-        m.faces.iter().any(|f| {
-            (1..f.len() - 1).any(|k| {
-                ray_hit(
-                    o,
-                    dir,
-                    m.vertices[f[0] as usize],
-                    m.vertices[f[k] as usize],
-                    m.vertices[f[k + 1] as usize],
-                )
-                .is_some_and(|t| t < dist - 1e-7)
-            })
-        })
-    };
     let img = |p: DVec3| {
         let (x, y, _) = proj.project(p).unwrap();
         DVec2::new(x, y)
@@ -343,7 +328,7 @@ fn torus_hides_its_own_far_side() {
             }
         }
         checked += 1;
-        if blocked(a.lerp(b, lo)) {
+        if ray_blocked(&meshes, eye, a.lerp(b, lo)) {
             disagree += 1;
         }
     }
