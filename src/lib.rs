@@ -34,6 +34,7 @@ pub mod job;
 pub mod ops;
 pub mod output;
 pub mod profile;
+pub mod rng;
 pub mod scene;
 pub mod wire;
 

@@ -704,7 +704,7 @@ impl GrblSim {
     pub fn run(&self, port: &mut (impl Read + Write), stop: impl Fn() -> bool) -> GrblSimReport {
         const BANNER: &[u8] = b"\r\nGrbl 1.1h ['$' for help]\r\n";
         let f = &self.faults;
-        let mut rng = crate::fractal::Rng(f.seed ^ 0x6B1);
+        let mut rng = crate::rng::Rng(f.seed ^ 0x6B1);
         let mut rep = GrblSimReport::default();
         let _ = port.write_all(BANNER);
         let mut rx: VecDeque<u8> = VecDeque::new();

@@ -263,7 +263,7 @@ impl MarlinSim {
     pub fn run(&self, port: &mut (impl Read + Write), stop: impl Fn() -> bool) -> Vec<String> {
         let mut executed = Vec::new();
         let mut expected = 0usize;
-        let mut rng = crate::fractal::Rng(self.seed);
+        let mut rng = crate::rng::Rng(self.seed);
         let mut line = Vec::new();
         let mut inbuf = [0u8; 1024];
         let f = &self.faults;

@@ -55,7 +55,7 @@ impl Faults {
     /// corrupted replies, and one of an RS-232 error, an unplugged cable or a power cycle (by
     /// `seed % 3`). The stalls last `stall_ms`; the power stays off `off_ms`.
     pub fn seeded(seed: u64, bytes: usize, stall_ms: u64, off_ms: u64) -> Faults {
-        let mut r = crate::fractal::Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
+        let mut r = crate::rng::Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
         let mut at = || (r.next_f64() * bytes as f64 * 0.9) as usize + 1;
         let stall_at = vec![at(), at()];
         let storm_at = vec![at(), at(), at()];
@@ -155,7 +155,7 @@ impl Simulator {
     pub fn run(&self, port: &mut (impl Read + Write), stop: impl Fn() -> bool) -> SimReport {
         let cfg = &self.config;
         let f = &cfg.faults;
-        let mut rng = crate::fractal::Rng(f.seed ^ 0xC0FF_EE00);
+        let mut rng = crate::rng::Rng(f.seed ^ 0xC0FF_EE00);
         let mut rep = SimReport { plotted: cfg.sheet.clone(), ..SimReport::default() };
         let mut buf: VecDeque<u8> = VecDeque::with_capacity(cfg.buffer);
         let mut error = 0u32;
@@ -182,7 +182,7 @@ impl Simulator {
         let mut wedged = false;
         let mut motion = Motion::default();
         let mut moving_until: Option<Instant> = None;
-        let corrupt = |rng: &mut crate::fractal::Rng, made: &mut u64| -> bool {
+        let corrupt = |rng: &mut crate::rng::Rng, made: &mut u64| -> bool {
             *made += 1;
             f.corrupt_every > 0 && (rng.next_f64() * f.corrupt_every as f64) < 1.0
         };

@@ -3,6 +3,7 @@
 //! variables that only rewrite. Rules may be stochastic (several weighted successors, seeded).
 
 use crate::geom::{Point, Polyline};
+use crate::rng::Rng;
 use std::collections::HashMap;
 
 /// One L-system.
@@ -41,21 +42,6 @@ fn draws(c: char) -> bool {
 
 fn moves(c: char) -> bool {
     draws(c) || c == 'f' || c == 'g'
-}
-
-/// SplitMix64, the seeded generator used for every random choice in penplot's generators.
-#[derive(Clone, Debug)]
-pub struct Rng(pub u64);
-
-impl Rng {
-    /// A uniform number in `[0, 1)`.
-    pub fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 impl LSystem {

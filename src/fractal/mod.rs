@@ -9,8 +9,9 @@ pub mod escape;
 pub mod ifs;
 pub mod lsystem;
 
+pub use crate::rng::Rng;
 pub use escape::EscapeTime;
-pub use lsystem::{LSystem, Rng};
+pub use lsystem::LSystem;
 
 use crate::geom::{Point, Polyline};
 
