@@ -139,9 +139,7 @@ fn marlin_resends_corrupted_lines_over_fifty_seeded_runs() {
     let expect: Vec<String> = code.lines().map(str::to_string).collect();
     let mut resent_total = 0;
     for seed in 0..50u64 {
-        let (mut master, mut slave) = TTYPort::pair().unwrap();
-        master.set_timeout(Duration::from_millis(2)).unwrap();
-        slave.set_timeout(Duration::from_millis(5)).unwrap();
+        let (mut master, mut slave) = pty();
         let done = Arc::new(AtomicBool::new(false));
         let d2 = done.clone();
         let sim = std::thread::spawn(move || {
@@ -164,9 +162,7 @@ fn marlin_that_always_asks_to_resend_ends_the_stream() {
     // Every line corrupted: Marlin asks for the same line for ever. The streamer gives up after a
     // bounded streak, with a device error naming the line.
     let code: String = (0..10).map(|i| format!("G1 X{i} Y{i}\n")).collect();
-    let (mut master, mut slave) = TTYPort::pair().unwrap();
-    master.set_timeout(Duration::from_millis(2)).unwrap();
-    slave.set_timeout(Duration::from_millis(5)).unwrap();
+    let (mut master, mut slave) = pty();
     let done = Arc::new(AtomicBool::new(false));
     let d2 = done.clone();
     let sim = std::thread::spawn(move || {

@@ -7,22 +7,12 @@
 //! flattener: it samples the cubic's Bernstein form and measures point-to-polyline distances.
 
 use glam::DVec2;
-
-/// SplitMix64: a small seeded generator so the curves are the same on every machine.
-pub struct Rng(pub u64);
-impl Rng {
-    pub fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+/// penplot's seeded generator, so the curves are the same on every machine.
+use penplot::rng::Rng;
 
 pub fn cubics(n: usize, seed: u64) -> Vec<[DVec2; 4]> {
     let mut r = Rng(seed);
-    (0..n).map(|_| [(); 4].map(|_| DVec2::new(r.next() * 100.0, r.next() * 100.0))).collect()
+    (0..n).map(|_| [(); 4].map(|_| DVec2::new(r.next_f64() * 100.0, r.next_f64() * 100.0))).collect()
 }
 
 pub fn eval(c: &[DVec2; 4], t: f64) -> DVec2 {
