@@ -1,16 +1,11 @@
 //! A generative drawing plotted end to end through the library: five rose curves and a Koch
-//! snowflake, optimised, written as HP-GL for the HP 7475A, and
-//! streamed over a real pseudo-terminal to the simulated plotter, which draws what it received.
+//! snowflake, optimised, and plotted by a [`penplot::session`] on the simulated HP 7475A over a real
+//! pseudo-terminal (HP-GL with buffer-query flow control), which draws what it received.
 //!
 //! `cargo run --release --example generative_plot -- [OUT.svg]` (default `generative.svg`).
 
-use penplot::device::{stream_hpgl, SimConfig, Simulator, StreamOptions};
 use penplot::fractal::{Fractal, DEFAULT_BUDGET};
 use penplot::geom::{Drawing, PageSize, Point, Polyline};
-use serialport::{SerialPort, TTYPort};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-use std::time::Duration;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = std::env::args().nth(1).unwrap_or_else(|| "generative.svg".into());
@@ -38,40 +33,36 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     penplot::ops::optimize(&mut d, &penplot::ops::Optimize::default());
     let stats = penplot::ops::Stats::of(&d);
-    let opts = penplot::job::Options::default();
-    let (hpgl, warnings) = penplot::job::to_hpgl(&d, &opts)?;
-    for w in warnings {
-        eprintln!("warning: {w}");
+    // A plot session: the simulated 7475A on the far end of a real pseudo-terminal, penplot's
+    // streamer with the profile's flow control on this end, at 20 times the real 9600 baud.
+    struct Dots;
+    impl penplot::session::Observer for Dots {
+        fn note(&mut self, message: &str) {
+            eprintln!("{message}");
+        }
     }
-    // The simulated 7475A on one end of a pseudo-terminal, penplot's streamer on the other.
-    let (mut plotter, mut host) = TTYPort::pair()?;
-    plotter.set_timeout(Duration::from_millis(5))?;
-    host.set_timeout(Duration::from_millis(20))?;
-    let done = Arc::new(AtomicBool::new(false));
-    let d2 = done.clone();
-    let sim = std::thread::spawn(move || {
-        // 1024-byte buffer, consuming 20 kB/s so the example ends in a second or two.
-        Simulator::new(SimConfig::new(1024, 20_000.0, "7475A"))
-            .run(&mut plotter, || d2.load(Ordering::SeqCst))
-    });
-    let report = stream_hpgl(&mut host, &hpgl, &StreamOptions::default(), |_, _| {})?;
-    done.store(true, Ordering::SeqCst);
-    let plotted = sim.join().map_err(|_| "the simulator failed")?;
-    let drawn = penplot::input::parse_hpgl(&plotted.plotted);
-    let map_page = penplot::geom::PageSize::new(page.width, page.height);
     let profile = penplot::profile::Profile::find("hp7475a")?;
-    let paper = profile.paper(None)?;
-    let map = penplot::output::PlotterMap::new(&profile, paper, map_page);
-    let sheet = drawn.to_drawing(Some((&map, map_page)), profile.unit_mm);
-    penplot::output::write_atomic(&out, penplot::output::write_svg(&sheet, false).as_bytes())?;
+    let req = penplot::session::PlotRequest {
+        input: "generative".into(),
+        drawing: d,
+        paper: profile.paper(None)?.name.clone(),
+        profile,
+        options: penplot::job::Options::default(),
+        target: penplot::session::Target::Simulator { sheet: out.clone(), speed: 20.0 },
+        baud: None,
+        flow: None,
+        checkpoint: Some(format!("{out}.checkpoint")),
+        resume: false,
+    };
+    let done = penplot::session::plot(req, &mut Dots)?;
     println!(
-        "{} strokes, {:.0} mm pen down, {:.0} mm pen up; {} bytes streamed with {} buffer queries; the plotter drew {} strokes → {out}",
+        "{} strokes, {:.0} mm pen down, {:.0} mm pen up; sent {} to {}; the plotter drew {} strokes → {out}",
         stats.paths,
         stats.pen_down_mm,
         stats.pen_up_mm,
-        hpgl.len(),
-        report.queries,
-        sheet.path_count()
+        done.summary,
+        done.port,
+        done.sheet_strokes.unwrap_or(0)
     );
     Ok(())
 }

@@ -31,11 +31,13 @@ pub mod fractal;
 pub mod geom;
 pub mod input;
 pub mod job;
+pub mod lang;
 pub mod ops;
 pub mod output;
 pub mod profile;
 pub mod rng;
 pub mod scene;
+pub mod session;
 pub mod wire;
 
 pub use error::{Error, ErrorKind, Result};

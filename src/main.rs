@@ -573,51 +573,28 @@ struct PlotArgs {
     tolerance: Option<f64>,
 }
 
-/// The program's [`Monitor`]: a progress bar with the time left from the plot-time model, Ctrl-C,
-/// and the checkpoint file kept up to date as the plotter confirms.
-struct CliMonitor {
+/// The program's [`penplot::session::Observer`]: a progress bar with the stroke and the time left,
+/// notes printed above it, and Ctrl-C.
+struct Terminal {
     bar: indicatif::ProgressBar,
-    eta: penplot::ops::eta::TimeLeft,
-    began: std::time::Instant,
-    /// Byte offset where each unit of the stream ends, and the strokes begun up to it.
-    ends: Vec<(usize, usize)>,
-    strokes: usize,
-    checkpoint: penplot::device::Checkpoint,
-    path: String,
-    saved: std::time::Instant,
-    start: usize,
 }
 
-impl CliMonitor {
-    fn save(&mut self) {
-        // Only once something was confirmed: a plot that never started leaves nothing behind.
-        if self.checkpoint.confirmed > self.start || self.start > 0 {
-            let _ = self.checkpoint.save(&self.path);
-        }
-        self.saved = std::time::Instant::now();
-    }
-}
-
-impl penplot::device::Monitor for CliMonitor {
+impl penplot::session::Observer for Terminal {
     fn cancelled(&self) -> bool {
         CANCEL.load(std::sync::atomic::Ordering::SeqCst)
     }
-    fn progress(&mut self, sent: usize, total: usize) {
-        self.bar.set_length(total as u64);
-        self.bar.set_position(sent as u64);
-        self.eta.total_bytes = total;
-        let left = self.eta.left(sent, self.began.elapsed().as_secs_f64());
-        let k = self.ends.partition_point(|e| e.0 < sent).min(self.ends.len().saturating_sub(1));
-        let done = self.ends.get(k).map_or(0, |e| e.1);
-        self.bar.set_message(format!("stroke {done} of {}, about {} left", self.strokes, human_time(left)));
+    fn progress(&mut self, p: &penplot::session::Progress) {
+        self.bar.set_length(p.total as u64);
+        self.bar.set_position(p.sent as u64);
+        self.bar.set_message(format!(
+            "stroke {} of {}, about {} left",
+            p.stroke,
+            p.strokes,
+            human_time(p.time_left_s)
+        ));
     }
-    fn confirmed(&mut self, units: usize) {
-        if units > self.checkpoint.confirmed {
-            self.checkpoint.confirmed = units;
-            if self.saved.elapsed() > std::time::Duration::from_millis(500) {
-                self.save();
-            }
-        }
+    fn note(&mut self, message: &str) {
+        self.bar.suspend(|| eprintln!("penplot: {message}"));
     }
 }
 
@@ -632,22 +609,12 @@ fn human_time(s: f64) -> String {
     }
 }
 
-/// The simulated device running on the other end of the pseudo-terminal.
-enum SimThread {
-    Hp(std::thread::JoinHandle<penplot::device::SimReport>),
-    Grbl(std::thread::JoinHandle<penplot::device::GrblSimReport>),
-    Marlin(std::thread::JoinHandle<Vec<String>>),
-}
-
 /// `penplot plot`: streams a drawing to a plotter (or the simulated one) with the profile's flow
-/// control, a progress bar, Ctrl-C that stops safely, and a checkpoint that `--resume` continues from.
+/// control, a progress bar, Ctrl-C that stops safely, and a checkpoint that `--resume` continues from
+/// ([`penplot::session::plot`]).
 fn plot(a: PlotArgs) -> Result<()> {
-    use penplot::device::{Checkpoint, Flow, PlotJob, StreamOptions};
-    use penplot::profile::Language;
-    use serialport::SerialPort;
-    use std::sync::atomic::{AtomicBool, Ordering};
-    use std::sync::Arc;
-    use std::time::Duration;
+    use penplot::session::{PlotRequest, Target};
+    use std::sync::atomic::Ordering;
     if a.dev.device.is_none() {
         return Err(Error::usage("plot needs --device (see `penplot devices`)"));
     }
@@ -660,443 +627,84 @@ fn plot(a: PlotArgs) -> Result<()> {
     let mut opts = options(a.dev, a.tolerance, false);
     opts.fit = a.fit;
     opts.margin = a.margin;
-    let mut profile = job::device(&opts)?.ok_or_else(|| Error::usage("plot needs --device"))?;
-    let flow = Flow::parse(a.flow.as_deref().unwrap_or(&profile.serial.flow))?;
-    let gcode = profile.language == Language::Gcode;
-    if gcode != matches!(flow, Flow::Grbl | Flow::Marlin) {
-        return Err(Error::usage(format!(
-            "--flow {} does not fit {} ({}): HP-GL plotters take buffer-query, xonxoff, hardware or enq-ack; G-code controllers grbl or marlin",
-            flow.name(),
-            profile.name,
-            if gcode { "G-code" } else { "HP-GL" }
-        )));
-    }
+    let profile = job::device(&opts)?.ok_or_else(|| Error::usage("plot needs --device"))?;
+    let flow = a.flow.as_deref().map(penplot::device::Flow::parse).transpose()?;
     let (drawing, w) = job::load(&a.input, &opts)?;
     warn(&w);
-    let baud = a.baud.unwrap_or(profile.serial.baud);
-    let speed = if a.simulate.is_some() { a.speed.max(0.01) } else { 1.0 };
-    let line_rate = baud as f64 / 10.0 * speed;
-    let paper_name = profile.paper(opts.paper.as_deref())?.name.clone();
-
-    // The link: the real port, or a pseudo-terminal with the simulated device on its other end.
-    let done = Arc::new(AtomicBool::new(false));
-    let (mut port, sim, port_name) = match (&a.port, &a.simulate) {
-        (Some(path), _) => {
-            let p = serialport::new(path, baud)
-                .timeout(Duration::from_millis(100))
-                .flow_control(if flow == Flow::Hardware {
-                    serialport::FlowControl::Hardware
-                } else {
-                    serialport::FlowControl::None
-                })
-                .open_native()
-                .map_err(|e| {
-                    Error::device(format!("{path}: cannot open the port: {e} (see `penplot ports`)"))
-                })?;
-            (p, None, path.clone())
-        }
-        (None, Some(_)) => {
-            let (mut master, mut slave) = serialport::TTYPort::pair()
-                .map_err(|e| Error::device(format!("cannot open a pseudo-terminal: {e}")))?;
-            master.set_timeout(Duration::from_millis(2)).map_err(|e| Error::device(e.to_string()))?;
-            slave.set_timeout(Duration::from_millis(20)).map_err(|e| Error::device(e.to_string()))?;
-            let d2 = done.clone();
-            let stop = move || d2.load(Ordering::SeqCst);
-            let sim = match flow {
-                Flow::Grbl => SimThread::Grbl(std::thread::spawn(move || {
-                    penplot::device::GrblSim::new(line_rate).run(&mut master, stop)
-                })),
-                Flow::Marlin => SimThread::Marlin(std::thread::spawn(move || {
-                    penplot::device::MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default() }
-                        .run(&mut master, stop)
-                })),
-                _ => {
-                    let paper = profile.paper(Some(&paper_name))?;
-                    let mut cfg = penplot::device::SimConfig::new(
-                        profile.serial.buffer,
-                        line_rate,
-                        &model_of(&profile),
-                    );
-                    cfg.flow = flow;
-                    cfg.hard_clip = [paper.x_range[0], paper.y_range[0], paper.x_range[1], paper.y_range[1]];
-                    SimThread::Hp(std::thread::spawn(move || {
-                        penplot::device::Simulator::new(cfg).run(&mut master, stop)
-                    }))
-                }
-            };
-            let name = slave.name().unwrap_or_else(|| "the simulated plotter".into());
-            (slave, Some(sim), name)
-        }
+    let target = match (a.port, a.simulate) {
+        (Some(path), _) => Target::Port(path),
+        (None, Some(sheet)) => Target::Simulator { sheet, speed: a.speed },
         (None, None) => return Err(Error::usage("give --port PATH or --simulate OUT.svg")),
     };
-    let finish_sim = |done: &AtomicBool, sim: Option<SimThread>| -> Result<Option<Vec<u8>>> {
-        done.store(true, Ordering::SeqCst);
-        Ok(match sim {
-            None => None,
-            Some(SimThread::Hp(h)) => {
-                let r = h.join().map_err(|_| Error::device("the simulated plotter failed"))?;
-                if r.overflowed {
-                    eprintln!("penplot: warning: the simulated plotter's buffer OVERFLOWED");
-                }
-                Some(r.plotted)
-            }
-            Some(SimThread::Grbl(h)) => {
-                let r = h.join().map_err(|_| Error::device("the simulated controller failed"))?;
-                if r.overflowed {
-                    eprintln!("penplot: warning: the simulated controller's buffer OVERFLOWED");
-                }
-                Some(lines_bytes(&r.executed))
-            }
-            Some(SimThread::Marlin(h)) => {
-                let r = h.join().map_err(|_| Error::device("the simulated controller failed"))?;
-                Some(lines_bytes(&r))
-            }
-        })
-    };
-
-    // Drum plotters report the sheet actually loaded.
-    if profile.origin == penplot::profile::Origin::Center && !gcode {
-        match penplot::device::query_hard_clip(&mut port, Duration::from_secs(3)) {
-            Ok((x, y)) => profile.set_hard_clip(&paper_name, x, y)?,
-            Err(e) => {
-                let _ = finish_sim(&done, sim);
-                return Err(e.context(&port_name));
-            }
-        }
-    }
-    let (job, total_s) = {
-        let model = penplot::ops::plot_time(&drawing, &profile.speed);
-        if gcode {
-            let (code, w) = job::to_gcode(&drawing, &opts)?;
-            warn(&w);
-            (PlotJob::gcode(&String::from_utf8_lossy(&code), profile.gcode.as_ref()), model)
-        } else {
-            let (data, w) = job::to_hpgl_for(&drawing, &profile, &opts)?;
-            warn(&w);
-            // Instructions fit an ENQ/ACK block (≤ 256 bytes) whatever the flow, so a checkpoint
-            // fits the job under any flow.
-            let max = 256.min(profile.serial.buffer.saturating_sub(profile.serial.reserve).max(16));
-            (PlotJob::hpgl(&data, max), model)
-        }
-    };
-    let cp_path = a.checkpoint.clone().unwrap_or_else(|| {
-        let name = std::path::Path::new(&a.input).file_name().and_then(|n| n.to_str()).unwrap_or("plot");
-        format!("{name}.checkpoint")
-    });
-    // The checkpoint is what makes an interrupted plot resumable: check now, before the pen
-    // moves, that its folder exists and takes files, rather than claim later that it was kept.
-    {
-        let dir = match std::path::Path::new(&cp_path).parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => std::path::Path::new("."),
-        };
-        if let Err(e) = tempfile::NamedTempFile::new_in(dir) {
-            return Err(Error::usage(format!(
-                "--checkpoint {cp_path}: cannot write in {}: {e}; give a folder that exists and is writable",
-                dir.display()
-            )));
-        }
-    }
-    let start = if a.resume {
-        if profile.language == Language::Hpgl2 {
-            return Err(Error::usage(
-                "resuming HP-GL/2 (PE-encoded) plots is not supported by this version: plot again without --resume",
-            ));
-        }
-        let c = Checkpoint::load(&cp_path, &job)?;
-        eprintln!(
-            "penplot: resuming {} from unit {} of {} (what the plotter had confirmed)",
-            a.input, c.confirmed, c.units
-        );
-        c.confirmed
-    } else {
-        if std::path::Path::new(&cp_path).exists() {
-            eprintln!(
-                "penplot: warning: {cp_path} holds an interrupted plot; this plot starts afresh (use --resume to continue it, or --checkpoint to keep this plot's elsewhere)"
-            );
-        }
-        0
-    };
-    let (units, preamble) = job.from_unit(start);
-    let total: usize = units.iter().map(Vec::len).sum();
-    let bar = indicatif::ProgressBar::new(total as u64);
+    let paper = profile.paper(opts.paper.as_deref())?.name.clone();
+    let bar = indicatif::ProgressBar::new(0);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {bytes}/{total_bytes}  {elapsed} elapsed, {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let left = total_s * (1.0 - start as f64 / job.units.len().max(1) as f64);
-    // Strokes begun by the end of each unit: a pen-down unit after one that was not.
-    let pen_down = |u: &[u8]| -> bool {
-        if gcode {
-            let l = String::from_utf8_lossy(u);
-            profile.gcode.as_ref().is_some_and(|d| d.pen_down.iter().any(|p| p == l.trim()))
-        } else {
-            u.len() >= 2 && u[..2].eq_ignore_ascii_case(b"PD")
-        }
+    let mut term = Terminal { bar };
+    let name = profile.name.clone();
+    let sheet = match &target {
+        Target::Simulator { sheet, .. } => Some(sheet.clone()),
+        Target::Port(_) => None,
     };
-    let mut ends = Vec::with_capacity(units.len());
-    let (mut at, mut begun, mut was_down) = (0usize, 0usize, false);
-    for u in &units {
-        at += u.len();
-        let down = pen_down(u);
-        if down && (gcode || !was_down) {
-            begun += 1;
-        }
-        was_down = down;
-        ends.push((at, begun));
-    }
-    let mut mon = CliMonitor {
-        bar,
-        eta: penplot::ops::eta::TimeLeft {
-            motion_s: left,
-            total_bytes: 0,
-            byte_rate: line_rate,
-            link_only: a.simulate.is_some(),
-            start_bytes: 0,
-            // What the device holds ahead of the pen: an HP-GL buffer less its reserve, Grbl's
-            // 128-byte receive buffer (its planner is not counted: lines, not bytes).
-            buffered: profile.serial.buffer.saturating_sub(profile.serial.reserve),
-        },
-        began: std::time::Instant::now(),
-        strokes: begun,
-        ends,
-        checkpoint: Checkpoint {
-            input: a.input.clone(),
-            device: profile.name.clone(),
-            fingerprint: job.fingerprint(),
-            units: job.units.len(),
-            confirmed: start,
-        },
-        path: cp_path.clone(),
-        saved: std::time::Instant::now(),
-        start,
+    let req = PlotRequest {
+        input: a.input,
+        drawing,
+        profile,
+        paper,
+        options: opts,
+        target,
+        baud: a.baud,
+        flow,
+        checkpoint: a.checkpoint,
+        resume: a.resume,
     };
-    let result: Result<String> = match flow {
-        Flow::Grbl => {
-            let pen_up = profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
-            let o = penplot::device::grbl::GrblOptions { pen_up, ..Default::default() };
-            penplot::device::grbl::stream_grbl_units(&mut port, &units, preamble, start, &o, &mut mon).map(
-                |r| {
-                    r.notes.iter().for_each(|n| eprintln!("penplot: note: {n}"));
-                    format!("{} lines", r.lines)
-                },
-            )
-        }
-        Flow::Marlin => {
-            let pen_up = profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
-            penplot::device::marlin::stream_marlin_units(
-                &mut port,
-                &units,
-                preamble,
-                start,
-                Duration::from_secs(10),
-                &pen_up,
-                &mut mon,
-            )
-            .map(|r| format!("{} lines", r.lines))
-        }
-        _ => {
-            let so = StreamOptions {
-                flow,
-                reserve: profile.serial.reserve,
-                line_rate,
-                model: Some(model_of(&profile)),
-                pace: penplot::device::Pace::of(&profile),
-                ..StreamOptions::default()
-            };
-            penplot::device::stream_units(&mut port, &units, preamble, start, &so, &mut mon).map(|r| {
-                warn(&r.warnings);
-                format!("{} bytes ({} buffer queries, {} pauses)", r.bytes, r.queries, r.pauses)
-            })
-        }
-    };
-    mon.bar.finish_and_clear();
-    let plotted = finish_sim(&done, sim)?;
-    drop(port);
-    // The simulated sheet: what every run of this job has plotted on it.
-    if let (Some(out), Some(bytes)) = (&a.simulate, plotted) {
-        let sheet = format!("{out}.sheet");
-        let mut all = if a.resume { std::fs::read(&sheet).unwrap_or_default() } else { Vec::new() };
-        all.extend_from_slice(&bytes);
-        penplot::output::write_atomic(&sheet, &all)?;
-        let paper = profile.paper(Some(&paper_name))?;
-        let map = penplot::output::PlotterMap::new(&profile, paper, drawing.page);
-        let d = drawn_sheet(&profile, &map, drawing.page, &all);
-        penplot::output::write_atomic(out, penplot::output::write_svg(&d, false).as_bytes())?;
-        eprintln!(
-            "penplot: {out}: the simulated {} has plotted {} strokes on its sheet",
-            profile.name,
-            d.path_count()
-        );
+    let result = penplot::session::plot(req, &mut term);
+    term.bar.finish_and_clear();
+    let done = result?;
+    if let (Some(out), Some(n)) = (sheet, done.sheet_strokes) {
+        eprintln!("penplot: {out}: the simulated {name} has plotted {n} strokes on its sheet");
     }
-    match result {
-        Ok(what) => {
-            // The job is done: its checkpoint goes (one left by a different job stays).
-            if Checkpoint::load(&cp_path, &job).is_ok() {
-                let _ = std::fs::remove_file(&cp_path);
-            }
-            eprintln!("penplot: sent {what} to {port_name}");
-            Ok(())
-        }
-        Err(e) => {
-            mon.save();
-            let hint = if mon.checkpoint.confirmed > start || start > 0 {
-                format!(
-                    " [{} of {} units confirmed, kept in {cp_path}]",
-                    mon.checkpoint.confirmed,
-                    job.units.len()
-                )
-            } else {
-                String::new()
-            };
-            let mut e = e.context(&port_name);
-            if e.kind == penplot::ErrorKind::Interrupted {
-                e.message = format!("{}: the pen is up; `--resume` continues{hint}", e.message);
-            } else {
-                e.message.push_str(&hint);
-            }
-            Err(e)
-        }
-    }
+    eprintln!("penplot: sent {} to {}", done.summary, done.port);
+    Ok(())
 }
 
-/// What a simulated device drew, as a drawing on `page`: its HP-GL bytes, or the G-code lines a
-/// controller executed.
-fn drawn_sheet(
-    profile: &penplot::profile::Profile,
-    map: &penplot::output::PlotterMap,
-    page: penplot::geom::PageSize,
-    drawn: &[u8],
-) -> penplot::geom::Drawing {
-    if profile.language != penplot::profile::Language::Gcode {
-        return penplot::input::parse_hpgl(drawn).to_drawing(Some((map, page)), profile.unit_mm);
-    }
-    let plot = penplot::input::parse_gcode(&String::from_utf8_lossy(drawn), profile.gcode.as_ref());
-    let mut d = penplot::geom::Drawing::new(page);
-    for s in &plot.strokes {
-        d.add(1, penplot::geom::Polyline::new(s.iter().map(|q| map.to_page(*q / profile.unit_mm)).collect()));
-    }
-    d
-}
-
-/// Executed G-code lines as the bytes of a sheet.
-fn lines_bytes(lines: &[String]) -> Vec<u8> {
-    lines.iter().flat_map(|l| [l.as_bytes(), b"\n"]).flatten().copied().collect()
-}
-
-/// The model name the plotter answers to `OI` for a profile (`hp7475a` → `7475A`).
-fn model_of(profile: &penplot::profile::Profile) -> String {
-    let n = profile.name.to_ascii_uppercase();
-    n.trim_start_matches("HP").trim_start_matches("ROLAND-").to_string()
-}
-
-/// `penplot simulate`: a simulated HP-GL plotter on a pseudo-terminal for other programs to plot to.
+/// `penplot simulate`: a simulated plotter on a pseudo-terminal for other programs to plot to
+/// ([`penplot::session::serve`]).
+#[cfg(unix)]
 fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f64) -> Result<()> {
-    use penplot::device::{SimConfig, Simulator};
-    use serialport::SerialPort;
-    use std::sync::atomic::{AtomicU64, Ordering};
-    use std::sync::Arc;
-    use std::time::{Duration, Instant};
     let opts = options(dev, None, false);
     let profile =
         job::device(&opts)?.ok_or_else(|| Error::usage("simulate needs --device (see `penplot devices`)"))?;
-    let flow = penplot::device::Flow::parse(&profile.serial.flow)?;
-    let (mut master, slave) = serialport::TTYPort::pair()
-        .map_err(|e| Error::device(format!("cannot open a pseudo-terminal: {e}")))?;
-    master.set_timeout(Duration::from_millis(5)).map_err(|e| Error::device(e.to_string()))?;
-    let name = slave.name().unwrap_or_default();
-    if let Some(l) = link {
-        // Only a link left by an earlier simulator is replaced; any other file is the user's.
-        match std::fs::symlink_metadata(l) {
-            Ok(m) if !m.file_type().is_symlink() => {
-                return Err(Error::usage(format!("{l} exists and is not a link: give --pty a new path")));
-            }
-            Ok(_) => {
-                let _ = std::fs::remove_file(l);
-            }
-            Err(_) => {}
-        }
-        std::os::unix::fs::symlink(&name, l)
-            .map_err(|e| Error::device(format!("{l}: cannot link the port: {e}")))?;
-    }
-    eprintln!(
-        "penplot: simulated {} listening on {name}{} (ends {idle} s after the last byte)",
-        profile.name,
-        link.map(|l| format!(" (linked at {l})")).unwrap_or_default()
-    );
-    let start = Instant::now();
-    let last = Arc::new(AtomicU64::new(0));
-    let mut cfg = SimConfig::new(
-        profile.serial.buffer,
-        profile.serial.baud as f64 / 10.0 * speed.max(0.01),
-        &model_of(&profile),
-    );
-    cfg.flow = penplot::device::Flow::parse(&profile.serial.flow)?;
-    let paper = profile.paper(opts.paper.as_deref())?;
-    cfg.hard_clip = [paper.x_range[0], paper.y_range[0], paper.x_range[1], paper.y_range[1]];
-    // Keep the slave open so the pty stays alive between clients.
-    let _keep = slave;
-    struct Watch<'a, P> {
-        inner: &'a mut P,
-        last: Arc<AtomicU64>,
-        start: Instant,
-    }
-    impl<P: std::io::Read> std::io::Read for Watch<'_, P> {
-        fn read(&mut self, b: &mut [u8]) -> std::io::Result<usize> {
-            let n = self.inner.read(b)?;
-            if n > 0 {
-                self.last.store(self.start.elapsed().as_millis() as u64 + 1, Ordering::SeqCst);
-            }
-            Ok(n)
-        }
-    }
-    impl<P: std::io::Write> std::io::Write for Watch<'_, P> {
-        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-            self.inner.write(b)
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            self.inner.flush()
-        }
-    }
-    let mut w = Watch { inner: &mut master, last: last.clone(), start };
-    let idle_over = || {
-        let l = last.load(Ordering::SeqCst);
-        l > 0 && start.elapsed().as_millis() as u64 > l + (idle * 1000.0) as u64
+    let paper = profile.paper(opts.paper.as_deref())?.name.clone();
+    let req = penplot::session::ServeRequest {
+        profile,
+        paper,
+        link: link.map(str::to_string),
+        idle_s: idle,
+        speed,
     };
-    let rate = cfg.rate;
-    // What the device drew: HP-GL bytes, or the G-code lines a controller executed.
-    let (drawn, overflowed) = match flow {
-        penplot::device::Flow::Grbl => {
-            let r = penplot::device::GrblSim::new(rate).run(&mut w, idle_over);
-            (lines_bytes(&r.executed), r.overflowed)
-        }
-        penplot::device::Flow::Marlin => {
-            let r = penplot::device::MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default() }
-                .run(&mut w, idle_over);
-            (lines_bytes(&r), false)
-        }
-        _ => {
-            let r = Simulator::new(cfg).run(&mut w, idle_over);
-            (r.plotted, r.overflowed)
-        }
-    };
-    if let Some(l) = link {
-        if std::fs::read_link(l).is_ok_and(|t| t == std::path::Path::new(&name)) {
-            let _ = std::fs::remove_file(l);
-        }
-    }
-    let paper = profile.paper(opts.paper.as_deref())?;
-    let page = penplot::geom::PageSize::new(paper.size_mm[0], paper.size_mm[1]);
-    let map = penplot::output::PlotterMap::new(&profile, paper, page);
-    let plotted = drawn_sheet(&profile, &map, page, &drawn);
-    penplot::output::write_atomic(out, penplot::output::write_svg(&plotted, false).as_bytes())?;
+    let served = penplot::session::serve(&req, |name| {
+        eprintln!(
+            "penplot: simulated {} listening on {name}{} (ends {idle} s after the last byte)",
+            req.profile.name,
+            link.map(|l| format!(" (linked at {l})")).unwrap_or_default()
+        )
+    })?;
+    penplot::output::write_atomic(out, penplot::output::write_svg(&served.sheet, false).as_bytes())?;
     eprintln!(
         "penplot: plotted {} strokes from {} bytes{}",
-        plotted.path_count(),
-        drawn.len(),
-        if overflowed { " (the buffer OVERFLOWED)" } else { "" }
+        served.sheet.path_count(),
+        served.drawn.bytes.len(),
+        if served.drawn.overflowed { " (the buffer OVERFLOWED)" } else { "" }
     );
     Ok(())
+}
+
+#[cfg(not(unix))]
+fn simulate(_: DeviceArgs, _: Option<&str>, _: &str, _: f64, _: f64) -> Result<()> {
+    Err(Error::usage("`simulate` needs pseudo-terminals, which this system does not have"))
 }
 
 /// `penplot convert`: one output file, or a directory of them converted in parallel with a progress

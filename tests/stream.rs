@@ -225,10 +225,18 @@ fn simulate_command_serves_a_real_port_that_plot_opens() {
 }
 
 /// Waits until `path` exists: the event a plot's checkpoint marks (polling the file system, which
-/// has no notification here; bounded so a plot that never confirms fails the test).
-fn wait_for_file(path: &std::path::Path) {
+/// has no notification here; bounded so a plot that never confirms fails the test, and failing at
+/// once when `child`, the plot, ends first).
+fn wait_for_file(path: &std::path::Path, child: &mut std::process::Child) {
     let limit = std::time::Instant::now() + Duration::from_secs(60);
     while !path.exists() {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            if let Some(mut e) = child.stderr.take() {
+                let _ = std::io::Read::read_to_string(&mut e, &mut err);
+            }
+            panic!("the plot ended ({status}) before {} appeared: {err}", path.display());
+        }
         assert!(std::time::Instant::now() < limit, "{} never appeared", path.display());
         std::thread::sleep(Duration::from_millis(5));
     }
@@ -241,24 +249,52 @@ fn penplot(args: &[&str], cwd: &std::path::Path) -> std::process::Output {
 
 #[test]
 fn ctrl_c_stops_cleanly_and_resume_finishes_the_drawing() {
+    interrupt_and_resume("hp7475a", "9600", None);
+}
+
+#[test]
+fn an_interrupted_hpgl2_pe_plot_resumes_to_the_whole_drawing() {
+    // The DraftMaster takes PE-encoded HP-GL/2: a third of the bytes, so a slower line keeps the
+    // plot long enough to interrupt, and a small buffer (its profile with 512 bytes, as a file) has
+    // the plotter confirm as it goes rather than take the whole job at once.
+    let profile = include_str!("../profiles/draftmaster.toml")
+        .replace("buffer = 25600", "buffer = 512")
+        .replace("reserve = 512", "reserve = 128");
+    assert!(profile.contains("buffer = 512"));
+    interrupt_and_resume("draftmaster", "2400", Some(profile));
+}
+
+/// Plots the demo on a simulated `device` (or its `profile` text, written to a file) at `baud`,
+/// interrupts it with SIGINT once the plotter has confirmed something, resumes, and checks the sheet
+/// holds every segment of the drawing.
+fn interrupt_and_resume(device: &str, baud: &str, profile: Option<String>) {
     let dir = tempfile::tempdir().unwrap();
+    let device = match profile {
+        Some(text) => {
+            let path = dir.path().join(format!("{device}.toml"));
+            std::fs::write(&path, text).unwrap();
+            path.to_str().unwrap().to_string()
+        }
+        None => device.to_string(),
+    };
+    let device = device.as_str();
     let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
     let out = dir.path().join("plotted.svg");
     // At the real 9600 baud the demo takes about 3.5 s: interrupt it once the plotter has
     // confirmed something (the checkpoint appears; it is written at most every 0.5 s).
     let checkpoint = dir.path().join("demo.toml.checkpoint");
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
-        .args(["plot", demo, "--device", "hp7475a", "--simulate", out.to_str().unwrap()])
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args(["plot", demo, "--device", device, "--baud", baud, "--simulate", out.to_str().unwrap()])
         .current_dir(dir.path())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    wait_for_file(&checkpoint);
+    wait_for_file(&checkpoint, &mut child);
     let killed = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
     assert!(killed.success());
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert_eq!(o.status.code(), Some(130), "{device}: {err}");
     assert!(err.contains("stopped by Ctrl-C") && err.contains("--resume"), "{err}");
     let cp = std::fs::read_to_string(&checkpoint).unwrap();
     assert!(cp.contains("confirmed = ") && !cp.contains("confirmed = 0\n"), "{cp}");
@@ -277,7 +313,9 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_drawing() {
             "plot",
             demo,
             "--device",
-            "hp7475a",
+            device,
+            "--baud",
+            baud,
             "--simulate",
             out.to_str().unwrap(),
             "--resume",
@@ -286,9 +324,9 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_drawing() {
         ],
         dir.path(),
     );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{device}: {}", String::from_utf8_lossy(&o.stderr));
     assert!(!checkpoint.exists(), "a finished plot leaves no checkpoint");
-    let opts = penplot::job::Options { optimize: true, device: Some("hp7475a".into()), ..Default::default() };
+    let opts = penplot::job::Options { optimize: true, device: Some(device.into()), ..Default::default() };
     let (d, _) = penplot::job::load(demo, &opts).unwrap();
     let sent = penplot::job::to_hpgl(&d, &opts).unwrap().0;
     let seg = |data: &[u8]| -> std::collections::HashSet<[i64; 4]> {
@@ -310,10 +348,10 @@ fn ctrl_c_stops_cleanly_and_resume_finishes_the_drawing() {
             .collect()
     };
     let sheet = std::fs::read(dir.path().join("plotted.svg.sheet")).unwrap();
-    assert_eq!(seg(&sheet), seg(&sent), "the resumed sheet is the drawing");
+    assert_eq!(seg(&sheet), seg(&sent), "{device}: the resumed sheet is the drawing");
     // Resuming a finished job is a clear error.
     let o = penplot(
-        &["plot", demo, "--device", "hp7475a", "--simulate", out.to_str().unwrap(), "--resume"],
+        &["plot", demo, "--device", device, "--baud", baud, "--simulate", out.to_str().unwrap(), "--resume"],
         dir.path(),
     );
     assert_eq!(o.status.code(), Some(1));
@@ -523,16 +561,23 @@ fn grbl_stops_safely_on_cancel_hold_reset_pen_up() {
 
 #[test]
 fn an_instruction_longer_than_the_buffer_goes_in_pieces() {
-    // One PE instruction of about 3 kB for a 1 kB buffer.
+    // A label of 3 kB for a 1 kB buffer: text cannot be re-issued in parts as coordinates can.
+    let mut data = b"IN;SP1;PA100,100;LB".to_vec();
+    data.extend((0..3000).map(|i| b'A' + (i % 26) as u8));
+    data.extend_from_slice(b"\x03PU;SP0;");
+    let longest = penplot::device::split_instructions(&data, 256).iter().map(Vec::len).max().unwrap();
+    assert!(longest > 1024, "{longest}");
+    // A long PE, on the other hand, is cut at its points.
     let opts = penplot::job::Options { device: Some("draftmaster".into()), ..Default::default() };
     let mut d = penplot::geom::Drawing::new(penplot::geom::PageSize::new(297.0, 210.0));
     let pts: Vec<_> = (0..800)
         .map(|i| glam::DVec2::new(20.0 + (i as f64 * 0.31) % 250.0, 20.0 + (i as f64 * 0.17) % 170.0))
         .collect();
     d.add(1, penplot::geom::Polyline::new(pts));
-    let (data, _) = penplot::job::to_hpgl(&d, &opts).unwrap();
-    let longest = penplot::device::split_instructions(&data, 256).iter().map(Vec::len).max().unwrap();
-    assert!(longest > 1024, "{longest}");
+    let (pe, _) = penplot::job::to_hpgl(&d, &opts).unwrap();
+    let parts = penplot::device::split_instructions(&pe, 256);
+    assert!(pe.len() > 1024 && parts.iter().all(|u| u.len() <= 256), "{} bytes", pe.len());
+    assert_eq!(parse_hpgl(&parts.concat()).strokes, parse_hpgl(&pe).strokes);
     let (_, sim) = run(&data, 1024, 50_000.0, 128);
     assert!(!sim.overflowed);
     // Everything arrived, in order, after the model query.
@@ -550,13 +595,13 @@ fn ctrl_c_stops_a_grbl_plot_from_the_command_line() {
     let out = dir.path().join("g.svg");
     // About 8 s at 9600 baud: a real SIGINT in mid-plot, while reads are waiting on the port,
     // once the controller has confirmed something (the checkpoint appears).
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
         .args(["plot", demo, "--device", "grbl-servo", "--baud", "9600", "--simulate", out.to_str().unwrap()])
         .current_dir(dir.path())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    wait_for_file(&dir.path().join("demo.toml.checkpoint"));
+    wait_for_file(&dir.path().join("demo.toml.checkpoint"), &mut child);
     assert!(std::process::Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()

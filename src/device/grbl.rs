@@ -16,6 +16,7 @@ use super::control::Monitor;
 use super::sim::Faults;
 use super::stream::ReadWrite;
 use crate::error::{Error, ErrorKind, Result};
+use crate::lang::gcode::Event as GcodeEvent;
 use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
@@ -158,58 +159,35 @@ pub fn parse_status(line: &str) -> Option<GrblStatus> {
     Some(GrblStatus { state, free_blocks })
 }
 
-/// Seconds each G-code line keeps the machine busy, by a simple model that errs long: the length at
-/// the line's feed (`G0` at `rapid_mm_min`), plus a stop and a start at `accel_mm_s2` per move, plus
-/// `G4` dwells. Arcs count as their whole circle.
+/// Seconds each G-code line keeps the machine busy, by a simple model that errs long: the length of
+/// its moves as [`crate::lang::gcode::Interpreter`] reads them (arcs as their chords, `Z` added) at
+/// the line's feed (`G0` at `rapid_mm_min`), plus a stop and a start at `accel_mm_s2` per line, plus
+/// `G4` dwells.
 pub fn motion_seconds(lines: &[String], rapid_mm_min: f64, accel_mm_s2: f64) -> Vec<f64> {
-    let (mut x, mut y, mut z) = (0.0f64, 0.0f64, 0.0f64);
-    let mut feed = 0.0f64;
-    let mut relative = false;
-    let mut motion = 0u32; // modal G0/G1/G2/G3
     let rapid = rapid_mm_min.max(1.0) / 60.0;
     let accel = accel_mm_s2.max(1.0);
+    let mut g = crate::lang::gcode::Interpreter::new(None);
     lines
         .iter()
         .map(|line| {
-            let mut words: Vec<(char, f64)> = Vec::new();
-            for w in line.split_whitespace() {
-                let mut c = w.chars();
-                if let Some(l) = c.next() {
-                    if let Ok(v) = c.as_str().parse::<f64>() {
-                        words.push((l.to_ascii_uppercase(), v));
-                    }
+            let (mut d, mut dwell, mut rapid_move) = (0.0f64, 0.0f64, false);
+            g.line(line, &mut |e| match e {
+                GcodeEvent::Move { from, to, rapid, .. } => {
+                    d += from.distance(to);
+                    rapid_move |= rapid;
                 }
+                GcodeEvent::Z { from, to } if from.is_finite() => d += (to - from).abs(),
+                GcodeEvent::Dwell(s) => dwell += s,
+                _ => {}
+            });
+            if dwell > 0.0 {
+                return dwell;
             }
-            let mut dwell = false;
-            for &(l, v) in &words {
-                match (l, v as i64) {
-                    ('G', 0..=3) if v.fract() == 0.0 => motion = v as u32,
-                    ('G', 4) => dwell = true,
-                    ('G', 90) => relative = false,
-                    ('G', 91) => relative = true,
-                    ('F', _) => feed = v,
-                    _ => {}
-                }
+            if d <= 0.0 {
+                return 0.0;
             }
-            let word = |c: char| words.iter().find(|w| w.0 == c).map(|w| w.1);
-            if dwell {
-                return word('P').unwrap_or(0.0).max(0.0);
-            }
-            let (nx, ny, nz) = match (word('X'), word('Y'), word('Z')) {
-                (None, None, None) => return 0.0,
-                (wx, wy, wz) if relative => {
-                    (x + wx.unwrap_or(0.0), y + wy.unwrap_or(0.0), z + wz.unwrap_or(0.0))
-                }
-                (wx, wy, wz) => (wx.unwrap_or(x), wy.unwrap_or(y), wz.unwrap_or(z)),
-            };
-            let mut d = ((nx - x).powi(2) + (ny - y).powi(2) + (nz - z).powi(2)).sqrt();
-            if motion >= 2 {
-                let r =
-                    word('I').unwrap_or(0.0).hypot(word('J').unwrap_or(0.0)).max(word('R').unwrap_or(0.0));
-                d = d.max(std::f64::consts::TAU * r.abs());
-            }
-            (x, y, z) = (nx, ny, nz);
-            let v = if motion == 0 || feed <= 0.0 { rapid } else { feed / 60.0 };
+            let feed = g.state().feed.unwrap_or(0.0);
+            let v = if rapid_move || feed <= 0.0 { rapid } else { feed / 60.0 };
             d / v + v / accel
         })
         .collect()

@@ -11,6 +11,7 @@
 //! everything after it plot exactly as they would have in one go.
 
 use crate::error::{Error, Result};
+use crate::lang::{gcode, hpgl};
 use crate::profile::GcodeDialect;
 use serde::{Deserialize, Serialize};
 
@@ -39,16 +40,16 @@ pub struct PlotJob {
 
 impl PlotJob {
     /// HP-GL cut at instruction ends (coordinate lists longer than `max_instruction` bytes are
-    /// re-issued in parts, see [`super::split_instructions`]).
+    /// re-issued in parts, see [`crate::lang::hpgl::split`]).
     pub fn hpgl(data: &[u8], max_instruction: usize) -> PlotJob {
-        PlotJob { units: super::split_instructions(data, max_instruction), language: JobLanguage::Hpgl }
+        PlotJob { units: hpgl::split(data, max_instruction), language: JobLanguage::Hpgl }
     }
 
-    /// G-code cut into lines, comments and blank lines dropped.
+    /// G-code cut into lines, comments (`;…`, `(…)`), line numbers and blank lines dropped.
     pub fn gcode(text: &str, dialect: Option<&GcodeDialect>) -> PlotJob {
         let units = text
             .lines()
-            .map(|l| l.split(';').next().unwrap_or("").trim())
+            .map(gcode::strip)
             .filter(|l| !l.is_empty())
             .map(|l| format!("{l}\n").into_bytes())
             .collect();
@@ -95,69 +96,107 @@ impl PlotJob {
         v.extend(self.units[k.min(self.units.len())..].iter().cloned());
         (v, pre)
     }
-}
 
-/// Splits an HP-GL instruction into its upper-case mnemonic and its numbers.
-fn hpgl_parts(ins: &[u8]) -> (String, Vec<f64>) {
-    let text = String::from_utf8_lossy(ins);
-    let t = text.trim();
-    let mn: String = t.chars().take(2).collect::<String>().to_ascii_uppercase();
-    let rest = t.get(2..).unwrap_or("");
-    let nums =
-        rest.trim_end_matches(';').split([',', ' ']).filter_map(|s| s.trim().parse::<f64>().ok()).collect();
-    (mn, nums)
-}
-
-fn hpgl_preamble(before: &[Vec<u8>]) -> Vec<Vec<u8>> {
-    let (mut x, mut y) = (0.0f64, 0.0f64);
-    let mut relative = false;
-    let mut down = false;
-    let mut pen: Option<f64> = None;
-    let mut setup: Vec<Vec<u8>> = Vec::new();
-    for ins in before {
-        let (mn, nums) = hpgl_parts(ins);
-        match mn.as_str() {
-            "IN" | "DF" => {
-                (x, y, relative, down) = (0.0, 0.0, false, false);
-                setup.clear();
+    /// For each of `units` (in this job's language), how many strokes have begun by its end: a
+    /// pen-down move that follows a pen-up one, or none, as the interpreter of the language reads
+    /// them.
+    pub fn strokes_begun(&self, units: &[Vec<u8>]) -> Vec<usize> {
+        use std::cell::Cell;
+        let (begun, was_down) = (Cell::new(0usize), Cell::new(false));
+        let count = |down: bool| {
+            if down && !was_down.get() {
+                begun.set(begun.get() + 1);
             }
-            "SP" => pen = nums.first().copied().or(Some(0.0)),
-            "PA" | "PR" | "PU" | "PD" => {
-                match mn.as_str() {
-                    "PA" => relative = false,
-                    "PR" => relative = true,
-                    "PU" => down = false,
-                    _ => down = true,
-                }
-                for p in nums.chunks_exact(2) {
-                    if relative {
-                        (x, y) = (x + p[0], y + p[1]);
-                    } else {
-                        (x, y) = (p[0], p[1]);
+            was_down.set(down);
+        };
+        let mut out = Vec::with_capacity(units.len());
+        match &self.language {
+            JobLanguage::Hpgl => {
+                let mut hp = hpgl::Interpreter::new();
+                let mut on = |e: hpgl::Event<'_>| {
+                    if let hpgl::Event::Move { down, .. } = e {
+                        count(down);
                     }
+                };
+                for u in units {
+                    for &b in u {
+                        hp.feed(b, &mut on);
+                    }
+                    hp.finish(&mut on);
+                    out.push(begun.get());
                 }
             }
-            // Queries and output instructions change nothing to replay.
-            "OI" | "OS" | "OE" | "OH" | "OA" | "OC" | "OP" | "OW" => {}
-            _ => {
-                if !ins.is_empty() && ins[0] != 0x1b {
-                    setup.push(ins.clone());
+            JobLanguage::Gcode { pen_up, pen_down } => {
+                let dialect = dialect_of(pen_up, pen_down);
+                let mut g = gcode::Interpreter::new(Some(&dialect));
+                for u in units {
+                    g.line(&String::from_utf8_lossy(u), &mut |e| {
+                        if let gcode::Event::Move { down, .. } = e {
+                            count(down);
+                        }
+                    });
+                    out.push(begun.get());
                 }
             }
         }
+        out
     }
+}
+
+/// A dialect with only the pen commands, for interpreting a job's lines.
+fn dialect_of(pen_up: &[String], pen_down: &[String]) -> GcodeDialect {
+    GcodeDialect {
+        pen_up: pen_up.to_vec(),
+        pen_down: pen_down.to_vec(),
+        dwell_s: 0.0,
+        dwell_in_ms: false,
+        header: Vec::new(),
+        footer: Vec::new(),
+        arcs: true,
+        decimals: 3,
+    }
+}
+
+/// Instructions that draw, move the pen or select it: what the preamble replays as a position and
+/// a pen, never as themselves.
+const HPGL_MOTION: &[&[u8; 2]] = &[
+    b"PA", b"PR", b"PU", b"PD", b"PE", b"CI", b"AA", b"AR", b"AT", b"RT", b"EA", b"ER", b"RA", b"RR", b"EP",
+    b"FP", b"EW", b"WG", b"LB", b"CP", b"BZ", b"BR", b"PM", b"SP", b"IN", b"DF",
+];
+
+fn hpgl_preamble(before: &[Vec<u8>]) -> Vec<Vec<u8>> {
+    let data = before.concat();
+    let mut setup: Vec<Vec<u8>> = Vec::new();
+    let mut hp = hpgl::Interpreter::new();
+    hp.run(&data, &mut |e| {
+        if let hpgl::Event::End { kind: hpgl::Kind::Instruction(mn), start, end } = e {
+            if &mn == b"IN" || &mn == b"DF" {
+                setup.clear();
+            } else if !HPGL_MOTION.contains(&&mn) && !mn.starts_with(b"O") {
+                setup.push(data[start..end].to_vec());
+            }
+        }
+    });
+    let st = hp.state();
     // ESC.K first: it discards whatever the interrupted run left in the buffer and any instruction
     // cut off in mid-parameters, which the next letter would otherwise complete and carry out.
     let mut out = vec![b"\x1b.K".to_vec(), b"IN;".to_vec()];
-    out.extend(setup);
-    if let Some(p) = pen {
-        out.push(format!("SP{};", trim_num(p)).into_bytes());
+    if let Some(p) = st.pen {
+        out.push(format!("SP{p};").into_bytes());
     }
-    out.push(format!("PA;PU{},{};", trim_num(x), trim_num(y)).into_bytes());
-    if relative {
+    // The position in plotter units, before any scaling is set up again.
+    out.push(format!("PA;PU{},{};", trim_num(st.pos.x), trim_num(st.pos.y)).into_bytes());
+    for mut s in setup {
+        // Instructions ended by the next mnemonic get their own terminator here.
+        if !s.ends_with(b";") {
+            s.push(b';');
+        }
+        out.push(s);
+    }
+    if !st.absolute {
         out.push(b"PR;".to_vec());
     }
-    if down {
+    if st.down {
         out.push(b"PD;".to_vec());
     }
     out
@@ -172,66 +211,28 @@ fn trim_num(v: f64) -> String {
 }
 
 fn gcode_preamble(before: &[Vec<u8>], pen_up: &[String], pen_down: &[String]) -> Vec<Vec<u8>> {
-    let (mut x, mut y) = (0.0f64, 0.0f64);
-    let mut relative = false;
+    let dialect = dialect_of(pen_up, pen_down);
+    let mut g = gcode::Interpreter::new(Some(&dialect));
     let mut down = false;
-    let mut feed: Option<f64> = None;
     let mut dwell: Option<String> = None;
     let mut setup: Vec<String> = Vec::new();
     for u in before {
-        let line = String::from_utf8_lossy(u).trim().to_string();
-        if pen_up.iter().any(|p| p == &line) {
-            down = false;
-            continue;
-        }
-        if pen_down.iter().any(|p| p == &line) {
-            down = true;
-            continue;
-        }
-        let words: Vec<(char, f64)> = line
-            .split_whitespace()
-            .filter_map(|w| {
-                let mut c = w.chars();
-                let l = c.next()?.to_ascii_uppercase();
-                c.as_str().parse::<f64>().ok().map(|v| (l, v))
-            })
-            .collect();
-        let g: Vec<f64> = words.iter().filter(|w| w.0 == 'G').map(|w| w.1).collect();
-        if let Some(f) = words.iter().find(|w| w.0 == 'F') {
-            feed = Some(f.1);
-        }
-        if g.contains(&4.0) {
-            dwell = Some(line.clone());
-            continue;
-        }
-        if g.contains(&90.0) {
-            relative = false;
-        }
-        if g.contains(&91.0) {
-            relative = true;
-        }
-        let moves = words.iter().any(|w| w.0 == 'X' || w.0 == 'Y');
-        if moves {
-            for w in &words {
-                match (w.0, relative) {
-                    ('X', false) => x = w.1,
-                    ('Y', false) => y = w.1,
-                    ('X', true) => x += w.1,
-                    ('Y', true) => y += w.1,
-                    _ => {}
-                }
-            }
-        } else if words.iter().any(|w| w.0 == 'G' || w.0 == 'M' || w.0 == '$') && !line.starts_with('$') {
-            // Modal set-up (units, plane, distance mode, a bare feed): replayed.
-            setup.push(line.clone());
+        let line = gcode::strip(&String::from_utf8_lossy(u));
+        match g.line(&line, &mut |_| {}) {
+            gcode::LineKind::Pen(d) => down = d,
+            gcode::LineKind::Words { dwell: true, .. } => dwell = Some(line),
+            gcode::LineKind::Words { modal: true, .. } => setup.push(line),
+            _ => {}
         }
     }
+    let st = g.state();
+    let k = st.mm_per_unit;
     let mut out: Vec<String> = setup;
     out.extend(pen_up.iter().cloned());
     // The rapid in absolute terms, whatever the job's distance mode, then the mode back.
     out.push("G90".into());
-    out.push(format!("G0 X{} Y{}", fmt_g(x), fmt_g(y)));
-    if relative {
+    out.push(format!("G0 X{} Y{}", fmt_g(st.pos.x / k), fmt_g(st.pos.y / k)));
+    if !st.absolute {
         out.push("G91".into());
     }
     if down {
@@ -240,7 +241,7 @@ fn gcode_preamble(before: &[Vec<u8>], pen_up: &[String], pen_down: &[String]) ->
             out.push(d);
         }
     }
-    if let Some(f) = feed {
+    if let Some(f) = st.feed {
         out.push(format!("G1 F{}", fmt_g(f)));
     }
     out.into_iter().map(|l| format!("{l}\n").into_bytes()).collect()
@@ -315,7 +316,7 @@ mod tests {
         // Units: IN; VS20; SP2; PU100,200; PR; PD10,0,0,10 PU5,5 PD1,1;
         assert_eq!(job.units.len(), 8);
         let pre: Vec<String> = job.preamble(7).into_iter().map(|u| String::from_utf8(u).unwrap()).collect();
-        assert_eq!(pre, ["\x1b.K", "IN;", "VS20;", "SP2;", "PA;PU115,215;", "PR;"]);
+        assert_eq!(pre, ["\x1b.K", "IN;", "SP2;", "PA;PU115,215;", "VS20;", "PR;"]);
         // The resumed stream draws the same last stroke.
         let (units, _) = job.from_unit(7);
         let resumed: Vec<u8> = units.concat();

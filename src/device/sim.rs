@@ -12,6 +12,7 @@
 //! nothing more meanwhile — a long stroke keeps the buffer full while the plotter answers queries.
 
 use super::stream::Flow;
+use crate::lang::hpgl::{Control, DeviceControl, Event, Interpreter};
 use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
@@ -159,8 +160,12 @@ impl Simulator {
         let mut rep = SimReport { plotted: cfg.sheet.clone(), ..SimReport::default() };
         let mut buf: VecDeque<u8> = VecDeque::with_capacity(cfg.buffer);
         let mut error = 0u32;
-        let mut esc: Option<Vec<u8>> = None;
-        let mut tail = [0u8; 2];
+        let mut control = DeviceControl::new();
+        // What the plotter makes of what it has taken off its buffer (the sheet so far first).
+        let mut hp = Interpreter::new();
+        for &b in &rep.plotted {
+            hp.feed(b, &mut |_| {});
+        }
         let mut credit = 0.0f64;
         let mut last = Instant::now();
         let mut inbuf = [0u8; 4096];
@@ -180,7 +185,6 @@ impl Simulator {
         let mut replies_made = 0u64;
         let mut silent = false;
         let mut wedged = false;
-        let mut motion = Motion::default();
         let mut moving_until: Option<Instant> = None;
         let corrupt = |rng: &mut crate::rng::Rng, made: &mut u64| -> bool {
             *made += 1;
@@ -226,14 +230,12 @@ impl Simulator {
                     power_done = true;
                     rep.lost += buf.len();
                     buf.clear();
-                    drop_partial(&mut rep.plotted);
+                    cut_off(&mut hp, &mut rep.plotted);
                     error = 0;
-                    esc = None;
-                    tail = [0, 0];
+                    control.reset();
                     handshake = false;
                     xoff_sent = false;
                     enq_pending = false;
-                    motion = Motion::default();
                     moving_until = None;
                     power_off(port, f.off_ms);
                     last = Instant::now();
@@ -258,70 +260,52 @@ impl Simulator {
                         }
                     }
                 }
-                if let Some(seq) = esc.as_mut() {
-                    seq.push(b);
-                    if seq.len() == 2 {
-                        let cmd = seq[1];
-                        let reply = match cmd {
-                            b'B' => Some((cfg.buffer - buf.len()).to_string()),
-                            b'L' => Some(cfg.buffer.to_string()),
-                            b'E' => {
-                                let e = error;
-                                error = 0;
-                                Some(e.to_string())
-                            }
-                            b'O' => {
-                                let stalled = stalled_until.is_some_and(|t| Instant::now() < t);
-                                Some(
-                                    (if buf.is_empty() { 8 } else { 0 } + if stalled { 16 } else { 0 })
-                                        .to_string(),
-                                )
-                            }
-                            b'K' => {
-                                buf.clear();
-                                drop_partial(&mut rep.plotted);
-                                motion.abort();
-                                None
-                            }
-                            _ => None,
-                        };
-                        if let Some(v) = reply {
-                            let mut v = v.into_bytes();
-                            if corrupt(&mut rng, &mut replies_made) && !v.is_empty() {
-                                v[0] = b'#';
-                            }
-                            v.push(b'\r');
-                            replies.extend_from_slice(&v);
+                let (cmd, params) = match control.feed(b) {
+                    Control::Pass => (None, Vec::new()),
+                    Control::Pending => continue,
+                    Control::Complete(cmd, params) => (Some(cmd), params),
+                };
+                if let Some(cmd) = cmd {
+                    let reply = match cmd {
+                        b'B' => Some((cfg.buffer - buf.len()).to_string()),
+                        b'L' => Some(cfg.buffer.to_string()),
+                        b'E' => {
+                            let e = error;
+                            error = 0;
+                            Some(e.to_string())
                         }
-                        // Instructions with parameters run to ':'; the queries end here.
-                        if matches!(cmd, b'B' | b'L' | b'E' | b'O' | b'K' | b'R' | b'(' | b')' | b'J') {
-                            esc = None;
+                        b'O' => {
+                            let stalled = stalled_until.is_some_and(|t| Instant::now() < t);
+                            Some(
+                                (if buf.is_empty() { 8 } else { 0 } + if stalled { 16 } else { 0 })
+                                    .to_string(),
+                            )
                         }
-                    } else if b == b':' || seq.len() > 40 {
-                        let text = String::from_utf8_lossy(&seq[2..seq.len() - 1]).into_owned();
-                        let params: Vec<&str> = text.split(';').collect();
-                        if matches!(seq[1], b'I' | b'H' | b'N' | b'@') {
-                            handshake = true;
+                        b'K' => {
+                            buf.clear();
+                            cut_off(&mut hp, &mut rep.plotted);
+                            None
                         }
-                        match seq[1] {
-                            b'I' => {
-                                if let Some(t) = params.first().and_then(|p| p.trim().parse().ok()) {
-                                    xoff_threshold = t;
-                                }
-                            }
-                            b'H' => {
-                                if let Some(t) = params.first().and_then(|p| p.trim().parse().ok()) {
-                                    block = t;
-                                }
-                            }
-                            _ => {}
+                        _ => None,
+                    };
+                    if let Some(v) = reply {
+                        let mut v = v.into_bytes();
+                        if corrupt(&mut rng, &mut replies_made) && !v.is_empty() {
+                            v[0] = b'#';
                         }
-                        esc = None;
+                        v.push(b'\r');
+                        replies.extend_from_slice(&v);
                     }
-                    continue;
-                }
-                if b == 0x1b {
-                    esc = Some(Vec::new());
+                    if matches!(cmd, b'I' | b'H' | b'N' | b'@') {
+                        handshake = true;
+                    }
+                    let text = String::from_utf8_lossy(&params).into_owned();
+                    let first = text.split(';').next().and_then(|p| p.trim().parse().ok());
+                    match (cmd, first) {
+                        (b'I', Some(t)) => xoff_threshold = t,
+                        (b'H', Some(t)) => block = t,
+                        _ => {}
+                    }
                     continue;
                 }
                 if b == 0x05 && cfg.flow == Flow::EnqAck && handshake {
@@ -364,25 +348,22 @@ impl Simulator {
                 let b = buf.pop_front().unwrap_or(b';');
                 credit -= 1.0;
                 rep.plotted.push(b);
-                if let Some(units) = motion.feed(b) {
-                    if cfg.speed > 0.0 && units > 0.0 {
-                        // Carry the move out before taking anything more.
-                        let secs = (units / cfg.speed).min(3600.0);
-                        moving_until = Some(now + Duration::from_secs_f64(secs));
-                        credit = 0.0;
+                let mut units = 0.0;
+                hp.feed(b, &mut |e| match e {
+                    Event::Move { from, to, .. } => units += from.distance(to),
+                    Event::Output(mn) if &mn == b"OI" => output_reply = Some(cfg.model.clone()),
+                    Event::Output(mn) if &mn == b"OH" => {
+                        let h = cfg.hard_clip;
+                        output_reply = Some(format!("{},{},{},{}", h[0], h[1], h[2], h[3]));
                     }
+                    _ => {}
+                });
+                if cfg.speed > 0.0 && units > 0.0 {
+                    // Carry the move out before taking anything more.
+                    let secs = (units / cfg.speed).min(3600.0);
+                    moving_until = Some(now + Duration::from_secs_f64(secs));
+                    credit = 0.0;
                 }
-                if b == b';' || b.is_ascii_alphabetic() {
-                    match tail {
-                        [b'O', b'I'] => output_reply = Some(cfg.model.clone()),
-                        [b'O', b'H'] => {
-                            let h = cfg.hard_clip;
-                            output_reply = Some(format!("{},{},{},{}", h[0], h[1], h[2], h[3]));
-                        }
-                        _ => {}
-                    }
-                }
-                tail = [tail[1], b.to_ascii_uppercase()];
             }
             if credit.is_infinite() || buf.is_empty() {
                 credit = credit.min(cfg.rate.max(1.0));
@@ -442,135 +423,13 @@ impl Simulator {
     }
 }
 
-/// The pen moves of the plotted bytes, as far as the simulator times them: the coordinate pairs of
-/// `PA`/`PR`/`PU`/`PD` (absolute or relative), each complete at the separator or letter after it,
-/// and `CI` (around the circle and back to its centre), complete at its end. Other instructions
-/// take no time; `PE` and `LB` data are skipped.
-#[derive(Default)]
-struct Motion {
-    mn: Vec<u8>,
-    in_params: bool,
-    skip_to: Option<u8>,
-    num: String,
-    nums: Vec<f64>,
-    pos: (f64, f64),
-    relative: bool,
-}
-
-impl Motion {
-    /// Feeds one plotted byte; the length of a move it completes, plotter units.
-    fn feed(&mut self, b: u8) -> Option<f64> {
-        if let Some(end) = self.skip_to {
-            if b == end {
-                self.skip_to = None;
-                self.in_params = false;
-                self.mn.clear();
-            }
-            return None;
-        }
-        if !self.in_params {
-            if b.is_ascii_alphabetic() {
-                self.mn.push(b.to_ascii_uppercase());
-                if self.mn.len() == 2 {
-                    self.begin();
-                }
-            }
-            return None;
-        }
-        if b.is_ascii_digit() || b == b'.' || b == b'-' || b == b'+' {
-            self.num.push(b as char);
-            return None;
-        }
-        let moved = self.end_number();
-        if b == b';' || b.is_ascii_alphabetic() {
-            let ended = self.end_instruction();
-            self.in_params = false;
-            self.mn.clear();
-            if b.is_ascii_alphabetic() {
-                self.mn.push(b.to_ascii_uppercase());
-            }
-            return moved.or(ended);
-        }
-        moved
-    }
-
-    /// Forgets the instruction in progress (`ESC.K`); the pen stays where it is.
-    fn abort(&mut self) {
-        *self = Motion { pos: self.pos, relative: self.relative, ..Motion::default() };
-    }
-
-    fn begin(&mut self) {
-        self.in_params = true;
-        self.nums.clear();
-        self.num.clear();
-        match self.mn.as_slice() {
-            b"PA" => self.relative = false,
-            b"PR" => self.relative = true,
-            b"IN" => self.relative = false,
-            b"PE" => self.skip_to = Some(b';'),
-            b"LB" => self.skip_to = Some(0x03),
-            _ => {}
-        }
-    }
-
-    fn end_number(&mut self) -> Option<f64> {
-        if self.num.is_empty() {
-            return None;
-        }
-        let v = self.num.parse::<f64>().unwrap_or(0.0);
-        self.num.clear();
-        self.nums.push(v);
-        let pairs = matches!(self.mn.as_slice(), b"PA" | b"PR" | b"PU" | b"PD");
-        if !pairs || self.nums.len() % 2 != 0 {
-            return None;
-        }
-        let (x, y) = (self.nums[self.nums.len() - 2], self.nums[self.nums.len() - 1]);
-        let to = if self.relative { (self.pos.0 + x, self.pos.1 + y) } else { (x, y) };
-        let d = (to.0 - self.pos.0).hypot(to.1 - self.pos.1);
-        self.pos = to;
-        Some(d)
-    }
-
-    fn end_instruction(&mut self) -> Option<f64> {
-        if self.mn.as_slice() == b"IN" {
-            self.relative = false;
-        }
-        match (self.mn.as_slice(), self.nums.first()) {
-            (b"CI", Some(r)) => Some(r.abs() * (2.0 + 2.0 * std::f64::consts::PI)),
-            _ => None,
-        }
-    }
-}
-
 /// Forgets an instruction cut off in mid-parameters, as a plotter does on `ESC.K` or at power-on:
-/// of a trailing unterminated coordinate list only the pairs already followed by a separator were
-/// carried out.
-fn drop_partial(plotted: &mut Vec<u8>) {
-    // The last letter or `;`: a letter ends the number before it as a separator would.
-    let Some(i) = plotted.iter().rposition(|c| c.is_ascii_alphabetic() || *c == b';') else { return };
-    if plotted[i] == b';' {
-        return;
-    }
-    if i == 0 || !plotted[i - 1].is_ascii_alphabetic() {
-        // The first letter of a mnemonic: it ended the instruction before it, which is complete;
-        // the letter alone means nothing. A `;` says the same and keeps this idempotent.
-        plotted.truncate(i);
-        plotted.push(b';');
-        return;
-    }
-    // A mnemonic and its parameters so far: keep the pairs whose second number has ended.
-    let params_at = i + 1;
-    let mut keep = params_at;
-    let mut numbers = 0;
-    for (k, &c) in plotted[params_at..].iter().enumerate() {
-        if c == b',' || c == b' ' {
-            numbers += 1;
-            if numbers % 2 == 0 {
-                keep = params_at + k + 1;
-            }
-        }
-    }
+/// of the plotted bytes only what the interpreter carried out stays (the pairs of a coordinate list
+/// already complete), followed by a `;`.
+fn cut_off(hp: &mut Interpreter, plotted: &mut Vec<u8>) {
+    let keep = hp.abort();
     plotted.truncate(keep);
+    plotted.push(b';');
 }
 
 /// A device switched off for `ms`: whatever arrives meanwhile is lost. False when the link closed.
@@ -597,24 +456,27 @@ pub(crate) fn read_some(port: &mut impl Read, buf: &mut [u8]) -> Option<usize> {
 
 #[cfg(test)]
 mod tests {
-    use super::drop_partial;
+    use super::*;
 
     #[test]
     fn a_cut_off_instruction_keeps_only_what_the_plotter_carried_out() {
         let cases: [(&[u8], &[u8]); 5] = [
-            (b"PU1,2;PD1,2,3,4", b"PU1,2;PD1,2,"),
+            (b"PU1,2;PD1,2,3,4", b"PU1,2;PD1,2;"),
             (b"PD1,2,3,4P", b"PD1,2,3,4;"),
-            (b"PD1,2,3,4;", b"PD1,2,3,4;"),
-            (b"PD1,2,3", b"PD1,2,"),
-            (b"SP1;PD", b"SP1;PD"),
+            (b"PD1,2,3,4;", b"PD1,2,3,4;;"),
+            (b"PD1,2,3", b"PD1,2;"),
+            (b"SP1;PD", b"SP1;;"),
         ];
         for (before, after) in cases {
+            let mut hp = Interpreter::new();
+            for &b in before {
+                hp.feed(b, &mut |_| {});
+            }
             let mut v = before.to_vec();
-            drop_partial(&mut v);
+            cut_off(&mut hp, &mut v);
             assert_eq!(v, after, "{}", String::from_utf8_lossy(before));
-            // A second abort changes nothing.
-            drop_partial(&mut v);
-            assert_eq!(v, after, "twice: {}", String::from_utf8_lossy(before));
+            // The stream goes on where the interpreter thinks it does.
+            assert_eq!(hp.offset(), v.len());
         }
     }
 }

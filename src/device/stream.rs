@@ -153,57 +153,10 @@ pub struct StreamReport {
     pub warnings: Vec<String>,
 }
 
-/// Splits HP-GL into instructions that can be sent separately: each mnemonic with its parameters
-/// (and terminator), with coordinate lists longer than `max` bytes re-issued under the same mnemonic
-/// in parts of whole coordinate pairs. HP-GL/2 `PE` instructions stay whole (their data uses
-/// letters as digits).
+/// Splits HP-GL into instructions that can be sent separately: [`crate::lang::hpgl::split`] (each
+/// instruction whole, coordinate lists and `PE` data longer than `max` bytes re-issued in parts).
 pub fn split_instructions(data: &[u8], max: usize) -> Vec<Vec<u8>> {
-    let mut out = Vec::new();
-    let n = data.len();
-    let mut i = 0;
-    while i < n {
-        let start = i;
-        // Polyline Encoded data uses letters as digits: a `PE` runs to its `;`, whole.
-        if data[i..].len() >= 2 && data[i..i + 2].eq_ignore_ascii_case(b"PE") {
-            let end = data[i..].iter().position(|&c| c == b';').map_or(n, |k| i + k + 1);
-            out.push(data[i..end].to_vec());
-            i = end;
-            continue;
-        }
-        // Mnemonic (two letters), then everything up to the next letter or after a `;`.
-        i += 2.min(n - i);
-        while i < n && !data[i].is_ascii_alphabetic() {
-            if data[i] == b';' {
-                i += 1;
-                break;
-            }
-            i += 1;
-        }
-        let ins = &data[start..i];
-        if ins.len() <= max || ins.len() < 3 {
-            out.push(ins.to_vec());
-            continue;
-        }
-        // Re-issue long coordinate lists in pairs: "PD1,2,3,4" → "PD1,2" "PD3,4".
-        let (mn, rest) = ins.split_at(2);
-        let text = String::from_utf8_lossy(rest);
-        let nums: Vec<&str> = text.trim_end_matches(';').split(',').collect();
-        let mut part = mn.to_vec();
-        for pair in nums.chunks(2) {
-            let s = pair.join(",");
-            if part.len() > 2 && part.len() + s.len() + 1 > max {
-                out.push(std::mem::replace(&mut part, mn.to_vec()));
-            }
-            if part.len() > 2 {
-                part.push(b',');
-            }
-            part.extend_from_slice(s.as_bytes());
-        }
-        if part.len() > 2 {
-            out.push(part);
-        }
-    }
-    out
+    crate::lang::hpgl::split(data, max)
 }
 
 /// A serial link: reads (with a timeout set) and writes bytes, and can say whether input is waiting,
@@ -215,6 +168,7 @@ pub trait ReadWrite: Read + Write {
     }
 }
 
+#[cfg(unix)]
 impl ReadWrite for serialport::TTYPort {
     fn waiting(&mut self) -> Option<usize> {
         serialport::SerialPort::bytes_to_read(self).ok().map(|n| n as usize)

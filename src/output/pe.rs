@@ -10,33 +10,7 @@ use super::PlotterMap;
 use crate::geom::{Drawing, Point};
 use crate::ops::clip::clip_drawing;
 
-/// The digit base of `PE` numbers.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PeBase {
-    /// Base 64 (the default): final digits are bytes 191–254.
-    B64,
-    /// Base 32 (flag `7`): every byte is 7-bit ASCII, for 7-bit serial lines.
-    B32,
-}
-
-/// Appends one `PE` number.
-pub fn encode_number(v: i64, base: PeBase, out: &mut Vec<u8>) {
-    let mut n: u64 = if v < 0 { (v.unsigned_abs() << 1) | 1 } else { (v as u64) << 1 };
-    let (bits, last_off) = match base {
-        PeBase::B64 => (6, 191u8),
-        PeBase::B32 => (5, 95u8),
-    };
-    let mask = (1u64 << bits) - 1;
-    loop {
-        let d = (n & mask) as u8;
-        n >>= bits;
-        if n == 0 {
-            out.push(last_off + d);
-            return;
-        }
-        out.push(63 + d);
-    }
-}
+pub use crate::lang::pe::{encode_number, PeBase};
 
 /// What the HP-GL/2 writer produced besides the bytes.
 #[derive(Clone, Debug, Default, PartialEq)]

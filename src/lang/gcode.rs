@@ -1,0 +1,419 @@
+//! G-code: the project's one interpreter of it.
+//!
+//! [`Interpreter`] reads a program a line at a time, as a controller's parser does, keeps the modal
+//! state (position, distance mode, units, motion mode, feed, pen) and reports what each line does
+//! as [`Event`]s: moves in millimetres with the pen up or down, `Z` moves, pen lifts, dwells. The
+//! reader of `.gcode` files, the job splitter and its resume preamble, and the host's motion
+//! estimate for Grbl and Marlin are built on it.
+//!
+//! Comments (`;…` and `(…)`), line numbers and Marlin checksums (`N12 … *34`) are removed by
+//! [`strip`]. The pen is known from the dialect's pen commands, a line equal to one of them; without
+//! a dialect `M3`/`M4` lower and `M5` lifts, a `Z` at or below 0 lowers and above 0 lifts, and where
+//! nothing says, `G1`–`G3` draw and `G0` travels. Arcs (`G2`/`G3`, by `I J` or `R`) are flattened into
+//! chords whose sagitta is at most 5 µm.
+
+use crate::geom::Point;
+use crate::profile::GcodeDialect;
+
+/// What a line did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event {
+    /// A move in the plane, mm, drawing when `down`; `rapid` for `G0`.
+    Move {
+        /// Where it starts.
+        from: Point,
+        /// Where it ends.
+        to: Point,
+        /// Whether the pen is on the paper.
+        down: bool,
+        /// Whether it is a `G0` rapid.
+        rapid: bool,
+    },
+    /// A move of the `Z` axis, mm.
+    Z {
+        /// From.
+        from: f64,
+        /// To.
+        to: f64,
+    },
+    /// The pen was lowered (`true`) or lifted.
+    PenState(bool),
+    /// A dwell (`G4`), seconds.
+    Dwell(f64),
+}
+
+/// How a line reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LineKind {
+    /// Nothing but comments or blanks.
+    Empty,
+    /// One of the dialect's pen commands (`true` lowers).
+    Pen(bool),
+    /// A line that could not be read (not letter–number words, or a move to no machine's place).
+    Bad,
+    /// Words.
+    Words {
+        /// It moves in X or Y.
+        moves: bool,
+        /// It has `G`, `M` or `$` words and no X/Y: modal set-up (units, distance mode, a feed).
+        modal: bool,
+        /// It is a dwell (`G4`).
+        dwell: bool,
+    },
+}
+
+/// The controller's modal state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GcodeState {
+    /// Position, mm.
+    pub pos: Point,
+    /// `Z`, mm (NaN until a line sets it).
+    pub z: f64,
+    /// Absolute (`G90`) or relative (`G91`) distances.
+    pub absolute: bool,
+    /// Millimetres per program unit (`G21` 1, `G20` 25.4).
+    pub mm_per_unit: f64,
+    /// The modal motion: 0–3 for `G0`–`G3`.
+    pub motion: u32,
+    /// The pen, where a command said.
+    pub pen: Option<bool>,
+    /// The last feed (`F`), program units per minute.
+    pub feed: Option<f64>,
+}
+
+impl Default for GcodeState {
+    fn default() -> Self {
+        GcodeState {
+            pos: Point::ZERO,
+            z: f64::NAN,
+            absolute: true,
+            mm_per_unit: 1.0,
+            motion: 0,
+            pen: None,
+            feed: None,
+        }
+    }
+}
+
+/// A line without its comments, line number and checksum, trimmed (`%` lines are empty).
+///
+/// ```
+/// assert_eq!(penplot::lang::gcode::strip("N10 G1 X5 (to the right) Y2 ; draw *71"), "G1 X5  Y2");
+/// ```
+pub fn strip(raw: &str) -> String {
+    let mut line = String::with_capacity(raw.len());
+    let mut depth = 0;
+    for ch in raw.chars() {
+        match ch {
+            ';' if depth == 0 => break,
+            '(' => depth += 1,
+            ')' if depth > 0 => depth -= 1,
+            _ if depth == 0 => line.push(ch),
+            _ => {}
+        }
+    }
+    let line = line.split('*').next().unwrap_or("").trim();
+    if line.starts_with('%') {
+        return String::new();
+    }
+    // A line number is not part of the command.
+    let rest = match line.strip_prefix(['N', 'n']) {
+        Some(r) if r.starts_with(|c: char| c.is_ascii_digit()) => {
+            r.trim_start_matches(|c: char| c.is_ascii_digit())
+        }
+        _ => line,
+    };
+    rest.trim().to_string()
+}
+
+/// The words of a stripped line: a letter and a number each (`G28 X` style words without a number
+/// carry NaN). `None` when the line is not words.
+pub fn words(line: &str) -> Option<Vec<(char, f64)>> {
+    let mut words = Vec::new();
+    let chars: Vec<char> = line.chars().collect();
+    let mut i = 0;
+    while i < chars.len() {
+        let c = chars[i].to_ascii_uppercase();
+        if c.is_whitespace() {
+            i += 1;
+            continue;
+        }
+        if !c.is_ascii_alphabetic() && c != '$' {
+            return None;
+        }
+        i += 1;
+        let start = i;
+        while i < chars.len() && (chars[i].is_ascii_digit() || matches!(chars[i], '.' | '-' | '+' | ' ')) {
+            // A space ends the number once it has a digit ("X 10" is one word).
+            if chars[i] == ' ' && chars[start..i].iter().any(|c| c.is_ascii_digit()) {
+                break;
+            }
+            i += 1;
+        }
+        let num: String = chars[start..i].iter().filter(|c| !c.is_whitespace()).collect();
+        match num.parse::<f64>() {
+            Ok(v) if v.is_finite() => words.push((c, v)),
+            _ if num.is_empty() => words.push((c, f64::NAN)),
+            _ => return None,
+        }
+    }
+    Some(words)
+}
+
+fn normalise(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ").to_ascii_uppercase()
+}
+
+/// The G-code interpreter. See the [module documentation](self).
+///
+/// ```
+/// use penplot::lang::gcode::{Event, Interpreter};
+/// let mut g = Interpreter::new(None);
+/// let mut drawn = 0.0;
+/// for line in ["G21", "G90", "G0 X10 Y10", "M3", "G1 X20 Y10", "G91", "G1 Y10", "M5"] {
+///     g.line(line, &mut |e| {
+///         if let Event::Move { from, to, down: true, .. } = e {
+///             drawn += from.distance(to);
+///         }
+///     });
+/// }
+/// assert_eq!(drawn, 20.0);
+/// assert_eq!(g.state().pos.y, 20.0);
+/// ```
+#[derive(Clone, Debug)]
+pub struct Interpreter {
+    state: GcodeState,
+    downs: Vec<String>,
+    ups: Vec<String>,
+    dialect: bool,
+    dwell_in_ms: bool,
+    points: usize,
+}
+
+impl Interpreter {
+    /// A controller at its origin, with the pen commands of `dialect` (or the generic rules).
+    pub fn new(dialect: Option<&GcodeDialect>) -> Interpreter {
+        Interpreter {
+            state: GcodeState::default(),
+            downs: dialect.map(|d| d.pen_down.iter().map(|s| normalise(s)).collect()).unwrap_or_default(),
+            ups: dialect.map(|d| d.pen_up.iter().map(|s| normalise(s)).collect()).unwrap_or_default(),
+            dialect: dialect.is_some(),
+            dwell_in_ms: dialect.is_some_and(|d| d.dwell_in_ms),
+            points: 0,
+        }
+    }
+
+    /// The modal state now.
+    pub fn state(&self) -> &GcodeState {
+        &self.state
+    }
+
+    /// Moves reported so far (an arc counts a move per chord): a budget for readers.
+    pub fn moves(&self) -> usize {
+        self.points
+    }
+
+    fn set_pen(&mut self, down: bool, sink: &mut impl FnMut(Event)) {
+        if self.state.pen != Some(down) {
+            self.state.pen = Some(down);
+            sink(Event::PenState(down));
+        }
+    }
+
+    /// Carries out one line (comments and all).
+    pub fn line(&mut self, raw: &str, sink: &mut impl FnMut(Event)) -> LineKind {
+        let line = strip(raw);
+        if line.is_empty() {
+            return LineKind::Empty;
+        }
+        let norm = normalise(&line);
+        if self.downs.contains(&norm) {
+            self.set_pen(true, sink);
+            return LineKind::Pen(true);
+        }
+        if self.ups.contains(&norm) {
+            self.set_pen(false, sink);
+            return LineKind::Pen(false);
+        }
+        let Some(words) = words(&line) else { return LineKind::Bad };
+        let get = |k: char| words.iter().find(|w| w.0 == k).map(|w| w.1).filter(|v| v.is_finite());
+        let st = &mut self.state;
+        let (mut placed, mut dwell) = (false, false);
+        let mut pen: Option<bool> = None;
+        for &(c, v) in &words {
+            match (c, v as i64, v.fract() == 0.0) {
+                ('G', 0..=3, true) => st.motion = v as u32,
+                ('G', 4, true) => dwell = true,
+                ('G', 20, true) => st.mm_per_unit = 25.4,
+                ('G', 21, true) => st.mm_per_unit = 1.0,
+                ('G', 90, true) => st.absolute = true,
+                ('G', 91, true) => st.absolute = false,
+                ('G', 92, true) => {
+                    if let Some(x) = get('X') {
+                        st.pos.x = x * st.mm_per_unit;
+                    }
+                    if let Some(y) = get('Y') {
+                        st.pos.y = y * st.mm_per_unit;
+                    }
+                    placed = true;
+                }
+                ('G', 28, true) => {
+                    let from = st.pos;
+                    st.pos = Point::ZERO;
+                    sink(Event::Move { from, to: Point::ZERO, down: false, rapid: true });
+                    placed = true;
+                }
+                ('M', 3 | 4, true) if !self.dialect => pen = Some(true),
+                ('M', 5, true) if !self.dialect => pen = Some(false),
+                ('F', _, _) if v.is_finite() => st.feed = Some(v),
+                _ => {}
+            }
+        }
+        let has = |c: char| words.iter().any(|w| w.0 == c);
+        let moves = has('X') || has('Y');
+        let kind = LineKind::Words {
+            moves,
+            modal: !moves && (has('G') || has('M') || has('$')) && !line.starts_with('$'),
+            dwell,
+        };
+        if let Some(p) = pen {
+            self.set_pen(p, sink);
+        }
+        if dwell {
+            let s = match (get('S'), get('P')) {
+                (Some(s), _) => s,
+                (None, Some(p)) if self.dwell_in_ms => p / 1000.0,
+                (None, Some(p)) => p,
+                _ => 0.0,
+            };
+            sink(Event::Dwell(s.max(0.0)));
+            return kind;
+        }
+        let st = &mut self.state;
+        if let Some(nz) = get('Z') {
+            let z = if st.absolute { nz * st.mm_per_unit } else { st.z.max(0.0) + nz * st.mm_per_unit };
+            let from = st.z;
+            st.z = z;
+            sink(Event::Z { from, to: z });
+            if !self.dialect {
+                self.set_pen(z <= 0.0, sink);
+            }
+        }
+        let st = &mut self.state;
+        if placed {
+            return kind;
+        }
+        let (gx, gy) = (get('X'), get('Y'));
+        if gx.is_none() && gy.is_none() {
+            return kind;
+        }
+        let k = st.mm_per_unit;
+        let target = if st.absolute {
+            Point::new(gx.map(|v| v * k).unwrap_or(st.pos.x), gy.map(|v| v * k).unwrap_or(st.pos.y))
+        } else {
+            st.pos + Point::new(gx.unwrap_or(0.0), gy.unwrap_or(0.0)) * k
+        };
+        // A move to a place no machine has (a number that overflows once converted from inches, or
+        // sums past the range) is a bad line, never a point.
+        if !(target.is_finite() && target.abs().max_element() <= crate::scene::COORDINATE_LIMIT) {
+            return LineKind::Bad;
+        }
+        let down = match st.pen {
+            Some(d) => d && (st.motion != 0 || self.dialect),
+            None => st.motion != 0,
+        };
+        let rapid = st.motion == 0;
+        let from = st.pos;
+        let mut at = from;
+        if st.motion == 2 || st.motion == 3 {
+            let centre = match (get('I'), get('J'), get('R')) {
+                (i, j, _) if i.is_some() || j.is_some() => {
+                    Some(from + Point::new(i.unwrap_or(0.0), j.unwrap_or(0.0)) * k)
+                }
+                (_, _, Some(r)) => arc_centre(from, target, r * k, st.motion == 2),
+                _ => None,
+            };
+            if let Some(c) = centre {
+                let r = from.distance(c);
+                let a0 = (from - c).to_angle();
+                let mut a1 = (target - c).to_angle();
+                if st.motion == 2 {
+                    while a1 >= a0 {
+                        a1 -= std::f64::consts::TAU;
+                    }
+                } else {
+                    while a1 <= a0 {
+                        a1 += std::f64::consts::TAU;
+                    }
+                }
+                // Chords of sagitta ≤ 5 µm: half-angle θ with r(1 − cos θ) = 0.005.
+                let steps = ((a1 - a0).abs()
+                    / (2.0 * (1.0 - 0.005 / r.max(0.01)).clamp(-1.0, 1.0).acos()).max(1e-3))
+                .ceil()
+                .clamp(1.0, 100_000.0) as usize;
+                for i in 1..steps {
+                    let a = a0 + (a1 - a0) * i as f64 / steps as f64;
+                    let p = c + Point::new(a.cos(), a.sin()) * r;
+                    sink(Event::Move { from: at, to: p, down, rapid });
+                    at = p;
+                }
+                self.points += steps - 1;
+            }
+        }
+        sink(Event::Move { from: at, to: target, down, rapid });
+        self.points += 1;
+        self.state.pos = target;
+        kind
+    }
+}
+
+/// Centre of the arc of radius `r` from `a` to `b` (negative `r`: the long way), as G2/G3 with `R`.
+fn arc_centre(a: Point, b: Point, r: f64, clockwise: bool) -> Option<Point> {
+    let d = b - a;
+    let l = d.length();
+    if l == 0.0 || l > 2.0 * r.abs() + 1e-9 {
+        return None;
+    }
+    let h = (r * r - l * l / 4.0).max(0.0).sqrt();
+    let mid = (a + b) * 0.5;
+    let n = Point::new(-d.y, d.x) / l;
+    let left = (r > 0.0) != clockwise;
+    Some(if left { mid + n * h } else { mid - n * h })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arcs_are_chords_within_five_microns() {
+        let mut g = Interpreter::new(None);
+        let mut pts = vec![];
+        for l in ["G0 X10 Y0", "G3 X-10 Y0 I-10 J0"] {
+            g.line(l, &mut |e| {
+                if let Event::Move { to, down: true, .. } = e {
+                    pts.push(to);
+                }
+            });
+        }
+        assert!(pts.len() > 20);
+        for w in pts.windows(2) {
+            let mid = (w[0] + w[1]) * 0.5;
+            assert!(10.0 - mid.length() <= 0.005 + 1e-9);
+            assert!(w[1].y >= 0.0, "G3 from (10,0) to (-10,0) goes through the top half");
+        }
+    }
+
+    #[test]
+    fn lines_classify() {
+        let mut g = Interpreter::new(None);
+        let mut none = |_: Event| {};
+        assert_eq!(g.line("(only a comment)", &mut none), LineKind::Empty);
+        assert_eq!(g.line("G1 X1 Y\u{0}", &mut none), LineKind::Bad);
+        assert_eq!(g.line("G21 G90", &mut none), LineKind::Words { moves: false, modal: true, dwell: false });
+        assert_eq!(g.line("G4 P0.5", &mut none), LineKind::Words { moves: false, modal: true, dwell: true });
+        assert_eq!(g.line("G20", &mut none), LineKind::Words { moves: false, modal: true, dwell: false });
+        g.line("G1 X1", &mut none);
+        assert_eq!(g.state().pos.x, 25.4);
+    }
+}

@@ -1,0 +1,1051 @@
+//! HP-GL and HP-GL/2: the project's one interpreter of the language.
+//!
+//! [`Interpreter`] takes bytes one at a time, as a plotter's parser does, and reports what they do
+//! as [`Event`]s: pen moves in plotter units (with the pen up or down, after `IP`/`SC` scaling and
+//! `IW` clipping), pen selection and lifts, velocity, labels, output instructions the plotter
+//! answers, and the end of every instruction with its byte span. The reader of `.hpgl` files, the
+//! job splitter and its resume preamble, the host's motion estimate and the simulated plotter are
+//! all built on it, so they cannot disagree about what a byte stream means.
+//!
+//! Parsing follows the plotters (HP 7475A Interfacing and Programming Manual; HP-GL/2 Reference
+//! Guide): a mnemonic is two letters in either case; parameters run to a `;` or the next letter;
+//! numbers are separated by commas, spaces or signs; coordinate pairs of `PA`/`PR`/`PU`/`PD` are
+//! carried out as each completes (a plotter draws a long `PD` as it reads it); `LB` text runs to the
+//! label terminator (`DT`, ETX by default); `PE` data is self-terminating and runs to its `;`.
+//! Device-control sequences (`ESC . X …`) are taken out of the stream wherever they occur, as the
+//! plotter's interface does before the parser sees the bytes.
+
+use super::pe::{self, PeBase, PeByte, PeNumber};
+use crate::geom::{Point, Rect};
+
+/// The longest label text kept for [`Event::Label`]; longer labels are cut there (their bytes are
+/// still consumed).
+pub const MAX_LABEL: usize = 65_536;
+
+/// What kind of instruction ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// An HP-GL instruction, by its upper-case mnemonic.
+    Instruction([u8; 2]),
+}
+
+/// What the bytes fed to an [`Interpreter`] do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event<'a> {
+    /// The pen moved from `from` to `to` (plotter units), drawing when `down`.
+    Move {
+        /// Where the move starts.
+        from: Point,
+        /// Where it ends.
+        to: Point,
+        /// Whether the pen is on the paper (inside the input window).
+        down: bool,
+    },
+    /// The pen was lowered (`true`) or lifted.
+    PenState(bool),
+    /// A pen was selected (`SP`, `PE :`); 0 puts the pen away.
+    SelectPen(u32),
+    /// `VS`: a pen-down velocity, cm/s.
+    Velocity(f64),
+    /// `RA`/`RR`: the rectangle between two corners is filled (after its outline's moves).
+    Fill(Point, Point),
+    /// `LB`: the text of a label, up to its terminator (at most [`MAX_LABEL`] bytes).
+    Label(&'a [u8]),
+    /// An output instruction (`OI`, `OH`, `OS`, …) was carried out: the plotter answers now.
+    Output([u8; 2]),
+    /// A device-control sequence `ESC . command params :` (or a two-byte one) arrived.
+    DeviceControl {
+        /// The command letter (`B`, `I`, `K`, …).
+        command: u8,
+        /// Its parameters as sent, without the `:`.
+        params: &'a [u8],
+    },
+    /// One step of a coordinate list (`PA`/`PR`/`PU`/`PD` pair, `PE` point) was carried out; its
+    /// bytes end at `end` (exclusive). `pe` gives the `PE` number mode in force (base 32, fraction
+    /// bits) for a `PE` step, so a list can be re-issued in parts.
+    Step {
+        /// Byte offset after the step.
+        end: usize,
+        /// `PE` mode: `(base32, fraction_bits)`.
+        pe: Option<(bool, i64)>,
+    },
+    /// An instruction ended; its bytes are `start..end` of the stream.
+    End {
+        /// What ended.
+        kind: Kind,
+        /// Offset of its first mnemonic letter.
+        start: usize,
+        /// Offset after its last byte.
+        end: usize,
+    },
+    /// An instruction the interpreter does not carry out and does not know to be harmless to skip
+    /// (`PE!` for malformed `PE` data).
+    Unsupported(&'a str),
+}
+
+/// The plotter's state between instructions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlotterState {
+    /// The pen's position, plotter units.
+    pub pos: Point,
+    /// Absolute (`PA`) or relative (`PR`) coordinates.
+    pub absolute: bool,
+    /// Whether the pen is down.
+    pub down: bool,
+    /// The pen selected by the last `SP`/`PE :`, if any.
+    pub pen: Option<u32>,
+    /// User-unit scaling from `IP`/`SC`: plotter = offset + scale · user.
+    pub scale: Option<(Point, Point)>,
+    /// The scaling points P1 and P2, plotter units.
+    pub p1p2: (Point, Point),
+    /// The input window (`IW`), plotter units.
+    pub window: Option<(Point, Point)>,
+    /// The chord angle of circles and arcs when the instruction gives none, degrees.
+    pub chord_deg: f64,
+    /// The label terminator (`DT`).
+    pub label_end: u8,
+}
+
+impl Default for PlotterState {
+    fn default() -> Self {
+        PlotterState {
+            pos: Point::ZERO,
+            absolute: true,
+            down: false,
+            pen: None,
+            scale: None,
+            p1p2: (Point::ZERO, Point::new(10000.0, 7500.0)),
+            window: None,
+            chord_deg: 5.0,
+            label_end: 0x03,
+        }
+    }
+}
+
+impl PlotterState {
+    /// User units to plotter units.
+    pub fn to_plotter(&self, p: Point) -> Point {
+        match self.scale {
+            Some((off, k)) => off + p * k,
+            None => p,
+        }
+    }
+
+    /// A relative step in user units to plotter units.
+    pub fn step(&self, d: Point) -> Point {
+        match self.scale {
+            Some((_, k)) => d * k,
+            None => d,
+        }
+    }
+}
+
+/// Instructions that change nothing a pen drawing shows (line types, character sizes, status and
+/// configuration…): carried out silently.
+const IGNORED: &[&[u8; 2]] = &[
+    b"FS", b"LT", b"PT", b"FT", b"SI", b"SR", b"SL", b"DI", b"DR", b"CS", b"CA", b"SS", b"SA", b"PW", b"WU",
+    b"NP", b"BP", b"PS", b"AS", b"CT", b"CV", b"ES", b"MC", b"PC", b"PG", b"QL", b"RO", b"TL", b"UL", b"LA",
+    b"LO", b"CP", b"TR", b"SM", b"AF", b"AH", b"CC", b"CM", b"DC", b"DP", b"DL", b"DS", b"DV", b"GC", b"GM",
+    b"IM", b"KY", b"NR", b"PB", b"SG", b"TB", b"EC", b"FR", b"MG", b"MT", b"RF", b"SV", b"CF", b"LM", b"BL",
+    b"PP", b"SB", b"FN", b"BF", b"WD",
+];
+
+/// Output instructions: the plotter answers them.
+const OUTPUT: &[&[u8; 2]] = &[
+    b"OA", b"OC", b"OD", b"OE", b"OF", b"OG", b"OH", b"OI", b"OK", b"OL", b"OO", b"OP", b"OS", b"OT", b"OW",
+];
+
+/// Instructions whose parameters are not numbers: text to the label terminator.
+const TEXT: &[&[u8; 2]] = &[b"LB", b"BL", b"WD"];
+
+/// Device-control commands that take parameters, ended by `:`.
+const ESC_WITH_PARAMS: &[u8] = b"@HIMNPST";
+
+/// Where the lexer is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Lex {
+    /// Between instructions.
+    Idle,
+    /// After the first letter of a mnemonic (at offset `.1`).
+    Letter(u8, usize),
+    /// In the parameters of the current instruction.
+    Params,
+    /// In label text.
+    Text,
+    /// After `DT`: the next byte is the terminator.
+    Terminator,
+    /// In `PE` data.
+    Pe,
+    /// In malformed data, skipping to the `;`.
+    Skip,
+}
+
+/// The device-control sequence in progress.
+#[derive(Clone, Debug, Default)]
+struct Escape {
+    /// Bytes after ESC.
+    seq: Vec<u8>,
+}
+
+/// What [`DeviceControl::feed`] made of a byte.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Control {
+    /// The byte is not part of a device-control sequence.
+    Pass,
+    /// The byte belongs to a sequence still in progress.
+    Pending,
+    /// A sequence is complete: its command letter (0 for other escapes) and parameters.
+    Complete(u8, Vec<u8>),
+}
+
+/// The device-control layer alone (`ESC . X params :`, `ESC %…`, `ESC E`): what a plotter's serial
+/// interface takes out of the stream before its buffer. The simulated plotter uses it on received
+/// bytes; [`Interpreter`] uses it on the bytes it reads.
+#[derive(Clone, Debug, Default)]
+pub struct DeviceControl {
+    esc: Option<Escape>,
+}
+
+impl DeviceControl {
+    /// A new layer, outside any sequence.
+    pub fn new() -> DeviceControl {
+        DeviceControl::default()
+    }
+
+    /// Whether a sequence is in progress.
+    pub fn active(&self) -> bool {
+        self.esc.is_some()
+    }
+
+    /// Forgets a sequence in progress (a power cycle).
+    pub fn reset(&mut self) {
+        self.esc = None;
+    }
+
+    /// Takes one byte.
+    ///
+    /// ```
+    /// use penplot::lang::hpgl::{Control, DeviceControl};
+    /// let mut dc = DeviceControl::new();
+    /// let got: Vec<Control> = b"\x1b.I81;;17:P".iter().map(|&b| dc.feed(b)).collect();
+    /// assert_eq!(got[9], Control::Complete(b'I', b"81;;17".to_vec()));
+    /// assert_eq!(got[10], Control::Pass);
+    /// ```
+    pub fn feed(&mut self, b: u8) -> Control {
+        let Some(e) = self.esc.as_mut() else {
+            if b == 0x1b {
+                self.esc = Some(Escape::default());
+                return Control::Pending;
+            }
+            return Control::Pass;
+        };
+        e.seq.push(b);
+        let seq = &e.seq;
+        let done = match seq[0] {
+            b'.' if seq.len() == 1 => None,
+            b'.' if seq.len() == 2 && !ESC_WITH_PARAMS.contains(&seq[1].to_ascii_uppercase()) => {
+                Some((seq[1].to_ascii_uppercase(), Vec::new()))
+            }
+            b'.' if seq.len() == 2 => None,
+            b'.' if b == b':' || seq.len() > 40 => {
+                let end = if b == b':' { seq.len() - 1 } else { seq.len() };
+                Some((seq[1].to_ascii_uppercase(), seq[2..end].to_vec()))
+            }
+            b'.' => None,
+            // PCL: `ESC % [-]digits letter`, `ESC E` and other two-byte escapes.
+            b'%' if seq.len() == 1 || b.is_ascii_digit() || b == b'-' => {
+                if seq.len() > 12 {
+                    Some((0, Vec::new()))
+                } else {
+                    None
+                }
+            }
+            _ => Some((0, Vec::new())),
+        };
+        match done {
+            Some((cmd, params)) => {
+                self.esc = None;
+                Control::Complete(cmd, params)
+            }
+            None => Control::Pending,
+        }
+    }
+}
+
+/// The pen-moving parts of an `IN` or `DF`, and what `abort` restores.
+#[derive(Clone, Copy, Debug)]
+struct Snapshot {
+    down: bool,
+    absolute: bool,
+}
+
+/// Polyline Encoded state within one `PE`.
+#[derive(Clone, Copy, Debug, Default)]
+struct PeState {
+    base32: bool,
+    frac: i64,
+    number: PeNumber,
+    /// The flag waiting for its value (`:` or `>`).
+    value_flag: Option<u8>,
+    pen_up_next: bool,
+    absolute_next: bool,
+    x: Option<f64>,
+}
+
+/// The HP-GL interpreter. See the [module documentation](self).
+///
+/// ```
+/// use penplot::lang::hpgl::{Event, Interpreter};
+/// let mut hp = Interpreter::new();
+/// let mut drawn = 0.0;
+/// hp.run(b"IN;SP1;PU0,0;PD100,0,100,100;PU;", &mut |e| {
+///     if let Event::Move { from, to, down: true } = e {
+///         drawn += from.distance(to);
+///     }
+/// });
+/// assert_eq!(drawn, 200.0);
+/// assert_eq!(hp.state().pen, Some(1));
+/// assert!(!hp.state().down);
+/// ```
+#[derive(Clone, Debug)]
+pub struct Interpreter {
+    state: PlotterState,
+    lex: Lex,
+    mn: [u8; 2],
+    start: usize,
+    at: usize,
+    num: String,
+    nums: Vec<f64>,
+    pair: Option<f64>,
+    text: Vec<u8>,
+    pe: PeState,
+    control: DeviceControl,
+    committed: usize,
+    snapshot: Snapshot,
+    /// Polygon mode: recording (`PM0` to `PM2`), the closed subpaths and the open one.
+    recording: bool,
+    polygon: Vec<Vec<Point>>,
+    moves: usize,
+}
+
+impl Default for Interpreter {
+    fn default() -> Self {
+        Interpreter::new()
+    }
+}
+
+impl Interpreter {
+    /// A plotter just switched on: pen up at the origin, absolute coordinates, no scaling.
+    pub fn new() -> Interpreter {
+        Interpreter {
+            state: PlotterState::default(),
+            lex: Lex::Idle,
+            mn: [0, 0],
+            start: 0,
+            at: 0,
+            num: String::new(),
+            nums: Vec::new(),
+            pair: None,
+            text: Vec::new(),
+            pe: PeState::default(),
+            control: DeviceControl::new(),
+            committed: 0,
+            snapshot: Snapshot { down: false, absolute: true },
+            recording: false,
+            polygon: Vec::new(),
+            moves: 0,
+        }
+    }
+
+    /// The plotter's state now.
+    pub fn state(&self) -> &PlotterState {
+        &self.state
+    }
+
+    /// Bytes fed so far.
+    pub fn offset(&self) -> usize {
+        self.at
+    }
+
+    /// Moves reported so far (arcs and circles count a move per chord): a budget for readers.
+    pub fn moves(&self) -> usize {
+        self.moves
+    }
+
+    /// Whether an instruction is in progress (the bytes fed so far end inside one).
+    pub fn in_instruction(&self) -> bool {
+        !matches!(self.lex, Lex::Idle) || self.control.active()
+    }
+
+    /// Feeds all of `data`, then ends the instruction in progress as the end of a file does.
+    pub fn run(&mut self, data: &[u8], sink: &mut impl FnMut(Event<'_>)) {
+        for &b in data {
+            self.feed(b, sink);
+        }
+        self.finish(sink);
+    }
+
+    /// Ends the instruction in progress as a `;` would (the end of a file or of a job unit); the
+    /// interpreter reads on afterwards.
+    pub fn finish(&mut self, sink: &mut impl FnMut(Event<'_>)) {
+        match self.lex {
+            Lex::Params => {
+                self.end_number(sink);
+                self.end_instruction(self.at, sink);
+            }
+            Lex::Text => {
+                self.label(sink);
+                self.end_instruction(self.at, sink);
+            }
+            Lex::Pe => {
+                if self.pe.number.pending() || self.pe.x.is_some() || self.pe.value_flag.is_some() {
+                    sink(Event::Unsupported("PE!"));
+                }
+                self.end_instruction(self.at, sink);
+            }
+            Lex::Terminator | Lex::Skip => self.end_instruction(self.at, sink),
+            Lex::Idle | Lex::Letter(..) => {}
+        }
+        self.lex = Lex::Idle;
+    }
+
+    /// Forgets the instruction in progress, as a plotter does on `ESC.K` or at power-on: what was
+    /// carried out stays (the pairs of a coordinate list already complete), the rest is dropped.
+    /// Returns the length of the carried-out prefix of the stream; the interpreter goes on as if
+    /// the stream had been cut there and a `;` followed (the caller's copy of it should be too).
+    pub fn abort(&mut self) -> usize {
+        let keep = self.committed;
+        if !matches!(self.lex, Lex::Idle) && self.committed <= self.start {
+            // Nothing of it was carried out: PU/PD/PA/PR change the state only when they do.
+            self.state.down = self.snapshot.down;
+            self.state.absolute = self.snapshot.absolute;
+        }
+        self.lex = Lex::Idle;
+        self.control.reset();
+        self.num.clear();
+        self.nums.clear();
+        self.pair = None;
+        self.at = keep + 1;
+        self.committed = self.at;
+        keep
+    }
+
+    /// Feeds one byte.
+    pub fn feed(&mut self, b: u8, sink: &mut impl FnMut(Event<'_>)) {
+        match self.control.feed(b) {
+            Control::Pass => {}
+            Control::Pending => {
+                self.at += 1;
+                return;
+            }
+            Control::Complete(command, params) => {
+                self.at += 1;
+                if self.lex == Lex::Idle {
+                    self.committed = self.at;
+                }
+                sink(Event::DeviceControl { command, params: &params });
+                return;
+            }
+        }
+        self.byte(b, sink);
+        self.at += 1;
+    }
+
+    fn byte(&mut self, b: u8, sink: &mut impl FnMut(Event<'_>)) {
+        let at = self.at;
+        match self.lex {
+            Lex::Idle => {
+                if b.is_ascii_alphabetic() {
+                    self.lex = Lex::Letter(b.to_ascii_uppercase(), at);
+                } else if self.committed == at {
+                    self.committed = at + 1;
+                }
+            }
+            Lex::Letter(a, start) => {
+                if b.is_ascii_alphabetic() {
+                    self.begin([a, b.to_ascii_uppercase()], start, sink);
+                } else if !matches!(b, b' ' | b'\n' | b'\r' | b'\t') {
+                    // A letter alone means nothing: read on from this byte.
+                    self.lex = Lex::Idle;
+                    self.byte(b, sink);
+                }
+            }
+            Lex::Params => {
+                if b.is_ascii_digit() || b == b'.' {
+                    self.push_digit(b);
+                } else if b == b'+' || b == b'-' {
+                    self.end_number(sink);
+                    self.push_digit(b);
+                } else if b == b';' {
+                    self.end_number(sink);
+                    self.end_instruction(at + 1, sink);
+                } else if b.is_ascii_alphabetic() {
+                    self.end_number(sink);
+                    self.end_instruction(at, sink);
+                    self.byte(b, sink);
+                } else {
+                    self.end_number(sink);
+                }
+            }
+            Lex::Text => {
+                if b == self.state.label_end {
+                    self.label(sink);
+                    self.end_instruction(at + 1, sink);
+                } else if self.text.len() < MAX_LABEL {
+                    self.text.push(b);
+                }
+            }
+            Lex::Terminator => {
+                if b == b';' {
+                    self.state.label_end = 0x03;
+                    self.end_instruction(at + 1, sink);
+                } else {
+                    self.state.label_end = b;
+                    // The mode parameter, if any, runs to the `;` or the next letter.
+                    self.lex = Lex::Params;
+                }
+            }
+            Lex::Skip => {
+                if b == b';' {
+                    self.end_instruction(at + 1, sink);
+                }
+            }
+            Lex::Pe => self.pe_byte(b, sink),
+        }
+    }
+
+    fn push_digit(&mut self, b: u8) {
+        // A number longer than any plotter reads is kept to its first 40 characters.
+        if self.num.len() < 40 {
+            self.num.push(b as char);
+        }
+    }
+
+    fn begin(&mut self, mn: [u8; 2], start: usize, sink: &mut impl FnMut(Event<'_>)) {
+        self.mn = mn;
+        self.start = start;
+        self.num.clear();
+        self.nums.clear();
+        self.pair = None;
+        self.snapshot = Snapshot { down: self.state.down, absolute: self.state.absolute };
+        self.lex = Lex::Params;
+        match &mn {
+            b"PA" => self.state.absolute = true,
+            b"PR" => self.state.absolute = false,
+            b"PU" => self.set_down(false, sink),
+            b"PD" => self.set_down(true, sink),
+            b"DT" => self.lex = Lex::Terminator,
+            b"PE" => {
+                self.lex = Lex::Pe;
+                self.pe = PeState::default();
+            }
+            m if TEXT.contains(&m) => {
+                self.lex = Lex::Text;
+                self.text.clear();
+            }
+            _ => {}
+        }
+    }
+
+    fn set_down(&mut self, down: bool, sink: &mut impl FnMut(Event<'_>)) {
+        if self.state.down != down {
+            self.state.down = down;
+            if !self.recording {
+                sink(Event::PenState(down));
+            }
+        }
+    }
+
+    fn label(&mut self, sink: &mut impl FnMut(Event<'_>)) {
+        let text = std::mem::take(&mut self.text);
+        sink(Event::Label(&text));
+        self.text = text;
+        self.text.clear();
+    }
+
+    fn end_number(&mut self, sink: &mut impl FnMut(Event<'_>)) {
+        if self.num.is_empty() {
+            return;
+        }
+        let v = self.num.parse::<f64>().ok().filter(|v| v.is_finite());
+        self.num.clear();
+        let Some(v) = v else { return };
+        if matches!(&self.mn, b"PA" | b"PR" | b"PU" | b"PD") {
+            match self.pair.take() {
+                None => self.pair = Some(v),
+                Some(x) => {
+                    let p = Point::new(x, v);
+                    let target = if self.state.absolute {
+                        self.state.to_plotter(p)
+                    } else {
+                        self.state.pos + self.state.step(p)
+                    };
+                    self.move_to(target, sink);
+                    self.committed = self.at;
+                    sink(Event::Step { end: self.at, pe: None });
+                }
+            }
+        } else if self.nums.len() < 64 {
+            self.nums.push(v);
+        }
+    }
+
+    /// Moves the pen to `to` with its current state: recorded in polygon mode, clipped by the
+    /// input window.
+    fn move_to(&mut self, to: Point, sink: &mut impl FnMut(Event<'_>)) {
+        let from = self.state.pos;
+        self.state.pos = to;
+        self.moves += 1;
+        if self.recording {
+            if self.state.down {
+                match self.polygon.last_mut() {
+                    Some(open) if open.last() == Some(&from) => open.push(to),
+                    _ => self.polygon.push(vec![from, to]),
+                }
+            }
+            return;
+        }
+        let down = self.state.down;
+        match (down, self.state.window) {
+            (true, Some((lo, hi))) => {
+                let r = Rect::from_corners(lo, hi);
+                match crate::ops::clip::clip_segment(from, to, &r) {
+                    None => sink(Event::Move { from, to, down: false }),
+                    Some((a, b, _)) => {
+                        if a != from {
+                            sink(Event::Move { from, to: a, down: false });
+                        }
+                        sink(Event::Move { from: a, to: b, down: true });
+                        if b != to {
+                            sink(Event::Move { from: b, to, down: false });
+                        }
+                    }
+                }
+            }
+            _ => sink(Event::Move { from, to, down }),
+        }
+    }
+
+    /// Draws `points` with the pen down from a pen-up move to the first, then returns to where the
+    /// pen was with its state (circles, edges of rectangles and polygons).
+    fn figure(&mut self, points: &[Point], sink: &mut impl FnMut(Event<'_>)) {
+        let (pos, down) = (self.state.pos, self.state.down);
+        let Some(&first) = points.first() else { return };
+        self.set_down(false, sink);
+        self.move_to(first, sink);
+        self.set_down(true, sink);
+        for &p in &points[1..] {
+            self.move_to(p, sink);
+        }
+        self.set_down(false, sink);
+        self.move_to(pos, sink);
+        self.set_down(down, sink);
+    }
+
+    /// An arc about `c` from the pen over `sweep` degrees (counter-clockwise positive), in chords of
+    /// `chord` degrees, with the pen as it is.
+    fn arc(&mut self, c: Point, sweep: f64, chord: f64, sink: &mut impl FnMut(Event<'_>)) {
+        let r = self.state.pos.distance(c);
+        let a0 = (self.state.pos - c).to_angle();
+        let chord = if chord.abs() < 0.5 { 0.5 } else { chord.abs().min(180.0) };
+        let n = ((sweep.abs() / chord).ceil() as usize).clamp(1, 100_000);
+        for i in 1..=n {
+            let a = a0 + (sweep * i as f64 / n as f64).to_radians();
+            self.move_to(c + Point::new(a.cos(), a.sin()) * r, sink);
+        }
+    }
+
+    fn end_instruction(&mut self, end: usize, sink: &mut impl FnMut(Event<'_>)) {
+        self.lex = Lex::Idle;
+        let mn = self.mn;
+        let nums = std::mem::take(&mut self.nums);
+        let pt = |k: usize| Point::new(nums[k], nums[k + 1]);
+        let st = &mut self.state;
+        match &mn {
+            b"IN" | b"DF" => {
+                st.absolute = true;
+                st.scale = None;
+                st.window = None;
+                st.label_end = 0x03;
+                st.chord_deg = 5.0;
+                self.recording = false;
+                self.polygon.clear();
+                if &mn == b"IN" {
+                    self.set_down(false, sink);
+                    self.state.pos = Point::ZERO;
+                }
+            }
+            b"SP" => {
+                let pen = nums.first().map(|v| v.clamp(0.0, 1e6) as u32).unwrap_or(0);
+                st.pen = Some(pen);
+                sink(Event::SelectPen(pen));
+            }
+            b"VS" => {
+                if let Some(&v) = nums.first().filter(|v| **v > 0.0) {
+                    sink(Event::Velocity(v));
+                }
+            }
+            b"IP" => {
+                if nums.len() >= 4 {
+                    st.p1p2 = (pt(0), pt(2));
+                } else if nums.len() >= 2 {
+                    let d = st.p1p2.1 - st.p1p2.0;
+                    st.p1p2 = (pt(0), pt(0) + d);
+                }
+            }
+            b"SC" => {
+                if nums.len() >= 4 {
+                    let (xmin, xmax, ymin, ymax) = (nums[0], nums[1], nums[2], nums[3]);
+                    let (p1, p2) = st.p1p2;
+                    if xmax != xmin && ymax != ymin {
+                        let k = Point::new((p2.x - p1.x) / (xmax - xmin), (p2.y - p1.y) / (ymax - ymin));
+                        st.scale = Some((p1 - Point::new(xmin, ymin) * k, k));
+                    }
+                } else {
+                    st.scale = None;
+                }
+            }
+            b"IW" => st.window = if nums.len() >= 4 { Some((pt(0), pt(2))) } else { None },
+            b"CI" => {
+                if let Some(&r) = nums.first() {
+                    let r = st.step(Point::new(r, 0.0)).x.abs();
+                    let chord = nums.get(1).copied().unwrap_or(st.chord_deg);
+                    let c = st.pos;
+                    let steps = ((360.0 / chord.abs().clamp(0.5, 180.0)).ceil() as usize).clamp(4, 100_000);
+                    let pts: Vec<Point> = (0..=steps)
+                        .map(|k| {
+                            let a = (k as f64 / steps as f64) * std::f64::consts::TAU;
+                            c + Point::new(a.cos(), a.sin()) * r
+                        })
+                        .collect();
+                    self.figure(&pts, sink);
+                }
+            }
+            b"AA" | b"AR" => {
+                if nums.len() >= 3 {
+                    let c = if &mn == b"AA" { st.to_plotter(pt(0)) } else { st.pos + st.step(pt(0)) };
+                    let chord = nums.get(3).copied().unwrap_or(st.chord_deg);
+                    self.arc(c, nums[2], chord, sink);
+                }
+            }
+            b"EA" | b"ER" | b"RA" | b"RR" => {
+                if nums.len() >= 2 {
+                    let o = st.pos;
+                    let q = if mn[1] == b'A' { st.to_plotter(pt(0)) } else { o + st.step(pt(0)) };
+                    self.figure(&[o, Point::new(q.x, o.y), q, Point::new(o.x, q.y), o], sink);
+                    if mn[0] == b'R' {
+                        sink(Event::Fill(o, q));
+                    }
+                }
+            }
+            b"PM" => match nums.first().map(|v| *v as i64).unwrap_or(0) {
+                0 => {
+                    self.polygon.clear();
+                    self.recording = true;
+                }
+                1 => {}
+                _ => self.recording = false,
+            },
+            b"EP" | b"FP" => {
+                self.recording = false;
+                for mut path in std::mem::take(&mut self.polygon) {
+                    if path.first() != path.last() {
+                        if let Some(&f) = path.first() {
+                            path.push(f);
+                        }
+                    }
+                    self.figure(&path, sink);
+                }
+            }
+            b"PA" | b"PR" | b"PU" | b"PD" | b"PE" | b"DT" | b"LB" => {}
+            m if OUTPUT.contains(&m) => sink(Event::Output(mn)),
+            m if IGNORED.contains(&m) => {}
+            m => sink(Event::Unsupported(std::str::from_utf8(m).unwrap_or("??"))),
+        }
+        self.committed = end;
+        sink(Event::End { kind: Kind::Instruction(mn), start: self.start, end });
+    }
+
+    fn pe_byte(&mut self, b: u8, sink: &mut impl FnMut(Event<'_>)) {
+        let base = if self.pe.base32 { PeBase::B32 } else { PeBase::B64 };
+        if b == b';' {
+            if self.pe.number.pending() || self.pe.x.is_some() {
+                sink(Event::Unsupported("PE!"));
+            }
+            self.end_instruction(self.at + 1, sink);
+            return;
+        }
+        match pe::classify(b, base) {
+            PeByte::Ignored => {}
+            PeByte::Other => {
+                // Not PE data: the instruction ended without its terminator.
+                self.end_instruction(self.at, sink);
+                self.byte(b, sink);
+            }
+            PeByte::Flag(f) => match f {
+                b'7' => self.pe.base32 = true,
+                b'<' => self.pe.pen_up_next = true,
+                b'=' => self.pe.absolute_next = true,
+                _ => self.pe.value_flag = Some(f),
+            },
+            PeByte::Digit(d) | PeByte::Final(d) => {
+                let last = matches!(pe::classify(b, base), PeByte::Final(_));
+                match self.pe.number.push(d, last, base) {
+                    Err(pe::Overlong) => {
+                        sink(Event::Unsupported("PE!"));
+                        self.pe.number = PeNumber::default();
+                        self.lex = Lex::Skip;
+                    }
+                    Ok(None) => {}
+                    Ok(Some(v)) => self.pe_value(v, sink),
+                }
+            }
+        }
+    }
+
+    fn pe_value(&mut self, v: i64, sink: &mut impl FnMut(Event<'_>)) {
+        match self.pe.value_flag.take() {
+            Some(b':') => {
+                let pen = v.clamp(0, 1_000_000) as u32;
+                self.state.pen = Some(pen);
+                sink(Event::SelectPen(pen));
+                return;
+            }
+            Some(_) => {
+                self.pe.frac = v.clamp(0, 52);
+                return;
+            }
+            None => {}
+        }
+        let scaled = v as f64 * 0.5f64.powi(self.pe.frac as i32);
+        let Some(x) = self.pe.x.take() else {
+            self.pe.x = Some(scaled);
+            return;
+        };
+        let p = Point::new(x, scaled);
+        let st = &self.state;
+        let target = if self.pe.absolute_next { st.to_plotter(p) } else { st.pos + st.step(p) };
+        // Every point is a pen-down move unless `<` precedes it; the pen stays as the last left it.
+        self.set_down(!self.pe.pen_up_next, sink);
+        self.move_to(target, sink);
+        self.pe.pen_up_next = false;
+        self.pe.absolute_next = false;
+        self.committed = self.at + 1;
+        sink(Event::Step { end: self.at + 1, pe: Some((self.pe.base32, self.pe.frac)) });
+    }
+}
+
+/// Cuts HP-GL into units that can each be sent whole and resumed from: the bytes of one
+/// instruction each (with the separators before it), coordinate lists longer than `max` bytes
+/// re-issued in parts at pair boundaries (`PD1,2,3,4` → `PD1,2` `PD3,4`; a `PE` in several `PE`s
+/// carrying its base and fraction flags). Without such parts the units concatenate to `data`.
+///
+/// ```
+/// let units = penplot::lang::hpgl::split(b"IN;SP1;PD1,2,3,4,5,6;", 8);
+/// let text: Vec<String> = units.iter().map(|u| String::from_utf8_lossy(u).into_owned()).collect();
+/// assert_eq!(text, ["IN;", "SP1;", "PD1,2", "PD3,4", "PD5,6;"]);
+/// ```
+pub fn split(data: &[u8], max: usize) -> Vec<Vec<u8>> {
+    let mut units: Vec<Vec<u8>> = Vec::new();
+    let mut from = 0usize;
+    let mut steps: Vec<(usize, Option<(bool, i64)>)> = Vec::new();
+    let mut on = |e: Event<'_>| match e {
+        Event::Step { end, pe } => steps.push((end, pe)),
+        Event::End { kind: Kind::Instruction(mn), start, end } => {
+            let whole = &data[from..end];
+            if whole.len() <= max || steps.is_empty() {
+                units.push(whole.to_vec());
+            } else {
+                reissue(data, from, start, end, mn, &steps, max, &mut units);
+            }
+            steps.clear();
+            from = end;
+        }
+        _ => {}
+    };
+    let mut hp = Interpreter::new();
+    hp.run(data, &mut on);
+    if from < data.len() {
+        match units.last_mut() {
+            Some(last) => last.extend_from_slice(&data[from..]),
+            None => units.push(data[from..].to_vec()),
+        }
+    }
+    units
+}
+
+/// Re-issues a long coordinate list (bytes `from..end`, mnemonic at `start`) in parts of at most
+/// `max` bytes where its steps allow.
+#[allow(clippy::too_many_arguments)]
+fn reissue(
+    data: &[u8],
+    from: usize,
+    start: usize,
+    end: usize,
+    mn: [u8; 2],
+    steps: &[(usize, Option<(bool, i64)>)],
+    max: usize,
+    units: &mut Vec<Vec<u8>>,
+) {
+    let is_pe = &mn == b"PE";
+    let mut part: Vec<u8> = data[from..start + 2].to_vec();
+    let mut fresh = true;
+    let mut prev = start + 2;
+    let prefix = |pe: Option<(bool, i64)>| -> Vec<u8> {
+        let mut p = mn.to_vec();
+        if let Some((b32, frac)) = pe {
+            if b32 {
+                p.push(b'7');
+            }
+            if frac != 0 {
+                p.push(b'>');
+                pe::encode_number(frac, if b32 { PeBase::B32 } else { PeBase::B64 }, &mut p);
+            }
+        }
+        p
+    };
+    for &(step_end, pe) in steps {
+        let mut piece = &data[prev..step_end];
+        if !is_pe {
+            while let [b',' | b' ' | b'\n' | b'\r' | b'\t', rest @ ..] = piece {
+                piece = rest;
+            }
+        }
+        if !fresh && part.len() + piece.len() + 2 > max {
+            if is_pe {
+                part.push(b';');
+            }
+            units.push(std::mem::replace(&mut part, prefix(pe)));
+            fresh = true;
+        }
+        if !fresh && !is_pe {
+            part.push(b',');
+        }
+        part.extend_from_slice(piece);
+        fresh = false;
+        prev = step_end;
+    }
+    part.extend_from_slice(&data[prev..end]);
+    units.push(part);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn moves(data: &[u8]) -> Vec<(Point, Point, bool)> {
+        let mut v = Vec::new();
+        Interpreter::new().run(data, &mut |e| {
+            if let Event::Move { from, to, down } = e {
+                v.push((from, to, down));
+            }
+        });
+        v
+    }
+
+    #[test]
+    fn pairs_are_carried_out_as_they_complete() {
+        let mut hp = Interpreter::new();
+        let mut n = 0;
+        for &b in b"PD10,0,10,10" {
+            hp.feed(b, &mut |e| {
+                if matches!(e, Event::Move { .. }) {
+                    n += 1;
+                }
+            });
+        }
+        // The second pair waits for its terminator.
+        assert_eq!(n, 1);
+        hp.finish(&mut |e| {
+            if matches!(e, Event::Move { .. }) {
+                n += 1;
+            }
+        });
+        assert_eq!(n, 2);
+    }
+
+    #[test]
+    fn pe_leaves_the_pen_as_its_last_point_and_keeps_the_mode() {
+        let mut data = b"PR;PE".to_vec();
+        data.extend_from_slice(b"<=");
+        pe::encode_number(100, PeBase::B64, &mut data);
+        pe::encode_number(200, PeBase::B64, &mut data);
+        pe::encode_number(10, PeBase::B64, &mut data);
+        pe::encode_number(0, PeBase::B64, &mut data);
+        data.push(b'<');
+        pe::encode_number(5, PeBase::B64, &mut data);
+        pe::encode_number(5, PeBase::B64, &mut data);
+        data.push(b';');
+        let mut hp = Interpreter::new();
+        hp.run(&data, &mut |_| {});
+        assert_eq!(hp.state().pos, Point::new(115.0, 205.0));
+        assert!(!hp.state().down, "the last point was a pen-up move");
+        assert!(!hp.state().absolute, "PE restores the mode it found");
+        let m = moves(&data);
+        assert_eq!(m[1], (Point::new(100.0, 200.0), Point::new(110.0, 200.0), true));
+    }
+
+    #[test]
+    fn the_window_clips_moves_and_device_control_is_transparent() {
+        let m = moves(b"IW0,0,10,10;PU-10,5;PD\x1b.B20,5;");
+        assert_eq!(
+            m,
+            [
+                (Point::ZERO, Point::new(-10.0, 5.0), false),
+                (Point::new(-10.0, 5.0), Point::new(0.0, 5.0), false),
+                (Point::new(0.0, 5.0), Point::new(10.0, 5.0), true),
+                (Point::new(10.0, 5.0), Point::new(20.0, 5.0), false),
+            ]
+        );
+    }
+
+    #[test]
+    fn abort_keeps_what_was_carried_out() {
+        for (stream, kept) in [
+            (&b"PU1,2;PD1,2,3,4"[..], &b"PU1,2;PD1,2"[..]),
+            (b"PD1,2,3,4P", b"PD1,2,3,4"),
+            (b"PD1,2,3,4;", b"PD1,2,3,4;"),
+            (b"SP1;PD", b"SP1;"),
+        ] {
+            let mut hp = Interpreter::new();
+            for &b in stream {
+                hp.feed(b, &mut |_| {});
+            }
+            let keep = hp.abort();
+            assert_eq!(&stream[..keep], kept, "{}", String::from_utf8_lossy(stream));
+            // What the interpreter carried out is what the kept bytes say.
+            let mut again = Interpreter::new();
+            let mut cut = kept.to_vec();
+            cut.push(b';');
+            again.run(&cut, &mut |_| {});
+            assert_eq!(again.state(), hp.state());
+        }
+    }
+
+    #[test]
+    fn split_tiles_the_stream_and_reissues_long_lists() {
+        let data = b"\nIN;\x1b.I81;;17:SP1 PA0,0;PD1,2,3,4,5,6,7,8PU;LBa;b\x03";
+        let units = split(data, 512);
+        assert_eq!(units.concat(), data.to_vec());
+        assert_eq!(units.len(), 6);
+        let parts = split(b"PD10,20 30,40,50,60;", 10);
+        assert_eq!(parts, [b"PD10,20".to_vec(), b"PD30,40".to_vec(), b"PD50,60;".to_vec()]);
+    }
+
+    #[test]
+    fn a_long_pe_is_reissued_with_its_flags() {
+        let mut data = b"PE7>".to_vec();
+        pe::encode_number(1, PeBase::B32, &mut data);
+        data.extend_from_slice(b"<=");
+        for k in 0..200 {
+            pe::encode_number(k * 3, PeBase::B32, &mut data);
+            pe::encode_number(-k, PeBase::B32, &mut data);
+        }
+        data.push(b';');
+        let units = split(&data, 64);
+        assert!(units.len() > 5);
+        assert!(units.iter().all(|u| u.len() <= 64 && u.starts_with(b"PE") && u.ends_with(b";")));
+        assert!(units[1].starts_with(b"PE7>"));
+        assert_eq!(moves(&units.concat()), moves(&data));
+    }
+}

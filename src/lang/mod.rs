@@ -1,0 +1,11 @@
+//! The plotter languages, each interpreted in one place.
+//!
+//! [`hpgl`] (HP-GL and HP-GL/2, with [`pe`]'s number code) and [`gcode`] turn a plotter program into
+//! what it does — pen moves with their state — incrementally, as a plotter reads it. Everything that
+//! needs to know what a program means is built on them: the readers in [`crate::input`], the job
+//! splitter and resume preamble in [`crate::device`], the host's motion estimate, and the simulated
+//! plotters.
+
+pub mod gcode;
+pub mod hpgl;
+pub mod pe;

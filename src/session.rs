@@ -1,0 +1,595 @@
+//! A plot session: everything `penplot plot` does between reading the drawing and the last byte,
+//! as a library a program can drive.
+//!
+//! [`plot`] opens the link — a serial port, or a simulated device of the profile's kind on the other
+//! end of a real pseudo-terminal — builds the job in the device's language ([`PlotJob`]), checks
+//! where its checkpoint goes, continues from the checkpoint when resuming, streams the job with the
+//! profile's flow control while an [`Observer`] shows progress (the stroke being drawn, the time
+//! left) and may cancel, keeps the checkpoint up to date as the device confirms, and on a simulator
+//! records what the device drew on its sheet. [`serve`] is the other side alone: a simulated device
+//! on a pseudo-terminal for other programs to plot to.
+//!
+//! Pseudo-terminals are a Unix facility: the simulator parts are built on Unix only; plotting to a
+//! serial port works everywhere `serialport` does.
+
+use crate::device::{Checkpoint, Flow, Monitor, PlotJob, ReadWrite, StreamOptions};
+use crate::error::{Error, ErrorKind, Result};
+use crate::geom::{Drawing, PageSize, Polyline};
+use crate::job::{self, Options};
+use crate::output::PlotterMap;
+use crate::profile::{Language, Origin, Profile};
+use std::time::{Duration, Instant};
+
+/// Where a plot goes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Target {
+    /// A serial port (`/dev/ttyUSB0`, `COM3`).
+    Port(String),
+    /// A simulated device on a pseudo-terminal; what it draws is written to this SVG file (and
+    /// the bytes it took to `FILE.sheet`, which a resumed plot adds to).
+    Simulator {
+        /// The SVG of the simulated sheet.
+        sheet: String,
+        /// How many times faster than the real line the simulated link runs.
+        speed: f64,
+    },
+}
+
+/// What to plot and how.
+#[derive(Clone, Debug)]
+pub struct PlotRequest {
+    /// The input's name (for the checkpoint and messages).
+    pub input: String,
+    /// The drawing, on its page.
+    pub drawing: Drawing,
+    /// The device.
+    pub profile: Profile,
+    /// The paper's name in the profile.
+    pub paper: String,
+    /// Writer options (`--pe-base32`, arcs…).
+    pub options: Options,
+    /// The link.
+    pub target: Target,
+    /// The line speed (default: the profile's).
+    pub baud: Option<u32>,
+    /// The flow control (default: the profile's).
+    pub flow: Option<Flow>,
+    /// The checkpoint file (default: the input's file name + `.checkpoint`).
+    pub checkpoint: Option<String>,
+    /// Continue from the checkpoint.
+    pub resume: bool,
+}
+
+/// Where a plot is, for a progress display.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Bytes sent of this stream.
+    pub sent: usize,
+    /// Bytes in this stream.
+    pub total: usize,
+    /// The stroke being drawn (strokes begun by what was sent).
+    pub stroke: usize,
+    /// Strokes in this stream.
+    pub strokes: usize,
+    /// Seconds left, estimated ([`crate::ops::eta::TimeLeft`]).
+    pub time_left_s: f64,
+}
+
+/// What a session tells the program running it, and asks it.
+pub trait Observer {
+    /// Whether the user asked to stop: the device is stopped safely, the pen lifted, and the plot
+    /// ends with [`ErrorKind::Interrupted`] and its checkpoint kept.
+    fn cancelled(&self) -> bool {
+        false
+    }
+    /// Where the plot is.
+    fn progress(&mut self, _progress: &Progress) {}
+    /// Something the user should know now (a resume, a warning).
+    fn note(&mut self, _message: &str) {}
+}
+
+/// How a plot ended well.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlotOutcome {
+    /// What was sent (`5120 bytes (12 buffer queries, 0 pauses)`, `840 lines`).
+    pub summary: String,
+    /// The port's name (the pseudo-terminal's for a simulator).
+    pub port: String,
+    /// Strokes on the simulated sheet, all runs of the job together.
+    pub sheet_strokes: Option<usize>,
+}
+
+/// Plots `req`, telling `obs` how it goes. See the [module documentation](self).
+///
+/// Errors carry the port's name; a stopped or failed plot names its checkpoint, and an interrupted
+/// one says that `--resume` continues it.
+pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
+    let PlotRequest { input, drawing, mut profile, paper, options, target, baud, flow, checkpoint, resume } =
+        req;
+    let flow = match flow {
+        Some(f) => f,
+        None => Flow::parse(&profile.serial.flow)?,
+    };
+    let gcode = profile.language == Language::Gcode;
+    if gcode != matches!(flow, Flow::Grbl | Flow::Marlin) {
+        return Err(Error::usage(format!(
+            "--flow {} does not fit {} ({}): HP-GL plotters take buffer-query, xonxoff, hardware or enq-ack; G-code controllers grbl or marlin",
+            flow.name(),
+            profile.name,
+            if gcode { "G-code" } else { "HP-GL" }
+        )));
+    }
+    let baud = baud.unwrap_or(profile.serial.baud);
+    let simulated = matches!(target, Target::Simulator { .. });
+    let speed = match &target {
+        Target::Simulator { speed, .. } => speed.max(0.01),
+        Target::Port(_) => 1.0,
+    };
+    let line_rate = baud as f64 / 10.0 * speed;
+    let cp_path = checkpoint.unwrap_or_else(|| {
+        let name = std::path::Path::new(&input).file_name().and_then(|n| n.to_str()).unwrap_or("plot");
+        format!("{name}.checkpoint")
+    });
+    check_writable(&cp_path)?;
+
+    let (mut port, device, port_name) = open(&target, &profile, &paper, flow, baud, line_rate)?;
+    // Drum plotters report the sheet actually loaded.
+    if profile.origin == Origin::Center && !gcode {
+        if let Err(e) = crate::device::query_hard_clip(&mut *port, Duration::from_secs(3))
+            .and_then(|(x, y)| profile.set_hard_clip(&paper, x, y))
+        {
+            drop(device.map(SimulatedDevice::finish));
+            return Err(e.context(&port_name));
+        }
+    }
+    let total_s = crate::ops::plot_time(&drawing, &profile.speed);
+    let job = if gcode {
+        let (code, w) = job::to_gcode(&drawing, &options)?;
+        w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
+        PlotJob::gcode(&String::from_utf8_lossy(&code), profile.gcode.as_ref())
+    } else {
+        let (data, w) = job::to_hpgl_for(&drawing, &profile, &options)?;
+        w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
+        // Instructions fit an ENQ/ACK block (≤ 256 bytes) whatever the flow, so a checkpoint fits
+        // the job under any flow.
+        let max = 256.min(profile.serial.buffer.saturating_sub(profile.serial.reserve).max(16));
+        PlotJob::hpgl(&data, max)
+    };
+    let start = if resume {
+        let c = Checkpoint::load(&cp_path, &job)?;
+        obs.note(&format!(
+            "resuming {input} from unit {} of {} (what the plotter had confirmed)",
+            c.confirmed, c.units
+        ));
+        c.confirmed
+    } else {
+        if std::path::Path::new(&cp_path).exists() {
+            obs.note(&format!(
+                "warning: {cp_path} holds an interrupted plot; this plot starts afresh (use --resume to continue it, or --checkpoint to keep this plot's elsewhere)"
+            ));
+        }
+        0
+    };
+    let (units, preamble) = job.from_unit(start);
+    let mut at = 0usize;
+    let ends: Vec<(usize, usize)> = units
+        .iter()
+        .zip(job.strokes_begun(&units))
+        .map(|(u, begun)| {
+            at += u.len();
+            (at, begun)
+        })
+        .collect();
+    let mut mon = SessionMonitor {
+        obs,
+        eta: crate::ops::eta::TimeLeft {
+            motion_s: total_s * (1.0 - start as f64 / job.units.len().max(1) as f64),
+            total_bytes: 0,
+            byte_rate: line_rate,
+            link_only: simulated,
+            start_bytes: 0,
+            // What the device holds ahead of the pen: an HP-GL buffer less its reserve, Grbl's
+            // receive buffer (its planner is not counted: lines, not bytes).
+            buffered: profile.serial.buffer.saturating_sub(profile.serial.reserve),
+        },
+        began: Instant::now(),
+        strokes: ends.last().map_or(0, |e| e.1),
+        ends,
+        checkpoint: Checkpoint {
+            input: input.clone(),
+            device: profile.name.clone(),
+            fingerprint: job.fingerprint(),
+            units: job.units.len(),
+            confirmed: start,
+        },
+        path: cp_path.clone(),
+        saved: Instant::now(),
+        start,
+    };
+    let result = stream(&mut *port, &units, preamble, start, flow, &profile, line_rate, &mut mon);
+    let drawn = device.map(SimulatedDevice::finish).transpose()?;
+    drop(port);
+    let mut sheet_strokes = None;
+    if let (Target::Simulator { sheet, .. }, Some(drawn)) = (&target, drawn) {
+        if drawn.overflowed {
+            mon.obs.note("warning: the simulated device's buffer OVERFLOWED");
+        }
+        let sheet_file = format!("{sheet}.sheet");
+        let mut all = if resume { std::fs::read(&sheet_file).unwrap_or_default() } else { Vec::new() };
+        all.extend_from_slice(&drawn.bytes);
+        crate::output::write_atomic(&sheet_file, &all)?;
+        let map = PlotterMap::new(&profile, profile.paper(Some(&paper))?, drawing.page);
+        let d = drawn_sheet(&profile, &map, drawing.page, &all);
+        crate::output::write_atomic(sheet, crate::output::write_svg(&d, false).as_bytes())?;
+        sheet_strokes = Some(d.path_count());
+    }
+    match result {
+        Ok(summary) => {
+            // The job is done: its checkpoint goes (one left by a different job stays).
+            if Checkpoint::load(&cp_path, &job).is_ok() {
+                let _ = std::fs::remove_file(&cp_path);
+            }
+            Ok(PlotOutcome { summary, port: port_name, sheet_strokes })
+        }
+        Err(e) => {
+            mon.save();
+            let hint = if mon.checkpoint.confirmed > start || start > 0 {
+                format!(
+                    " [{} of {} units confirmed, kept in {cp_path}]",
+                    mon.checkpoint.confirmed,
+                    job.units.len()
+                )
+            } else {
+                String::new()
+            };
+            let mut e = e.context(&port_name);
+            if e.kind == ErrorKind::Interrupted {
+                e.message = format!("{}: the pen is up; `--resume` continues{hint}", e.message);
+            } else {
+                e.message.push_str(&hint);
+            }
+            Err(e)
+        }
+    }
+}
+
+/// Streams `units` with the protocol of `flow`; a one-line summary of what was sent.
+#[allow(clippy::too_many_arguments)]
+fn stream(
+    port: &mut dyn ReadWrite,
+    units: &[Vec<u8>],
+    preamble: usize,
+    start: usize,
+    flow: Flow,
+    profile: &Profile,
+    line_rate: f64,
+    mon: &mut SessionMonitor<'_>,
+) -> Result<String> {
+    let pen_up = profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
+    match flow {
+        Flow::Grbl => {
+            let o = crate::device::grbl::GrblOptions { pen_up, ..Default::default() };
+            let r = crate::device::grbl::stream_grbl_units(port, units, preamble, start, &o, mon)?;
+            r.notes.iter().for_each(|n| mon.obs.note(&format!("note: {n}")));
+            Ok(format!("{} lines", r.lines))
+        }
+        Flow::Marlin => {
+            let r = crate::device::marlin::stream_marlin_units(
+                port,
+                units,
+                preamble,
+                start,
+                Duration::from_secs(10),
+                &pen_up,
+                mon,
+            )?;
+            Ok(format!("{} lines", r.lines))
+        }
+        _ => {
+            let so = StreamOptions {
+                flow,
+                reserve: profile.serial.reserve,
+                line_rate,
+                model: Some(model_of(profile)),
+                pace: crate::device::Pace::of(profile),
+                ..StreamOptions::default()
+            };
+            let r = crate::device::stream_units(port, units, preamble, start, &so, mon)?;
+            r.warnings.iter().for_each(|w| mon.obs.note(&format!("warning: {w}")));
+            Ok(format!("{} bytes ({} buffer queries, {} pauses)", r.bytes, r.queries, r.pauses))
+        }
+    }
+}
+
+/// The checkpoint is what makes an interrupted plot resumable: checked before the pen moves, that
+/// its folder exists and takes files, rather than claimed later to be kept.
+fn check_writable(cp_path: &str) -> Result<()> {
+    let dir = match std::path::Path::new(cp_path).parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => std::path::Path::new("."),
+    };
+    tempfile::NamedTempFile::new_in(dir).map(drop).map_err(|e| {
+        Error::usage(format!(
+            "--checkpoint {cp_path}: cannot write in {}: {e}; give a folder that exists and is writable",
+            dir.display()
+        ))
+    })
+}
+
+/// Turns the streamers' [`Monitor`] calls into the session's [`Observer`] calls, and keeps the
+/// checkpoint (at most every 0.5 s, and when the plot stops).
+struct SessionMonitor<'a> {
+    obs: &'a mut dyn Observer,
+    eta: crate::ops::eta::TimeLeft,
+    began: Instant,
+    /// Byte offset where each unit of the stream ends, and the strokes begun up to it.
+    ends: Vec<(usize, usize)>,
+    strokes: usize,
+    checkpoint: Checkpoint,
+    path: String,
+    saved: Instant,
+    start: usize,
+}
+
+impl SessionMonitor<'_> {
+    fn save(&mut self) {
+        // Only once something was confirmed: a plot that never started leaves nothing behind.
+        if self.checkpoint.confirmed > self.start || self.start > 0 {
+            let _ = self.checkpoint.save(&self.path);
+        }
+        self.saved = Instant::now();
+    }
+}
+
+impl Monitor for SessionMonitor<'_> {
+    fn cancelled(&self) -> bool {
+        self.obs.cancelled()
+    }
+    fn progress(&mut self, sent: usize, total: usize) {
+        self.eta.total_bytes = total;
+        let time_left_s = self.eta.left(sent, self.began.elapsed().as_secs_f64());
+        let k = self.ends.partition_point(|e| e.0 < sent).min(self.ends.len().saturating_sub(1));
+        let stroke = self.ends.get(k).map_or(0, |e| e.1);
+        self.obs.progress(&Progress { sent, total, stroke, strokes: self.strokes, time_left_s });
+    }
+    fn confirmed(&mut self, units: usize) {
+        if units > self.checkpoint.confirmed {
+            self.checkpoint.confirmed = units;
+            if self.saved.elapsed() > Duration::from_millis(500) {
+                self.save();
+            }
+        }
+    }
+}
+
+/// What a simulated device drew, as a drawing on `page`: its HP-GL bytes, or the G-code lines a
+/// controller executed, read by the language's interpreter.
+pub fn drawn_sheet(profile: &Profile, map: &PlotterMap, page: PageSize, drawn: &[u8]) -> Drawing {
+    if profile.language != Language::Gcode {
+        return crate::input::parse_hpgl(drawn).to_drawing(Some((map, page)), profile.unit_mm);
+    }
+    let plot = crate::input::parse_gcode(&String::from_utf8_lossy(drawn), profile.gcode.as_ref());
+    let mut d = Drawing::new(page);
+    for s in &plot.strokes {
+        d.add(1, Polyline::new(s.iter().map(|q| map.to_page(*q / profile.unit_mm)).collect()));
+    }
+    d
+}
+
+/// The model name an HP plotter answers to `OI` for a profile (`hp7475a` → `7475A`).
+pub fn model_of(profile: &Profile) -> String {
+    let n = profile.name.to_ascii_uppercase();
+    n.trim_start_matches("HP").trim_start_matches("ROLAND-").to_string()
+}
+
+/// What a simulated device took: HP-GL bytes, or the G-code lines it executed (one per line).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Drawn {
+    /// The bytes.
+    pub bytes: Vec<u8>,
+    /// Whether its buffer overflowed (the host broke the flow control).
+    pub overflowed: bool,
+}
+
+/// Executed G-code lines as the bytes of a sheet.
+fn lines_bytes(lines: &[String]) -> Vec<u8> {
+    lines.iter().flat_map(|l| [l.as_bytes(), b"\n"]).flatten().copied().collect()
+}
+
+/// Runs the simulated device of `profile`'s kind (HP-GL plotter, Grbl or Marlin controller) on
+/// `port` at `rate` bytes per second until `stop()`.
+fn run_device(
+    profile: &Profile,
+    paper: &str,
+    flow: Flow,
+    rate: f64,
+    port: &mut (impl std::io::Read + std::io::Write),
+    stop: impl Fn() -> bool,
+) -> Result<Drawn> {
+    Ok(match flow {
+        Flow::Grbl => {
+            let r = crate::device::GrblSim::new(rate).run(port, stop);
+            Drawn { bytes: lines_bytes(&r.executed), overflowed: r.overflowed }
+        }
+        Flow::Marlin => {
+            let r = crate::device::MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default() }
+                .run(port, stop);
+            Drawn { bytes: lines_bytes(&r), overflowed: false }
+        }
+        _ => {
+            let p = profile.paper(Some(paper))?;
+            let mut cfg = crate::device::SimConfig::new(profile.serial.buffer, rate, &model_of(profile));
+            cfg.flow = flow;
+            cfg.hard_clip = [p.x_range[0], p.y_range[0], p.x_range[1], p.y_range[1]];
+            let r = crate::device::Simulator::new(cfg).run(port, stop);
+            Drawn { bytes: r.plotted, overflowed: r.overflowed }
+        }
+    })
+}
+
+/// A simulated device running on its own thread at the far end of a pseudo-terminal.
+struct SimulatedDevice {
+    done: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: std::thread::JoinHandle<Result<Drawn>>,
+}
+
+impl SimulatedDevice {
+    /// Tells the device the host is done, and waits for it to finish what it holds.
+    fn finish(self) -> Result<Drawn> {
+        self.done.store(true, std::sync::atomic::Ordering::SeqCst);
+        self.thread.join().map_err(|_| Error::device("the simulated device failed"))?
+    }
+}
+
+/// Opens the link of `target`: the port, or a pseudo-terminal with the simulated device started on
+/// its other end.
+fn open(
+    target: &Target,
+    profile: &Profile,
+    paper: &str,
+    flow: Flow,
+    baud: u32,
+    line_rate: f64,
+) -> Result<(Box<dyn ReadWrite>, Option<SimulatedDevice>, String)> {
+    match target {
+        Target::Port(path) => {
+            let p = serialport::new(path, baud)
+                .timeout(Duration::from_millis(100))
+                .flow_control(if flow == Flow::Hardware {
+                    serialport::FlowControl::Hardware
+                } else {
+                    serialport::FlowControl::None
+                })
+                .open()
+                .map_err(|e| {
+                    Error::device(format!("{path}: cannot open the port: {e} (see `penplot ports`)"))
+                })?;
+            Ok((Box::new(p), None, path.clone()))
+        }
+        #[cfg(unix)]
+        Target::Simulator { .. } => {
+            use serialport::SerialPort;
+            use std::sync::atomic::{AtomicBool, Ordering};
+            let (mut master, mut slave) = serialport::TTYPort::pair()
+                .map_err(|e| Error::device(format!("cannot open a pseudo-terminal: {e}")))?;
+            master.set_timeout(Duration::from_millis(2)).map_err(|e| Error::device(e.to_string()))?;
+            slave.set_timeout(Duration::from_millis(20)).map_err(|e| Error::device(e.to_string()))?;
+            let done = std::sync::Arc::new(AtomicBool::new(false));
+            let d2 = done.clone();
+            let (profile, paper) = (profile.clone(), paper.to_string());
+            let thread = std::thread::spawn(move || {
+                run_device(&profile, &paper, flow, line_rate, &mut master, move || d2.load(Ordering::SeqCst))
+            });
+            let name = slave.name().unwrap_or_else(|| "the simulated plotter".into());
+            Ok((Box::new(slave), Some(SimulatedDevice { done, thread }), name))
+        }
+        #[cfg(not(unix))]
+        Target::Simulator { .. } => {
+            let _ = (profile, paper, line_rate);
+            Err(Error::usage("the simulated plotter needs pseudo-terminals, which this system does not have"))
+        }
+    }
+}
+
+/// A simulated device served on a pseudo-terminal for other programs ([`serve`]).
+#[derive(Clone, Debug)]
+pub struct ServeRequest {
+    /// The device.
+    pub profile: Profile,
+    /// The paper's name in the profile.
+    pub paper: String,
+    /// A symbolic link to make to the pseudo-terminal (an earlier simulator's link is replaced;
+    /// any other file is refused).
+    pub link: Option<String>,
+    /// Stop this long after the last byte, s.
+    pub idle_s: f64,
+    /// How many times faster than the profile's line to run.
+    pub speed: f64,
+}
+
+/// What a served simulator drew.
+#[derive(Clone, Debug)]
+pub struct Served {
+    /// The sheet, on the paper.
+    pub sheet: Drawing,
+    /// What the device took.
+    pub drawn: Drawn,
+}
+
+/// Serves the simulated device of `req.profile` on a new pseudo-terminal until it has been idle for
+/// `req.idle_s` after its first byte; `ready(name)` is called with the terminal's name once it
+/// listens.
+#[cfg(unix)]
+pub fn serve(req: &ServeRequest, ready: impl FnOnce(&str)) -> Result<Served> {
+    use serialport::SerialPort;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::sync::Arc;
+    let flow = Flow::parse(&req.profile.serial.flow)?;
+    let (mut master, slave) = serialport::TTYPort::pair()
+        .map_err(|e| Error::device(format!("cannot open a pseudo-terminal: {e}")))?;
+    master.set_timeout(Duration::from_millis(5)).map_err(|e| Error::device(e.to_string()))?;
+    let name = slave.name().unwrap_or_default();
+    if let Some(l) = &req.link {
+        // Only a link left by an earlier simulator is replaced; any other file is the user's.
+        match std::fs::symlink_metadata(l) {
+            Ok(m) if !m.file_type().is_symlink() => {
+                return Err(Error::usage(format!("{l} exists and is not a link: give --pty a new path")));
+            }
+            Ok(_) => {
+                let _ = std::fs::remove_file(l);
+            }
+            Err(_) => {}
+        }
+        std::os::unix::fs::symlink(&name, l)
+            .map_err(|e| Error::device(format!("{l}: cannot link the port: {e}")))?;
+    }
+    ready(&name);
+    let start = Instant::now();
+    let last = Arc::new(AtomicU64::new(0));
+    // Keep the slave open so the pty stays alive between clients.
+    let _keep = slave;
+    let mut watched = Watch { inner: &mut master, last: last.clone(), start };
+    let idle_ms = (req.idle_s * 1000.0) as u64;
+    let idle_over = || {
+        let l = last.load(Ordering::SeqCst);
+        l > 0 && start.elapsed().as_millis() as u64 > l + idle_ms
+    };
+    let rate = req.profile.serial.baud as f64 / 10.0 * req.speed.max(0.01);
+    let drawn = run_device(&req.profile, &req.paper, flow, rate, &mut watched, idle_over);
+    if let Some(l) = &req.link {
+        if std::fs::read_link(l).is_ok_and(|t| t == std::path::Path::new(&name)) {
+            let _ = std::fs::remove_file(l);
+        }
+    }
+    let drawn = drawn?;
+    let paper = req.profile.paper(Some(&req.paper))?;
+    let page = PageSize::new(paper.size_mm[0], paper.size_mm[1]);
+    let map = PlotterMap::new(&req.profile, paper, page);
+    Ok(Served { sheet: drawn_sheet(&req.profile, &map, page, &drawn.bytes), drawn })
+}
+
+/// A port that remembers when it last received something (the simulator's idle timer).
+struct Watch<'a, P> {
+    inner: &'a mut P,
+    last: std::sync::Arc<std::sync::atomic::AtomicU64>,
+    start: Instant,
+}
+
+impl<P: std::io::Read> std::io::Read for Watch<'_, P> {
+    fn read(&mut self, b: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(b)?;
+        if n > 0 {
+            self.last.store(self.start.elapsed().as_millis() as u64 + 1, std::sync::atomic::Ordering::SeqCst);
+        }
+        Ok(n)
+    }
+}
+
+impl<P: std::io::Write> std::io::Write for Watch<'_, P> {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        self.inner.write(b)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
