@@ -16,7 +16,7 @@ use crate::device::{Checkpoint, Flow, Monitor, PlotJob, ReadWrite, StreamOptions
 use crate::error::{Error, ErrorKind, Result};
 use crate::geom::{Drawing, PageSize, Polyline};
 use crate::job::{self, Options};
-use crate::output::PlotterMap;
+use crate::profile::PlotterMap;
 use crate::profile::{Language, Origin, Profile};
 use std::time::{Duration, Instant};
 
@@ -108,7 +108,7 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         req;
     let flow = match flow {
         Some(f) => f,
-        None => Flow::parse(&profile.serial.flow)?,
+        None => profile.serial.flow,
     };
     let gcode = profile.language == Language::Gcode;
     if gcode != matches!(flow, Flow::Grbl | Flow::Marlin) {
@@ -524,7 +524,7 @@ pub fn serve(req: &ServeRequest, ready: impl FnOnce(&str)) -> Result<Served> {
     use serialport::SerialPort;
     use std::sync::atomic::{AtomicU64, Ordering};
     use std::sync::Arc;
-    let flow = Flow::parse(&req.profile.serial.flow)?;
+    let flow = req.profile.serial.flow;
     let (mut master, slave) = serialport::TTYPort::pair()
         .map_err(|e| Error::device(format!("cannot open a pseudo-terminal: {e}")))?;
     master.set_timeout(Duration::from_millis(5)).map_err(|e| Error::device(e.to_string()))?;

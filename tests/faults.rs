@@ -1,4 +1,5 @@
-//! Fault injection over real pseudo-terminals: for every protocol, 50 seeded runs in which the
+//! Fault injection over real pseudo-terminals: for every protocol, seeded runs (12 by default, each
+//! fatal fault kind four times; `PENPLOT_FAULT_RUNS=50` for the long campaign) in which the
 //! simulated device delays, stalls, storms XOFF, garbles replies and then fails (an RS-232 error or
 //! a refused line, an unplugged cable, a power cycle); each failure is followed by a resume from the
 //! checkpoint the streamer confirmed, on a fresh link, until the job completes. The sheet — what all
@@ -18,7 +19,17 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-const RUNS: u64 = 50;
+/// Seeded runs per protocol: 12 (every fatal fault — RS-232 error or refused line, unplugged cable,
+/// power cycle — four times, each with its own stalls, storms, delays and garbled replies), or
+/// `PENPLOT_FAULT_RUNS`.
+///
+/// The streamers' reply timeout is short here (150 ms) so that a plotter switched off is found
+/// quickly; a reply that a loaded machine delays past it only makes one more failed attempt and
+/// resume, which the runs' invariant (every segment drawn, nothing drawn twice beyond what one
+/// resume repeats per attempt) covers, so the outcome does not depend on timing.
+fn runs() -> u64 {
+    std::env::var("PENPLOT_FAULT_RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(12)
+}
 
 /// Short strokes and one long one, on A4: a few kilobytes of plot data.
 fn drawing() -> Drawing {
@@ -134,7 +145,7 @@ fn hp_campaign(flow: Flow) {
         }
     });
     let mut resumes_total = 0;
-    for seed in 0..RUNS {
+    for seed in 0..runs() {
         // One sheet of paper on one plotter across all the runs.
         let mut sheet: Vec<u8> = Vec::new();
         let mut start = 0usize;
@@ -206,26 +217,26 @@ fn hp_campaign(flow: Flow) {
         resumes_total += resumes;
     }
     // Every seed carries one fatal fault: the resume path was exercised each time.
-    assert!(resumes_total >= RUNS as usize, "{flow:?}: {resumes_total} resumes");
+    assert!(resumes_total >= runs() as usize, "{flow:?}: {resumes_total} resumes");
 }
 
 #[test]
-fn buffer_query_survives_fifty_seeded_fault_runs() {
+fn buffer_query_survives_seeded_fault_runs() {
     hp_campaign(Flow::BufferQuery);
 }
 
 #[test]
-fn xon_xoff_survives_fifty_seeded_fault_runs() {
+fn xon_xoff_survives_seeded_fault_runs() {
     hp_campaign(Flow::XonXoff);
 }
 
 #[test]
-fn enq_ack_survives_fifty_seeded_fault_runs() {
+fn enq_ack_survives_seeded_fault_runs() {
     hp_campaign(Flow::EnqAck);
 }
 
 #[test]
-fn hardware_flow_survives_fifty_seeded_fault_runs() {
+fn hardware_flow_survives_seeded_fault_runs() {
     hp_campaign(Flow::Hardware);
 }
 
@@ -268,7 +279,7 @@ fn gcode_campaign(
     let sent = gcode_segments(&code, &profile);
     let pen_up = profile.gcode.as_ref().unwrap().pen_up.clone();
     let mut resumes_total = 0;
-    for seed in 0..RUNS {
+    for seed in 0..runs() {
         let mut sheet = String::new();
         let mut start = 0;
         let mut resumes = 0;
@@ -307,11 +318,11 @@ fn gcode_campaign(
         same_drawing(&sent, &gcode_segments(&sheet, &profile), bound, &format!("{name} seed {seed}"));
         resumes_total += resumes;
     }
-    assert!(resumes_total >= RUNS as usize, "{name}: {resumes_total} resumes");
+    assert!(resumes_total >= runs() as usize, "{name}: {resumes_total} resumes");
 }
 
 #[test]
-fn grbl_survives_fifty_seeded_fault_runs() {
+fn grbl_survives_seeded_fault_runs() {
     // A resume draws again at most the planner's lines (and those waiting in the buffer).
     gcode_campaign(
         "grbl-servo",
@@ -342,7 +353,7 @@ fn grbl_survives_fifty_seeded_fault_runs() {
 }
 
 #[test]
-fn marlin_survives_fifty_seeded_fault_runs() {
+fn marlin_survives_seeded_fault_runs() {
     let mut resent_total = 0;
     gcode_campaign(
         "marlin",

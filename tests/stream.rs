@@ -202,15 +202,14 @@ fn simulate_command_serves_a_real_port_that_plot_opens() {
                 "--speed",
                 "50",
             ])
-            .stderr(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        for _ in 0..200 {
-            if link.exists() {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
+        // The simulator says it listens once its link is made: wait for that line.
+        let mut said = String::new();
+        let mut err = std::io::BufReader::new(sim.stderr.take().unwrap());
+        std::io::BufRead::read_line(&mut err, &mut said).unwrap();
+        assert!(said.contains("listening") && link.exists(), "{device}: {said}");
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
             .args(["plot", "examples/demo.toml", "--device", device, "--port", link.to_str().unwrap()])
             .current_dir(root)
@@ -377,14 +376,17 @@ fn fake_device(
     let h = std::thread::spawn(move || {
         let mut got = Vec::new();
         let mut b = [0u8; 256];
-        while !s2.load(Ordering::SeqCst) {
+        loop {
             match std::io::Read::read(&mut master, &mut b) {
                 Ok(n) => {
                     got.extend_from_slice(&b[..n]);
                     let r = reply(&b[..n]);
                     let _ = std::io::Write::write_all(&mut master, &r);
                 }
-                // Nobody has the other end open yet.
+                // The other end is closed: once the test says penplot has exited, everything it
+                // wrote has been read.
+                Err(_) if s2.load(Ordering::SeqCst) => break,
+                // Nobody has the other end open yet: the device's own wait for a host.
                 Err(_) => std::thread::sleep(Duration::from_millis(2)),
             }
         }
@@ -430,7 +432,6 @@ fn device_faults_give_one_line_exit_3_and_leave_the_pen_up() {
         r
     });
     let o = penplot(&["plot", demo, "--device", "hp7475a", "--port", &port], dir.path());
-    std::thread::sleep(Duration::from_millis(100));
     stop.store(true, Ordering::SeqCst);
     let got = h.join().unwrap();
     check(&o, &port, "RS-232 error 15");
@@ -525,7 +526,7 @@ fn grbl_feed_hold_and_resume_in_mid_stream() {
 #[test]
 fn grbl_stops_safely_on_cancel_hold_reset_pen_up() {
     use penplot::device::grbl::{stream_grbl_units, GrblOptions};
-    use penplot::device::{GrblSim, PlotJob, Recorder};
+    use penplot::device::{GrblSim, PlotJob};
     let code: String = (0..400).map(|i| format!("G1 X{} Y{}\n", i % 50, i / 50)).collect();
     let job = PlotJob::gcode(&code, None);
     let (mut master, mut slave) = pty();
@@ -534,17 +535,19 @@ fn grbl_stops_safely_on_cancel_hold_reset_pen_up() {
     // Slow enough that the stop comes in mid-job.
     let sim =
         std::thread::spawn(move || GrblSim::new(2_000.0).run(&mut master, || d2.load(Ordering::SeqCst)));
-    let stop = AtomicBool::new(false);
-    let r = std::thread::scope(|s| {
-        s.spawn(|| {
-            std::thread::sleep(Duration::from_millis(300));
-            stop.store(true, Ordering::SeqCst);
-        });
-        let mut rec = Recorder { stop: Some(&stop), ..Recorder::default() };
-        let o = GrblOptions { pen_up: vec!["M5".into()], ..GrblOptions::default() };
-        let r = stream_grbl_units(&mut slave, &job.units, 0, 0, &o, &mut rec);
-        (r, rec.confirmed)
-    });
+    // The stop comes in mid-job: once the controller has confirmed 60 of the 400 lines.
+    struct StopAt(usize, usize);
+    impl penplot::device::Monitor for StopAt {
+        fn cancelled(&self) -> bool {
+            self.1 >= self.0
+        }
+        fn confirmed(&mut self, units: usize) {
+            self.1 = self.1.max(units);
+        }
+    }
+    let mut rec = StopAt(60, 0);
+    let o = GrblOptions { pen_up: vec!["M5".into()], ..GrblOptions::default() };
+    let r = (stream_grbl_units(&mut slave, &job.units, 0, 0, &o, &mut rec), rec.1);
     done.store(true, Ordering::SeqCst);
     let rep = sim.join().unwrap();
     let (r, confirmed) = r;

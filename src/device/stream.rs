@@ -39,54 +39,7 @@ use crate::error::{Error, Result};
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
 
-/// How the plotter paces the host.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Flow {
-    /// `ESC.B` buffer queries.
-    BufferQuery,
-    /// Xon/Xoff (DC1/DC3) from the plotter.
-    XonXoff,
-    /// RTS/CTS lines.
-    Hardware,
-    /// ENQ/ACK handshake.
-    EnqAck,
-    /// Grbl character counting.
-    Grbl,
-    /// Marlin line numbers and checksums, one line at a time.
-    Marlin,
-}
-
-impl Flow {
-    /// The flow named as in profiles and `--flow`: `buffer-query`, `xonxoff`, `hardware`, `enq-ack`,
-    /// `grbl`, `marlin`.
-    pub fn parse(name: &str) -> Result<Flow> {
-        Ok(match name.to_ascii_lowercase().as_str() {
-            "buffer-query" | "buffer" => Flow::BufferQuery,
-            "xonxoff" | "xon-xoff" | "software" => Flow::XonXoff,
-            "hardware" | "rts-cts" | "rtscts" => Flow::Hardware,
-            "enq-ack" | "enqack" => Flow::EnqAck,
-            "grbl" => Flow::Grbl,
-            "marlin" => Flow::Marlin,
-            other => {
-                return Err(Error::usage(format!(
-                    "unknown flow control `{other}`: use buffer-query, xonxoff, hardware, enq-ack, grbl or marlin"
-                )))
-            }
-        })
-    }
-
-    /// The profile name of the flow.
-    pub fn name(self) -> &'static str {
-        match self {
-            Flow::BufferQuery => "buffer-query",
-            Flow::XonXoff => "xonxoff",
-            Flow::Hardware => "hardware",
-            Flow::EnqAck => "enq-ack",
-            Flow::Grbl => "grbl",
-            Flow::Marlin => "marlin",
-        }
-    }
-}
+pub use crate::profile::Flow;
 
 /// Streaming settings.
 #[derive(Clone, Debug)]

@@ -7,7 +7,7 @@
 use crate::geom::{Drawing, PageSize, Point, Polyline};
 use crate::lang::hpgl::{Event, Interpreter};
 
-use crate::output::PlotterMap;
+use crate::profile::PlotterMap;
 use std::collections::BTreeMap;
 
 /// What an HP-GL program drew, in plotter units (y up as the plotter has it).

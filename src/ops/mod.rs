@@ -2,6 +2,7 @@
 //! Every operation is a plain function on [`crate::geom::Drawing`]s; none knows about file formats.
 
 pub mod clip;
+pub mod dash;
 pub mod dedupe;
 pub mod dimension;
 pub mod eta;

@@ -1,9 +1,9 @@
 //! The G-code writer for pen plotters: the dialect's pen commands, dwell, feeds, header and footer,
 //! and optional G2/G3 arcs fitted to runs of vertices that lie on a circle.
 
-use super::PlotterMap;
 use crate::geom::{Drawing, Point};
 use crate::ops::clip::clip_drawing;
+use crate::profile::PlotterMap;
 use crate::profile::{GcodeDialect, Profile};
 use std::fmt::Write;
 

@@ -1,9 +1,9 @@
 //! The HP-GL writer: plotter units, relative coordinates with the rounding carried, pen selection and
 //! velocity from the profile.
 
-use super::PlotterMap;
 use crate::geom::{Drawing, Point};
 use crate::ops::clip::clip_drawing;
+use crate::profile::PlotterMap;
 use crate::profile::Profile;
 use std::fmt::Write;
 

@@ -4,14 +4,13 @@
 pub mod gcode;
 pub mod hpgl;
 pub mod pe;
-mod plotter_map;
 pub mod png;
 pub mod svg;
 
+pub use crate::profile::PlotterMap;
 pub use gcode::write_gcode;
 pub use hpgl::{write_hpgl, HpglReport};
 pub use pe::{write_hpgl2, PeBase};
-pub use plotter_map::PlotterMap;
 pub use png::write_png;
 pub use svg::write_svg;
 

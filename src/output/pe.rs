@@ -6,9 +6,9 @@
 //! the next point a pen-up move and `:` selects a pen, so a whole layer is one instruction. Points are
 //! relative, each step the difference of absolutely rounded positions (no accumulated rounding).
 
-use super::PlotterMap;
 use crate::geom::{Drawing, Point};
 use crate::ops::clip::clip_drawing;
+use crate::profile::PlotterMap;
 
 pub use crate::lang::pe::{encode_number, PeBase};
 

@@ -2,6 +2,11 @@
 //! speeds, serial settings. Shipped profiles are compiled in from `profiles/`; users add their own in
 //! the platform config directory (`~/.config/penplot/profiles/` on Linux) or pass a path.
 
+mod flow;
+mod plotter_map;
+pub use flow::Flow;
+pub use plotter_map::PlotterMap;
+
 use crate::error::{Error, Result};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -91,7 +96,7 @@ pub struct Serial {
     /// Baud rate.
     pub baud: u32,
     /// Flow control: `xonxoff`, `hardware`, `buffer-query`, `enq-ack`, `grbl`, `marlin`.
-    pub flow: String,
+    pub flow: Flow,
     /// Device buffer size in bytes.
     pub buffer: usize,
     /// Bytes kept free in the buffer.
@@ -231,9 +236,12 @@ impl Profile {
         }
         let ser = &self.serial;
         range("serial.baud", ser.baud as f64, 50.0, 4_000_000.0, "baud")?;
-        const FLOWS: &[&str] = &["xonxoff", "hardware", "buffer-query", "enq-ack", "grbl", "marlin"];
-        if !FLOWS.contains(&ser.flow.as_str()) {
-            return Err(format!("`serial.flow` = `{}`: use one of {}", ser.flow, FLOWS.join(", ")));
+        if ser.flow.is_gcode() != (self.language == Language::Gcode) {
+            return Err(format!(
+                "`serial.flow` = `{}` does not fit {} device: HP-GL plotters take buffer-query, xonxoff, hardware or enq-ack; G-code controllers grbl or marlin",
+                ser.flow.name(),
+                if self.language == Language::Gcode { "a G-code" } else { "an HP-GL" }
+            ));
         }
         range("serial.buffer", ser.buffer as f64, 16.0, 16_777_216.0, "bytes")?;
         if ser.reserve >= ser.buffer {
@@ -415,6 +423,18 @@ mod tests {
         let p = Profile::find("hp7475a").unwrap();
         assert_eq!(p.paper(Some("A3")).unwrap().x_range, [0, 16158]);
         assert!(Profile::find("hp9999").unwrap_err().message.contains("unknown device"));
+    }
+
+    #[test]
+    fn the_flow_is_typed_and_fits_the_language() {
+        let text = SHIPPED.iter().find(|(n, _)| *n == "hp7475a").map(|(_, t)| *t).unwrap();
+        assert_eq!(Profile::parse(text, "x").unwrap().serial.flow, Flow::BufferQuery);
+        let bad = text.replace("flow = \"buffer-query\"", "flow = \"pigeon\"");
+        let e = Profile::parse(&bad, "x").unwrap_err().message;
+        assert!(e.contains("pigeon") && e.contains("xonxoff") && !e.contains('\n'), "{e}");
+        let wrong = text.replace("flow = \"buffer-query\"", "flow = \"grbl\"");
+        let e = Profile::parse(&wrong, "x").unwrap_err().message;
+        assert!(e.contains("does not fit an HP-GL device"), "{e}");
     }
 
     #[test]

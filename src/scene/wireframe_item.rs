@@ -345,7 +345,7 @@ pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<SceneItem> {
             let p = pj::perspective(eye, target, up, fov).map_err(|m| item.key_error("camera", m))?;
             // The eye inside an object sees nothing sensible: refuse with a clear message.
             for m in &objects {
-                if inside_closed(&m.mesh, eye) {
+                if m.mesh.contains(eye) {
                     return Err(item.key_error("camera", "the eye is inside an object: move it outside"));
                 }
             }
@@ -445,7 +445,8 @@ impl Wireframe {
                 .collect();
             crate::wire::hidden_lines_with(&meshes, &draw, &curves, p, self.hidden)
         };
-        let lines = if self.multiview { multiview(&view) } else { view(&self.projection) };
+        let lines =
+            if self.multiview { crate::wire::projection::multiview(&view) } else { view(&self.projection) };
         // Dashes of 1 mm on the page: the image's width maps to `size` mm.
         let image_width = lines
             .visible
@@ -461,7 +462,7 @@ impl Wireframe {
                 .collect();
             v = crate::ops::merge::merge_strokes(v, 0.0);
             if dashed {
-                v = v.iter().flat_map(|p| dash(p, dash_len)).collect();
+                v = v.iter().flat_map(|p| crate::ops::dash::dash(p, &[dash_len], 0.0)).collect();
             }
             v
         };
@@ -488,94 +489,3 @@ impl Wireframe {
 
 /// The Utah teapot's 32 bicubic patches (Newell's data), shipped so `model = "teapot"` works anywhere.
 const TEAPOT: &str = include_str!("../../examples/teapot.bpt");
-
-/// The engineering sheet of third-angle projection: the front view, the top view above it and the
-/// right side view to its right, each with its own hidden-line removal, 10 % of the object's size
-/// apart.
-fn multiview(view: &dyn Fn(&crate::wire::Projection) -> crate::wire::Lines) -> crate::wire::Lines {
-    use crate::wire::projection as pj;
-    use glam::DVec2;
-    let views = [pj::front(), pj::top(), pj::side()];
-    let results: Vec<crate::wire::Lines> = views.iter().map(view).collect();
-    let bounds = |l: &crate::wire::Lines| {
-        l.visible
-            .iter()
-            .chain(&l.hidden)
-            .flat_map(|s| s.iter())
-            .fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
-                (lo.min(*p), hi.max(*p))
-            })
-    };
-    let (f_lo, f_hi) = bounds(&results[0]);
-    let (t_lo, _) = bounds(&results[1]);
-    let (s_lo, _) = bounds(&results[2]);
-    let gap = 0.1 * (f_hi - f_lo).max_element().max(1e-9);
-    // Top view above the front view (same x), side view right of it (same y).
-    let offsets =
-        [DVec2::ZERO, DVec2::new(0.0, f_hi.y + gap - t_lo.y), DVec2::new(f_hi.x + gap - s_lo.x, 0.0)];
-    let mut out = crate::wire::Lines::default();
-    for (l, o) in results.iter().zip(offsets) {
-        out.visible.extend(l.visible.iter().map(|s| [s[0] + o, s[1] + o]));
-        out.hidden.extend(l.hidden.iter().map(|s| [s[0] + o, s[1] + o]));
-        out.edges_considered += l.edges_considered;
-    }
-    out
-}
-
-/// Dashes a stroke: pieces of `dash` (in the stroke's own units) with equal gaps.
-fn dash(p: &Polyline, dash: f64) -> Vec<Polyline> {
-    let total = p.length();
-    if total <= 0.0 {
-        return Vec::new();
-    }
-    let mut out = Vec::new();
-    let mut s = 0.0;
-    while s < total {
-        let e = (s + dash).min(total);
-        out.push(Polyline::new(vec![point_at(p, s), point_at(p, e)]));
-        s += 2.0 * dash;
-    }
-    out
-}
-
-fn point_at(p: &Polyline, s: f64) -> Point {
-    let mut acc = 0.0;
-    for w in p.points.windows(2) {
-        let l = w[0].distance(w[1]);
-        if acc + l >= s {
-            return w[0].lerp(w[1], if l > 0.0 { (s - acc) / l } else { 0.0 });
-        }
-        acc += l;
-    }
-    *p.points.last().unwrap_or(&Point::ZERO)
-}
-
-/// Whether `p` is inside a closed mesh (ray parity along a skewed direction).
-fn inside_closed(m: &crate::wire::Mesh, p: glam::DVec3) -> bool {
-    if m.check().boundary_edges != 0 {
-        return false;
-    }
-    let dir = glam::DVec3::new(0.5773, 0.5774, 0.5771).normalize();
-    let mut hits = 0;
-    for f in &m.faces {
-        for k in 1..f.len().saturating_sub(1) {
-            let (a, b, c) =
-                (m.vertices[f[0] as usize], m.vertices[f[k] as usize], m.vertices[f[k + 1] as usize]);
-            let (e1, e2) = (b - a, c - a);
-            let h = dir.cross(e2);
-            let det = e1.dot(h);
-            if det.abs() < 1e-15 {
-                continue;
-            }
-            let s = p - a;
-            let u = s.dot(h) / det;
-            let q = s.cross(e1);
-            let v = dir.dot(q) / det;
-            let t = e2.dot(q) / det;
-            if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0 {
-                hits += 1;
-            }
-        }
-    }
-    hits % 2 == 1
-}

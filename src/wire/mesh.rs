@@ -118,6 +118,39 @@ impl Mesh {
         Some((n, -n.dot(c)))
     }
 
+    /// Whether `p` is inside the mesh: false unless the mesh is closed (no boundary edges); then
+    /// by the parity of a ray's crossings of its (fan-triangulated) faces, along a direction skewed
+    /// off every axis so that it rarely grazes an edge (Möller–Trumbore ray–triangle tests).
+    pub fn contains(&self, p: DVec3) -> bool {
+        let m = self;
+        if m.check().boundary_edges != 0 {
+            return false;
+        }
+        let dir = DVec3::new(0.5773, 0.5774, 0.5771).normalize();
+        let mut hits = 0;
+        for f in &m.faces {
+            for k in 1..f.len().saturating_sub(1) {
+                let (a, b, c) =
+                    (m.vertices[f[0] as usize], m.vertices[f[k] as usize], m.vertices[f[k + 1] as usize]);
+                let (e1, e2) = (b - a, c - a);
+                let h = dir.cross(e2);
+                let det = e1.dot(h);
+                if det.abs() < 1e-15 {
+                    continue;
+                }
+                let s = p - a;
+                let u = s.dot(h) / det;
+                let q = s.cross(e1);
+                let v = dir.dot(q) / det;
+                let t = e2.dot(q) / det;
+                if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0 {
+                    hits += 1;
+                }
+            }
+        }
+        hits % 2 == 1
+    }
+
     /// The consistency checks: bad faces, unused vertices, holes (boundary edges), non-manifold
     /// edges, connected components.
     pub fn check(&self) -> MeshReport {
