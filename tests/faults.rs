@@ -137,12 +137,15 @@ fn hp_campaign(flow: Flow) {
     // Xon/Xoff and hardware flow confirm by a query every quarter buffer sent.
     let window =
         if matches!(flow, Flow::XonXoff | Flow::Hardware) { BUFFER + BUFFER / 4 + 64 } else { BUFFER + 64 };
+    // Segments a unit draws, as the HP-GL interpreter reads it.
     let per_resume = segments_in_window(&job, window, |u| {
-        if u.starts_with(b"PD") {
-            u.iter().filter(|&&c| c == b',').count().div_ceil(2)
-        } else {
-            0
-        }
+        let mut n = 0;
+        penplot::lang::hpgl::Interpreter::new().run(u, &mut |e| {
+            if let penplot::lang::hpgl::Event::Move { down: true, .. } = e {
+                n += 1;
+            }
+        });
+        n
     });
     let mut resumes_total = 0;
     for seed in 0..runs() {
