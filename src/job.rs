@@ -418,10 +418,23 @@ pub fn emit_format(
 pub fn stats(drawing: &Drawing, opts: &Options) -> Result<Stats> {
     let mut s = Stats::of(drawing);
     if let Some(p) = device(opts)? {
-        s.plot_time_s = Some(ops::plot_time(drawing, &p.speed));
         let (bytes, _) =
             if p.language == Language::Gcode { to_gcode(drawing, opts)? } else { to_hpgl(drawing, opts)? };
+        s.plot_time_s = Some(plot_time(drawing, &bytes, &p));
         s.bytes = Some(bytes.len());
     }
     Ok(s)
+}
+
+/// The plot-time model for `drawing` on `profile`, whose plotter file is `code`: for a G-code
+/// controller, its firmware's planner run on the host over the program ([`crate::motion`]: junction
+/// speeds, look-ahead, stops at pen commands and dwells); for an HP plotter, which plans no
+/// look-ahead, every move from rest to rest ([`ops::plot_time`]).
+pub fn plot_time(drawing: &Drawing, code: &[u8], profile: &Profile) -> f64 {
+    if profile.language == Language::Gcode {
+        let limits = crate::motion::Limits::of(profile);
+        crate::motion::gcode_time(&String::from_utf8_lossy(code), profile.gcode.as_ref(), &limits)
+    } else {
+        ops::plot_time(drawing, &profile.speed)
+    }
 }

@@ -32,6 +32,7 @@ pub mod geom;
 pub mod input;
 pub mod job;
 pub mod lang;
+pub mod motion;
 pub mod ops;
 pub mod output;
 pub mod profile;

@@ -142,18 +142,19 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
             return Err(e.context(&port_name));
         }
     }
-    let total_s = crate::ops::plot_time(&drawing, &profile.speed);
-    let job = if gcode {
+    let (job, total_s) = if gcode {
         let (code, w) = job::to_gcode(&drawing, &options)?;
         w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
-        PlotJob::gcode(&String::from_utf8_lossy(&code), profile.gcode.as_ref())
+        let t = job::plot_time(&drawing, &code, &profile);
+        (PlotJob::gcode(&String::from_utf8_lossy(&code), profile.gcode.as_ref()), t)
     } else {
         let (data, w) = job::to_hpgl_for(&drawing, &profile, &options)?;
         w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
         // Instructions fit an ENQ/ACK block (≤ 256 bytes) whatever the flow, so a checkpoint fits
         // the job under any flow.
         let max = 256.min(profile.serial.buffer.saturating_sub(profile.serial.reserve).max(16));
-        PlotJob::hpgl(&data, max)
+        let t = job::plot_time(&drawing, &data, &profile);
+        (PlotJob::hpgl(&data, max), t)
     };
     let start = if resume {
         let c = Checkpoint::load(&cp_path, &job)?;

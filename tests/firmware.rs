@@ -139,6 +139,11 @@ fn cloexec(fd: &impl AsRawFd) {
 impl Firmware {
     /// Starts the firmware, waits for its banner and applies `settings` (`$120=100`…).
     fn start(build: &Path, settings: &[&str]) -> Firmware {
+        Firmware::start_at(build, settings, SPEEDUP)
+    }
+
+    /// [`Firmware::start`] with the firmware's clock `speedup` times the wall clock.
+    fn start_at(build: &Path, settings: &[&str], speedup: &str) -> Firmware {
         let dir = tempfile::tempdir().unwrap();
         std::fs::copy(build.join("EEPROM.DAT"), dir.path().join("EEPROM.DAT")).unwrap();
         let (master, mut tty) = TTYPort::pair().expect("a pseudo-terminal");
@@ -150,7 +155,7 @@ impl Firmware {
         let master = unsafe { OwnedFd::from_raw_fd(master.into_raw_fd()) };
         let stdout = master.try_clone().unwrap();
         let child = Command::new(build.join("grbl_sim.exe"))
-            .args(["-n", "-t", SPEEDUP, "-r", "0", "-s", "/dev/null", "-b", "blocks.out"])
+            .args(["-n", "-t", speedup, "-r", "0", "-s", "/dev/null", "-b", "blocks.out"])
             .current_dir(dir.path())
             .env("SIM_EXEC_LOG", dir.path().join("exec.out"))
             .stdin(Stdio::from(master))
@@ -288,6 +293,22 @@ impl Log {
             .iter()
             .filter_map(|e| if let Event::State { state, .. } = e { Some(*state) } else { None })
             .collect()
+    }
+
+    /// Firmware seconds from the start of the first block to the last state change (Idle at the
+    /// end of the job): the time the machine took, on its own clock.
+    fn executed_seconds(&self) -> f64 {
+        let first =
+            self.events.iter().find_map(|e| if let Event::Block { t, .. } = e { Some(*t) } else { None });
+        let last =
+            self.events
+                .iter()
+                .rev()
+                .find_map(|e| if let Event::State { t, .. } = e { Some(*t) } else { None });
+        match (first, last) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        }
     }
 
     /// Idle after having moved: the firmware has nothing left to do.
@@ -477,14 +498,89 @@ fn the_demo_plots_on_the_real_firmware() {
     let log = fw.wait_log("the end of the demo", Log::finished);
     let (blocks, _) = check_drawn(&log, &gcode, 0);
     assert!(!log.states().contains(&STATE_ALARM), "no Alarm");
-    let fw_s = match log.events.last() {
-        Some(Event::State { t, .. }) => *t,
-        _ => 0.0,
-    };
+    let fw_s = log.executed_seconds();
+    let predicted = predicted_seconds(&gcode);
+    if let Some(d) = std::env::var_os("PENPLOT_FIRMWARE_DUMP") {
+        std::fs::write(Path::new(&d).join("demo.gcode"), &gcode).unwrap();
+        std::fs::write(Path::new(&d).join("demo.exec"), fw.exec_log()).unwrap();
+    }
     println!(
-        "demo: {blocks} pen-down blocks drawn in order, {} blocks in all, {fw_s:.1} s of firmware time, {:.1} s wall",
+        "demo: {blocks} pen-down blocks drawn in order, {} blocks in all, {fw_s:.2} s of firmware time \
+         (the model: {predicted:.2} s, {:+.2} %), {:.1} s wall",
         log.blocks(),
+        100.0 * (predicted / fw_s - 1.0),
         t0.elapsed().as_secs_f64()
+    );
+    assert!(
+        (predicted / fw_s - 1.0).abs() < 0.03,
+        "the model says {predicted:.2} s, the firmware took {fw_s:.2} s"
+    );
+}
+
+/// The plot-time model's seconds for a G-code job on `grbl-servo` (Grbl's planner on the host,
+/// with the profile's limits, which are the firmware's settings).
+fn predicted_seconds(gcode: &str) -> f64 {
+    let p = penplot::profile::Profile::find("grbl-servo").unwrap();
+    penplot::motion::gcode_time(gcode, p.gcode.as_ref(), &penplot::motion::Limits::of(&p))
+}
+
+/// 10,000 lines of G-code (20 strokes of 500 points: circles of 0.6 mm chords turning 3° a step, with
+/// a 90° corner after each, so both the look-ahead and the junction rule matter), streamed
+/// with `plot` to the firmware: every block executed in order, none twice, and the plot-time model
+/// no more than the firmware's clock and close to it.
+///
+/// The firmware's clock runs ten times the wall clock, so it needs about 800 lines a wall second; a
+/// loaded host cannot always answer its `ok`s that fast, and the firmware then slows down for want
+/// of data on its own clock (as no machine at its real speed would): 2–5 % on this machine with
+/// builds running beside it.
+#[test]
+fn ten_thousand_lines_run_in_order_in_the_predicted_time() {
+    let build = firmware_or_skip!();
+    let _one = serial();
+    let fw = Firmware::start(build, &[]);
+    let work = tempfile::tempdir().unwrap();
+    let strokes: Vec<Vec<[f64; 2]>> = (0..20)
+        .map(|k| {
+            let (mut x, mut y) = (40.0 + 55.0 * (k % 5) as f64, 35.0 + 45.0 * (k / 5) as f64);
+            let mut heading = k as f64;
+            (0..500)
+                .map(|i| {
+                    let p = [x, y];
+                    heading += if i % 120 == 119 { std::f64::consts::FRAC_PI_2 } else { 3f64.to_radians() };
+                    x += 0.6 * heading.cos();
+                    y += 0.6 * heading.sin();
+                    p
+                })
+                .collect()
+        })
+        .collect();
+    let input = scene(work.path(), "arcs.toml", &strokes);
+    let gcode = gcode_of(&input, "grbl-servo", work.path());
+    let lines = gcode.lines().filter(|l| l.starts_with("G1")).count();
+    assert!(lines >= 9_900, "{lines} G1 lines");
+    let (code, err) = finish(fw.penplot(&["plot", &input, "--device", "grbl-servo"], work.path()));
+    assert_eq!(code, 0, "{err}");
+    let log = fw.wait_log("the end of the job", Log::finished);
+    let (blocks, repeats) = check_drawn(&log, &gcode, 0);
+    assert_eq!(repeats, 0);
+    assert!(!log.states().contains(&STATE_ALARM), "no Alarm");
+    let fw_s = log.executed_seconds();
+    let predicted = predicted_seconds(&gcode);
+    if let Some(d) = std::env::var_os("PENPLOT_FIRMWARE_DUMP") {
+        std::fs::write(Path::new(&d).join("10k.gcode"), &gcode).unwrap();
+        std::fs::write(Path::new(&d).join("10k.exec"), fw.exec_log()).unwrap();
+    }
+    println!(
+        "10k lines: {blocks} pen-down blocks drawn in order, {fw_s:.2} s of firmware time (the model: {predicted:.2} s, {:+.2} %)",
+        100.0 * (predicted / fw_s - 1.0)
+    );
+    // Where the host fed the planner (the demo) the model is within 3 %; here the firmware, its
+    // clock ten times the wall clock, runs 800 blocks a wall second and is starved now and then by
+    // a loaded host (blocks at cruise taking several times their planned time), which only ever
+    // adds time: the model may not be above the firmware's time, and not far below it.
+    assert!(
+        predicted <= fw_s * 1.005 && predicted >= fw_s * 0.90,
+        "the model says {predicted:.2} s, the firmware took {fw_s:.2} s"
     );
 }
 

@@ -272,6 +272,7 @@ fn plot_time_by_hand() {
         pen_change_s: 2.0,
         axis_mm_s: None,
         axis_accel_mm_s2: None,
+        junction_deviation_mm: None,
     };
     // One 100 mm line starting at the origin: pen change 2 s, no travel, lift + drop 0.2 s, and the
     // trapezoid 0.1 s up to speed over 5 mm, 90 mm at 100 mm/s (0.9 s), 0.1 s down: 1.1 s.

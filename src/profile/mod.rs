@@ -87,6 +87,10 @@ pub struct Speed {
     /// Per-axis acceleration limits `[x, y]`, mm/s².
     #[serde(default)]
     pub axis_accel_mm_s2: Option<[f64; 2]>,
+    /// Junction deviation, mm (Grbl `$11`): the firmware plans through corners at the speed this
+    /// allows ([`crate::motion`]); without it every corner is a stop.
+    #[serde(default)]
+    pub junction_deviation_mm: Option<f64>,
 }
 
 /// Serial-line settings.
@@ -233,6 +237,9 @@ impl Profile {
         if let Some([x, y]) = s.axis_accel_mm_s2 {
             positive("speed.axis_accel_mm_s2[0]", x, 1e6, "mm/s²")?;
             positive("speed.axis_accel_mm_s2[1]", y, 1e6, "mm/s²")?;
+        }
+        if let Some(j) = s.junction_deviation_mm {
+            range("speed.junction_deviation_mm", j, 0.0, 10.0, "mm")?;
         }
         let ser = &self.serial;
         range("serial.baud", ser.baud as f64, 50.0, 4_000_000.0, "baud")?;
