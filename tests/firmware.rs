@@ -534,6 +534,8 @@ fn predicted_seconds(gcode: &str) -> f64 {
 /// of data on its own clock (as no machine at its real speed would): 2–5 % on this machine with
 /// builds running beside it.
 #[test]
+#[ignore = "minutes on a loaded machine, where the harness has also been seen to garble a line (Grbl error 20): \
+            run with `cargo test --release --test firmware -- --ignored`"]
 fn ten_thousand_lines_run_in_order_in_the_predicted_time() {
     let build = firmware_or_skip!();
     let _one = serial();

@@ -268,8 +268,12 @@ pub fn gcode_time(text: &str, dialect: Option<&GcodeDialect>, limits: &Limits) -
 mod tests {
     use super::*;
 
-    const LIMITS: Limits =
-        Limits { max_rate_mm_s: [100.0; 2], accel_mm_s2: [1000.0; 2], junction_deviation_mm: 0.01, lookahead: None };
+    const LIMITS: Limits = Limits {
+        max_rate_mm_s: [100.0; 2],
+        accel_mm_s2: [1000.0; 2],
+        junction_deviation_mm: 0.01,
+        lookahead: None,
+    };
 
     #[test]
     fn a_right_angle_is_taken_at_the_junction_deviation_speed() {
