@@ -130,6 +130,7 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
                 .map_err(|_| Error::input(format!("{path}: not a text file (a scene is UTF-8 TOML)")))?;
             let scene_opts = crate::scene::SceneOptions { allow_outside_files: opts.allow_outside_files };
             let scene = Scene::parse_with(&text, path, &scene_opts)?;
+            warnings.extend(scene.warnings.iter().cloned());
             dimensions =
                 scene.items.iter().filter_map(|i| i.dimension.map(|d| (i.label.clone(), d))).collect();
             scene.render(opts.tolerance)?

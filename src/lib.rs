@@ -36,6 +36,7 @@ pub mod output;
 pub mod profile;
 pub mod rng;
 pub mod scene;
+pub mod text;
 pub mod wire;
 
 pub use error::{Error, ErrorKind, Result};

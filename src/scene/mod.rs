@@ -1,5 +1,5 @@
-//! Scene files (DESIGN §5, a contract): a TOML page of curves (and, as they arrive, fractals,
-//! wireframes and SVG files) turned into a [`Drawing`].
+//! Scene files (DESIGN §5, a contract): a TOML page of curves, fractals, wireframes, SVG files and
+//! text turned into a [`Drawing`].
 //!
 //! Reading is one mechanism for every item: [`reader::Item`] hands out typed values by key, remembers
 //! each value's line, and reports unknown keys; each item type is one arm of [`build_curve`] that
@@ -9,10 +9,12 @@ mod curve_item;
 mod fractal_item;
 pub mod reader;
 mod svg_item;
+mod text_item;
 mod wireframe_item;
 
 pub use curve_item::build_curve;
 pub use fractal_item::build_fractal;
+pub use text_item::build_text;
 pub use wireframe_item::build_wireframe;
 
 use crate::curve::{
@@ -62,6 +64,9 @@ pub struct Scene {
     pub tolerance: f64,
     /// The items, in file order.
     pub items: Vec<SceneItem>,
+    /// Warnings found while reading, each naming its item and line (text with glyphs the font
+    /// lacks, for example).
+    pub warnings: Vec<String>,
 }
 
 /// One drawable item of a scene.
@@ -93,6 +98,9 @@ pub enum Geometry {
     Wireframe(std::sync::Arc<wireframe_item::Wireframe>),
     /// An SVG file, read at render time at the render tolerance; its layers go on `pen`, `pen + 1`, ….
     Svg(std::sync::Arc<svg_item::SvgItem>),
+    /// Text, set when the scene is read (along its path, flattened again if the render tolerance
+    /// differs).
+    Text(std::sync::Arc<text_item::TextItem>),
 }
 
 /// How an item is placed on the page (DESIGN §5): `transform`, then `rotate` about the item's centre,
@@ -182,12 +190,13 @@ impl Scene {
         };
         // Every kind of item, read in one loop; the items are kept in file order across kinds (a
         // `--no-optimize` plot draws them as the file lists them).
-        type Build = fn(&mut Item, PageSize) -> Result<SceneItem>;
-        let kinds: [(&str, Build); 4] = [
-            ("curve", |i, _| build_curve(i)),
-            ("fractal", build_fractal),
-            ("wireframe", build_wireframe),
-            ("svg", svg_item::build_svg),
+        type Build<'b> = &'b dyn Fn(&mut Item, PageSize) -> Result<SceneItem>;
+        let kinds: [(&str, Build); 5] = [
+            ("curve", &|i, _| build_curve(i)),
+            ("fractal", &build_fractal),
+            ("wireframe", &build_wireframe),
+            ("svg", &svg_item::build_svg),
+            ("text", &|i, _| build_text(i, tolerance)),
         ];
         let mut items: Vec<(usize, SceneItem)> = Vec::new();
         for (kind, build) in kinds {
@@ -202,9 +211,17 @@ impl Scene {
             }
         }
         items.sort_by_key(|(start, _)| *start);
-        let items = items.into_iter().map(|(_, item)| item).collect();
-        top.finish(&["tolerance", "page", "curve", "fractal", "wireframe", "svg"])?;
-        Ok(Scene { page, margin, tolerance, items })
+        let items: Vec<SceneItem> = items.into_iter().map(|(_, item)| item).collect();
+        top.finish(&["tolerance", "page", "curve", "fractal", "wireframe", "svg", "text"])?;
+        let warnings = items
+            .iter()
+            .filter_map(|i| match &i.geometry {
+                Geometry::Text(t) => Some(t.warnings.iter().cloned()),
+                _ => None,
+            })
+            .flatten()
+            .collect();
+        Ok(Scene { page, margin, tolerance, items, warnings })
     }
 
     /// Reads and parses a scene file.
@@ -251,6 +268,14 @@ impl Scene {
                 Geometry::Svg(svg) => {
                     for (pen, s) in svg.strokes(tol, item.pen)? {
                         drawing.add(pen, s);
+                    }
+                }
+                Geometry::Text(text) => {
+                    for s in text
+                        .strokes(tol)
+                        .map_err(|e| Error::input(format!("{}: {}", item.label, e.message)))?
+                    {
+                        drawing.add(item.pen, s);
                     }
                 }
                 Geometry::Strokes(strokes) => {
