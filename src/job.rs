@@ -40,6 +40,8 @@ pub struct Options {
     pub fill_hatch: Option<ops::hatch::Hatch>,
     /// Let scene items read files outside the scene's folder (`--allow-outside-files`).
     pub allow_outside_files: bool,
+    /// How SVG text is drawn (`--text`): single-stroke faces (the default) or outlines.
+    pub text: crate::input::svg::TextMode,
 }
 
 impl Options {
@@ -129,7 +131,8 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
             let text = String::from_utf8(bytes)
                 .map_err(|_| Error::input(format!("{path}: not a text file (a scene is UTF-8 TOML)")))?;
             let scene_opts = crate::scene::SceneOptions { allow_outside_files: opts.allow_outside_files };
-            let scene = Scene::parse_with(&text, path, &scene_opts)?;
+            let mut scene = Scene::parse_with(&text, path, &scene_opts)?;
+            scene.svg_text = opts.text;
             warnings.extend(scene.warnings.iter().cloned());
             dimensions =
                 scene.items.iter().filter_map(|i| i.dimension.map(|d| (i.label.clone(), d))).collect();
@@ -142,7 +145,7 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
                 }
                 None => crate::scene::DEFAULT_TOLERANCE,
             };
-            let svg_opts = crate::input::SvgOptions { tolerance: tol, layers: opts.layers };
+            let svg_opts = crate::input::SvgOptions { tolerance: tol, layers: opts.layers, text: opts.text };
             let base = Path::new(path).parent();
             let (mut d, report) = crate::input::read_svg(&bytes, path, base, &svg_opts)?;
             warnings.extend(report.warnings);
@@ -425,4 +428,50 @@ pub fn stats(drawing: &Drawing, opts: &Options) -> Result<Stats> {
         s.bytes = Some(bytes.len());
     }
     Ok(s)
+}
+
+/// The margin around a label's text on its own page (`penplot text`), mm.
+pub const LABEL_MARGIN_MM: f64 = 10.0;
+
+/// `penplot text`: `text` set in `style` on a page of its own, as large as the text and a
+/// [`LABEL_MARGIN_MM`] margin all round its ink; optimised unless
+/// the options say not, as scenes are. Returns the drawing and the layout's warnings.
+///
+/// ```
+/// use penplot::text::{Face, TextStyle};
+/// let style = TextStyle::new(Face::by_name("serif").unwrap(), 7.0);
+/// let (d, warnings) = penplot::job::label("Label\nline two", &style, &penplot::job::Options::default())?;
+/// let b = d.bounds();
+/// // The ink fills the page but for its margin.
+/// assert!((b.min.x - 10.0).abs() < 1e-9 && (b.min.y - 10.0).abs() < 1e-9);
+/// assert!((d.page.width - b.max.x - 10.0).abs() < 1e-9 && (d.page.height - b.max.y - 10.0).abs() < 1e-9);
+/// assert!(warnings.is_empty());
+/// # Ok::<(), penplot::Error>(())
+/// ```
+pub fn label(text: &str, style: &crate::text::TextStyle, opts: &Options) -> Result<(Drawing, Vec<String>)> {
+    use crate::geom::{PageSize, Point, Rect};
+    let mut st = *style;
+    st.anchor = crate::text::Anchor::Top;
+    let set = crate::text::layout(text, Point::ZERO, &st)?;
+    let ink = set.strokes.iter().fold(Rect::EMPTY, |r, s| r.union(&s.bounds()));
+    let ink = if ink.is_empty() { Rect::from_corners(Point::ZERO, Point::splat(st.size)) } else { ink };
+    let m = LABEL_MARGIN_MM;
+    let page = PageSize::new(ink.width() + 2.0 * m, ink.height() + 2.0 * m);
+    let mut drawing = Drawing::new(page);
+    let shift = Point::splat(m) - ink.min;
+    for mut s in set.strokes {
+        s.points.iter_mut().for_each(|p| *p += shift);
+        drawing.add(1, s);
+    }
+    drawing
+        .check_range(crate::scene::COORDINATE_LIMIT)
+        .map_err(|e| Error::input(format!("the label: {e}")))?;
+    if opts.optimize {
+        let mut o = opts.ops.clone();
+        if o.speed.is_none() {
+            o.speed = device(opts)?.map(|p| p.speed);
+        }
+        ops::optimize(&mut drawing, &o);
+    }
+    Ok((drawing, set.warnings))
 }

@@ -139,6 +139,18 @@ enum Command {
         #[arg(long, default_value_t = 1.0, value_name = "X", value_parser = speed_up)]
         speed: f64,
     },
+    /// Set a quick label in a single-stroke font (the extension of -o picks the format).
+    Text(TextArgs),
+    /// List the single-stroke fonts (`--sample OUT` draws each with a sample line).
+    Fonts {
+        /// Print one JSON array of the faces instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Write a specimen sheet, every face's name and a sample line set in it (.svg, .png,
+        /// .hpgl, .gcode).
+        #[arg(long, value_name = "OUT")]
+        sample: Option<String>,
+    },
     /// List serial ports.
     Ports,
     /// List the device profiles (shipped and your own) with their papers.
@@ -267,6 +279,56 @@ impl OpsArgs {
     }
 }
 
+/// What `penplot text` was asked.
+#[derive(clap::Args)]
+struct TextArgs {
+    /// The text (newlines break lines), or - to read it from standard input.
+    text: String,
+    /// Output: .svg, .png, .hpgl/.plt or .gcode; - writes SVG to standard output.
+    #[arg(short, long)]
+    output: String,
+    /// Font: a name from `penplot fonts` (or an alias such as sans, serif, script, gothic).
+    #[arg(long, default_value = "hershey-sans", value_name = "F")]
+    font: String,
+    /// Cap height, mm.
+    #[arg(long, default_value_t = 5.0, value_name = "MM", value_parser = positive)]
+    size: f64,
+    /// Line alignment: left, center or right.
+    #[arg(long, default_value = "left", value_name = "A")]
+    align: String,
+    /// Distance between baselines, in cap heights.
+    #[arg(long, default_value_t = 1.6, value_name = "N", value_parser = finite)]
+    line_spacing: f64,
+    /// Slant, degrees (tops to the right).
+    #[arg(long, default_value_t = 0.0, value_name = "DEG", value_parser = finite)]
+    slant: f64,
+    /// Extra space after each character, mm.
+    #[arg(long, default_value_t = 0.0, value_name = "MM", value_parser = finite)]
+    letter_spacing: f64,
+    /// Rotation, degrees clockwise.
+    #[arg(long, default_value_t = 0.0, value_name = "DEG", value_parser = finite)]
+    rotate: f64,
+    #[command(flatten)]
+    dev: DeviceArgs,
+    /// PNG resolution in dots per inch.
+    #[arg(long, default_value_t = 150.0, value_name = "N", value_parser = dpi)]
+    dpi: f64,
+    /// Keep the strokes in reading order.
+    #[arg(long)]
+    no_optimize: bool,
+}
+
+/// `--text`: how SVG text is drawn.
+fn text_mode(s: &str) -> Result<penplot::input::svg::TextMode> {
+    match penplot::input::svg::TextMode::parse(s) {
+        Some(m) => Ok(m),
+        None if s == "native" => {
+            Err(Error::usage("--text native (HP-GL LB labels) is not in this version: use stroke or outline"))
+        }
+        None => Err(Error::usage(format!("--text {s}: use stroke (single-stroke fonts) or outline"))),
+    }
+}
+
 #[derive(clap::Args)]
 struct RenderFormatArgs {
     /// G-code: fit G2/G3 arcs where the device's dialect understands them.
@@ -275,12 +337,16 @@ struct RenderFormatArgs {
     /// HP-GL/2: encode PE in base 32 (7-bit safe) instead of base 64.
     #[arg(long)]
     pe_base32: bool,
+    /// Text of [[svg]] items: stroke (single-stroke fonts) or outline (system fonts' outlines).
+    #[arg(long, default_value = "stroke", value_name = "MODE")]
+    text: String,
 }
 
 impl RenderFormatArgs {
     fn apply(&self, o: &mut Options) -> Result<()> {
         o.arcs = self.arcs;
         o.pe_base32 = self.pe_base32;
+        o.text = text_mode(&self.text)?;
         Ok(())
     }
 }
@@ -314,6 +380,9 @@ struct FormatArgs {
     /// Fill rule for hatching: evenodd or nonzero.
     #[arg(long, default_value = "evenodd", value_name = "RULE")]
     fill_rule: String,
+    /// SVG text: stroke (set in single-stroke fonts) or outline (system fonts' outlines).
+    #[arg(long, default_value = "stroke", value_name = "MODE")]
+    text: String,
 }
 
 impl FormatArgs {
@@ -327,6 +396,7 @@ impl FormatArgs {
         o.tolerance = self.tolerance;
         o.arcs = self.arcs;
         o.pe_base32 = self.pe_base32;
+        o.text = text_mode(&self.text)?;
         let rule = match self.fill_rule.as_str() {
             "evenodd" | "even-odd" => penplot::ops::hatch::FillRule::EvenOdd,
             "nonzero" | "non-zero" => penplot::ops::hatch::FillRule::NonZero,
@@ -481,6 +551,8 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Plot(args) => plot(args),
+        Command::Text(args) => text(args),
+        Command::Fonts { json, sample } => fonts(json, sample.as_deref()),
         Command::Simulate { dev, pty, render, idle, speed } => {
             simulate(dev, pty.as_deref(), &render, idle, speed)
         }
@@ -526,6 +598,74 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// `penplot text`: a label on a page of its own, written as `render` writes.
+fn text(a: TextArgs) -> Result<()> {
+    use penplot::text::{Align, Face, TextStyle};
+    let face = Face::find(&a.font).map_err(|e| Error::usage(format!("--font: {}", e.message)))?;
+    let mut style = TextStyle::new(face, a.size);
+    style.align = Align::parse(&a.align)
+        .ok_or_else(|| Error::usage(format!("--align {}: use left, center or right", a.align)))?;
+    (style.line_spacing, style.slant_deg, style.letter_spacing, style.rotate_deg) =
+        (a.line_spacing, a.slant, a.letter_spacing, a.rotate);
+    style.check().map_err(|e| Error::usage(e.message))?;
+    let label = if a.text == "-" {
+        let bytes = penplot::input::file::read_limited(
+            std::io::stdin(),
+            "<stdin>",
+            4 << 20,
+        )?;
+        String::from_utf8(bytes).map_err(|_| Error::input("<stdin>: the text is not UTF-8"))?
+    } else {
+        a.text.clone()
+    };
+    let mut opts = options(a.dev, None, a.no_optimize);
+    let out = if a.output == "-" { "-.svg" } else { a.output.as_str() };
+    opts.resolve_device_for(penplot::output::Format::from_path(out)?);
+    let (drawing, w) = job::label(&label, &style, &opts)?;
+    warn(&w);
+    let (bytes, w) = job::emit(&drawing, out, &opts, false, a.dpi)?;
+    warn(&w);
+    penplot::output::write_atomic(&a.output, &bytes)
+}
+
+/// `penplot fonts`: the faces, as a table or JSON; with `--sample`, a specimen sheet.
+fn fonts(json: bool, sample: Option<&str>) -> Result<()> {
+    let faces = penplot::text::faces();
+    if let Some(out) = sample {
+        let all: Vec<&penplot::text::Face> = faces.iter().collect();
+        let (d, w) = penplot::text::specimen(&all, None)?;
+        warn(&w);
+        let path = if out == "-" { "-.svg" } else { out };
+        let mut opts = options(DeviceArgs { device: None, paper: None }, None, true);
+        opts.resolve_device_for(penplot::output::Format::from_path(path)?);
+        let (bytes, w) = job::emit(&d, path, &opts, false, 150.0)?;
+        warn(&w);
+        return penplot::output::write_atomic(out, &bytes);
+    }
+    if json {
+        let list: Vec<serde_json::Value> = faces
+            .iter()
+            .map(|f| {
+                serde_json::json!({
+                    "name": f.name,
+                    "aliases": f.aliases,
+                    "description": f.description,
+                    "file": f.file,
+                    "sample": f.sample(),
+                })
+            })
+            .collect();
+        out!("{}", serde_json::Value::Array(list));
+        return Ok(());
+    }
+    for f in faces {
+        let aliases =
+            if f.aliases.is_empty() { String::new() } else { format!("  (also {})", f.aliases.join(", ")) };
+        out!("{:<28} {}{aliases}", f.name, f.description);
+    }
+    Ok(())
 }
 
 /// Set by Ctrl-C; a plot in progress stops safely when it sees it.

@@ -1,6 +1,8 @@
 //! SVG input through usvg: the full SVG model (nested `svg`, viewBox and preserveAspectRatio, units,
-//! transforms, `use`/`symbol`/`defs`, CSS, every shape, text as outlines where fonts are found)
-//! resolved into paths, which are flattened into page millimetres with the curve flattener.
+//! transforms, `use`/`symbol`/`defs`, CSS, every shape, text) resolved into paths, which are
+//! flattened into page millimetres with the curve flattener. Text is set in single-stroke faces
+//! ([`TextMode::Stroke`], the default: see [`text`]) or drawn as the outlines of system fonts
+//! ([`TextMode::Outline`]).
 //!
 //! Every visible shape's outline is drawn, whether it is stroked or filled (as vpype does); hidden
 //! elements are not; what lies outside the outermost viewport is clipped, as a browser shows it.
@@ -14,6 +16,9 @@ use crate::ops::clip::clip_drawing;
 use std::collections::HashMap;
 use std::path::Path;
 
+mod stand_in_font;
+pub mod text;
+
 /// How strokes are sorted into layers.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LayerMode {
@@ -26,6 +31,27 @@ pub enum LayerMode {
     Single,
 }
 
+/// How SVG text is drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TextMode {
+    /// Set in the nearest single-stroke face (what a pen should draw): see [`text`].
+    #[default]
+    Stroke,
+    /// The outlines of a system font, as a browser fills them (drawn as contours).
+    Outline,
+}
+
+impl TextMode {
+    /// Parses `stroke` or `outline`.
+    pub fn parse(s: &str) -> Option<TextMode> {
+        match s {
+            "stroke" => Some(TextMode::Stroke),
+            "outline" => Some(TextMode::Outline),
+            _ => None,
+        }
+    }
+}
+
 /// Options for reading SVG.
 #[derive(Clone, Debug)]
 pub struct SvgOptions {
@@ -33,11 +59,13 @@ pub struct SvgOptions {
     pub tolerance: f64,
     /// How layers are assigned.
     pub layers: LayerMode,
+    /// How text is drawn.
+    pub text: TextMode,
 }
 
 impl Default for SvgOptions {
     fn default() -> Self {
-        SvgOptions { tolerance: 0.05, layers: LayerMode::Inkscape }
+        SvgOptions { tolerance: 0.05, layers: LayerMode::Inkscape, text: TextMode::Stroke }
     }
 }
 
@@ -92,7 +120,10 @@ pub fn read_svg(
         resolve_string: Box::new(|_, _| None),
     };
     if text.contains("<text") || text.contains(":text") {
-        load_fonts(&mut uopt);
+        match opts.text {
+            TextMode::Outline => load_fonts(&mut uopt),
+            TextMode::Stroke => stand_in_font(&mut uopt),
+        }
     }
     let tree = usvg::Tree::from_str(&text, &uopt).map_err(|e| Error::input(format!("{name}: {e}")))?;
     let size = tree.size();
@@ -114,10 +145,12 @@ pub fn read_svg(
         report: &mut report,
         texts_without_glyphs: 0,
         images: 0,
+        text: text::TextSetter::default(),
     };
     ctx.group(tree.root(), 1, usvg::Transform::identity(), &mut drawing);
     // usvg drops the images it was not given; count them from the document itself.
     let (texts, images) = (ctx.texts_without_glyphs, ctx.images.max(image_elements));
+    let text_warnings = ctx.text.warnings(name);
     // Layer names from Inkscape labels.
     for (id, (pen, label)) in &ctx.layer_pen {
         let _ = id;
@@ -125,6 +158,7 @@ pub fn read_svg(
             l.name = label.clone();
         }
     }
+    report.warnings.extend(text_warnings);
     if texts > 0 {
         report.warnings.push(format!("{name}: {texts} text element(s) not drawn: no font found for them (install a font such as fonts-dejavu, or convert text to paths)"));
     }
@@ -213,6 +247,22 @@ fn nesting_over(t: &[u8], limit: usize) -> Option<usize> {
         }
     }
     None
+}
+
+/// Gives usvg the stand-in font for every text (see [`stand_in_font`]), so it keeps the text for
+/// penplot to set in single-stroke faces; unstyled text reads as `hershey-sans`.
+fn stand_in_font(uopt: &mut usvg::Options) {
+    let db = uopt.fontdb_mut();
+    db.load_font_data(stand_in_font::stand_in_font());
+    let id = db
+        .faces()
+        .find(|f| f.families.iter().any(|(n, _)| n == stand_in_font::STAND_IN_FAMILY))
+        .map(|f| f.id);
+    uopt.font_resolver = usvg::FontResolver {
+        select_font: Box::new(move |_, _| id),
+        select_fallback: Box::new(|_, _, _| None),
+    };
+    uopt.font_family = "hershey-sans".into();
 }
 
 /// Loads the system's fonts and maps the generic families (`serif`, `sans-serif`, `monospace`, and
@@ -317,6 +367,7 @@ struct Walk<'a> {
     report: &'a mut SvgReport,
     texts_without_glyphs: usize,
     images: usize,
+    text: text::TextSetter,
 }
 
 impl Walk<'_> {
@@ -332,6 +383,9 @@ impl Walk<'_> {
             match node {
                 usvg::Node::Group(child) => self.group(child, pen, t, out),
                 usvg::Node::Path(p) => self.path(p, pen, t, out),
+                usvg::Node::Text(text) if self.opts.text == TextMode::Stroke => {
+                    self.stroke_text(text, pen, t, out)
+                }
                 usvg::Node::Text(text) => {
                     let flat = text.flattened();
                     if flat.children().is_empty() {
@@ -341,6 +395,26 @@ impl Walk<'_> {
                     }
                 }
                 usvg::Node::Image(_) => self.images += 1,
+            }
+        }
+    }
+
+    /// Sets a text element in single-stroke faces, each stroke on the pen of its layer (or of
+    /// its colour).
+    fn stroke_text(&mut self, text: &usvg::Text, pen: u32, t: usvg::Transform, out: &mut Drawing) {
+        let mut strokes = Vec::new();
+        self.text.set(text, t, self.opts.tolerance, &mut strokes);
+        for (colour, s) in strokes {
+            let pen = match self.opts.layers {
+                LayerMode::Color => {
+                    let next = self.colors.len() as u32 + 1;
+                    *self.colors.entry(colour.unwrap_or((0, 0, 0))).or_insert(next)
+                }
+                LayerMode::Single => 1,
+                LayerMode::Inkscape => pen,
+            };
+            if s.is_finite() {
+                out.add(pen, s);
             }
         }
     }

@@ -67,6 +67,8 @@ pub struct Scene {
     /// Warnings found while reading, each naming its item and line (text with glyphs the font
     /// lacks, for example).
     pub warnings: Vec<String>,
+    /// How the text of `[[svg]]` items is drawn when rendered (`--text`).
+    pub svg_text: crate::input::svg::TextMode,
 }
 
 /// One drawable item of a scene.
@@ -221,7 +223,7 @@ impl Scene {
             })
             .flatten()
             .collect();
-        Ok(Scene { page, margin, tolerance, items, warnings })
+        Ok(Scene { page, margin, tolerance, items, warnings, svg_text: Default::default() })
     }
 
     /// Reads and parses a scene file.
@@ -266,7 +268,7 @@ impl Scene {
                     }
                 }
                 Geometry::Svg(svg) => {
-                    for (pen, s) in svg.strokes(tol, item.pen)? {
+                    for (pen, s) in svg.strokes(tol, item.pen, self.svg_text)? {
                         drawing.add(pen, s);
                     }
                 }

@@ -56,7 +56,13 @@ impl SvgItem {
     /// the SVG's curves *after* placement: the SVG is read at `tolerance / σ`, σ the placement's
     /// largest stretch (its linear part's largest singular value), so no chord deviates by more
     /// than `tolerance` once scaled.
-    pub fn strokes(&self, tolerance: f64, pen: u32) -> Result<Vec<(u32, Polyline)>> {
+    /// Its text is drawn as `text` says.
+    pub fn strokes(
+        &self,
+        tolerance: f64,
+        pen: u32,
+        text: crate::input::svg::TextMode,
+    ) -> Result<Vec<(u32, Polyline)>> {
         let rect = self.page.rect();
         let corners = |a: Affine| {
             let mut r = Rect::EMPTY;
@@ -81,7 +87,7 @@ impl SvgItem {
                 self.shown
             )));
         }
-        let opts = SvgOptions { tolerance: tol, ..SvgOptions::default() };
+        let opts = SvgOptions { tolerance: tol, text, ..SvgOptions::default() };
         let (d, _) = read_svg(&self.data, &self.shown, None, &opts)?;
         let mut out = Vec::new();
         for (k, layer) in d.layers.iter().enumerate() {

@@ -491,13 +491,15 @@ impl Face {
     }
 
     /// A line to show the face with (`penplot fonts --sample`): a pangram for Latin faces, the
-    /// alphabet for Greek and Cyrillic, every key for symbol faces.
+    /// alphabet for Greek and Cyrillic (as Unicode letters, which the face maps onto its keys),
+    /// every key for symbol faces.
     pub fn sample(&self) -> &'static str {
         match self.script {
             Script::Latin => "The quick brown fox jumps over the lazy dog 0123456789",
-            Script::GreekAlphabetical => "ABCDEFGHIJKLMNOPQRSTUVWX abcdefghijklmnopqrstuvwx",
-            Script::GreekSymbol => "ABCDEFGHIKLMNOPQRSTUWXYZ abcdefghiklmnopqrstuwxyz",
-            Script::Cyrillic => "ABVGDEHZIJKLMNOPRSTUFXCQW abvgdehzijklmnoprstufxcqw",
+            Script::GreekAlphabetical | Script::GreekSymbol => {
+                "ΑΒΓΔΕΖΗΘΙΚΛΜΝΞΟΠΡΣΤΥΦΧΨΩ αβγδεζηθικλμνξοπρστυφχψω"
+            }
+            Script::Cyrillic => "АБВГДЕЁЖЗИЙКЛМНОПРСТУФХЦЧШЩЪЫЬЭЮЯ абвгдеёжзийклмнопрстуфхцчшщъыьэюя",
             Script::Symbols => "!\"#$%&'()*+,-./0123456789:;<=>?@ABCDEFGHIJKLMNOPQRSTUVWXYZ[\\]^_`abcdefghijklmnopqrstuvwxyz{|}~",
         }
     }

@@ -362,12 +362,23 @@ fn baseline(style: &TextStyle, k: usize, n: usize) -> f64 {
     k as f64 * pitch + shift
 }
 
-/// The map from a glyph's units (cap height 1, y up, origin on its baseline) to the line's own
-/// mm (y down) for a cell starting at `x` on a baseline at `y`: scale by the size (y turned),
-/// shear by the slant, and put the cell's start (the glyph's left bearing) at `x`.
-fn glyph_map(style: &TextStyle, glyph: &Glyph, x: f64, y: f64) -> Affine {
-    let s = style.size;
-    let shear = style.slant_deg.to_radians().tan();
+/// The map from a glyph's units (cap height 1, y up, origin on its baseline) to a line's own mm
+/// (y down) for a cell starting at `x` on a baseline at `y`: scale by the cap height `size` with
+/// y turned down, shear by `slant_deg` (tops to the right), and put the cell's start (the glyph's
+/// left bearing) at `x`. Every layout places glyphs with it; compose it with the line's own
+/// rotation and position.
+///
+/// ```
+/// use penplot::geom::Point;
+/// let h = penplot::text::Face::default_face().glyph('H').unwrap();
+/// let t = penplot::text::cell_map(&h, 21.0, 0.0, 100.0, 50.0);
+/// // The left stem's foot: 7 units left of the origin, whose cell starts 11 units left of it.
+/// assert_eq!(t.transform_point2(Point::new(-7.0 / 21.0, 0.0)), Point::new(104.0, 50.0));
+/// assert_eq!(t.transform_point2(Point::new(-7.0 / 21.0, 1.0)), Point::new(104.0, 29.0));
+/// ```
+pub fn cell_map(glyph: &Glyph, size: f64, slant_deg: f64, x: f64, y: f64) -> Affine {
+    let s = size;
+    let shear = slant_deg.to_radians().tan();
     // (gx, gy) ↦ (x + (gx − left)·s + shear·gy·s, y − gy·s)
     Affine::from_cols_array(&[s, 0.0, shear * s, -s, x - glyph.left * s, y])
 }
@@ -432,7 +443,7 @@ pub fn layout(text: &str, at: Point, style: &TextStyle) -> Result<TextLayout> {
         let y = baseline(style, k, n);
         for cell in cells {
             if let Some(g) = cell.glyph {
-                let t = place * glyph_map(style, g, x0 + cell.x, y);
+                let t = place * cell_map(g, style.size, style.slant_deg, x0 + cell.x, y);
                 push_glyph(g, &t, &mut out.strokes);
             }
         }
@@ -442,19 +453,48 @@ pub fn layout(text: &str, at: Point, style: &TextStyle) -> Result<TextLayout> {
 }
 
 /// A polyline measured by arc length, for placing glyphs along it.
-struct Measured<'a> {
+///
+/// ```
+/// use penplot::geom::Point;
+/// let m = penplot::text::PathMeasure::new(&[Point::ZERO, Point::new(10.0, 0.0), Point::new(10.0, 10.0)])?;
+/// assert_eq!(m.length(), 20.0);
+/// assert_eq!(m.point(15.0), Point::new(10.0, 5.0));
+/// assert_eq!(m.point(-2.0), Point::new(-2.0, 0.0)); // beyond the start, straight on
+/// # Ok::<(), penplot::Error>(())
+/// ```
+pub struct PathMeasure<'a> {
     pts: &'a [Point],
     /// Arc length at each vertex.
     at: Vec<f64>,
 }
 
-impl Measured<'_> {
-    fn length(&self) -> f64 {
+impl<'a> PathMeasure<'a> {
+    /// Measures `path`: at least two finite points, and a length above zero.
+    pub fn new(path: &'a [Point]) -> Result<PathMeasure<'a>> {
+        if path.len() < 2 || path.iter().any(|p| !p.is_finite()) {
+            return Err(Error::input("a text path needs at least two finite points"));
+        }
+        let mut at = Vec::with_capacity(path.len());
+        let mut s = 0.0;
+        at.push(0.0);
+        for w in path.windows(2) {
+            s += w[0].distance(w[1]);
+            at.push(s);
+        }
+        if !(s > 0.0 && s.is_finite()) {
+            return Err(Error::input("the text path has no length"));
+        }
+        Ok(PathMeasure { pts: path, at })
+    }
+
+    /// The path's length.
+    pub fn length(&self) -> f64 {
         self.at.last().copied().unwrap_or(0.0)
     }
 
-    /// The point at arc length `s`; beyond either end, along the end segment's direction.
-    fn point(&self, s: f64) -> Point {
+    /// The point at arc length `s` (a binary search); beyond either end, straight on along the
+    /// end segment.
+    pub fn point(&self, s: f64) -> Point {
         let n = self.pts.len();
         // The segment holding s (the first or last one beyond the ends).
         let i = self.at.partition_point(|&a| a <= s).clamp(1, n - 1);
@@ -464,6 +504,15 @@ impl Measured<'_> {
             return a;
         }
         a + (b - a) * ((s - self.at[i - 1]) / len)
+    }
+
+    /// Where a glyph whose cell spans `mid ± half` along the path stands: the point at `mid`, and
+    /// the direction (radians, from +x toward +y) of the chord across the cell.
+    pub fn frame(&self, mid: f64, half: f64) -> (Point, f64) {
+        let h = half.max(1e-6);
+        let d = self.point(mid + h) - self.point(mid - h);
+        let angle = if d.length() > 0.0 { d.y.atan2(d.x) } else { 0.0 };
+        (self.point(mid), angle)
     }
 }
 
@@ -502,21 +551,8 @@ pub fn layout_on_path(text: &str, path: &[Point], at: Option<f64>, style: &TextS
             at.unwrap_or(0.0)
         )));
     }
-    if path.len() < 2 || path.iter().any(|p| !p.is_finite()) {
-        return Err(Error::input("a text path needs at least two finite points"));
-    }
-    let mut lengths = Vec::with_capacity(path.len());
-    let mut s = 0.0;
-    lengths.push(0.0);
-    for w in path.windows(2) {
-        s += w[0].distance(w[1]);
-        lengths.push(s);
-    }
-    let m = Measured { pts: path, at: lengths };
+    let m = PathMeasure::new(path)?;
     let total = m.length();
-    if !(total > 0.0) {
-        return Err(Error::input("the text path has no length"));
-    }
     let mut setter = Setter::new(style.face);
     let lines = lines(text, style, &mut setter);
     let n = lines.len();
@@ -539,12 +575,10 @@ pub fn layout_on_path(text: &str, path: &[Point], at: Option<f64>, style: &TextS
             let Some(g) = cell.glyph else { continue };
             let half = cell.advance / 2.0;
             let mid = s0 + cell.x + half;
-            let (p, q) = (m.point(mid - half.max(1e-6)), m.point(mid + half.max(1e-6)));
-            let d = q - p;
-            let angle = if d.length() > 0.0 { d.y.atan2(d.x) } else { 0.0 };
-            let t = Affine::from_translation(m.point(mid))
+            let (p, angle) = m.frame(mid, half);
+            let t = Affine::from_translation(p)
                 * Affine::from_angle(angle + extra)
-                * glyph_map(style, g, -half, y);
+                * cell_map(g, style.size, style.slant_deg, -half, y);
             push_glyph(g, &t, &mut out.strokes);
         }
     }

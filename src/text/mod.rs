@@ -24,7 +24,7 @@ mod specimen;
 
 pub use face::{faces, Coverage, Face, Glyph, Script, ASCII_RECORDS, DESCENDER, UNITS_PER_CAP, X_HEIGHT};
 pub use layout::{
-    check_length, layout, layout_on_path, push_glyph, Align, Anchor, Setter, Slot, TextLayout, TextStyle,
-    MAX_SIZE_MM, MAX_SLANT_DEG, MAX_TEXT_CHARS, TAB_SPACES,
+    cell_map, check_length, layout, layout_on_path, push_glyph, Align, Anchor, PathMeasure, Setter, Slot,
+    TextLayout, TextStyle, MAX_SIZE_MM, MAX_SLANT_DEG, MAX_TEXT_CHARS, TAB_SPACES,
 };
 pub use specimen::{specimen, SPECIMEN_SIZE};
