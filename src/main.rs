@@ -611,11 +611,7 @@ fn text(a: TextArgs) -> Result<()> {
         (a.line_spacing, a.slant, a.letter_spacing, a.rotate);
     style.check().map_err(|e| Error::usage(e.message))?;
     let label = if a.text == "-" {
-        let bytes = penplot::input::file::read_limited(
-            std::io::stdin(),
-            "<stdin>",
-            4 << 20,
-        )?;
+        let bytes = penplot::input::file::read_limited(std::io::stdin(), "<stdin>", 4 << 20)?;
         String::from_utf8(bytes).map_err(|_| Error::input("<stdin>: the text is not UTF-8"))?
     } else {
         a.text.clone()

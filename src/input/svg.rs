@@ -355,6 +355,19 @@ fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>, usize
     }
     out.push_str(&text[last..]);
     let images = root.descendants().filter(|n| n.is_element() && n.tag_name().name() == "image").count();
+    // Text is set glyph by glyph: bound it before usvg shapes it.
+    let chars: usize = root
+        .descendants()
+        .filter(|n| n.is_element() && n.tag_name().name() == "text")
+        .flat_map(|t| t.descendants().filter(|n| n.is_text()))
+        .map(|n| n.text().map_or(0, |s| s.chars().count()))
+        .sum();
+    if chars > crate::text::MAX_TEXT_CHARS {
+        return Err(Error::input(format!(
+            "{name}: its <text> elements hold {chars} characters, more than the {} penplot sets in one drawing",
+            crate::text::MAX_TEXT_CHARS
+        )));
+    }
     Ok((out, layers, images))
 }
 

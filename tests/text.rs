@@ -1,0 +1,550 @@
+//! Single-stroke text (issue #19): the fonts against their raw JHF data, `[[text]]` placement by
+//! hand, SVG `<text>`, the `text` and `fonts` commands on the real binary, and bad input.
+
+use penplot::geom::{Point, Rect};
+use penplot::input::svg::TextMode;
+use penplot::input::{read_svg, SvgOptions};
+use penplot::text::{layout, layout_on_path, Align, Anchor, Face, TextStyle};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_penplot"))
+}
+
+fn run(args: &[&str], dir: &Path) -> Output {
+    bin().args(args).current_dir(dir).output().expect("run penplot")
+}
+
+fn run_stdin(args: &[&str], dir: &Path, input: &[u8]) -> Output {
+    use std::io::Write;
+    let mut child = bin()
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run penplot");
+    let mut stdin = child.stdin.take().expect("stdin");
+    let data = input.to_vec();
+    let writer = std::thread::spawn(move || {
+        let _ = stdin.write_all(&data);
+    });
+    let out = child.wait_with_output().expect("wait");
+    let _ = writer.join();
+    out
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().expect("temp dir")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// An error is one line on stderr with the exit code expected, and no panic.
+fn one_line_error(o: &Output, code: i32) -> String {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(code), "{e}");
+    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    e
+}
+
+/// Every `<polyline points="…">` of an SVG, parsed independently of the writer.
+fn polylines(svg: &str) -> Vec<Vec<Point>> {
+    svg.split("<polyline points=\"")
+        .skip(1)
+        .map(|chunk| {
+            chunk[..chunk.find('"').unwrap()]
+                .split_whitespace()
+                .map(|xy| {
+                    let (x, y) = xy.split_once(',').unwrap();
+                    Point::new(x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn bounds(strokes: &[Vec<Point>]) -> Rect {
+    let mut r = Rect::EMPTY;
+    for p in strokes.iter().flatten() {
+        r.include(*p);
+    }
+    r
+}
+
+fn close(a: f64, b: f64, eps: f64) -> bool {
+    (a - b).abs() <= eps
+}
+
+// ---------------------------------------------------------------------------------------------
+// The fonts against their raw data.
+
+/// A record of a JHF file read by hand, by columns, for the printable ASCII character `c`:
+/// (strokes, vertices, left, right) in font units.
+fn raw_record(jhf: &str, c: char) -> (usize, usize, i32, i32) {
+    let lines: Vec<&str> = jhf.lines().filter(|l| !l.trim().is_empty()).collect();
+    let rec = lines[c as usize - 32].as_bytes();
+    let pairs: usize = std::str::from_utf8(&rec[5..8]).unwrap().trim().parse().unwrap();
+    let (left, right) = (rec[8] as i32 - 'R' as i32, rec[9] as i32 - 'R' as i32);
+    let body = std::str::from_utf8(&rec[10..8 + 2 * pairs]).unwrap();
+    let pen_ups = (0..body.len() / 2).filter(|i| &body[2 * i..2 * i + 2] == " R").count();
+    let strokes = if body.is_empty() { 0 } else { pen_ups + 1 };
+    (strokes, pairs - 1 - pen_ups, left, right)
+}
+
+#[test]
+fn glyph_counts_and_advances_match_the_raw_jhf_data_in_two_faces() {
+    for (face, jhf) in [
+        ("hershey-sans", include_str!("../src/text/fonts/futural.jhf")),
+        ("hershey-gothic", include_str!("../src/text/fonts/gothiceng.jhf")),
+    ] {
+        let f = Face::by_name(face).unwrap();
+        let (mut strokes, mut vertices, mut advance) = (0, 0, 0);
+        for c in "Hello".chars() {
+            let (s, v, l, r) = raw_record(jhf, c);
+            let g = f.glyph(c).unwrap();
+            assert_eq!(g.strokes.len(), s, "{face} {c}");
+            assert_eq!(g.strokes.iter().map(Vec::len).sum::<usize>(), v, "{face} {c}");
+            assert!(
+                close(g.left * 21.0, l as f64, 1e-9) && close(g.right * 21.0, r as f64, 1e-9),
+                "{face} {c}"
+            );
+            strokes += s;
+            vertices += v;
+            advance += r - l;
+        }
+        // Set at a cap height of 21 mm, one font unit is one millimetre.
+        let t = layout("Hello", Point::ZERO, &TextStyle::new(f, 21.0)).unwrap();
+        assert_eq!(t.strokes.len(), strokes, "{face}");
+        assert_eq!(t.strokes.iter().map(|s| s.points.len()).sum::<usize>(), vertices, "{face}");
+        assert!(close(t.width, advance as f64, 1e-9), "{face}: {} against {advance}", t.width);
+        if face == "hershey-sans" {
+            // By hand from the bearing characters: H "G]" 22, e "I[" 18, l "NV" 8 (twice), o "I\" 19.
+            assert_eq!((strokes, vertices, advance), (7, 44, 75));
+        }
+    }
+}
+
+#[test]
+fn every_face_has_its_95_records_and_capitals_one_cap_height_tall() {
+    let faces = penplot::text::faces();
+    assert!(faces.len() >= 20);
+    for f in faces {
+        assert_eq!(f.check(), Ok(()), "{}", f.name);
+        for code in 32u8..127 {
+            assert!(f.glyph(code as char).is_some(), "{} {}", f.name, code as char);
+        }
+    }
+    for name in ["sans", "roman", "roman-duplex", "serif", "script", "gothic", "greek", "cyrillic"] {
+        let g = Face::by_name(name).unwrap().glyph('I').unwrap().bounds();
+        // Every I stands on the baseline and reaches the cap height (a gothic I's flourish aside).
+        assert!(close(g.min.y, 0.0, 0.15) && close(g.max.y, 1.0, 0.15), "{name}: {g:?}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// [[text]] scene items.
+
+/// The ink bounds of each stroke of a render, through the real binary.
+fn render(dir: &Path, scene: &str) -> (Vec<Vec<Point>>, Output) {
+    let s = write(dir, "s.toml", scene);
+    let out = dir.join("out.svg");
+    let o = run(&["render", s.to_str().unwrap(), "-o", out.to_str().unwrap(), "--no-optimize"], dir);
+    let svg = std::fs::read_to_string(&out).unwrap_or_default();
+    (polylines(&svg), o)
+}
+
+#[test]
+fn hhh_centred_at_a_point_has_the_bounds_and_stems_worked_by_hand() {
+    let dir = tmp();
+    // Cap height 21 mm: one font unit is one millimetre. Each H has an advance of 22 with its
+    // stems at ±7 from its middle; three of them are 66 wide, centred on x = 100, so the stems
+    // stand at 100 − 33 + 11 ± 7 = 71, 85, then 93, 107, then 115, 129; the capitals run from
+    // y = 50 − 10.5 to 50 + 10.5 about the middle.
+    let (strokes, o) = render(
+        dir.path(),
+        "[page]\nsize = [200, 100]\n\n[[text]]\ntext = \"HHH\"\nsize = 21\nat = [100, 50]\nalign = \"center\"\nanchor = \"middle\"\n",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(strokes.len(), 9);
+    let b = bounds(&strokes);
+    let eps = 1e-3; // the SVG writer's three decimals
+    assert!(close(b.min.x, 71.0, eps) && close(b.max.x, 129.0, eps), "{b:?}");
+    assert!(close(b.min.y, 39.5, eps) && close(b.max.y, 60.5, eps), "{b:?}");
+    let mut stems: Vec<f64> = strokes
+        .iter()
+        .filter(|s| close(s[0].x, s[1].x, eps))
+        .map(|s| (s[0].x * 1000.0).round() / 1000.0)
+        .collect();
+    stems.sort_by(f64::total_cmp);
+    assert_eq!(stems, vec![71.0, 85.0, 93.0, 107.0, 115.0, 129.0]);
+    // The cross bars: Hershey's "KPYP", at y = P − R = −2 of the capitals' −12…9, 11 units up.
+    let bars: Vec<&Vec<Point>> = strokes.iter().filter(|s| close(s[0].y, s[1].y, eps)).collect();
+    assert_eq!(bars.len(), 3);
+    for bar in bars {
+        assert!(
+            close(bar[0].y, 60.5 - 11.0, eps) && close((bar[0].x - bar[1].x).abs(), 14.0, eps),
+            "{bar:?}"
+        );
+    }
+}
+
+#[test]
+fn text_items_align_left_and_right_and_stack_lines() {
+    let st = |align, anchor| {
+        let mut s = TextStyle::new(Face::default_face(), 21.0);
+        s.align = align;
+        s.anchor = anchor;
+        s
+    };
+    let ink = |t: &penplot::text::TextLayout| {
+        bounds(&t.strokes.iter().map(|p| p.points.clone()).collect::<Vec<_>>())
+    };
+    let at = Point::new(100.0, 50.0);
+    let left = ink(&layout("HHH", at, &st(Align::Left, Anchor::Baseline)).unwrap());
+    assert!(close(left.min.x, 104.0, 1e-9) && close(left.max.y, 50.0, 1e-9) && close(left.min.y, 29.0, 1e-9));
+    let right = ink(&layout("HHH", at, &st(Align::Right, Anchor::Top)).unwrap());
+    assert!(close(right.max.x, 96.0, 1e-9) && close(right.min.y, 50.0, 1e-9));
+    // Two lines 1.6 cap heights apart, anchored by their middle: caps from 50 − (21 + 33.6)/2.
+    let two = ink(&layout("H\nH", at, &st(Align::Left, Anchor::Middle)).unwrap());
+    assert!(close(two.min.y, 50.0 - 27.3, 1e-9) && close(two.max.y, 50.0 + 27.3, 1e-9), "{two:?}");
+}
+
+#[test]
+fn text_along_an_arc_stands_on_it() {
+    let dir = tmp();
+    // The upper half of a circle of radius 60 about (100, 100), run from 180° to 360° (clockwise on
+    // the page: left to right over the top).
+    let (strokes, o) = render(
+        dir.path(),
+        "[page]\nsize = [200, 200]\n\n[[text]]\ntext = \"IIIII\"\nsize = 6\nalign = \"center\"\npath = { type = \"arc\", center = [100, 100], radius = 60, start = 180, end = 360 }\n",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(strokes.len(), 5);
+    for s in &strokes {
+        let r: Vec<f64> = s.iter().map(|p| (*p - Point::new(100.0, 100.0)).length()).collect();
+        let (lo, hi) = (r.iter().cloned().fold(f64::MAX, f64::min), r.iter().cloned().fold(0.0, f64::max));
+        // Each I is a radial stem from the arc outwards (the tolerance, 0.05 mm, and 3 decimals).
+        assert!(close(lo, 60.0, 0.06) && close(hi, 66.0, 0.06), "{lo} {hi}");
+    }
+    // Centred: the middle I stands at the top of the circle.
+    let mid = &strokes[2];
+    assert!(close(mid[0].x, 100.0, 0.01) && close(mid[1].x, 100.0, 0.01), "{mid:?}");
+}
+
+#[test]
+fn missing_glyphs_and_control_characters_warn_and_name_the_item() {
+    let dir = tmp();
+    let (strokes, o) = render(
+        dir.path(),
+        "[[text]]\ntext = \"a\\u2603b\\u0007\"\nat = [20, 20]\n\n[[text]]\ntext = \"Straße\"\nat = [20, 40]\n",
+    );
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    assert!(
+        e.contains("s.toml:1: text #1") && e.contains("no glyph in hershey-sans") && e.contains("U+2603"),
+        "{e}"
+    );
+    assert!(e.contains("control character") && e.contains("U+0007"), "{e}");
+    assert!(e.contains("s.toml:5: text #2") && e.contains("'ß' as 'ss'"), "{e}");
+    assert!(!strokes.is_empty());
+}
+
+#[test]
+fn bad_text_items_are_one_line_errors_naming_the_key() {
+    let dir = tmp();
+    let cases: &[(&str, &[&str])] = &[
+        (
+            "text = \"x\"\nat = [1, 1]\nfont = \"comic-sans\"",
+            &["font", "comic-sans", "hershey-sans", "hershey-gothic"],
+        ),
+        ("text = \"x\"\nat = [1, 1]\nsize = 0", &["size", "above 0"]),
+        ("text = \"x\"\nat = [1, 1]\nsize = -3", &["size"]),
+        ("text = \"x\"\nat = [1, 1]\nsize = nan", &["size", "number"]),
+        ("text = \"x\"\nat = [1, 1]\nslant = 85", &["slant"]),
+        ("text = \"x\"\nat = [1, 1]\nalign = \"justify\"", &["align", "justify"]),
+        ("text = \"x\"\nat = [1, 1]\nanchor = \"up\"", &["anchor"]),
+        ("text = \"x\"\nat = [1, 1]\ncolour = \"red\"", &["unknown key `colour`", "accepted here"]),
+        ("text = \"x\"", &["missing key `at`"]),
+        ("at = [1, 1]", &["missing key `text`"]),
+        (
+            "text = \"x\"\nat = [1, 1]\npath = { type = \"circle\", center = [5, 5], radius = 2 }",
+            &["not both"],
+        ),
+        (
+            "text = \"x\"\npath = { type = \"circle\", center = [5, 5], radius = 2, colour = 1 }",
+            &["path", "colour"],
+        ),
+        ("text = \"x\"\nat = [1, 1]\noffset = 3", &["offset"]),
+        ("text = \"x\"\nat = [1, 1]\nrotate = [1, 2, 3]", &["rotate"]),
+        ("text = \"x\"\nat = [1e9, 1]", &["at"]),
+    ];
+    for (body, wanted) in cases {
+        let s = write(dir.path(), "bad.toml", &format!("[[text]]\n{body}\n"));
+        let o = run(&["render", s.to_str().unwrap(), "-o", "out.svg"], dir.path());
+        let e = one_line_error(&o, 1);
+        assert!(e.contains("bad.toml:"), "{body}: {e}");
+        for w in *wanted {
+            assert!(e.contains(w), "{body}: `{w}` not in {e}");
+        }
+        assert!(!dir.path().join("out.svg").exists());
+    }
+}
+
+#[test]
+fn a_ten_megabyte_label_is_refused_in_one_line() {
+    let dir = tmp();
+    let big = "x".repeat(10 << 20);
+    let s = write(dir.path(), "big.toml", &format!("[[text]]\ntext = \"{big}\"\nat = [1, 1]\n"));
+    let o = run(&["render", s.to_str().unwrap(), "-o", "out.svg"], dir.path());
+    let e = one_line_error(&o, 1);
+    assert!(e.contains("big.toml:2") && e.contains("longer than the 1000000"), "{e}");
+    // The same label on standard input of `penplot text`.
+    let o = run_stdin(&["text", "-", "-o", "out.svg"], dir.path(), big.as_bytes());
+    let e = one_line_error(&o, 1);
+    assert!(e.contains("<stdin>"), "{e}");
+    // And in an SVG's <text>.
+    let svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"10\" height=\"10\"><text>{big}</text></svg>"
+    );
+    let p = write(dir.path(), "big.svg", &svg);
+    let o = run(&["convert", p.to_str().unwrap(), "-o", "out.svg"], dir.path());
+    let e = one_line_error(&o, 1);
+    assert!(e.contains("big.svg") && e.contains("1000000"), "{e}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// SVG <text>.
+
+fn read(svg: &str) -> (Vec<Vec<Point>>, Vec<String>) {
+    let (d, r) = read_svg(svg.as_bytes(), "t.svg", None, &SvgOptions::default()).unwrap();
+    (d.paths().map(|p| p.points.clone()).collect(), r.warnings)
+}
+
+/// An SVG page 200 × 100 mm whose user unit is one millimetre.
+fn page(body: &str) -> String {
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" xmlns:xlink=\"http://www.w3.org/1999/xlink\" width=\"200mm\" height=\"100mm\" viewBox=\"0 0 200 100\">{body}</svg>"
+    )
+}
+
+#[test]
+fn svg_text_anchor_middle_lands_centred() {
+    // font-size 30 → cap height 0.7 em = 21 mm: one font unit a millimetre, as above.
+    let (strokes, warnings) =
+        read(&page(r#"<text x="100" y="50" font-size="30" text-anchor="middle">HHH</text>"#));
+    assert!(warnings.is_empty(), "{warnings:?}");
+    assert_eq!(strokes.len(), 9);
+    let b = bounds(&strokes);
+    let eps = 1e-4; // usvg's single-precision numbers
+    assert!(close(b.min.x, 71.0, eps) && close(b.max.x, 129.0, eps), "{b:?}");
+    assert!(close(b.max.y, 50.0, eps) && close(b.min.y, 29.0, eps), "{b:?}");
+    // `end` ends the advance at x; `start` begins it there.
+    let end = bounds(&read(&page(r#"<text x="100" y="50" font-size="30" text-anchor="end">HHH</text>"#)).0);
+    assert!(close(end.max.x, 96.0, eps), "{end:?}");
+    let start = bounds(&read(&page(r#"<text x="100" y="50" font-size="30">HHH</text>"#)).0);
+    assert!(close(start.min.x, 104.0, eps), "{start:?}");
+}
+
+#[test]
+fn svg_text_through_the_binary_is_centred_too() {
+    let dir = tmp();
+    let p = write(
+        dir.path(),
+        "t.svg",
+        &page(r#"<text x="100" y="50" font-size="30" text-anchor="middle">HHH</text>"#),
+    );
+    let o = run(&["stats", p.to_str().unwrap(), "--json"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let b: Vec<f64> = v["bounds_mm"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!(close((b[0] + b[2]) / 2.0, 100.0, 1e-3) && close(b[2] - b[0], 58.0, 1e-3), "{b:?}");
+}
+
+#[test]
+fn svg_text_keeps_transforms_tspans_spacing_and_uses() {
+    let eps = 1e-3;
+    // A transform on the text itself and on its group: the group's translate and the text's scale.
+    let (s, _) = read(&page(
+        r#"<g transform="translate(10 0)"><text transform="scale(2)" x="10" y="20" font-size="15">H</text></g>"#,
+    ));
+    let b = bounds(&s);
+    // At scale 2 the cap height is 2 × 10.5 = 21 and the H's left stem 4 units into its cell.
+    assert!(
+        close(b.min.x, 10.0 + 2.0 * 10.0 + 4.0, eps)
+            && close(b.max.y, 40.0, eps)
+            && close(b.height(), 21.0, eps),
+        "{b:?}"
+    );
+    // A tspan with its own position and size.
+    let (s, _) = read(&page(
+        r#"<text x="10" y="20" font-size="30">H<tspan x="100" y="80" font-size="15">H</tspan></text>"#,
+    ));
+    assert_eq!(s.len(), 6);
+    let second = bounds(&s[3..]);
+    assert!(
+        close(second.min.x, 102.0, eps)
+            && close(second.max.y, 80.0, eps)
+            && close(second.height(), 10.5, eps)
+    );
+    // Letter spacing widens each advance by its amount: the second H 5 mm further right.
+    let plain = bounds(&read(&page(r#"<text x="10" y="50" font-size="30">HH</text>"#)).0);
+    let spaced = bounds(&read(&page(r#"<text x="10" y="50" font-size="30" letter-spacing="5">HH</text>"#)).0);
+    assert!(close(spaced.width() - plain.width(), 5.0, eps), "{plain:?} {spaced:?}");
+    // A `use` of a text in <defs>, moved by its x.
+    let (s, _) = read(&page(
+        r##"<defs><text id="t" x="10" y="50" font-size="30">H</text></defs><use xlink:href="#t" x="50"/>"##,
+    ));
+    let b = bounds(&s);
+    assert!(close(b.min.x, 64.0, eps), "{b:?}");
+    // Invisible text is not drawn.
+    let (s, _) = read(&page(
+        r#"<text x="10" y="50" font-size="30" fill="none">H</text><text visibility="hidden" x="1" y="9">H</text>"#,
+    ));
+    assert!(s.is_empty());
+}
+
+#[test]
+fn svg_font_families_map_to_the_nearest_face() {
+    let strokes_of = |family: &str, extra: &str| {
+        read(&page(&format!(r#"<text x="10" y="50" font-size="30" font-family="{family}" {extra}>a</text>"#)))
+            .0
+    };
+    let glyph = |name: &str| Face::by_name(name).unwrap().glyph('a').unwrap().strokes.len();
+    assert_eq!(strokes_of("serif", "").len(), glyph("hershey-serif"));
+    assert_eq!(strokes_of("Arial, sans-serif", "").len(), glyph("hershey-sans"));
+    assert_eq!(strokes_of("cursive", "").len(), glyph("hershey-script"));
+    assert_eq!(strokes_of("Times New Roman", "font-weight=\"bold\"").len(), glyph("hershey-serif-bold"));
+    assert_eq!(strokes_of("hershey-gothic", "").len(), glyph("hershey-gothic"));
+}
+
+#[test]
+fn svg_text_on_a_path_and_outline_mode() {
+    let svg = page(
+        r##"<path id="p" d="M 20 80 L 180 80" fill="none"/><text font-size="30"><textPath xlink:href="#p" startOffset="50%" text-anchor="middle">HHH</textPath></text>"##,
+    );
+    let (s, w) = read(&svg);
+    assert!(w.is_empty(), "{w:?}");
+    // The text-path text (the path itself has no paint and is not drawn) centred on the path's middle.
+    let b = bounds(&s);
+    assert!(close(b.center().x, 100.0, 1e-3) && close(b.max.y, 80.0, 1e-3), "{b:?}");
+    // --text outline keeps usvg's outlines: drawn only where a system font is found, else warned.
+    let opts = SvgOptions { text: TextMode::Outline, ..SvgOptions::default() };
+    let (d, r) = read_svg(page("<text x=\"10\" y=\"50\">H</text>").as_bytes(), "o.svg", None, &opts).unwrap();
+    assert!(d.path_count() > 0 || r.warnings.iter().any(|w| w.contains("no font found")));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The commands.
+
+#[test]
+fn text_command_writes_every_format() {
+    let dir = tmp();
+    for out in ["label.svg", "label.hpgl", "label.gcode", "label.png"] {
+        let o = run(&["text", "Hello, plotter", "-o", out, "--font", "script", "--size", "8"], dir.path());
+        assert!(o.status.success(), "{out}: {}", stderr(&o));
+        assert!(std::fs::metadata(dir.path().join(out)).unwrap().len() > 100, "{out}");
+    }
+    let svg = std::fs::read_to_string(dir.path().join("label.svg")).unwrap();
+    let b = bounds(&polylines(&svg));
+    // The page is the ink and a 10 mm margin.
+    assert!(close(b.min.x, 10.0, 1e-3) && close(b.min.y, 10.0, 1e-3), "{b:?}");
+    // `-` writes SVG to standard output; the default face draws as many strokes as its glyphs.
+    let o = run(&["text", "HH", "-o", "-", "--no-optimize"], dir.path());
+    assert!(o.status.success());
+    assert_eq!(polylines(&String::from_utf8_lossy(&o.stdout)).len(), 6);
+}
+
+#[test]
+fn text_command_refuses_bad_flags_in_one_line() {
+    let dir = tmp();
+    let e = one_line_error(&run(&["text", "x", "-o", "o.svg", "--font", "comic"], dir.path()), 2);
+    assert!(e.contains("unknown font `comic`") && e.contains("hershey-script"), "{e}");
+    for size in ["0", "-1", "nan", "inf"] {
+        one_line_error(&run(&["text", "x", "-o", "o.svg", "--size", size], dir.path()), 2);
+    }
+    one_line_error(&run(&["text", "x", "-o", "o.svg", "--slant", "89"], dir.path()), 2);
+    one_line_error(&run(&["text", "x", "-o", "o.svg", "--align", "justify"], dir.path()), 2);
+    assert!(!dir.path().join("o.svg").exists());
+    // Control characters are skipped with a warning.
+    let o = run(&["text", "a\u{1}b", "-o", "o.svg"], dir.path());
+    assert!(o.status.success() && stderr(&o).contains("U+0001"), "{}", stderr(&o));
+}
+
+#[test]
+fn convert_text_flag() {
+    let dir = tmp();
+    let p = write(dir.path(), "t.svg", &page(r#"<text x="10" y="50" font-size="30">H</text>"#));
+    let o = run(&["convert", p.to_str().unwrap(), "-o", "a.svg", "--text", "stroke"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(polylines(&std::fs::read_to_string(dir.path().join("a.svg")).unwrap()).len(), 3);
+    let o = run(&["convert", p.to_str().unwrap(), "-o", "b.svg", "--text", "outline"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = one_line_error(
+        &run(&["convert", p.to_str().unwrap(), "-o", "c.svg", "--text", "native"], dir.path()),
+        2,
+    );
+    assert!(e.contains("native"), "{e}");
+}
+
+#[test]
+fn fonts_command_lists_every_face() {
+    let dir = tmp();
+    let o = run(&["fonts"], dir.path());
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(text.lines().count(), penplot::text::faces().len());
+    for name in [
+        "hershey-sans",
+        "hershey-roman",
+        "hershey-roman-duplex",
+        "hershey-script",
+        "hershey-gothic",
+        "hershey-greek",
+        "hershey-symbol",
+    ] {
+        assert!(text.lines().any(|l| l.starts_with(name)), "{name}");
+    }
+    let o = run(&["fonts", "--json"], dir.path());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let list = v.as_array().unwrap();
+    assert_eq!(list.len(), penplot::text::faces().len());
+    assert_eq!(list[0]["name"], "hershey-sans");
+    assert!(list.iter().all(|f| f["sample"].as_str().is_some_and(|s| !s.is_empty())));
+    let o = run(&["fonts", "--sample", "sheet.svg"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+    assert!(polylines(&std::fs::read_to_string(dir.path().join("sheet.svg")).unwrap()).len() > 2000);
+}
+
+#[test]
+fn help_lists_the_text_commands() {
+    let o = bin().arg("--help").output().unwrap();
+    let help = String::from_utf8_lossy(&o.stdout);
+    assert!(help.contains("text") && help.contains("fonts"), "{help}");
+    let o = bin().args(["text", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&o.stdout);
+    for flag in ["--font", "--size", "--align", "--slant", "--letter-spacing", "--line-spacing"] {
+        assert!(help.contains(flag), "{flag}");
+    }
+}
+
+#[test]
+fn layout_along_a_path_respects_its_offset() {
+    let st = TextStyle::new(Face::default_face(), 21.0);
+    let path = [Point::new(0.0, 0.0), Point::new(300.0, 0.0)];
+    let t = layout_on_path("H", &path, Some(50.0), &st).unwrap();
+    let b = bounds(&t.strokes.iter().map(|p| p.points.clone()).collect::<Vec<_>>());
+    assert!(close(b.min.x, 54.0, 1e-9), "{b:?}");
+}
