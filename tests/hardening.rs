@@ -279,7 +279,7 @@ fn dedupe_draws_nearly_horizontal_overlaps_once() {
 fn the_examples_fit_the_default_plotter_and_help_tells_the_inputs() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let tmp = tempfile::tempdir().unwrap();
-    for ex in ["demo", "wireframes"] {
+    for ex in ["demo", "wireframes", "text"] {
         let out = tmp.path().join(format!("{ex}.hpgl"));
         let o = run(&["render", &format!("examples/{ex}.toml"), "-o", out.to_str().unwrap()], root);
         assert!(o.status.success(), "{}", stderr(&o));

@@ -398,7 +398,7 @@ impl Face {
         FACES
             .iter()
             .find(|f| f.name == n || f.name.strip_prefix("hershey-") == Some(bare))
-            .or_else(|| FACES.iter().find(|f| f.aliases.iter().any(|a| *a == bare)))
+            .or_else(|| FACES.iter().find(|f| f.aliases.contains(&bare)))
     }
 
     /// [`Face::by_name`], or a one-line error naming the faces there are.
