@@ -456,7 +456,8 @@ pub fn layout(text: &str, at: Point, style: &TextStyle) -> Result<TextLayout> {
 ///
 /// ```
 /// use penplot::geom::Point;
-/// let m = penplot::text::PathMeasure::new(&[Point::ZERO, Point::new(10.0, 0.0), Point::new(10.0, 10.0)])?;
+/// let path = [Point::ZERO, Point::new(10.0, 0.0), Point::new(10.0, 10.0)];
+/// let m = penplot::text::PathMeasure::new(&path)?;
 /// assert_eq!(m.length(), 20.0);
 /// assert_eq!(m.point(15.0), Point::new(10.0, 5.0));
 /// assert_eq!(m.point(-2.0), Point::new(-2.0, 0.0)); // beyond the start, straight on
