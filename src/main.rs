@@ -300,13 +300,13 @@ struct TextArgs {
     #[arg(long, default_value_t = 1.6, value_name = "N", value_parser = finite)]
     line_spacing: f64,
     /// Slant, degrees (tops to the right).
-    #[arg(long, default_value_t = 0.0, value_name = "DEG", value_parser = finite)]
+    #[arg(long, default_value_t = 0.0, value_name = "DEG", value_parser = finite, allow_negative_numbers = true)]
     slant: f64,
     /// Extra space after each character, mm.
-    #[arg(long, default_value_t = 0.0, value_name = "MM", value_parser = finite)]
+    #[arg(long, default_value_t = 0.0, value_name = "MM", value_parser = finite, allow_negative_numbers = true)]
     letter_spacing: f64,
     /// Rotation, degrees clockwise.
-    #[arg(long, default_value_t = 0.0, value_name = "DEG", value_parser = finite)]
+    #[arg(long, default_value_t = 0.0, value_name = "DEG", value_parser = finite, allow_negative_numbers = true)]
     rotate: f64,
     #[command(flatten)]
     dev: DeviceArgs,

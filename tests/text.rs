@@ -477,6 +477,12 @@ fn text_command_refuses_bad_flags_in_one_line() {
     one_line_error(&run(&["text", "x", "-o", "o.svg", "--slant", "89"], dir.path()), 2);
     one_line_error(&run(&["text", "x", "-o", "o.svg", "--align", "justify"], dir.path()), 2);
     assert!(!dir.path().join("o.svg").exists());
+    // Negative angles and spacings are numbers, not flags.
+    let o = run(
+        &["text", "x", "-o", "n.svg", "--rotate", "-10", "--slant", "-5", "--letter-spacing", "-0.2"],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
     // Control characters are skipped with a warning.
     let o = run(&["text", "a\u{1}b", "-o", "o.svg"], dir.path());
     assert!(o.status.success() && stderr(&o).contains("U+0001"), "{}", stderr(&o));
