@@ -6,13 +6,15 @@ set -uo pipefail
 cd "$(dirname "$0")/../fuzz"
 secs=${1:-600}
 shift || true
-targets=${*:-svg hpgl gcode scene profile}
+targets=${*:-svg hpgl gcode scene profile text}
 shared=../../shared/corpus
-mkdir -p corpus/{svg,hpgl,gcode,scene,profile}
+mkdir -p corpus/{svg,hpgl,gcode,scene,profile,text}
 find "$shared/svg" -name '*.svg' | head -200 | xargs -r -I{} cp {} corpus/svg/ 2>/dev/null || true
 cp "$shared"/hpgl/*/*.hp* "$shared"/hpgl/*/*.plt corpus/hpgl/ 2>/dev/null || true
 cp ../examples/*.toml corpus/scene/
 cp ../profiles/*.toml corpus/profile/
+cp ../src/text/fonts/futural.jhf corpus/text/
+printf '\x00\x90\x80\x80\x80\x01Hello\nw\xc3\xb6rld \xc3\x9f \xe2\x98\x83\t!' > corpus/text/seed.txt
 printf 'G21\nG90\nG0 X10 Y10\nM3 S30\nG1 X20 Y10 F3000\nG2 X30 Y20 I0 J10\nG3 X10 Y20 R10\nM5\n' > corpus/gcode/seed.gcode
 status=0
 for t in $targets; do
