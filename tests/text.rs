@@ -324,6 +324,26 @@ fn a_ten_megabyte_label_is_refused_in_one_line() {
     assert!(e.contains("big.svg") && e.contains("1000000"), "{e}");
 }
 
+#[test]
+fn svg_text_cut_into_thousands_of_tspans_is_refused_before_layout() {
+    // usvg's layout visits every character of a run once for each styled piece of it: 4,000
+    // one-letter tspans in one run would cost 16 million visits (seconds); refused in one line.
+    let dir = tmp();
+    let body: String = (0..4000).map(|i| format!("<tspan fill=\"#{:02x}0000\">a</tspan>", i % 256)).collect();
+    let p = write(
+        dir.path(),
+        "spans.svg",
+        &page(&format!("\n<text x=\"1\" y=\"10\" font-size=\"2\">{body}</text>")),
+    );
+    let e = one_line_error(&run(&["convert", p.to_str().unwrap(), "-o", "out.svg"], dir.path()), 1);
+    assert!(e.contains("spans.svg:2") && e.contains("tspans"), "{e}");
+    // The same letters as lines of their own (each tspan positioned) are fine.
+    let body: String = (0..4000).map(|i| format!("<tspan x=\"1\" y=\"{}\">a</tspan>", i % 90 + 5)).collect();
+    let p = write(dir.path(), "lines.svg", &page(&format!("<text font-size=\"2\">{body}</text>")));
+    let o = run(&["convert", p.to_str().unwrap(), "-o", "out.svg"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
 // ---------------------------------------------------------------------------------------------
 // SVG <text>.
 

@@ -355,20 +355,55 @@ fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>, usize
     }
     out.push_str(&text[last..]);
     let images = root.descendants().filter(|n| n.is_element() && n.tag_name().name() == "image").count();
-    // Text is set glyph by glyph: bound it before usvg shapes it.
-    let chars: usize = root
-        .descendants()
-        .filter(|n| n.is_element() && n.tag_name().name() == "text")
-        .flat_map(|t| t.descendants().filter(|n| n.is_text()))
-        .map(|n| n.text().map_or(0, |s| s.chars().count()))
-        .sum();
+    check_text_work(&root, name)?;
+    Ok((out, layers, images))
+}
+
+/// The most work text layout may cost, in characters × styled pieces of one run (see
+/// [`check_text_work`]): about a second and a half.
+pub const MAX_TEXT_RUN_WORK: u64 = 4_000_000;
+
+/// Bounds the text before usvg lays it out: at most [`crate::text::MAX_TEXT_CHARS`] characters in
+/// all, and usvg's layout, which for every styled piece of a run (a run: the characters from one
+/// absolute `x`/`y` position to the next) visits every character of the run, at most
+/// [`MAX_TEXT_RUN_WORK`] such visits for each text element. The runs are found as usvg finds
+/// them, from the `x`/`y` attributes and `textPath`s; each text node counts as a piece.
+fn check_text_work(root: &roxmltree::Node, name: &str) -> Result<()> {
+    let mut chars = 0usize;
+    for t in root.descendants().filter(|n| n.is_element() && n.tag_name().name() == "text") {
+        let (mut run_chars, mut run_pieces, mut work) = (0u64, 0u64, 0u64);
+        for n in t.descendants().skip(1) {
+            if n.is_element() {
+                let positioned = n.attribute("x").is_some() || n.attribute("y").is_some();
+                if positioned || n.tag_name().name() == "textPath" {
+                    work += run_chars * run_pieces;
+                    (run_chars, run_pieces) = (0, 0);
+                }
+            } else if let Some(s) = n.text().filter(|_| n.is_text()) {
+                let c = s.chars().count();
+                chars += c;
+                run_chars += c as u64;
+                run_pieces += 1;
+            }
+        }
+        work += run_chars * run_pieces;
+        if chars > crate::text::MAX_TEXT_CHARS {
+            break;
+        }
+        if work > MAX_TEXT_RUN_WORK {
+            let line = t.document().text_pos_at(t.range().start).row;
+            return Err(Error::input(format!(
+                "{name}:{line}: a <text> whose runs of characters are cut into so many styled pieces that laying it out would cost {work} steps, more than the {MAX_TEXT_RUN_WORK} penplot allows: give its lines their own x/y, or use fewer tspans"
+            )));
+        }
+    }
     if chars > crate::text::MAX_TEXT_CHARS {
         return Err(Error::input(format!(
             "{name}: its <text> elements hold {chars} characters, more than the {} penplot sets in one drawing",
             crate::text::MAX_TEXT_CHARS
         )));
     }
-    Ok((out, layers, images))
+    Ok(())
 }
 
 struct Walk<'a> {

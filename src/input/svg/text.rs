@@ -235,10 +235,16 @@ impl TextSetter {
             let (mut x, mut y) = (0.0, 0.0);
             let mut trailing = 0.0;
             let mut decorations: Vec<(usize, usize, &usvg::TextSpan, f64)> = Vec::new();
+            // Spans are in order and do not overlap: walk them along with the characters.
+            let spans = chunk.spans();
+            let mut k = 0;
             for (byte, c) in chunk.text().char_indices() {
                 let i = index;
                 index += 1;
-                let Some(span) = chunk.spans().iter().find(|s| s.start() <= byte && byte < s.end()) else {
+                while k < spans.len() && spans[k].end() <= byte {
+                    k += 1;
+                }
+                let Some(span) = spans.get(k).filter(|s| s.start() <= byte) else {
                     continue;
                 };
                 x += dx.get(i).copied().unwrap_or(0.0) as f64;
