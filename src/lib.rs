@@ -2,9 +2,9 @@
 //!
 //! The modules follow the pipeline (DESIGN §1): [`geom`] and [`profile`] at the bottom; [`curve`]
 //! generates and flattens; [`ops`] optimises; [`input`] reads HP-GL; [`output`] emits previews and
-//! plotter languages; [`scene`] reads scene files into drawings; [`job`] ties them together for the
-//! command line. The library never prints and never exits: it returns values and [`Error`]s, and the
-//! binary talks to the terminal.
+//! plotter languages; [`text`] sets single-stroke text (scenes, SVG, labels); [`scene`] reads scene
+//! files into drawings; [`job`] ties them together for the command line. The library never prints
+//! and never exits: it returns values and [`Error`]s, and the binary talks to the terminal.
 
 //!
 //! ```

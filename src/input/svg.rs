@@ -359,8 +359,9 @@ fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>, usize
     Ok((out, layers, images))
 }
 
-/// The most work text layout may cost, in characters × styled pieces of one run (see
-/// [`check_text_work`]): about a second and a half.
+/// The most work text layout may cost, in characters × styled pieces of one run (a run: the
+/// characters from one absolute `x`/`y` position to the next; usvg's layout visits every character
+/// of a run once for each styled piece of it): about a second and a half.
 pub const MAX_TEXT_RUN_WORK: u64 = 4_000_000;
 
 /// Bounds the text before usvg lays it out: at most [`crate::text::MAX_TEXT_CHARS`] characters in
