@@ -1,6 +1,8 @@
 //! SVG input through usvg: the full SVG model (nested `svg`, viewBox and preserveAspectRatio, units,
-//! transforms, `use`/`symbol`/`defs`, CSS, every shape, text as outlines where fonts are found)
-//! resolved into paths, which are flattened into page millimetres with the curve flattener.
+//! transforms, `use`/`symbol`/`defs`, CSS, every shape, text) resolved into paths, which are
+//! flattened into page millimetres with the curve flattener. Text is set in single-stroke faces
+//! ([`TextMode::Stroke`], the default: see [`text`]) or drawn as the outlines of system fonts
+//! ([`TextMode::Outline`]).
 //!
 //! Every visible shape's outline is drawn, whether it is stroked or filled (as vpype does); hidden
 //! elements are not; what lies outside the outermost viewport is clipped, as a browser shows it.
@@ -14,6 +16,9 @@ use crate::ops::clip::clip_drawing;
 use std::collections::HashMap;
 use std::path::Path;
 
+mod stand_in_font;
+pub mod text;
+
 /// How strokes are sorted into layers.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LayerMode {
@@ -26,6 +31,27 @@ pub enum LayerMode {
     Single,
 }
 
+/// How SVG text is drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TextMode {
+    /// Set in the nearest single-stroke face (what a pen should draw): see [`text`].
+    #[default]
+    Stroke,
+    /// The outlines of a system font, as a browser fills them (drawn as contours).
+    Outline,
+}
+
+impl TextMode {
+    /// Parses `stroke` or `outline`.
+    pub fn parse(s: &str) -> Option<TextMode> {
+        match s {
+            "stroke" => Some(TextMode::Stroke),
+            "outline" => Some(TextMode::Outline),
+            _ => None,
+        }
+    }
+}
+
 /// Options for reading SVG.
 #[derive(Clone, Debug)]
 pub struct SvgOptions {
@@ -33,11 +59,13 @@ pub struct SvgOptions {
     pub tolerance: f64,
     /// How layers are assigned.
     pub layers: LayerMode,
+    /// How text is drawn.
+    pub text: TextMode,
 }
 
 impl Default for SvgOptions {
     fn default() -> Self {
-        SvgOptions { tolerance: 0.05, layers: LayerMode::Inkscape }
+        SvgOptions { tolerance: 0.05, layers: LayerMode::Inkscape, text: TextMode::Stroke }
     }
 }
 
@@ -92,7 +120,10 @@ pub fn read_svg(
         resolve_string: Box::new(|_, _| None),
     };
     if text.contains("<text") || text.contains(":text") {
-        load_fonts(&mut uopt);
+        match opts.text {
+            TextMode::Outline => load_fonts(&mut uopt),
+            TextMode::Stroke => stand_in_font(&mut uopt),
+        }
     }
     let tree = usvg::Tree::from_str(&text, &uopt).map_err(|e| Error::input(format!("{name}: {e}")))?;
     let size = tree.size();
@@ -114,10 +145,12 @@ pub fn read_svg(
         report: &mut report,
         texts_without_glyphs: 0,
         images: 0,
+        text: text::TextSetter::default(),
     };
     ctx.group(tree.root(), 1, usvg::Transform::identity(), &mut drawing);
     // usvg drops the images it was not given; count them from the document itself.
     let (texts, images) = (ctx.texts_without_glyphs, ctx.images.max(image_elements));
+    let text_warnings = ctx.text.warnings(name);
     // Layer names from Inkscape labels.
     for (id, (pen, label)) in &ctx.layer_pen {
         let _ = id;
@@ -125,6 +158,7 @@ pub fn read_svg(
             l.name = label.clone();
         }
     }
+    report.warnings.extend(text_warnings);
     if texts > 0 {
         report.warnings.push(format!("{name}: {texts} text element(s) not drawn: no font found for them (install a font such as fonts-dejavu, or convert text to paths)"));
     }
@@ -213,6 +247,22 @@ fn nesting_over(t: &[u8], limit: usize) -> Option<usize> {
         }
     }
     None
+}
+
+/// Gives usvg the stand-in font for every text (see [`stand_in_font`]), so it keeps the text for
+/// penplot to set in single-stroke faces; unstyled text reads as `hershey-sans`.
+fn stand_in_font(uopt: &mut usvg::Options) {
+    let db = uopt.fontdb_mut();
+    db.load_font_data(stand_in_font::stand_in_font());
+    let id = db
+        .faces()
+        .find(|f| f.families.iter().any(|(n, _)| n == stand_in_font::STAND_IN_FAMILY))
+        .map(|f| f.id);
+    uopt.font_resolver = usvg::FontResolver {
+        select_font: Box::new(move |_, _| id),
+        select_fallback: Box::new(|_, _, _| None),
+    };
+    uopt.font_family = "hershey-sans".into();
 }
 
 /// Loads the system's fonts and maps the generic families (`serif`, `sans-serif`, `monospace`, and
@@ -305,7 +355,56 @@ fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>, usize
     }
     out.push_str(&text[last..]);
     let images = root.descendants().filter(|n| n.is_element() && n.tag_name().name() == "image").count();
+    check_text_work(&root, name)?;
     Ok((out, layers, images))
+}
+
+/// The most work text layout may cost, in characters × styled pieces of one run (a run: the
+/// characters from one absolute `x`/`y` position to the next; usvg's layout visits every character
+/// of a run once for each styled piece of it): about a second and a half.
+pub const MAX_TEXT_RUN_WORK: u64 = 4_000_000;
+
+/// Bounds the text before usvg lays it out: at most [`crate::text::MAX_TEXT_CHARS`] characters in
+/// all, and usvg's layout, which for every styled piece of a run (a run: the characters from one
+/// absolute `x`/`y` position to the next) visits every character of the run, at most
+/// [`MAX_TEXT_RUN_WORK`] such visits for each text element. The runs are found as usvg finds
+/// them, from the `x`/`y` attributes and `textPath`s; each text node counts as a piece.
+fn check_text_work(root: &roxmltree::Node, name: &str) -> Result<()> {
+    let mut chars = 0usize;
+    for t in root.descendants().filter(|n| n.is_element() && n.tag_name().name() == "text") {
+        let (mut run_chars, mut run_pieces, mut work) = (0u64, 0u64, 0u64);
+        for n in t.descendants().skip(1) {
+            if n.is_element() {
+                let positioned = n.attribute("x").is_some() || n.attribute("y").is_some();
+                if positioned || n.tag_name().name() == "textPath" {
+                    work += run_chars * run_pieces;
+                    (run_chars, run_pieces) = (0, 0);
+                }
+            } else if let Some(s) = n.text().filter(|_| n.is_text()) {
+                let c = s.chars().count();
+                chars += c;
+                run_chars += c as u64;
+                run_pieces += 1;
+            }
+        }
+        work += run_chars * run_pieces;
+        if chars > crate::text::MAX_TEXT_CHARS {
+            break;
+        }
+        if work > MAX_TEXT_RUN_WORK {
+            let line = t.document().text_pos_at(t.range().start).row;
+            return Err(Error::input(format!(
+                "{name}:{line}: a <text> whose runs of characters are cut into so many styled pieces that laying it out would cost {work} steps, more than the {MAX_TEXT_RUN_WORK} penplot allows: give its lines their own x/y, or use fewer tspans"
+            )));
+        }
+    }
+    if chars > crate::text::MAX_TEXT_CHARS {
+        return Err(Error::input(format!(
+            "{name}: its <text> elements hold {chars} characters, more than the {} penplot sets in one drawing",
+            crate::text::MAX_TEXT_CHARS
+        )));
+    }
+    Ok(())
 }
 
 struct Walk<'a> {
@@ -317,6 +416,7 @@ struct Walk<'a> {
     report: &'a mut SvgReport,
     texts_without_glyphs: usize,
     images: usize,
+    text: text::TextSetter,
 }
 
 impl Walk<'_> {
@@ -332,6 +432,9 @@ impl Walk<'_> {
             match node {
                 usvg::Node::Group(child) => self.group(child, pen, t, out),
                 usvg::Node::Path(p) => self.path(p, pen, t, out),
+                usvg::Node::Text(text) if self.opts.text == TextMode::Stroke => {
+                    self.stroke_text(text, pen, t, out)
+                }
                 usvg::Node::Text(text) => {
                     let flat = text.flattened();
                     if flat.children().is_empty() {
@@ -341,6 +444,26 @@ impl Walk<'_> {
                     }
                 }
                 usvg::Node::Image(_) => self.images += 1,
+            }
+        }
+    }
+
+    /// Sets a text element in single-stroke faces, each stroke on the pen of its layer (or of
+    /// its colour).
+    fn stroke_text(&mut self, text: &usvg::Text, pen: u32, t: usvg::Transform, out: &mut Drawing) {
+        let mut strokes = Vec::new();
+        self.text.set(text, t, self.opts.tolerance, &mut strokes);
+        for (colour, s) in strokes {
+            let pen = match self.opts.layers {
+                LayerMode::Color => {
+                    let next = self.colors.len() as u32 + 1;
+                    *self.colors.entry(colour.unwrap_or((0, 0, 0))).or_insert(next)
+                }
+                LayerMode::Single => 1,
+                LayerMode::Inkscape => pen,
+            };
+            if s.is_finite() {
+                out.add(pen, s);
             }
         }
     }
