@@ -157,12 +157,6 @@ impl Tracker {
                 let lines = (h * p.unit_mm / 0.3).ceil().min(1e7);
                 self.mark(at, lines * (p.move_s(w, self.v_down) + p.move_s(0.3 / p.unit_mm, self.v_down)));
             }
-            Event::Label(text) => {
-                // A character: a few strokes of a couple of millimetres, with pen lifts.
-                let stroke = 2.0 / p.unit_mm;
-                let each = 4.0 * p.move_s(stroke, self.v_down) + 2.0 * p.pen_lift_s;
-                self.mark(at, each * text.len() as f64);
-            }
             _ => {}
         }
     }

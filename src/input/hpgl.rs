@@ -1,8 +1,8 @@
 //! The HP-GL reader: strokes from the pen moves of [`crate::lang::hpgl`] (previews of `.hpgl` files
 //! and reading back what the writer produced both go through it).
 //!
-//! Instructions the interpreter does not carry out are reported with their counts rather than
-//! failing; labels (`LB`) are counted there too.
+//! Labels (`LB`) are drawn by the interpreter's character generator in a single-stroke face;
+//! instructions it does not carry out are reported with their counts rather than failing.
 
 use crate::geom::{Drawing, PageSize, Point, Polyline};
 use crate::lang::hpgl::{Event, Interpreter};
@@ -60,7 +60,6 @@ pub fn parse_hpgl(data: &[u8]) -> HpglPlot {
             flush(&mut cur, pen, &mut plot);
             pen = p.max(1);
         }
-        Event::Label(_) => *plot.unsupported.entry("LB".into()).or_insert(0) += 1,
         Event::Unsupported(m) => *plot.unsupported.entry(m.to_string()).or_insert(0) += 1,
         _ => {}
     };
@@ -120,7 +119,7 @@ mod tests {
     #[test]
     fn reads_relative_absolute_and_odd_separators() {
         let p = parse_hpgl(b"in;sp2;pa100,100;pd200 100 200,200;pu;PR10,0;PD0,10,+10,0;\x1b.I81;;17:SP1;PD;PA0,0;LBhello PD1,1\x03PU;");
-        assert_eq!(p.strokes.len(), 3);
+        assert!(p.strokes.len() > 3 + 10, "the label's strokes follow");
         assert_eq!(
             p.strokes[0],
             (2, vec![Point::new(100.0, 100.0), Point::new(200.0, 100.0), Point::new(200.0, 200.0)])
@@ -130,8 +129,8 @@ mod tests {
             (2, vec![Point::new(210.0, 200.0), Point::new(210.0, 210.0), Point::new(220.0, 210.0)])
         );
         assert_eq!(p.strokes[2], (1, vec![Point::new(220.0, 210.0), Point::new(0.0, 0.0)]));
-        // Labels are skipped and reported; nothing else was unknown.
-        assert_eq!(p.unsupported.keys().collect::<Vec<_>>(), vec!["LB"]);
+        // The label "hello PD1,1" is drawn, not read as instructions; nothing was unknown.
+        assert!(p.unsupported.is_empty(), "{:?}", p.unsupported);
         let q = parse_hpgl(b"IN;XX1;PA100,0;CI50;");
         assert_eq!(q.unsupported.get("XX"), Some(&1));
         // CI draws a closed circle of 5° chords about the current point and returns there.

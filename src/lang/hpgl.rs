@@ -104,6 +104,18 @@ pub struct PlotterState {
     pub chord_deg: f64,
     /// The label terminator (`DT`).
     pub label_end: u8,
+    /// Character width and cap height, plotter units (`SI`, `SR`; 0.19 × 0.27 cm after `IN`).
+    pub char_size: Point,
+    /// The direction labels run in, a unit vector (`DI`, `DR`).
+    pub label_direction: Point,
+    /// The slant of characters, tan θ (`SL`).
+    pub slant: f64,
+    /// Where a label stands relative to the pen (`LO`, 1–9: left/centre/right × bottom/middle/top).
+    pub label_origin: u8,
+    /// Extra space between characters and lines, in cells (`ES`).
+    pub extra_space: Point,
+    /// Where the current line of labels began (a carriage return goes back to it).
+    pub label_start: Point,
 }
 
 impl Default for PlotterState {
@@ -118,11 +130,29 @@ impl Default for PlotterState {
             window: None,
             chord_deg: 5.0,
             label_end: 0x03,
+            char_size: Point::new(0.19 * CM, 0.27 * CM),
+            label_direction: Point::new(1.0, 0.0),
+            slant: 0.0,
+            label_origin: 1,
+            extra_space: Point::ZERO,
+            label_start: Point::ZERO,
         }
     }
 }
 
+/// Plotter units per centimetre (the HP unit of 0.025 mm).
+const CM: f64 = 400.0;
+
 impl PlotterState {
+    /// A character cell: 1.5 character widths across, 2 cap heights up (7475A manual, "Character
+    /// plot cell"), with the extra space of `ES`.
+    pub fn cell(&self) -> Point {
+        Point::new(
+            self.char_size.x * (1.5 + self.extra_space.x),
+            self.char_size.y * (2.0 + self.extra_space.y),
+        )
+    }
+
     /// User units to plotter units.
     pub fn to_plotter(&self, p: Point) -> Point {
         match self.scale {
@@ -143,11 +173,10 @@ impl PlotterState {
 /// Instructions that change nothing a pen drawing shows (line types, character sizes, status and
 /// configuration…): carried out silently.
 const IGNORED: &[&[u8; 2]] = &[
-    b"FS", b"LT", b"PT", b"FT", b"SI", b"SR", b"SL", b"DI", b"DR", b"CS", b"CA", b"SS", b"SA", b"PW", b"WU",
-    b"NP", b"BP", b"PS", b"AS", b"CT", b"CV", b"ES", b"MC", b"PC", b"PG", b"QL", b"RO", b"TL", b"UL", b"LA",
-    b"LO", b"CP", b"TR", b"SM", b"AF", b"AH", b"CC", b"CM", b"DC", b"DP", b"DL", b"DS", b"DV", b"GC", b"GM",
-    b"IM", b"KY", b"NR", b"PB", b"SG", b"TB", b"EC", b"FR", b"MG", b"MT", b"RF", b"SV", b"CF", b"LM", b"BL",
-    b"PP", b"SB", b"FN", b"BF", b"WD",
+    b"FS", b"LT", b"PT", b"FT", b"CS", b"CA", b"SS", b"SA", b"PW", b"WU", b"NP", b"BP", b"PS", b"AS", b"CT",
+    b"CV", b"MC", b"PC", b"PG", b"QL", b"RO", b"TL", b"UL", b"LA", b"TR", b"SM", b"AF", b"AH", b"CC", b"CM",
+    b"DC", b"DP", b"DL", b"DS", b"DV", b"GC", b"GM", b"IM", b"KY", b"NR", b"PB", b"SG", b"TB", b"EC", b"FR",
+    b"MG", b"MT", b"RF", b"SV", b"CF", b"LM", b"BL", b"PP", b"SB", b"FN", b"BF", b"WD",
 ];
 
 /// Output instructions: the plotter answers them.
@@ -559,8 +588,72 @@ impl Interpreter {
     fn label(&mut self, sink: &mut impl FnMut(Event<'_>)) {
         let text = std::mem::take(&mut self.text);
         sink(Event::Label(&text));
+        self.draw_label(&text, sink);
         self.text = text;
         self.text.clear();
+    }
+
+    /// Draws label text with the pen as the plotter's character generator does: each character in
+    /// its cell (1.5 widths across, its capitals one cap height tall and one width wide, centred in
+    /// the first width), the cells along the label direction from the label origin, slanted by
+    /// `SL`; CR returns to the line's start, LF goes down a line, BS back a cell. The stroke font is
+    /// penplot's single-stroke sans ([`crate::text`]), the Hershey face closest to HP's. The pen
+    /// ends after the last cell, as after `CP`, and is up or down as it was.
+    fn draw_label(&mut self, text: &[u8], sink: &mut impl FnMut(Event<'_>)) {
+        let face = crate::text::Face::default_face();
+        let st = &self.state;
+        let (w, h) = (st.char_size.x, st.char_size.y);
+        let cell = st.cell();
+        let (ux, uy) = (st.label_direction, Point::new(-st.label_direction.y, st.label_direction.x));
+        let slant = st.slant;
+        // The label's extent for its origin: the longest line's cells less the trailing half width.
+        let lines: Vec<&[u8]> = text.split(|&c| c == b'\n').collect();
+        let longest = lines.iter().map(|l| l.iter().filter(|&&c| c >= 32).count()).max().unwrap_or(0);
+        let width = (longest as f64 * cell.x - (cell.x - w)).max(0.0);
+        let k = st.label_origin.clamp(1, 9) - 1;
+        let shift_x = [0.0, -0.5, -1.0][(k / 3) as usize] * width;
+        let shift_y = [0.0, -0.5, -1.0][(k % 3) as usize] * h;
+        let start = st.pos + ux * shift_x + uy * shift_y;
+        let down = st.down;
+        let (mut line_start, mut at) = (start, start);
+        // Glyph units (cap height 1) to cell units: a capital H is 14/21 cap wide in the face.
+        let sx = w / (14.0 / 21.0);
+        for &c in text {
+            match c {
+                b'\r' => at = line_start,
+                b'\n' => {
+                    line_start -= uy * cell.y;
+                    at -= uy * cell.y;
+                }
+                0x08 => at -= ux * cell.x,
+                c if c < 32 => {}
+                c => {
+                    if let Some((g, _)) = face.glyph_ref(c as char) {
+                        let mid = (g.left + g.right) / 2.0;
+                        for stroke in &g.strokes {
+                            let place = |q: &Point| {
+                                let (x, y) = ((q.x - mid) * sx + w / 2.0 + q.y * h * slant, q.y * h);
+                                at + ux * x + uy * y
+                            };
+                            let Some(first) = stroke.first() else { continue };
+                            self.set_down(false, sink);
+                            self.move_to(place(first), sink);
+                            self.set_down(true, sink);
+                            for q in &stroke[1..] {
+                                self.move_to(place(q), sink);
+                            }
+                        }
+                    }
+                    at += ux * cell.x;
+                }
+            }
+        }
+        // The pen ends where the next label would begin, offset back by the origin's shift.
+        let end = at - ux * shift_x - uy * shift_y;
+        self.set_down(false, sink);
+        self.move_to(end, sink);
+        self.set_down(down, sink);
+        self.state.label_start = line_start - ux * shift_x - uy * shift_y;
     }
 
     fn end_number(&mut self, sink: &mut impl FnMut(Event<'_>)) {
@@ -663,11 +756,8 @@ impl Interpreter {
         let st = &mut self.state;
         match &mn {
             b"IN" | b"DF" => {
-                st.absolute = true;
-                st.scale = None;
-                st.window = None;
-                st.label_end = 0x03;
-                st.chord_deg = 5.0;
+                let (pos, down, pen, p1p2) = (st.pos, st.down, st.pen, st.p1p2);
+                *st = PlotterState { pos, down, pen, p1p2, ..PlotterState::default() };
                 self.recording = false;
                 self.polygon.clear();
                 if &mn == b"IN" {
@@ -755,6 +845,75 @@ impl Interpreter {
                         }
                     }
                     self.figure(&path, sink);
+                }
+            }
+            b"SI" => {
+                let size = match nums[..] {
+                    [w, h, ..] => Point::new(w, h) * CM,
+                    _ => PlotterState::default().char_size,
+                };
+                // Beyond a plotter's reach (a 250 m character) is no size.
+                if size.abs().max_element() <= 1e8 {
+                    st.char_size = size;
+                }
+            }
+            b"SR" => {
+                let d = st.p1p2.1 - st.p1p2.0;
+                let (w, h) = match nums[..] {
+                    [w, h, ..] => (w, h),
+                    _ => (0.75, 1.5),
+                };
+                let size = Point::new(w * d.x.abs(), h * d.y.abs()) / 100.0;
+                if size.abs().max_element() <= 1e8 {
+                    st.char_size = size;
+                }
+            }
+            b"DI" | b"DR" => {
+                let mut v = match nums[..] {
+                    [run, rise, ..] => Point::new(run, rise),
+                    _ => Point::new(1.0, 0.0),
+                };
+                if &mn == b"DR" {
+                    v *= st.p1p2.1 - st.p1p2.0;
+                }
+                if v.length() > 0.0 && v.is_finite() {
+                    st.label_direction = v / v.length();
+                }
+            }
+            b"SL" => st.slant = nums.first().copied().filter(|t| t.abs() <= 100.0).unwrap_or(0.0),
+            b"LO" => {
+                let n = nums.first().map_or(1, |v| *v as i64);
+                st.label_origin = match n {
+                    1..=9 => n as u8,
+                    11..=19 => (n - 10) as u8,
+                    _ => 1,
+                };
+            }
+            b"ES" => {
+                st.extra_space =
+                    Point::new(nums.first().copied().unwrap_or(0.0), nums.get(1).copied().unwrap_or(0.0))
+            }
+            b"CP" => {
+                let (cells, lines) = match nums[..] {
+                    [c, l, ..] => (c, l),
+                    // `CP;` is a carriage return and line feed.
+                    _ => (f64::NAN, -1.0),
+                };
+                let cell = st.cell();
+                let (ux, uy) = (st.label_direction, Point::new(-st.label_direction.y, st.label_direction.x));
+                let target = if cells.is_nan() {
+                    st.label_start + uy * (lines * cell.y)
+                } else {
+                    st.pos + ux * (cells * cell.x) + uy * (lines * cell.y)
+                };
+                if target.is_finite() {
+                    let down = st.down;
+                    self.set_down(false, sink);
+                    self.move_to(target, sink);
+                    self.set_down(down, sink);
+                    if cells.is_nan() || lines != 0.0 {
+                        self.state.label_start = target;
+                    }
                 }
             }
             b"PA" | b"PR" | b"PU" | b"PD" | b"PE" | b"DT" | b"LB" => {}
