@@ -141,7 +141,7 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
                 }
                 None => crate::scene::DEFAULT_TOLERANCE,
             };
-            let svg_opts = crate::input::SvgOptions { tolerance: tol, layers: opts.layers };
+            let svg_opts = crate::input::SvgOptions { tolerance: tol, layers: opts.layers, ..Default::default() };
             let base = Path::new(path).parent();
             let (mut d, report) = crate::input::read_svg(&bytes, path, base, &svg_opts)?;
             warnings.extend(report.warnings);

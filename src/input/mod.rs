@@ -7,7 +7,7 @@ pub mod svg;
 
 pub use gcode::{parse_gcode, GcodePlot};
 pub use hpgl::{parse_hpgl, HpglPlot};
-pub use svg::{read_svg, LayerMode, SvgOptions};
+pub use svg::{read_svg, DashMode, LayerMode, SvgOptions};
 
 /// A plot read without a device profile, on a page of its own: points are plotter millimetres
 /// (y up); the page covers the plotter's area from its origin to `frame` (the default device's

@@ -33,12 +33,26 @@ pub struct SvgOptions {
     pub tolerance: f64,
     /// How layers are assigned.
     pub layers: LayerMode,
+    /// Whether dashed strokes (`stroke-dasharray`) are drawn as their dashes or solid.
+    pub dashes: DashMode,
+    /// Whether filled shapes hide what they cover, in paint order (`--occlude`; off by default).
+    pub occlude: bool,
 }
 
 impl Default for SvgOptions {
     fn default() -> Self {
-        SvgOptions { tolerance: 0.05, layers: LayerMode::Inkscape }
+        SvgOptions { tolerance: 0.05, layers: LayerMode::Inkscape, dashes: DashMode::Pattern, occlude: false }
     }
+}
+
+/// How `stroke-dasharray` is drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DashMode {
+    /// The dashes, as a browser shows them (the default).
+    #[default]
+    Pattern,
+    /// Solid strokes, the pattern ignored (`--dashes solid`).
+    Solid,
 }
 
 /// CSS pixels per millimetre (SVG user units are CSS pixels, 96 per inch).
