@@ -10,6 +10,8 @@ pub mod hatch;
 pub mod layout;
 pub mod merge;
 pub mod multipass;
+pub mod occlude;
+pub mod region;
 pub mod reloop;
 pub mod simplify;
 pub mod sort;
