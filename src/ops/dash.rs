@@ -26,6 +26,26 @@ use crate::geom::{Point, Polyline};
 /// assert!((on - 14.0).abs() < 1e-12);
 /// ```
 pub fn dash(path: &Polyline, pattern: &[f64], offset: f64) -> Vec<Polyline> {
+    dash_with(path, pattern, offset, false)
+}
+
+/// [`dash`], but a zero-length dash comes out as a dot: a polyline of two equal points where the
+/// dash falls (SVG draws one with round and square caps; with butt caps it draws nothing, which is
+/// what [`dash`] gives).
+///
+/// ```
+/// use penplot::geom::{Point, Polyline};
+/// let line = Polyline::new(vec![Point::new(0.0, 0.0), Point::new(10.0, 0.0)]);
+/// let dots = penplot::ops::dash::dash_keeping_dots(&line, &[0.0, 4.0], 0.0);
+/// let at: Vec<f64> = dots.iter().map(|d| d.points[0].x).collect();
+/// assert_eq!(at, [0.0, 4.0, 8.0]);
+/// assert!(dots.iter().all(|d| d.points.len() == 2 && d.points[0] == d.points[1]));
+/// ```
+pub fn dash_keeping_dots(path: &Polyline, pattern: &[f64], offset: f64) -> Vec<Polyline> {
+    dash_with(path, pattern, offset, true)
+}
+
+fn dash_with(path: &Polyline, pattern: &[f64], offset: f64, dots: bool) -> Vec<Polyline> {
     let mut pat: Vec<f64> = pattern.to_vec();
     if pat.len() % 2 == 1 {
         pat.extend_from_slice(pattern);
@@ -41,7 +61,10 @@ pub fn dash(path: &Polyline, pattern: &[f64], offset: f64) -> Vec<Polyline> {
     // Where in the pattern the path starts: index and the length left of that entry.
     let mut phase = offset.rem_euclid(period);
     let mut k = 0;
+    // A zero-length dash exactly where the path starts is passed over here: a dot there.
+    let mut start_dot = false;
     while phase >= pat[k] && pat[k] >= 0.0 {
+        start_dot |= dots && k % 2 == 0 && pat[k] == 0.0 && phase == 0.0;
         phase -= pat[k];
         k = (k + 1) % pat.len();
         if k == 0 && phase <= 0.0 {
@@ -50,6 +73,9 @@ pub fn dash(path: &Polyline, pattern: &[f64], offset: f64) -> Vec<Polyline> {
     }
     let mut left = pat[k] - phase;
     let mut out = Vec::new();
+    if start_dot {
+        out.push(Polyline::new(vec![path.points[0], path.points[0]]));
+    }
     let mut current: Vec<Point> = Vec::new();
     if k % 2 == 0 {
         current.push(path.points[0]);
@@ -69,6 +95,8 @@ pub fn dash(path: &Polyline, pattern: &[f64], offset: f64) -> Vec<Polyline> {
                 }
                 if current.len() >= 2 && out.len() < budget {
                     out.push(Polyline::new(std::mem::take(&mut current)));
+                } else if dots && current.len() == 1 && out.len() < budget {
+                    out.push(Polyline::new(vec![p, p]));
                 }
                 current.clear();
             } else {
@@ -89,7 +117,7 @@ pub fn dash(path: &Polyline, pattern: &[f64], offset: f64) -> Vec<Polyline> {
     if k % 2 == 0 && current.len() >= 2 {
         out.push(Polyline::new(current));
     }
-    out.retain(|d| d.length() > 0.0);
+    out.retain(|d| d.length() > 0.0 || (dots && d.points.len() == 2));
     out
 }
 
