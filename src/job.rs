@@ -40,6 +40,11 @@ pub struct Options {
     pub fill_hatch: Option<ops::hatch::Hatch>,
     /// Let scene items read files outside the scene's folder (`--allow-outside-files`).
     pub allow_outside_files: bool,
+    /// How SVG dashes are drawn (`--dashes pattern|solid`).
+    pub dashes: crate::input::DashMode,
+    /// Filled SVG shapes hide what they cover, in paint order (`--occlude`); for a scene, the
+    /// default of its `[[svg]]` items.
+    pub occlude: bool,
 }
 
 impl Options {
@@ -128,7 +133,11 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
         InputKind::Scene => {
             let text = String::from_utf8(bytes)
                 .map_err(|_| Error::input(format!("{path}: not a text file (a scene is UTF-8 TOML)")))?;
-            let scene_opts = crate::scene::SceneOptions { allow_outside_files: opts.allow_outside_files };
+            let scene_opts = crate::scene::SceneOptions {
+                allow_outside_files: opts.allow_outside_files,
+                svg_dashes: opts.dashes,
+                svg_occlude: opts.occlude,
+            };
             let scene = Scene::parse_with(&text, path, &scene_opts)?;
             dimensions =
                 scene.items.iter().filter_map(|i| i.dimension.map(|d| (i.label.clone(), d))).collect();
@@ -141,17 +150,16 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
                 }
                 None => crate::scene::DEFAULT_TOLERANCE,
             };
-            let svg_opts = crate::input::SvgOptions { tolerance: tol, layers: opts.layers, ..Default::default() };
+            let svg_opts = crate::input::SvgOptions {
+                tolerance: tol,
+                layers: opts.layers,
+                dashes: opts.dashes,
+                occlude: opts.occlude,
+                hatch: opts.fill_hatch,
+            };
             let base = Path::new(path).parent();
-            let (mut d, report) = crate::input::read_svg(&bytes, path, base, &svg_opts)?;
+            let (d, report) = crate::input::read_svg(&bytes, path, base, &svg_opts)?;
             warnings.extend(report.warnings);
-            if let Some(h) = &opts.fill_hatch {
-                for (pen, rings) in &report.filled {
-                    for s in ops::hatch::hatch(rings, h) {
-                        d.add(*pen, s);
-                    }
-                }
-            }
             d
         }
         InputKind::Gcode => {

@@ -95,6 +95,8 @@ enum Command {
         dpi: f64,
         #[command(flatten)]
         dev: DeviceArgs,
+        #[command(flatten)]
+        svg: SvgArgs,
     },
     /// Print statistics: strokes, segments, pen-down and pen-up lengths, bounds; with --device also
     /// the estimated plot time and the plotter file's size.
@@ -117,6 +119,8 @@ enum Command {
         tolerance: Option<f64>,
         #[command(flatten)]
         ops: OpsArgs,
+        #[command(flatten)]
+        svg: SvgArgs,
     },
     /// Plot on a plotter over a serial port, or on the simulated one (`--simulate OUT.svg`), with the
     /// device's flow control, a progress bar, Ctrl-C that stops safely and `--resume`.
@@ -275,12 +279,38 @@ struct RenderFormatArgs {
     /// HP-GL/2: encode PE in base 32 (7-bit safe) instead of base 64.
     #[arg(long)]
     pe_base32: bool,
+    #[command(flatten)]
+    svg: SvgArgs,
 }
 
 impl RenderFormatArgs {
     fn apply(&self, o: &mut Options) -> Result<()> {
         o.arcs = self.arcs;
         o.pe_base32 = self.pe_base32;
+        self.svg.apply(o)
+    }
+}
+
+/// How SVG input is painted (issue #18): dashes, and occlusion by fills.
+#[derive(clap::Args)]
+struct SvgArgs {
+    /// SVG dashed strokes: `pattern` (default, the dashes as a browser draws them) or `solid`.
+    #[arg(long, default_value = "pattern", value_name = "MODE")]
+    dashes: String,
+    /// Filled SVG shapes hide what they cover, in paint order, as a browser shows it (scenes:
+    /// every `[[svg]]` item that does not say `occlude = false`).
+    #[arg(long)]
+    occlude: bool,
+}
+
+impl SvgArgs {
+    fn apply(&self, o: &mut Options) -> Result<()> {
+        o.dashes = match self.dashes.as_str() {
+            "pattern" => penplot::input::DashMode::Pattern,
+            "solid" => penplot::input::DashMode::Solid,
+            other => return Err(Error::usage(format!("--dashes {other}: use pattern or solid"))),
+        };
+        o.occlude = self.occlude;
         Ok(())
     }
 }
@@ -314,6 +344,8 @@ struct FormatArgs {
     /// Fill rule for hatching: evenodd or nonzero.
     #[arg(long, default_value = "evenodd", value_name = "RULE")]
     fill_rule: String,
+    #[command(flatten)]
+    svg: SvgArgs,
 }
 
 impl FormatArgs {
@@ -327,6 +359,7 @@ impl FormatArgs {
         o.tolerance = self.tolerance;
         o.arcs = self.arcs;
         o.pe_base32 = self.pe_base32;
+        self.svg.apply(o)?;
         let rule = match self.fill_rule.as_str() {
             "evenodd" | "even-odd" => penplot::ops::hatch::FillRule::EvenOdd,
             "nonzero" | "non-zero" => penplot::ops::hatch::FillRule::NonZero,
@@ -425,8 +458,9 @@ fn run(cli: Cli) -> Result<()> {
             opts.margin = margin;
             convert(&inputs, &output, &opts, format.as_deref(), jobs)
         }
-        Command::Preview { input, output, travel, tolerance, dpi, dev } => {
-            let opts = options(dev, tolerance, false);
+        Command::Preview { input, output, travel, tolerance, dpi, dev, svg } => {
+            let mut opts = options(dev, tolerance, false);
+            svg.apply(&mut opts)?;
             let (drawing, w) = job::load(&input, &opts)?;
             warn(&w);
             match penplot::output::Format::from_path(&output)? {
@@ -440,9 +474,10 @@ fn run(cli: Cli) -> Result<()> {
             let (bytes, _) = job::emit(&drawing, &output, &opts, travel, dpi)?;
             penplot::output::write_atomic(&output, &bytes)
         }
-        Command::Stats { input, dev, json, no_optimize, dimension, tolerance, ops } => {
+        Command::Stats { input, dev, json, no_optimize, dimension, tolerance, ops, svg } => {
             let mut opts = options(dev, tolerance, no_optimize);
             ops.apply(&mut opts)?;
+            svg.apply(&mut opts)?;
             let loaded = job::load_full(&input, &opts)?;
             warn(&loaded.warnings);
             let mut s = job::stats(&loaded.drawing, &opts)?;
@@ -571,6 +606,8 @@ struct PlotArgs {
     /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
     #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
     tolerance: Option<f64>,
+    #[command(flatten)]
+    svg: SvgArgs,
 }
 
 /// The program's [`penplot::session::Observer`]: a progress bar with the stroke and the time left,
@@ -625,6 +662,7 @@ fn plot(a: PlotArgs) -> Result<()> {
         }
     });
     let mut opts = options(a.dev, a.tolerance, false);
+    a.svg.apply(&mut opts)?;
     opts.fit = a.fit;
     opts.margin = a.margin;
     let profile = job::device(&opts)?.ok_or_else(|| Error::usage("plot needs --device"))?;

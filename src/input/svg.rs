@@ -7,6 +7,10 @@
 //! Layers come from Inkscape layers (`<g inkscape:groupmode="layer">`) or, as an option, from stroke
 //! colour; pens are numbered in order of first appearance.
 
+mod paint;
+
+pub use paint::{CLIP_SNAP_MM, DOT_MM, MAX_DASHES};
+
 use crate::curve::{Bezier, Flattener, Segment};
 use crate::error::{Error, Result};
 use crate::geom::{Drawing, PageSize, Point, Polyline};
@@ -37,11 +41,20 @@ pub struct SvgOptions {
     pub dashes: DashMode,
     /// Whether filled shapes hide what they cover, in paint order (`--occlude`; off by default).
     pub occlude: bool,
+    /// Hatch filled shapes with these settings (`--fill hatch`); the hatching is clipped and
+    /// occluded as the shape's outline is.
+    pub hatch: Option<crate::ops::hatch::Hatch>,
 }
 
 impl Default for SvgOptions {
     fn default() -> Self {
-        SvgOptions { tolerance: 0.05, layers: LayerMode::Inkscape, dashes: DashMode::Pattern, occlude: false }
+        SvgOptions {
+            tolerance: 0.05,
+            layers: LayerMode::Inkscape,
+            dashes: DashMode::Pattern,
+            occlude: false,
+            hatch: None,
+        }
     }
 }
 
@@ -128,8 +141,40 @@ pub fn read_svg(
         report: &mut report,
         texts_without_glyphs: 0,
         images: 0,
+        painting: paint::Painting::default(),
     };
     ctx.group(tree.root(), 1, usvg::Transform::identity(), &mut drawing);
+    if opts.occlude {
+        let painting = std::mem::take(&mut ctx.painting);
+        let lines: Vec<(usize, Polyline)> = painting.lines.iter().map(|(_, o, l)| (*o, l.clone())).collect();
+        let seen = crate::ops::occlude::occlude(&lines, &painting.fills, crate::ops::occlude::DEFAULT_BUDGET)
+            .map_err(|e| Error::input(format!("{name}: {}", e.message)))?;
+        for ((pen, _, _), pieces) in painting.lines.iter().zip(seen) {
+            for piece in pieces {
+                drawing.add(*pen, piece);
+            }
+        }
+        ctx.painting = painting;
+    }
+    let painting = &ctx.painting;
+    if painting.dashes_dropped > 0 {
+        ctx.report.warnings.push(format!(
+            "{name}: {} dashed stroke(s) drawn solid: their patterns would cut the file into more than {MAX_DASHES} dashes",
+            painting.dashes_dropped
+        ));
+    }
+    if painting.masks_approximated > 0 {
+        ctx.report.warnings.push(format!(
+            "{name}: {} mask(s) drawn as clips by their shapes' areas: their gradients, strokes, images or translucent groups are not followed exactly",
+            painting.masks_approximated
+        ));
+    }
+    if painting.empty_clips > 0 {
+        ctx.report.warnings.push(format!(
+            "{name}: {} clip path(s) enclose no area: what they clip is not drawn",
+            painting.empty_clips
+        ));
+    }
     // usvg drops the images it was not given; count them from the document itself.
     let (texts, images) = (ctx.texts_without_glyphs, ctx.images.max(image_elements));
     // Layer names from Inkscape labels.
@@ -331,6 +376,7 @@ struct Walk<'a> {
     report: &'a mut SvgReport,
     texts_without_glyphs: usize,
     images: usize,
+    painting: paint::Painting,
 }
 
 impl Walk<'_> {
@@ -342,6 +388,7 @@ impl Walk<'_> {
             _ => pen,
         };
         let t = parent.pre_concat(g.transform());
+        let saved = self.enter_group(g, t);
         for node in g.children() {
             match node {
                 usvg::Node::Group(child) => self.group(child, pen, t, out),
@@ -357,6 +404,7 @@ impl Walk<'_> {
                 usvg::Node::Image(_) => self.images += 1,
             }
         }
+        self.leave_group(saved);
     }
 
     /// Flattens a curve, but only where it can reach the viewport: a piece whose control points all
@@ -401,59 +449,13 @@ impl Walk<'_> {
             LayerMode::Single => 1,
             LayerMode::Inkscape => pen,
         };
-        let s = 1.0 / PX_PER_MM;
-        let map = |q: usvg::tiny_skia_path::Point| -> Point {
-            let (x, y) = (q.x as f64, q.y as f64);
-            Point::new(
-                (t.sx as f64 * x + t.kx as f64 * y + t.tx as f64) * s,
-                (t.ky as f64 * x + t.sy as f64 * y + t.ty as f64) * s,
-            )
-        };
-        let mut subpaths: Vec<Polyline> = Vec::new();
-        let mut cur: Vec<Point> = Vec::new();
-        let mut start = Point::ZERO;
-        for seg in p.data().segments() {
-            use usvg::tiny_skia_path::PathSegment as S;
-            match seg {
-                S::MoveTo(q) => {
-                    if cur.len() >= 2 {
-                        subpaths.push(Polyline::new(std::mem::take(&mut cur)));
-                    }
-                    start = map(q);
-                    cur = vec![start];
-                }
-                S::LineTo(q) => cur.push(map(q)),
-                S::QuadTo(c, q) => {
-                    let a = *cur.last().unwrap_or(&start);
-                    self.flatten_visible(Bezier { points: vec![a, map(c), map(q)] }, &mut cur, 0);
-                }
-                S::CubicTo(c1, c2, q) => {
-                    let a = *cur.last().unwrap_or(&start);
-                    self.flatten_visible(Bezier { points: vec![a, map(c1), map(c2), map(q)] }, &mut cur, 0);
-                }
-                S::Close => {
-                    if cur.last() != Some(&start) {
-                        cur.push(start);
-                    }
-                    if cur.len() >= 2 {
-                        subpaths.push(Polyline::new(std::mem::take(&mut cur)));
-                    }
-                    cur = vec![start];
-                }
-            }
-        }
-        if cur.len() >= 2 {
-            subpaths.push(Polyline::new(cur));
-        }
-        subpaths.retain(|s| s.is_finite());
+        let subpaths = self.subpaths(p.data(), t);
         if p.fill().is_some() {
             let closed: Vec<Polyline> = subpaths.iter().filter(|s| s.points.len() >= 3).cloned().collect();
             if !closed.is_empty() {
                 self.report.filled.push((pen, closed));
             }
         }
-        for sp in subpaths {
-            out.add(pen, sp);
-        }
+        self.paint_path(p, pen, t, &subpaths, out);
     }
 }

@@ -115,6 +115,11 @@ pub struct SceneOptions {
     /// Let items name files outside the scene's folder (models, SVG files). Off by default, so a
     /// scene received from someone else reads nothing but what sits beside it.
     pub allow_outside_files: bool,
+    /// How `[[svg]]` items draw dashed strokes unless an item says (`dashes` key).
+    pub svg_dashes: crate::input::DashMode,
+    /// Whether `[[svg]]` items' fills hide what they cover unless an item says (`occlude` key; off
+    /// by default).
+    pub svg_occlude: bool,
 }
 
 /// The largest file a scene item may name (a model or an SVG), bytes.
@@ -166,7 +171,13 @@ impl Scene {
 
     /// [`Scene::parse`] with options.
     pub fn parse_with(text: &str, name: &str, opts: &SceneOptions) -> Result<Scene> {
-        let src = Source { name, text, allow_outside: opts.allow_outside_files };
+        let src = Source {
+            name,
+            text,
+            allow_outside: opts.allow_outside_files,
+            svg_dashes: opts.svg_dashes,
+            svg_occlude: opts.svg_occlude,
+        };
         let doc = DeTable::parse(text).map_err(|e| {
             let pos = e.span().map(|s| s.start).unwrap_or(0);
             src.error(pos, format!("{} (the scene is not valid TOML)", e.message().trim()))

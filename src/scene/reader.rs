@@ -17,6 +17,10 @@ pub struct Source<'a> {
     pub text: &'a str,
     /// Whether items may name files outside the scene's folder.
     pub allow_outside: bool,
+    /// How `[[svg]]` items draw dashes unless they say (`dashes = "solid"|"pattern"`).
+    pub svg_dashes: crate::input::DashMode,
+    /// Whether `[[svg]]` items occlude unless they say (`occlude = true|false`).
+    pub svg_occlude: bool,
 }
 
 impl Source<'_> {

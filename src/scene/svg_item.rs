@@ -2,10 +2,14 @@
 //! item — `transform`, `rotate`, `size` (the width of the SVG's page, mm), `at` (where the centre of
 //! the SVG's page goes) — or, without them, at its own size with its page's corner at the page's
 //! corner. Its layers go on `pen`, `pen + 1`, … in the order the SVG gives them.
+//!
+//! The SVG is drawn as a browser shows it: clipped by its clip paths and viewports, dashed strokes
+//! as dashes (`dashes = "solid"` keeps them solid), and with `occlude = true` its filled shapes
+//! hide what they cover, in paint order (off unless asked, here or by `render --occlude`).
 
 use super::reader::Item;
 use super::*;
-use crate::input::{read_svg, SvgOptions};
+use crate::input::{read_svg, DashMode, SvgOptions};
 
 /// A parsed `[[svg]]` item: the file's bytes, read once when the scene is parsed, drawn when the
 /// scene is rendered.
@@ -15,6 +19,8 @@ pub struct SvgItem {
     /// The SVG's page in its own millimetres.
     page: PageSize,
     placement: Placement,
+    dashes: DashMode,
+    occlude: bool,
 }
 
 impl std::fmt::Debug for SvgItem {
@@ -31,9 +37,17 @@ pub fn build_svg(item: &mut Item, _page: PageSize) -> Result<SceneItem> {
     let (data, full) = read_item_file(item, "file", file)?;
     let shown = full.display().to_string();
     let (pen, placement) = common(item)?;
-    item.finish(&["file", "pen", "at", "size", "rotate", "transform"])?;
+    let dashes = match item.str("dashes")? {
+        None => item.src().svg_dashes,
+        Some("pattern") => DashMode::Pattern,
+        Some("solid") => DashMode::Solid,
+        Some(other) => return Err(item.key_error("dashes", format!("`{other}`: use \"pattern\" or \"solid\""))),
+    };
+    let occlude = item.bool("occlude")?.unwrap_or(item.src().svg_occlude);
+    item.finish(&["file", "pen", "at", "size", "rotate", "transform", "dashes", "occlude"])?;
     // Read once now, so a broken file is reported when the scene is read, and its page is known.
-    let (d, _) = read_svg(&data, &shown, None, &SvgOptions::default())
+    // (Occlusion waits for the drawing: it changes no page.)
+    let (d, _) = read_svg(&data, &shown, None, &SvgOptions { dashes, ..SvgOptions::default() })
         .map_err(|e| item.key_error("file", e.message))?;
     if pen as usize + d.layers.len() > 256 {
         return Err(
@@ -44,7 +58,7 @@ pub fn build_svg(item: &mut Item, _page: PageSize) -> Result<SceneItem> {
     Ok(SceneItem {
         label,
         pen,
-        geometry: Geometry::Svg(std::sync::Arc::new(SvgItem { data, shown, page: d.page, placement })),
+        geometry: Geometry::Svg(std::sync::Arc::new(SvgItem { data, shown, page: d.page, placement, dashes, occlude })),
         dimension: None,
         placement: Placement::default(),
         clip: false,
@@ -81,7 +95,7 @@ impl SvgItem {
                 self.shown
             )));
         }
-        let opts = SvgOptions { tolerance: tol, ..SvgOptions::default() };
+        let opts = SvgOptions { tolerance: tol, dashes: self.dashes, occlude: self.occlude, ..SvgOptions::default() };
         let (d, _) = read_svg(&self.data, &self.shown, None, &opts)?;
         let mut out = Vec::new();
         for (k, layer) in d.layers.iter().enumerate() {
