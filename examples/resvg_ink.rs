@@ -27,6 +27,8 @@ const ALPHA_INK: u8 = 26;
 /// A file passes with at least this share of its samples on ink.
 const PASS: f64 = 0.95;
 
+/// The PNG's ink, dilated, on a canvas that reaches `DILATE_PX` beyond the image on every side
+/// (a line on the image's border is on the ink of the pixels it borders).
 struct Ink {
     w: usize,
     h: usize,
@@ -39,8 +41,10 @@ impl Ink {
         let pm = tiny_skia::Pixmap::decode_png(&data).map_err(|e| format!("{}: {e}", path.display()))?;
         let (w, h) = (pm.width() as usize, pm.height() as usize);
         let raw: Vec<bool> = pm.pixels().iter().map(|p| p.alpha() > ALPHA_INK).collect();
-        // Dilate by a disc of radius DILATE_PX.
-        let mut on = vec![false; w * h];
+        // Dilate by a disc of radius DILATE_PX, onto the wider canvas.
+        let d = DILATE_PX as usize;
+        let (cw, ch) = (w + 2 * d, h + 2 * d);
+        let mut on = vec![false; cw * ch];
         for y in 0..h as i64 {
             for x in 0..w as i64 {
                 if !raw[y as usize * w + x as usize] {
@@ -51,10 +55,8 @@ impl Ink {
                         if dx * dx + dy * dy > DILATE_PX * DILATE_PX {
                             continue;
                         }
-                        let (xx, yy) = (x + dx, y + dy);
-                        if xx >= 0 && yy >= 0 && (xx as usize) < w && (yy as usize) < h {
-                            on[yy as usize * w + xx as usize] = true;
-                        }
+                        let (xx, yy) = ((x + dx) as usize + d, (y + dy) as usize + d);
+                        on[yy * cw + xx] = true;
                     }
                 }
             }
@@ -62,12 +64,12 @@ impl Ink {
         Ok(Ink { w, h, on })
     }
 
+    /// Whether the point `(x, y)`, in the PNG's pixels, is on the dilated ink.
     fn at(&self, x: f64, y: f64) -> bool {
-        if !(x >= 0.0 && y >= 0.0) {
-            return false;
-        }
-        let (xi, yi) = (x.floor() as usize, y.floor() as usize);
-        xi < self.w && yi < self.h && self.on[yi * self.w + xi]
+        let d = DILATE_PX as f64;
+        let (cx, cy) = ((x + d).floor(), (y + d).floor());
+        let (cw, ch) = (self.w + 2 * DILATE_PX as usize, self.h + 2 * DILATE_PX as usize);
+        cx >= 0.0 && cy >= 0.0 && (cx as usize) < cw && (cy as usize) < ch && self.on[cy as usize * cw + cx as usize]
     }
 }
 

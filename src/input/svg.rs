@@ -7,6 +7,7 @@
 //! Layers come from Inkscape layers (`<g inkscape:groupmode="layer">`) or, as an option, from stroke
 //! colour; pens are numbered in order of first appearance.
 
+mod fixups;
 mod paint;
 
 pub use paint::{CLIP_SNAP_MM, DOT_MM, MAX_DASHES};
@@ -108,6 +109,7 @@ pub fn read_svg(
         Error::input(format!("{name}: not UTF-8 text at byte {} (is it an SVG file?)", e.valid_up_to()))
     })?;
     let (text, layers, image_elements) = mark_layers(text, name)?;
+    let text = fixups::nested_svg_transforms(&text).unwrap_or(text);
     let mut uopt = usvg::Options::default();
     if let Some(b) = base {
         uopt.resources_dir = Some(b.to_path_buf());
