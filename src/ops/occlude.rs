@@ -59,19 +59,13 @@ pub fn occlude(lines: &[(usize, Polyline)], fills: &[(usize, Region)], budget: u
                 return Vec::new();
             }
             let bb = path.bounds();
-            let mut above: Vec<u32> = Vec::new();
-            grid.query(&bb, &mut above);
-            above.retain(|&i| fills[i as usize].0 > *order && overlaps(&boxes[i as usize], &bb));
-            // Nearest above first: in drawings built up in layers, they are the likeliest to cover.
-            above.sort_unstable_by_key(|&i| (fills[i as usize].0, i));
             let mut pieces = vec![path.clone()];
             let mut next = Vec::new();
-            for &i in &above {
-                if pieces.is_empty() {
-                    break;
-                }
+            let mut w = 0usize;
+            // The fills above, as the grid gives them; the stroke is clipped by each in turn, and
+            // the search ends as soon as nothing of it is left.
+            let visited = grid.query(&bb, &boxes, |i| fills[i as usize].0 > *order, |i| {
                 let (_, region) = &fills[i as usize];
-                let mut w = 0usize;
                 next.clear();
                 for p in pieces.drain(..) {
                     if overlaps(&boxes[i as usize], &p.bounds()) {
@@ -81,10 +75,12 @@ pub fn occlude(lines: &[(usize, Polyline)], fills: &[(usize, Region)], budget: u
                     }
                 }
                 std::mem::swap(&mut pieces, &mut next);
-                if work.fetch_add(w as u64, Ordering::Relaxed) + w as u64 > budget {
-                    over.store(true, Ordering::Relaxed);
-                    return Vec::new();
-                }
+                !pieces.is_empty()
+            });
+            let w = (w + visited) as u64;
+            if work.fetch_add(w, Ordering::Relaxed) + w > budget {
+                over.store(true, Ordering::Relaxed);
+                return Vec::new();
             }
             pieces
         })
@@ -172,19 +168,40 @@ impl BoxGrid {
         Some((cx(b.min.x), cx(b.max.x), cy(b.min.y), cy(b.max.y)))
     }
 
-    /// The rectangles listed in the cells `b` covers (sorted, each once).
-    fn query(&self, b: &Rect, out: &mut Vec<u32>) {
-        out.clear();
-        if let Some((x0, x1, y0, y1)) = self.span(b) {
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    let k = y * self.nx + x;
-                    out.extend_from_slice(&self.ids[self.start[k] as usize..self.start[k + 1] as usize]);
+    /// Calls `each` with the rectangles of `boxes` (those the grid was built from) that overlap `q`
+    /// and pass `keep`, each once, until it returns `false`: a rectangle listed in several cells is
+    /// reported only from the cell that holds the lower corner of its overlap with `q`. Returns
+    /// how many listings were looked at.
+    fn query(&self, q: &Rect, boxes: &[Rect], keep: impl Fn(u32) -> bool, mut each: impl FnMut(u32) -> bool) -> usize {
+        let Some((x0, x1, y0, y1)) = self.span(q) else { return 0 };
+        let mut visited = 0;
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let k = y * self.nx + x;
+                let ids = &self.ids[self.start[k] as usize..self.start[k + 1] as usize];
+                visited += ids.len();
+                for &i in ids {
+                    if !keep(i) {
+                        continue;
+                    }
+                    let b = &boxes[i as usize];
+                    if !overlaps(b, q) {
+                        continue;
+                    }
+                    let corner = b.min.max(q.min);
+                    if self.cell_of(corner) == (x, y) && !each(i) {
+                        return visited;
+                    }
                 }
             }
         }
-        out.sort_unstable();
-        out.dedup();
+        visited
+    }
+
+    fn cell_of(&self, p: Point) -> (usize, usize) {
+        let cx = (((p.x - self.origin.x) / self.cell.x).floor().max(0.0) as usize).min(self.nx - 1);
+        let cy = (((p.y - self.origin.y) / self.cell.y).floor().max(0.0) as usize).min(self.ny - 1);
+        (cx, cy)
     }
 }
 
