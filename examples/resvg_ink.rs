@@ -69,7 +69,11 @@ impl Ink {
         let d = DILATE_PX as f64;
         let (cx, cy) = ((x + d).floor(), (y + d).floor());
         let (cw, ch) = (self.w + 2 * DILATE_PX as usize, self.h + 2 * DILATE_PX as usize);
-        cx >= 0.0 && cy >= 0.0 && (cx as usize) < cw && (cy as usize) < ch && self.on[cy as usize * cw + cx as usize]
+        cx >= 0.0
+            && cy >= 0.0
+            && (cx as usize) < cw
+            && (cy as usize) < ch
+            && self.on[cy as usize * cw + cx as usize]
     }
 }
 
@@ -187,7 +191,7 @@ fn main() {
     let shown = if flag("--all") { results.len() } else { worst.min(results.len()) };
     println!("\nworst files (share of samples on ink, samples):");
     for (name, f, n) in results.iter().take(shown) {
-        println!("{:6.1} %  {n:7}  {name}", 100.0 * f);
+        println!("{:6.2} %  {n:7}  {name}", 100.0 * f);
     }
     println!("\nleft out:");
     for (name, why) in &excluded {

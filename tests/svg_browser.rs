@@ -64,7 +64,8 @@ fn a_circle_clipped_by_a_rectangle_keeps_its_arc() {
     near(s[0].length(), 20.0 * 5.0 * PI / 6.0, 0.01);
     // Its ends are where the circle meets the clip's edges: (40, 50 − 20 sin 60°) and (50 + 20 cos 30°, 60).
     let ends = [s[0].points[0], *s[0].points.last().unwrap()];
-    let want = [Point::new(40.0, 50.0 - 20.0 * (PI / 3.0).sin()), Point::new(50.0 + 20.0 * (PI / 6.0).cos(), 60.0)];
+    let want =
+        [Point::new(40.0, 50.0 - 20.0 * (PI / 3.0).sin()), Point::new(50.0 + 20.0 * (PI / 6.0).cos(), 60.0)];
     for w in want {
         assert!(ends.iter().any(|e| e.distance(w) < 0.01), "{w} is not an end of {ends:?}");
     }
@@ -75,7 +76,9 @@ fn a_nested_svg_cuts_a_line_at_its_viewport() {
     // The nested viewport is x, y ∈ [20, 60]; the line, in its coordinates (origin at 20, 20),
     // runs along y = 20 from x = −50 to 150, so on the page from x = −30 to 170 at y = 40: 40 mm
     // of it lies in the viewport.
-    let d = read(r#"<svg x="20" y="20" width="40" height="40"><line x1="-50" y1="20" x2="150" y2="20" stroke="black"/></svg>"#);
+    let d = read(
+        r#"<svg x="20" y="20" width="40" height="40"><line x1="-50" y1="20" x2="150" y2="20" stroke="black"/></svg>"#,
+    );
     let s = strokes(&d);
     assert_eq!(s.len(), 1);
     assert_eq!(s[0].points.len(), 2);
@@ -84,7 +87,9 @@ fn a_nested_svg_cuts_a_line_at_its_viewport() {
     near(s[0].points[0].y, 40.0, 1e-9);
     // overflow="visible" keeps all of it that is on the page (0 to 100, and the page clip's slack
     // of 0.1 µm a side).
-    let d = read(r#"<svg x="20" y="20" width="40" height="40" overflow="visible"><line x1="-50" y1="20" x2="150" y2="20" stroke="black"/></svg>"#);
+    let d = read(
+        r#"<svg x="20" y="20" width="40" height="40" overflow="visible"><line x1="-50" y1="20" x2="150" y2="20" stroke="black"/></svg>"#,
+    );
     near(total(&d), 100.0, 1e-3);
 }
 
@@ -163,7 +168,9 @@ fn clip_path_units_object_bounding_box() {
 fn a_stroke_along_the_clip_edge_is_kept() {
     // A frame drawn exactly on the nested viewport's border: the browser shows half its width,
     // a plotter draws it whole.
-    let d = read(r#"<svg x="10" y="10" width="50" height="50"><rect x="0" y="0" width="50" height="50" fill="none" stroke="black"/></svg>"#);
+    let d = read(
+        r#"<svg x="10" y="10" width="50" height="50"><rect x="0" y="0" width="50" height="50" fill="none" stroke="black"/></svg>"#,
+    );
     near(total(&d), 200.0, 1e-6);
 }
 
@@ -196,7 +203,8 @@ fn a_mask_clips_by_the_area_it_lets_through() {
 // ---------------------------------------------------------------- dashes
 
 fn dash_lengths(d: &Drawing) -> Vec<f64> {
-    let mut v: Vec<(f64, f64)> = d.paths().map(|p| (p.points[0].x.min(p.points[p.points.len() - 1].x), p.length())).collect();
+    let mut v: Vec<(f64, f64)> =
+        d.paths().map(|p| (p.points[0].x.min(p.points[p.points.len() - 1].x), p.length())).collect();
     v.sort_by(|a, b| a.0.total_cmp(&b.0));
     v.into_iter().map(|x| x.1).collect()
 }
@@ -204,7 +212,9 @@ fn dash_lengths(d: &Drawing) -> Vec<f64> {
 #[test]
 fn a_dashed_line_with_an_offset() {
     // 30 mm, dashes 4 with gaps 2, starting 1 into the pattern: 0–3, 5–9, 11–15, 17–21, 23–27, 29–30.
-    let d = read(r#"<line x1="0" y1="50" x2="30" y2="50" stroke="black" stroke-dasharray="4 2" stroke-dashoffset="1"/>"#);
+    let d = read(
+        r#"<line x1="0" y1="50" x2="30" y2="50" stroke="black" stroke-dasharray="4 2" stroke-dashoffset="1"/>"#,
+    );
     let got = dash_lengths(&d);
     let want = [3.0, 4.0, 4.0, 4.0, 4.0, 1.0];
     assert_eq!(got.len(), want.len(), "{got:?}");
@@ -235,7 +245,9 @@ fn an_odd_dasharray_repeats() {
 fn dashes_are_measured_in_user_space() {
     // Under scale(2), a 4 2 pattern is 8 4 on the page: a 30-unit line (60 mm) has dashes
     // 0–8, 12–20, …, 48–56: five of 8 mm.
-    let d = read(r#"<g transform="scale(2)"><line x1="0" y1="20" x2="30" y2="20" stroke="black" stroke-dasharray="4 2"/></g>"#);
+    let d = read(
+        r#"<g transform="scale(2)"><line x1="0" y1="20" x2="30" y2="20" stroke="black" stroke-dasharray="4 2"/></g>"#,
+    );
     assert_eq!(d.path_count(), 5);
     near(total(&d), 40.0, 1e-9);
     // Percentages are of the viewport's diagonal / √2 (100 here): 5% 5% is 5 5.
@@ -264,7 +276,9 @@ fn dashes_solid_keeps_the_stroke_whole() {
 #[test]
 fn zero_length_dashes_are_dots_only_with_round_or_square_caps() {
     let line = |cap: &str| {
-        format!(r#"<line x1="0" y1="50" x2="20" y2="50" stroke="black" stroke-dasharray="0 5" stroke-linecap="{cap}"/>"#)
+        format!(
+            r#"<line x1="0" y1="50" x2="20" y2="50" stroke="black" stroke-dasharray="0 5" stroke-linecap="{cap}"/>"#
+        )
     };
     assert_eq!(read(&line("butt")).path_count(), 0);
     for cap in ["round", "square"] {
@@ -280,9 +294,26 @@ fn zero_length_dashes_are_dots_only_with_round_or_square_caps() {
 }
 
 #[test]
+fn a_zero_length_subpath_is_a_dot_only_with_round_or_square_caps() {
+    let path = |cap: &str| {
+        format!(r#"<path d="M10 10 L10 10 M20 20 L30 20" stroke="black" stroke-linecap="{cap}"/>"#)
+    };
+    let d = read(&path("butt"));
+    assert_eq!(d.path_count(), 1);
+    near(total(&d), 10.0, 1e-9);
+    for cap in ["round", "square"] {
+        let d = read(&path(cap));
+        assert_eq!(d.path_count(), 2);
+        near(total(&d), 10.0 + penplot::input::svg::DOT_MM, 1e-9);
+    }
+}
+
+#[test]
 fn bad_dash_arrays_draw_solid_and_huge_ones_are_bounded() {
     for bad in ["0 0", "-1 2", "4 -2"] {
-        let d = read(&format!(r#"<line x1="0" y1="50" x2="30" y2="50" stroke="black" stroke-dasharray="{bad}"/>"#));
+        let d = read(&format!(
+            r#"<line x1="0" y1="50" x2="30" y2="50" stroke="black" stroke-dasharray="{bad}"/>"#
+        ));
         assert_eq!(d.path_count(), 1, "{bad}");
     }
     // 10 million dashes: drawn solid, one warning, at once.
@@ -310,7 +341,9 @@ fn degenerate_clip_paths() {
     assert_eq!(d.path_count(), 0);
     assert!(w.iter().any(|w| w.contains("enclose no area")), "{w:?}");
     // An empty clip path: the element is not rendered (as browsers do).
-    let d = read(r#"<clipPath id="c"/><line x1="0" y1="50" x2="100" y2="50" stroke="black" clip-path="url(#c)"/>"#);
+    let d = read(
+        r#"<clipPath id="c"/><line x1="0" y1="50" x2="100" y2="50" stroke="black" clip-path="url(#c)"/>"#,
+    );
     assert_eq!(d.path_count(), 0);
     // A self-intersecting bow tie (0,0)–(100,100)–(100,0)–(0,100): at y = 25 its two triangles
     // span x 0–25 and 75–100.
@@ -341,9 +374,15 @@ fn a_fill_above_hides_the_line_below_it_and_not_one_above() {
     // Without --occlude nothing is hidden either way.
     near(total(&read(&format!("{line}{square}"))), 180.0, 1e-9);
     // A translucent fill, or one with no fill, hides nothing.
-    let (d, _) = read_with(&format!(r#"{line}<rect x="40" y="40" width="20" height="20" fill="green" fill-opacity="0.5"/>"#), &occ);
+    let (d, _) = read_with(
+        &format!(r#"{line}<rect x="40" y="40" width="20" height="20" fill="green" fill-opacity="0.5"/>"#),
+        &occ,
+    );
     near(total(&d), 180.0, 1e-9);
-    let (d, _) = read_with(&format!(r#"{line}<rect x="40" y="40" width="20" height="20" fill="none" stroke="red"/>"#), &occ);
+    let (d, _) = read_with(
+        &format!(r#"{line}<rect x="40" y="40" width="20" height="20" fill="none" stroke="red"/>"#),
+        &occ,
+    );
     near(total(&d), 180.0, 1e-9);
 }
 

@@ -40,7 +40,11 @@ pub const DEFAULT_BUDGET: u64 = 2_000_000_000;
 /// let seen = occlude(&[(1, line)], &[(0, square)], 1_000_000).unwrap();
 /// assert_eq!(seen[0].len(), 1);
 /// ```
-pub fn occlude(lines: &[(usize, Polyline)], fills: &[(usize, Region)], budget: u64) -> Result<Vec<Vec<Polyline>>> {
+pub fn occlude(
+    lines: &[(usize, Polyline)],
+    fills: &[(usize, Region)],
+    budget: u64,
+) -> Result<Vec<Vec<Polyline>>> {
     if fills.is_empty() {
         return Ok(lines.iter().map(|(_, p)| vec![p.clone()]).collect());
     }
@@ -64,19 +68,24 @@ pub fn occlude(lines: &[(usize, Polyline)], fills: &[(usize, Region)], budget: u
             let mut w = 0usize;
             // The fills above, as the grid gives them; the stroke is clipped by each in turn, and
             // the search ends as soon as nothing of it is left.
-            let visited = grid.query(&bb, &boxes, |i| fills[i as usize].0 > *order, |i| {
-                let (_, region) = &fills[i as usize];
-                next.clear();
-                for p in pieces.drain(..) {
-                    if overlaps(&boxes[i as usize], &p.bounds()) {
-                        w += clip_to_region_into(&p, region, Keep::Outside, &mut next);
-                    } else {
-                        next.push(p);
+            let visited = grid.query(
+                &bb,
+                &boxes,
+                |i| fills[i as usize].0 > *order,
+                |i| {
+                    let (_, region) = &fills[i as usize];
+                    next.clear();
+                    for p in pieces.drain(..) {
+                        if overlaps(&boxes[i as usize], &p.bounds()) {
+                            w += clip_to_region_into(&p, region, Keep::Outside, &mut next);
+                        } else {
+                            next.push(p);
+                        }
                     }
-                }
-                std::mem::swap(&mut pieces, &mut next);
-                !pieces.is_empty()
-            });
+                    std::mem::swap(&mut pieces, &mut next);
+                    !pieces.is_empty()
+                },
+            );
             let w = (w + visited) as u64;
             if work.fetch_add(w, Ordering::Relaxed) + w > budget {
                 over.store(true, Ordering::Relaxed);
@@ -172,7 +181,13 @@ impl BoxGrid {
     /// and pass `keep`, each once, until it returns `false`: a rectangle listed in several cells is
     /// reported only from the cell that holds the lower corner of its overlap with `q`. Returns
     /// how many listings were looked at.
-    fn query(&self, q: &Rect, boxes: &[Rect], keep: impl Fn(u32) -> bool, mut each: impl FnMut(u32) -> bool) -> usize {
+    fn query(
+        &self,
+        q: &Rect,
+        boxes: &[Rect],
+        keep: impl Fn(u32) -> bool,
+        mut each: impl FnMut(u32) -> bool,
+    ) -> usize {
         let Some((x0, x1, y0, y1)) = self.span(q) else { return 0 };
         let mut visited = 0;
         for y in y0..=y1 {
@@ -217,6 +232,8 @@ mod tests {
         // The first square hides it all: cheap.
         assert!(occlude(&[(0, line.clone())], &fills, 100_000).unwrap()[0].is_empty());
         let e = occlude(&[(0, line)], &fills, 10).unwrap_err();
-        assert!(e.message.starts_with("occlusion needs more than 10 edge tests") && !e.message.contains('\n'));
+        assert!(
+            e.message.starts_with("occlusion needs more than 10 edge tests") && !e.message.contains('\n')
+        );
     }
 }

@@ -41,7 +41,9 @@ pub fn build_svg(item: &mut Item, _page: PageSize) -> Result<SceneItem> {
         None => item.src().svg_dashes,
         Some("pattern") => DashMode::Pattern,
         Some("solid") => DashMode::Solid,
-        Some(other) => return Err(item.key_error("dashes", format!("`{other}`: use \"pattern\" or \"solid\""))),
+        Some(other) => {
+            return Err(item.key_error("dashes", format!("`{other}`: use \"pattern\" or \"solid\"")))
+        }
     };
     let occlude = item.bool("occlude")?.unwrap_or(item.src().svg_occlude);
     item.finish(&["file", "pen", "at", "size", "rotate", "transform", "dashes", "occlude"])?;
@@ -58,7 +60,14 @@ pub fn build_svg(item: &mut Item, _page: PageSize) -> Result<SceneItem> {
     Ok(SceneItem {
         label,
         pen,
-        geometry: Geometry::Svg(std::sync::Arc::new(SvgItem { data, shown, page: d.page, placement, dashes, occlude })),
+        geometry: Geometry::Svg(std::sync::Arc::new(SvgItem {
+            data,
+            shown,
+            page: d.page,
+            placement,
+            dashes,
+            occlude,
+        })),
         dimension: None,
         placement: Placement::default(),
         clip: false,
@@ -95,7 +104,12 @@ impl SvgItem {
                 self.shown
             )));
         }
-        let opts = SvgOptions { tolerance: tol, dashes: self.dashes, occlude: self.occlude, ..SvgOptions::default() };
+        let opts = SvgOptions {
+            tolerance: tol,
+            dashes: self.dashes,
+            occlude: self.occlude,
+            ..SvgOptions::default()
+        };
         let (d, _) = read_svg(&self.data, &self.shown, None, &opts)?;
         let mut out = Vec::new();
         for (k, layer) in d.layers.iter().enumerate() {

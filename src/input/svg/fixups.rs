@@ -22,7 +22,8 @@ pub(super) fn nested_svg_transforms(text: &str) -> Option<String> {
         if !(node.is_element() && node.tag_name().name() == "svg") {
             continue;
         }
-        let Some(attr) = node.attributes().find(|a| a.name() == "transform" && a.namespace().is_none()) else {
+        let Some(attr) = node.attributes().find(|a| a.name() == "transform" && a.namespace().is_none())
+        else {
             continue;
         };
         let (el, at, val) = (node.range(), attr.range(), attr.range_value());

@@ -87,7 +87,11 @@ impl Walk<'_> {
 
     /// A path's subpaths in page millimetres, flattened within the tolerance (closed subpaths end
     /// where they start); pieces of curve that cannot reach the viewport are cut short.
-    pub(super) fn subpaths(&mut self, data: &usvg::tiny_skia_path::Path, t: usvg::Transform) -> Vec<Polyline> {
+    pub(super) fn subpaths(
+        &mut self,
+        data: &usvg::tiny_skia_path::Path,
+        t: usvg::Transform,
+    ) -> Vec<Polyline> {
         let map = |q| Self::to_page(t, q);
         let mut subpaths: Vec<Polyline> = Vec::new();
         let mut cur: Vec<Point> = Vec::new();
@@ -238,7 +242,10 @@ impl Walk<'_> {
             (rect.left(), rect.bottom()),
         ];
         let ring = Polyline::new(
-            corners.iter().map(|&(x, y)| Self::to_page(t, usvg::tiny_skia_path::Point::from_xy(x, y))).collect(),
+            corners
+                .iter()
+                .map(|&(x, y)| Self::to_page(t, usvg::tiny_skia_path::Point::from_xy(x, y)))
+                .collect(),
         );
         let mut exact = true;
         let mut content = Region::nothing();
@@ -329,7 +336,20 @@ impl Walk<'_> {
             Some(s) if self.opts.dashes == DashMode::Pattern && s.dasharray().is_some() => {
                 self.dashed(s, t, subpaths)
             }
-            _ => subpaths.to_vec(),
+            _ => {
+                // A subpath of no length shows only as a stroke's round or square cap: a dot.
+                let dot = p.stroke().is_some_and(|s| s.linecap() != usvg::LineCap::Butt);
+                subpaths
+                    .iter()
+                    .filter_map(|sp| match sp.length() > 0.0 {
+                        true => Some(sp.clone()),
+                        false if dot => {
+                            Some(Polyline::new(vec![sp.points[0], sp.points[0] + Point::new(DOT_MM, 0.0)]))
+                        }
+                        false => None,
+                    })
+                    .collect()
+            }
         };
         if let (Some(h), Some(_)) = (&self.opts.hatch, p.fill()) {
             let rings: Vec<Polyline> = subpaths.iter().filter(|s| s.points.len() >= 3).cloned().collect();
@@ -388,8 +408,10 @@ impl Walk<'_> {
         }
         let inv = m.inverse();
         let to_user = |p: Point| inv * (p - shift);
-        let users: Vec<Polyline> =
-            subpaths.iter().map(|sp| Polyline::new(sp.points.iter().map(|&p| to_user(p)).collect())).collect();
+        let users: Vec<Polyline> = subpaths
+            .iter()
+            .map(|sp| Polyline::new(sp.points.iter().map(|&p| to_user(p)).collect()))
+            .collect();
         let count: f64 = users.iter().map(|u| u.length() / period * pattern.len().max(2) as f64 / 2.0).sum();
         if !(count.is_finite() && self.painting.dashes as f64 + count <= MAX_DASHES as f64) {
             self.painting.dashes_dropped += 1;
