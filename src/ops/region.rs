@@ -624,7 +624,7 @@ fn meet(a: Point, d: Point, p: Point, q: Point, snap: f64, ts: &mut Vec<f64>) {
         let u = ap.perp_dot(d) / den;
         // A little slack on u: a crossing through the polygon's vertex is found by one of the
         // two edges there, whatever the rounding.
-        if t > 0.0 && t < 1.0 && u >= -1e-12 && u <= 1.0 + 1e-12 {
+        if t > 0.0 && t < 1.0 && (-1e-12..=1.0 + 1e-12).contains(&u) {
             ts.push(t);
         }
         return;
@@ -658,9 +658,11 @@ pub fn clip_to_region(path: &Polyline, region: &Region, keep: Keep) -> Vec<Polyl
 /// [`clip_to_region`] into `out`; returns the work done (segment–edge tests and point tests, for a
 /// caller's budget).
 pub fn clip_to_region_into(path: &Polyline, region: &Region, keep: Keep, out: &mut Vec<Polyline>) -> usize {
-    let kept = |s: Side| match (s, keep) {
-        (Side::Boundary, _) | (Side::Inside, Keep::Inside) | (Side::Outside, Keep::Outside) => true,
-        _ => false,
+    let kept = |s: Side| {
+        matches!(
+            (s, keep),
+            (Side::Boundary, _) | (Side::Inside, Keep::Inside) | (Side::Outside, Keep::Outside)
+        )
     };
     if path.points.len() < 2 {
         return 0;

@@ -32,7 +32,7 @@ pub(super) fn nested_svg_transforms(text: &str) -> Option<String> {
             && text.get(at.clone()).is_some_and(|s| s.starts_with("transform"))
             && at.start > el.start
             && at.end <= el.end
-            && val.start >= at.start + 1
+            && val.start > at.start
             && val.end < at.end;
         if !written {
             continue;
