@@ -83,7 +83,8 @@ const LAYER_ID_PREFIX: &str = "__penplot_layer_";
 pub struct SvgReport {
     /// Warnings for the user.
     pub warnings: Vec<String>,
-    /// Closed, filled shapes (outlines in page mm) with their pen, for hatching.
+    /// Closed, filled shapes (outlines in page mm, as the file gives them: not clipped) with their
+    /// pen, for a caller's own filling ([`SvgOptions::hatch`] hatches them clipped and occluded).
     pub filled: Vec<(u32, Vec<Polyline>)>,
 }
 
