@@ -111,6 +111,7 @@ pub fn read_svg(
     })?;
     let (text, layers, image_elements) = mark_layers(text, name)?;
     let text = fixups::nested_svg_transforms(&text).unwrap_or(text);
+    let empty_clips = fixups::empty_clip_paths(&text);
     let mut uopt = usvg::Options::default();
     if let Some(b) = base {
         uopt.resources_dir = Some(b.to_path_buf());
@@ -172,10 +173,10 @@ pub fn read_svg(
             painting.masks_approximated
         ));
     }
-    if painting.empty_clips > 0 {
+    if painting.empty_clips + empty_clips > 0 {
         ctx.report.warnings.push(format!(
-            "{name}: {} clip path(s) enclose no area: what they clip is not drawn",
-            painting.empty_clips
+            "{name}: {} clip path(s) are empty or enclose no area: what they clip is not drawn",
+            painting.empty_clips + empty_clips
         ));
     }
     // usvg drops the images it was not given; count them from the document itself.

@@ -57,9 +57,34 @@ pub(super) fn nested_svg_transforms(text: &str) -> Option<String> {
     Some(out)
 }
 
+/// The `clipPath` elements with nothing in them that something refers to (`url(#id)`): what they
+/// clip is not drawn (usvg drops it, as browsers do), which deserves a word to the user.
+pub(super) fn empty_clip_paths(text: &str) -> usize {
+    if !text.contains("clipPath") {
+        return 0;
+    }
+    let Ok(doc) = roxmltree::Document::parse_with_options(
+        text,
+        roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() },
+    ) else {
+        return 0;
+    };
+    doc.descendants()
+        .filter(|n| n.is_element() && n.tag_name().name() == "clipPath")
+        .filter(|n| !n.children().any(|c| c.is_element()))
+        .filter(|n| n.attribute("id").is_some_and(|id| text.contains(&format!("#{id})"))))
+        .count()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn counts_empty_clip_paths_in_use() {
+        let t = r#"<svg><clipPath id="a"/><clipPath id="b"><rect/></clipPath><clipPath id="c"></clipPath><g clip-path="url(#a)"/></svg>"#;
+        assert_eq!(empty_clip_paths(t), 1);
+    }
 
     #[test]
     fn moves_the_transform_of_nested_svg_onto_a_group() {
