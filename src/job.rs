@@ -42,6 +42,11 @@ pub struct Options {
     pub allow_outside_files: bool,
     /// How SVG text is drawn (`--text`): single-stroke faces (the default) or outlines.
     pub text: crate::input::svg::TextMode,
+    /// How SVG dashes are drawn (`--dashes pattern|solid`).
+    pub dashes: crate::input::DashMode,
+    /// Filled SVG shapes hide what they cover, in paint order (`--occlude`); for a scene, the
+    /// default of its `[[svg]]` items.
+    pub occlude: bool,
 }
 
 impl Options {
@@ -130,7 +135,11 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
         InputKind::Scene => {
             let text = String::from_utf8(bytes)
                 .map_err(|_| Error::input(format!("{path}: not a text file (a scene is UTF-8 TOML)")))?;
-            let scene_opts = crate::scene::SceneOptions { allow_outside_files: opts.allow_outside_files };
+            let scene_opts = crate::scene::SceneOptions {
+                allow_outside_files: opts.allow_outside_files,
+                svg_dashes: opts.dashes,
+                svg_occlude: opts.occlude,
+            };
             let mut scene = Scene::parse_with(&text, path, &scene_opts)?;
             scene.svg_text = opts.text;
             warnings.extend(scene.warnings.iter().cloned());
@@ -145,17 +154,17 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
                 }
                 None => crate::scene::DEFAULT_TOLERANCE,
             };
-            let svg_opts = crate::input::SvgOptions { tolerance: tol, layers: opts.layers, text: opts.text };
+            let svg_opts = crate::input::SvgOptions {
+                tolerance: tol,
+                layers: opts.layers,
+                text: opts.text,
+                dashes: opts.dashes,
+                occlude: opts.occlude,
+                hatch: opts.fill_hatch,
+            };
             let base = Path::new(path).parent();
-            let (mut d, report) = crate::input::read_svg(&bytes, path, base, &svg_opts)?;
+            let (d, report) = crate::input::read_svg(&bytes, path, base, &svg_opts)?;
             warnings.extend(report.warnings);
-            if let Some(h) = &opts.fill_hatch {
-                for (pen, rings) in &report.filled {
-                    for s in ops::hatch::hatch(rings, h) {
-                        d.add(*pen, s);
-                    }
-                }
-            }
             d
         }
         InputKind::Gcode => {

@@ -9,6 +9,11 @@
 //! Layers come from Inkscape layers (`<g inkscape:groupmode="layer">`) or, as an option, from stroke
 //! colour; pens are numbered in order of first appearance.
 
+mod fixups;
+mod paint;
+
+pub use paint::{CLIP_SNAP_MM, DOT_MM, MAX_DASHES};
+
 use crate::curve::{Bezier, Flattener, Segment};
 use crate::error::{Error, Result};
 use crate::geom::{Drawing, PageSize, Point, Polyline};
@@ -61,12 +66,36 @@ pub struct SvgOptions {
     pub layers: LayerMode,
     /// How text is drawn.
     pub text: TextMode,
+    /// Whether dashed strokes (`stroke-dasharray`) are drawn as their dashes or solid.
+    pub dashes: DashMode,
+    /// Whether filled shapes hide what they cover, in paint order (`--occlude`; off by default).
+    pub occlude: bool,
+    /// Hatch filled shapes with these settings (`--fill hatch`); the hatching is clipped and
+    /// occluded as the shape's outline is.
+    pub hatch: Option<crate::ops::hatch::Hatch>,
 }
 
 impl Default for SvgOptions {
     fn default() -> Self {
-        SvgOptions { tolerance: 0.05, layers: LayerMode::Inkscape, text: TextMode::Stroke }
+        SvgOptions {
+            tolerance: 0.05,
+            layers: LayerMode::Inkscape,
+            text: TextMode::Stroke,
+            dashes: DashMode::Pattern,
+            occlude: false,
+            hatch: None,
+        }
     }
+}
+
+/// How `stroke-dasharray` is drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DashMode {
+    /// The dashes, as a browser shows them (the default).
+    #[default]
+    Pattern,
+    /// Solid strokes, the pattern ignored (`--dashes solid`).
+    Solid,
 }
 
 /// CSS pixels per millimetre (SVG user units are CSS pixels, 96 per inch).
@@ -83,7 +112,8 @@ const LAYER_ID_PREFIX: &str = "__penplot_layer_";
 pub struct SvgReport {
     /// Warnings for the user.
     pub warnings: Vec<String>,
-    /// Closed, filled shapes (outlines in page mm) with their pen, for hatching.
+    /// Closed, filled shapes (outlines in page mm, as the file gives them: not clipped) with their
+    /// pen, for a caller's own filling ([`SvgOptions::hatch`] hatches them clipped and occluded).
     pub filled: Vec<(u32, Vec<Polyline>)>,
 }
 
@@ -109,6 +139,8 @@ pub fn read_svg(
         Error::input(format!("{name}: not UTF-8 text at byte {} (is it an SVG file?)", e.valid_up_to()))
     })?;
     let (text, layers, image_elements) = mark_layers(text, name)?;
+    let text = fixups::nested_svg_transforms(&text).unwrap_or(text);
+    let empty_clips = fixups::empty_clip_paths(&text);
     let mut uopt = usvg::Options::default();
     if let Some(b) = base {
         uopt.resources_dir = Some(b.to_path_buf());
@@ -146,8 +178,40 @@ pub fn read_svg(
         texts_without_glyphs: 0,
         images: 0,
         text: text::TextSetter::default(),
+        painting: paint::Painting::default(),
     };
     ctx.group(tree.root(), 1, usvg::Transform::identity(), &mut drawing);
+    if opts.occlude {
+        let painting = std::mem::take(&mut ctx.painting);
+        let lines: Vec<(usize, Polyline)> = painting.lines.iter().map(|(_, o, l)| (*o, l.clone())).collect();
+        let seen = crate::ops::occlude::occlude(&lines, &painting.fills, crate::ops::occlude::DEFAULT_BUDGET)
+            .map_err(|e| Error::input(format!("{name}: {}", e.message)))?;
+        for ((pen, _, _), pieces) in painting.lines.iter().zip(seen) {
+            for piece in pieces {
+                drawing.add(*pen, piece);
+            }
+        }
+        ctx.painting = painting;
+    }
+    let painting = &ctx.painting;
+    if painting.dashes_dropped > 0 {
+        ctx.report.warnings.push(format!(
+            "{name}: {} dashed stroke(s) drawn solid: their patterns would cut the file into more than {MAX_DASHES} dashes",
+            painting.dashes_dropped
+        ));
+    }
+    if painting.masks_approximated > 0 {
+        ctx.report.warnings.push(format!(
+            "{name}: {} mask(s) drawn as clips by their shapes' areas: their gradients, strokes, images or translucent groups are not followed exactly",
+            painting.masks_approximated
+        ));
+    }
+    if painting.empty_clips + empty_clips > 0 {
+        ctx.report.warnings.push(format!(
+            "{name}: {} clip path(s) are empty or enclose no area: what they clip is not drawn",
+            painting.empty_clips + empty_clips
+        ));
+    }
     // usvg drops the images it was not given; count them from the document itself.
     let (texts, images) = (ctx.texts_without_glyphs, ctx.images.max(image_elements));
     let text_warnings = ctx.text.warnings(name);
@@ -417,6 +481,7 @@ struct Walk<'a> {
     texts_without_glyphs: usize,
     images: usize,
     text: text::TextSetter,
+    painting: paint::Painting,
 }
 
 impl Walk<'_> {
@@ -428,6 +493,7 @@ impl Walk<'_> {
             _ => pen,
         };
         let t = parent.pre_concat(g.transform());
+        let saved = self.enter_group(g, t);
         for node in g.children() {
             match node {
                 usvg::Node::Group(child) => self.group(child, pen, t, out),
@@ -446,13 +512,16 @@ impl Walk<'_> {
                 usvg::Node::Image(_) => self.images += 1,
             }
         }
+        self.leave_group(saved);
     }
 
     /// Sets a text element in single-stroke faces, each stroke on the pen of its layer (or of
-    /// its colour).
+    /// its colour), clipped by the clip in force and, with `--occlude`, hidden by the fills painted
+    /// above it, as the paths around it are.
     fn stroke_text(&mut self, text: &usvg::Text, pen: u32, t: usvg::Transform, out: &mut Drawing) {
         let mut strokes = Vec::new();
         self.text.set(text, t, self.opts.tolerance, &mut strokes);
+        let mut lines = Vec::with_capacity(strokes.len());
         for (colour, s) in strokes {
             let pen = match self.opts.layers {
                 LayerMode::Color => {
@@ -463,9 +532,10 @@ impl Walk<'_> {
                 LayerMode::Inkscape => pen,
             };
             if s.is_finite() {
-                out.add(pen, s);
+                lines.push((pen, s));
             }
         }
+        self.paint_lines(lines, out);
     }
 
     /// Flattens a curve, but only where it can reach the viewport: a piece whose control points all
@@ -510,59 +580,13 @@ impl Walk<'_> {
             LayerMode::Single => 1,
             LayerMode::Inkscape => pen,
         };
-        let s = 1.0 / PX_PER_MM;
-        let map = |q: usvg::tiny_skia_path::Point| -> Point {
-            let (x, y) = (q.x as f64, q.y as f64);
-            Point::new(
-                (t.sx as f64 * x + t.kx as f64 * y + t.tx as f64) * s,
-                (t.ky as f64 * x + t.sy as f64 * y + t.ty as f64) * s,
-            )
-        };
-        let mut subpaths: Vec<Polyline> = Vec::new();
-        let mut cur: Vec<Point> = Vec::new();
-        let mut start = Point::ZERO;
-        for seg in p.data().segments() {
-            use usvg::tiny_skia_path::PathSegment as S;
-            match seg {
-                S::MoveTo(q) => {
-                    if cur.len() >= 2 {
-                        subpaths.push(Polyline::new(std::mem::take(&mut cur)));
-                    }
-                    start = map(q);
-                    cur = vec![start];
-                }
-                S::LineTo(q) => cur.push(map(q)),
-                S::QuadTo(c, q) => {
-                    let a = *cur.last().unwrap_or(&start);
-                    self.flatten_visible(Bezier { points: vec![a, map(c), map(q)] }, &mut cur, 0);
-                }
-                S::CubicTo(c1, c2, q) => {
-                    let a = *cur.last().unwrap_or(&start);
-                    self.flatten_visible(Bezier { points: vec![a, map(c1), map(c2), map(q)] }, &mut cur, 0);
-                }
-                S::Close => {
-                    if cur.last() != Some(&start) {
-                        cur.push(start);
-                    }
-                    if cur.len() >= 2 {
-                        subpaths.push(Polyline::new(std::mem::take(&mut cur)));
-                    }
-                    cur = vec![start];
-                }
-            }
-        }
-        if cur.len() >= 2 {
-            subpaths.push(Polyline::new(cur));
-        }
-        subpaths.retain(|s| s.is_finite());
+        let subpaths = self.subpaths(p.data(), t);
         if p.fill().is_some() {
             let closed: Vec<Polyline> = subpaths.iter().filter(|s| s.points.len() >= 3).cloned().collect();
             if !closed.is_empty() {
                 self.report.filled.push((pen, closed));
             }
         }
-        for sp in subpaths {
-            out.add(pen, sp);
-        }
+        self.paint_path(p, pen, t, &subpaths, out);
     }
 }
