@@ -353,6 +353,51 @@ fn hilbert_index(mut x: u32, mut y: u32) -> u64 {
     d
 }
 
+/// The cell ranges `(x0, x1, y0, y1)` (inclusive) an item covers in a uniform grid.
+pub type CellSpan = (usize, usize, usize, usize);
+
+/// Lists items in the cells of a uniform `nx × ny` grid, in compressed-row form: the items of cell
+/// `c = y · nx + x` are `ids[start[c]..start[c + 1]]`, in item order; `spans` gives each item's
+/// cells (`None`: none). A counting sort — one pass to count each cell's items, a prefix sum, one
+/// pass to place them — so the work and memory are linear in the listings, with no per-cell vector.
+///
+/// ```
+/// // Item 0 covers cells 0 and 1 of a 2 × 1 grid, item 1 only cell 1.
+/// let (start, ids) = penplot::geom::cell_lists(2, 1, [Some((0, 1, 0, 0)), Some((1, 1, 0, 0))].into_iter());
+/// assert_eq!(start, [0, 1, 3]);
+/// assert_eq!(ids, [0, 0, 1]);
+/// ```
+pub fn cell_lists(
+    nx: usize,
+    ny: usize,
+    spans: impl Iterator<Item = Option<CellSpan>> + Clone,
+) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; nx * ny + 1];
+    for (x0, x1, y0, y1) in spans.clone().flatten() {
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                start[y * nx + x + 1] += 1;
+            }
+        }
+    }
+    for k in 0..nx * ny {
+        start[k + 1] += start[k];
+    }
+    let mut fill = start.clone();
+    let mut ids = vec![0u32; start[nx * ny] as usize];
+    for (i, s) in spans.enumerate() {
+        if let Some((x0, x1, y0, y1)) = s {
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    ids[fill[y * nx + x] as usize] = i as u32;
+                    fill[y * nx + x] += 1;
+                }
+            }
+        }
+    }
+    (start, ids)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -9,7 +9,7 @@ mod rect;
 mod transform;
 
 pub use drawing::{Drawing, Layer};
-pub use grid::{spatial_order, PointGrid};
+pub use grid::{cell_lists, spatial_order, CellSpan, PointGrid};
 pub use page::{PageSize, PAPER_NAMES};
 pub use polyline::Polyline;
 pub use rect::Rect;

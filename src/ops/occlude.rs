@@ -141,29 +141,7 @@ impl BoxGrid {
                 ny = (ny / 2).max(1);
                 continue;
             }
-            let mut start = vec![0u32; nx * ny + 1];
-            for &(x0, x1, y0, y1) in spans.iter().flatten() {
-                for y in y0..=y1 {
-                    for x in x0..=x1 {
-                        start[y * nx + x + 1] += 1;
-                    }
-                }
-            }
-            for k in 0..nx * ny {
-                start[k + 1] += start[k];
-            }
-            let mut fill = start.clone();
-            let mut ids = vec![0u32; entries];
-            for (i, s) in spans.iter().enumerate() {
-                if let Some((x0, x1, y0, y1)) = *s {
-                    for y in y0..=y1 {
-                        for x in x0..=x1 {
-                            ids[fill[y * nx + x] as usize] = i as u32;
-                            fill[y * nx + x] += 1;
-                        }
-                    }
-                }
-            }
+            let (start, ids) = crate::geom::cell_lists(nx, ny, spans.iter().copied());
             return BoxGrid { start, ids, ..g };
         }
     }

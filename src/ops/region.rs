@@ -536,29 +536,7 @@ impl EdgeIndex {
             }
             // Long diagonal edges are listed in their bounding boxes' cells: enough for a query,
             // which visits only the cells its segment passes.
-            let mut start = vec![0u32; nx * ny + 1];
-            for e in &edges {
-                let (x0, x1, y0, y1) = span(e);
-                for y in y0..=y1 {
-                    for x in x0..=x1 {
-                        start[y * nx + x + 1] += 1;
-                    }
-                }
-            }
-            for k in 0..nx * ny {
-                start[k + 1] += start[k];
-            }
-            let mut fill = start.clone();
-            let mut ids = vec![0u32; entries];
-            for (i, e) in edges.iter().enumerate() {
-                let (x0, x1, y0, y1) = span(e);
-                for y in y0..=y1 {
-                    for x in x0..=x1 {
-                        ids[fill[y * nx + x] as usize] = i as u32;
-                        fill[y * nx + x] += 1;
-                    }
-                }
-            }
+            let (start, ids) = crate::geom::cell_lists(nx, ny, edges.iter().map(|e| Some(span(e))));
             return EdgeIndex { edges, bbox, origin: bbox.min, cell, nx, ny, start, ids, snap };
         }
     }
