@@ -11,9 +11,10 @@
 //! cargo run --release --example resvg_ink -- --worst 60 [--dir PATH] [--solid] [--occlude]
 //! ```
 //!
-//! Files left out, each named with its reason: those with `<text>` (glyphs come from whichever
-//! fonts are installed, not the ones the reference used), `<image>` (a plotter draws no rasters) and
-//! `filter` (filters add ink, such as blurs and floods, that no line can follow).
+//! Files left out, each named with its reason: those with `<image>` (a plotter draws no rasters)
+//! and `filter` (filters add ink, such as blurs and floods, that no line can follow). Text is
+//! measured: penplot sets it in single-stroke faces, whose strokes run inside the reference's
+//! outline glyphs of another font only approximately, so text files score lower than the rest.
 
 use penplot::input::{read_svg, DashMode, SvgOptions};
 use std::path::{Path, PathBuf};
@@ -79,9 +80,7 @@ impl Ink {
 
 /// Why a file is left out of the measure, if it is.
 fn left_out(text: &str) -> Option<&'static str> {
-    if text.contains("<text") {
-        Some("text (glyphs from the installed fonts, not the reference's)")
-    } else if text.contains("<image") {
+    if text.contains("<image") {
         Some("raster image (a plotter draws lines only)")
     } else if text.contains("filter=") || text.contains("<filter") {
         Some("filter (adds ink no line follows)")
