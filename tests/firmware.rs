@@ -139,11 +139,6 @@ fn cloexec(fd: &impl AsRawFd) {
 impl Firmware {
     /// Starts the firmware, waits for its banner and applies `settings` (`$120=100`…).
     fn start(build: &Path, settings: &[&str]) -> Firmware {
-        Firmware::start_at(build, settings, SPEEDUP)
-    }
-
-    /// [`Firmware::start`] with the firmware's clock `speedup` times the wall clock.
-    fn start_at(build: &Path, settings: &[&str], speedup: &str) -> Firmware {
         let dir = tempfile::tempdir().unwrap();
         std::fs::copy(build.join("EEPROM.DAT"), dir.path().join("EEPROM.DAT")).unwrap();
         let (master, mut tty) = TTYPort::pair().expect("a pseudo-terminal");
@@ -155,7 +150,7 @@ impl Firmware {
         let master = unsafe { OwnedFd::from_raw_fd(master.into_raw_fd()) };
         let stdout = master.try_clone().unwrap();
         let child = Command::new(build.join("grbl_sim.exe"))
-            .args(["-n", "-t", speedup, "-r", "0", "-s", "/dev/null", "-b", "blocks.out"])
+            .args(["-n", "-t", SPEEDUP, "-r", "0", "-s", "/dev/null", "-b", "blocks.out"])
             .current_dir(dir.path())
             .env("SIM_EXEC_LOG", dir.path().join("exec.out"))
             .stdin(Stdio::from(master))

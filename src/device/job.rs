@@ -169,7 +169,7 @@ fn hpgl_preamble(before: &[Vec<u8>]) -> Vec<Vec<u8>> {
     let mut setup: Vec<Vec<u8>> = Vec::new();
     let mut hp = hpgl::Interpreter::new();
     hp.run(&data, &mut |e| {
-        if let hpgl::Event::End { kind: hpgl::Kind::Instruction(mn), start, end } = e {
+        if let hpgl::Event::End { mnemonic: mn, start, end } = e {
             if &mn == b"IN" || &mn == b"DF" {
                 setup.clear();
             } else if !HPGL_MOTION.contains(&&mn) && !mn.starts_with(b"O") {

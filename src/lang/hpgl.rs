@@ -22,13 +22,6 @@ use crate::geom::{Point, Rect};
 /// still consumed).
 pub const MAX_LABEL: usize = 65_536;
 
-/// What kind of instruction ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    /// An HP-GL instruction, by its upper-case mnemonic.
-    Instruction([u8; 2]),
-}
-
 /// What the bytes fed to an [`Interpreter`] do.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Event<'a> {
@@ -71,8 +64,8 @@ pub enum Event<'a> {
     },
     /// An instruction ended; its bytes are `start..end` of the stream.
     End {
-        /// What ended.
-        kind: Kind,
+        /// Its upper-case mnemonic.
+        mnemonic: [u8; 2],
         /// Offset of its first mnemonic letter.
         start: usize,
         /// Offset after its last byte.
@@ -922,7 +915,7 @@ impl Interpreter {
             m => sink(Event::Unsupported(std::str::from_utf8(m).unwrap_or("??"))),
         }
         self.committed = end;
-        sink(Event::End { kind: Kind::Instruction(mn), start: self.start, end });
+        sink(Event::End { mnemonic: mn, start: self.start, end });
     }
 
     fn pe_byte(&mut self, b: u8, sink: &mut impl FnMut(Event<'_>)) {
@@ -1010,7 +1003,7 @@ pub fn split(data: &[u8], max: usize) -> Vec<Vec<u8>> {
     let mut steps: Vec<(usize, Option<(bool, i64)>)> = Vec::new();
     let mut on = |e: Event<'_>| match e {
         Event::Step { end, pe } => steps.push((end, pe)),
-        Event::End { kind: Kind::Instruction(mn), start, end } => {
+        Event::End { mnemonic: mn, start, end } => {
             let whole = &data[from..end];
             if whole.len() <= max || steps.is_empty() {
                 units.push(whole.to_vec());
