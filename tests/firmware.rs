@@ -1,13 +1,17 @@
 //! penplot against the real Grbl 1.1h firmware (`../shared/firmware/grbl`, its parser, planner and
 //! stepper timing run on this machine by the grbl-sim harness), on a pseudo-terminal.
 //!
-//! The firmware is built once into `target/tmp/grbl` (a lock directory keeps parallel test runs from
-//! building it twice) and runs with its clock sped up (`-t`); everything is checked on the
+//! The firmware is built once into `target/tmp/grbl-patched` (a lock directory keeps parallel test
+//! runs from building it twice), from a copy of its sources with three faults of the host harness
+//! put right ([`HARNESS_EDITS`]: interrupts that could interleave with the main program, dwells on
+//! the wall clock, a sleep per byte received), and runs with its clock sped up (`-t`); everything
+//! is checked on the
 //! firmware's own execution log (`SIM_EXEC_LOG`: every planner block the stepper starts, with the
 //! position in steps and the pen's PWM, and every machine state change), never on wall time. Each
 //! test waits on events — a line from the firmware, a line in its log, the exit of a process — and
 //! never sleeps to synchronise. Where the firmware cannot be built (no firmware sources, no C
-//! compiler or make) each test prints one line saying why and passes.
+//! compiler or make) each test prints one line saying why and passes; where it should build and
+//! does not, the tests fail.
 
 use serialport::{SerialPort, TTYPort};
 use std::io::{Read, Write};
@@ -41,33 +45,35 @@ fn on_path(tool: &str) -> bool {
     std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
 }
 
-/// The built firmware's folder (`grbl_sim.exe`, `EEPROM.DAT`), or why there is none.
-fn firmware() -> Result<&'static Path, &'static str> {
-    static BUILT: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+/// The built firmware's folder (`grbl_sim.exe`, `EEPROM.DAT`), or why there is none: `Ok(Err(why))`
+/// where this machine cannot build it (the tests skip), `Err(why)` where it should have and did
+/// not (the tests fail).
+fn firmware() -> Result<Result<&'static Path, &'static str>, &'static str> {
+    static BUILT: OnceLock<Result<Result<PathBuf, String>, String>> = OnceLock::new();
     BUILT
         .get_or_init(|| {
             let src = firmware_sources();
             if !src.join("build.sh").is_file() {
-                return Err(format!("no Grbl firmware sources at {}", src.display()));
+                return Ok(Err(format!("no Grbl firmware sources at {}", src.display())));
             }
             if !on_path("cc") && !on_path("gcc") {
-                return Err("no C compiler (cc) to build the Grbl firmware".into());
+                return Ok(Err("no C compiler (cc) to build the Grbl firmware".into()));
             }
             if !on_path("make") {
-                return Err("no make to build the Grbl firmware".into());
+                return Ok(Err("no make to build the Grbl firmware".into()));
             }
-            let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("grbl");
+            let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("grbl-patched");
             let exe = out.join("grbl_sim.exe");
             // Built before (the sources are read-only): reuse it.
             if exe.is_file() && out.join("EEPROM.DAT").is_file() {
-                return Ok(out);
+                return Ok(Ok(out));
             }
             // One build at a time across test processes: a lock directory.
             let lock = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("grbl.lock");
             let waited = Instant::now();
             while std::fs::create_dir(&lock).is_err() {
                 if exe.is_file() {
-                    return Ok(out);
+                    return Ok(Ok(out));
                 }
                 if waited.elapsed() > Duration::from_secs(300) {
                     let _ = std::fs::remove_dir(&lock); // a stale lock
@@ -76,28 +82,177 @@ fn firmware() -> Result<&'static Path, &'static str> {
             }
             let tmp =
                 PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("grbl.build.{}", std::process::id()));
-            let built = Command::new("bash")
-                .arg(src.join("build.sh"))
-                .arg(&tmp)
-                .stdout(Stdio::null())
-                .stderr(Stdio::piped())
-                .output();
-            let result = match built {
-                Ok(o) if o.status.success() => {
-                    let _ = std::fs::remove_dir_all(&out);
-                    std::fs::rename(&tmp, &out).map(|_| out.clone()).map_err(|e| e.to_string())
-                }
-                Ok(o) => Err(format!(
-                    "the Grbl firmware did not build: {}",
-                    String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("")
-                )),
-                Err(e) => Err(format!("cannot run build.sh: {e}")),
-            };
+            let result = build_patched(&src, &tmp).and_then(|()| {
+                let _ = std::fs::remove_dir_all(&out);
+                std::fs::rename(&tmp, &out).map(|_| out.clone()).map_err(|e| e.to_string())
+            });
             let _ = std::fs::remove_dir(&lock);
-            result
+            result.map(Ok)
         })
-        .as_deref()
+        .as_ref()
+        .map(|r| r.as_deref().map_err(String::as_str))
         .map_err(String::as_str)
+}
+
+/// Edits to a copy of the firmware's sources that put right three faults of the grbl-sim host
+/// harness (the firmware's own code is untouched but for where it takes the lock below).
+///
+/// First, the one thing an AVR gives Grbl that the harness does not: an interrupt never runs
+/// while the main program is inside `cli()`, and the main program never runs while an interrupt
+/// does. The harness runs the interrupts in a second host thread, so without help the two
+/// interleave: a flag set by the stepper interrupt (`EXEC_CYCLE_STOP`) is lost to the main
+/// program's read-modify-write of the same byte, and the machine stays in Run with its stepper
+/// stopped; the serial interrupt switches its transmitter off just after the main program queued a
+/// byte, and once the transmit buffer is full Grbl answers nothing again. Both were seen here (a
+/// demo stuck in Run for twenty minutes; a CI run where Grbl stopped answering mid-plot).
+///
+/// The build copies the sources and adds one recursive lock: the harness holds it while an
+/// interrupt runs; the main program holds it where Grbl relies on interrupts being held off (its
+/// `cli()` sections, queueing a byte with the transmitter's enable, waking the stepper).
+/// Each edit must match exactly where it is expected, so a change of firmware fails loudly.
+const HARNESS_EDITS: &[(&str, &str, &str, usize)] = &[
+    ("grbl/system.c", "  cli();\n", "  sim_isr_enter();\n", 8),
+    ("grbl/system.c", "  SREG = sreg;\n", "  sim_isr_exit(); (void)sreg;\n", 8),
+    ("grbl/serial.c", "  // Store data and advance head\n", "  sim_isr_enter();\n", 1),
+    ("grbl/serial.c", "  UCSR0B |=  (1 << UDRIE0);\n", "  UCSR0B |=  (1 << UDRIE0);\n  sim_isr_exit();\n", 1),
+    (
+        "grbl/stepper.c",
+        "  TIMSK1 |= (1<<OCIE1A);\n",
+        "  sim_isr_enter(); TIMSK1 |= (1<<OCIE1A); sim_isr_exit();\n",
+        1,
+    ),
+    (
+        "grbl/stepper.c",
+        "  TIMSK1 &= ~(1<<OCIE1A); // Disable Timer1 interrupt\n",
+        "  sim_isr_enter(); TIMSK1 &= ~(1<<OCIE1A); sim_isr_exit();\n",
+        1,
+    ),
+    ("grbl/sim/avr/interrupt.c", "compa_vect[i]();", "sim_isr_enter(); compa_vect[i](); sim_isr_exit();", 1),
+    ("grbl/sim/avr/interrupt.c", "compb_vect[i]();", "sim_isr_enter(); compb_vect[i](); sim_isr_exit();", 1),
+    ("grbl/sim/avr/interrupt.c", "ovf_vect[i]();", "sim_isr_enter(); ovf_vect[i](); sim_isr_exit();", 1),
+    (
+        "grbl/sim/serial.c",
+        "interrupt_SERIAL_UDRE();",
+        "sim_isr_enter(); interrupt_SERIAL_UDRE(); sim_isr_exit();",
+        1,
+    ),
+    (
+        "grbl/sim/serial.c",
+        "interrupt_SERIAL_RX();",
+        "sim_isr_enter(); interrupt_SERIAL_RX(); sim_isr_exit();",
+        1,
+    ),
+    // Grbl's main loop reads its receive buffer a byte at a time; the harness made it sleep before
+    // each byte (to give the interrupt thread a turn on one core), which costs it 50–100 µs of the
+    // host's clock a byte — on the firmware's clock, running faster, a few milliseconds a line that
+    // an AVR spends far less on. Only seen where the firmware waits on its main loop: after each
+    // pen change's dwell (20 ms each in the wireframe test).
+    (
+        "grbl/sim/serial.c",
+        "  platform_sleep(0);\n  return orig_serial_read();",
+        "  return orig_serial_read();",
+        1,
+    ),
+    // Dwells (`G4`, and the delays of Grbl's own code) on the firmware's clock: the harness slept
+    // the wall-clock time its nominal speed-up gives, so on a machine slower than that a `G4 P0.15`
+    // took a third of its time on the firmware's clock (found by the wireframe test: 6 % short).
+    (
+        "grbl/sim/util/delay.c",
+        "platform_sleep(i*1000/sim.speedup);",
+        "sim_wait_ticks((uint64_t)i * (F_CPU / 1000));",
+        1,
+    ),
+    (
+        "grbl/sim/util/delay.c",
+        "platform_sleep(i/sim.speedup);",
+        "sim_wait_ticks((uint64_t)i * (F_CPU / 1000000));",
+        1,
+    ),
+];
+
+/// The lock itself, appended to the harness's system_declares.c (linked into both its programs).
+const ISR_LOCK: &str = "
+#include <pthread.h>
+/* Recursive per thread: an interrupt sets Grbl's flags through the same cli() sections. */
+static pthread_mutex_t sim_isr_mutex = PTHREAD_MUTEX_INITIALIZER;
+__thread int sim_isr_depth;
+void sim_isr_enter(void) { if (sim_isr_depth++ == 0) pthread_mutex_lock(&sim_isr_mutex); }
+void sim_isr_exit(void) { if (--sim_isr_depth == 0) pthread_mutex_unlock(&sim_isr_mutex); }
+";
+
+/// A wait on the firmware's clock, appended to the harness's util/delay.c. Never with the lock
+/// held (an interrupt, or a `cli()` section): the clock could not advance.
+const SIM_WAIT: &str = "
+extern __thread int sim_isr_depth;
+void sim_wait_ticks(uint64_t ticks) {
+  if (sim_isr_depth > 0) { return; }
+  uint64_t end = sim.masterclock + ticks;
+  while (*(volatile uint64_t *)&sim.masterclock < end) { platform_sleep(20); }
+}
+";
+
+fn copy_tree(from: &Path, to: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(to)?;
+    for entry in std::fs::read_dir(from)? {
+        let entry = entry?;
+        let target = to.join(entry.file_name());
+        if entry.file_type()?.is_dir() {
+            copy_tree(&entry.path(), &target)?;
+        } else {
+            std::fs::copy(entry.path(), &target)?;
+            let mut perms = std::fs::metadata(&target)?.permissions();
+            #[allow(clippy::permissions_set_readonly_false)] // a private copy, to be edited
+            perms.set_readonly(false);
+            std::fs::set_permissions(&target, perms)?;
+        }
+    }
+    Ok(())
+}
+
+/// Builds the firmware from a copy of `src` with [`HARNESS_EDITS`] applied, into `out`.
+fn build_patched(src: &Path, out: &Path) -> Result<(), String> {
+    let copy = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("grbl.src.{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&copy);
+    copy_tree(src, &copy).map_err(|e| format!("cannot copy the firmware sources: {e}"))?;
+    let declare = "#include <stdint.h>\nvoid sim_isr_enter(void);\nvoid sim_isr_exit(void);\nvoid sim_wait_ticks(uint64_t ticks);\n";
+    let mut edited: Vec<&str> = Vec::new();
+    for &(file, find, replace, times) in HARNESS_EDITS {
+        let path = copy.join(file);
+        let text = std::fs::read_to_string(&path).map_err(|e| format!("{file}: {e}"))?;
+        let found = text.matches(find).count();
+        if found != times {
+            return Err(format!(
+                "{file}: expected {times} of {find:?}, found {found}: not the Grbl 1.1h sources"
+            ));
+        }
+        let mut text = text.replace(find, replace);
+        if !edited.contains(&file) {
+            text.insert_str(0, declare);
+            edited.push(file);
+        }
+        std::fs::write(&path, text).map_err(|e| format!("{file}: {e}"))?;
+    }
+    for (file, code) in [("grbl/sim/system_declares.c", ISR_LOCK), ("grbl/sim/util/delay.c", SIM_WAIT)] {
+        let path = copy.join(file);
+        let mut text = std::fs::read_to_string(&path).map_err(|e| format!("{file}: {e}"))?;
+        text.push_str(code);
+        std::fs::write(&path, text).map_err(|e| format!("{file}: {e}"))?;
+    }
+    let built = Command::new("bash")
+        .arg(copy.join("build.sh"))
+        .arg(out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .output();
+    let _ = std::fs::remove_dir_all(&copy);
+    match built {
+        Ok(o) if o.status.success() => Ok(()),
+        Ok(o) => Err(format!(
+            "the Grbl firmware did not build: {}",
+            String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("")
+        )),
+        Err(e) => Err(format!("cannot run build.sh: {e}")),
+    }
 }
 
 /// The firmware eats a core while it runs: one firmware test at a time.
@@ -110,11 +265,12 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
 macro_rules! firmware_or_skip {
     () => {
         match firmware() {
-            Ok(dir) => dir,
-            Err(why) => {
+            Ok(Ok(dir)) => dir,
+            Ok(Err(why)) => {
                 println!("skipped: {why}");
                 return;
             }
+            Err(why) => panic!("{why}"),
         }
     };
 }
@@ -245,6 +401,8 @@ enum Event {
     Block { t: f64, at: (i64, i64), pwm: i64 },
     /// The machine state changed: firmware time, state, position.
     State { t: f64, state: u32, at: (i64, i64) },
+    /// The pen's PWM changed (`M3 S…`/`M5`): firmware time.
+    Pen { t: f64 },
 }
 
 struct Log {
@@ -273,6 +431,7 @@ impl Log {
                     state: num(2) as u32,
                     at: (num(3) as i64, num(4) as i64),
                 }),
+                Some(&"P") => events.push(Event::Pen { t: num(1) }),
                 _ => {}
             }
         }
@@ -306,6 +465,41 @@ impl Log {
         }
     }
 
+    /// The stepper's idle time between the first block and the end of the job: `(all, starved)`
+    /// in firmware seconds. A pen change makes Grbl wait for its planner to empty (a spindle
+    /// change synchronises) and dwell, so an idle spell with a pen change in it is the job's own;
+    /// one without is the planner run dry — the stream did not keep it fed.
+    fn idle_seconds(&self) -> (f64, f64) {
+        let (mut all, mut starved) = (0.0, 0.0);
+        let mut since: Option<(f64, bool)> = None; // idle since, a pen change in it
+        let (mut started, mut pen_at) = (false, f64::NEG_INFINITY);
+        for e in &self.events {
+            match *e {
+                Event::Block { .. } => started = true,
+                Event::Pen { t } => {
+                    pen_at = t;
+                    if let Some((_, pen)) = since.as_mut() {
+                        *pen = true;
+                    }
+                }
+                // The log gives the pen change the tick the idle spell starts in, just before it.
+                Event::State { t, state, .. } if started => match (state, since) {
+                    (0, None) => since = Some((t, pen_at >= t - 1e-3)),
+                    (s, Some((t0, pen))) if s != 0 => {
+                        all += t - t0;
+                        if !pen {
+                            starved += t - t0;
+                        }
+                        since = None;
+                    }
+                    _ => {}
+                },
+                _ => {}
+            }
+        }
+        (all, starved)
+    }
+
     /// Idle after having moved: the firmware has nothing left to do.
     fn finished(&self) -> bool {
         self.blocks() > 0 && matches!(self.events.last(), Some(Event::State { state: 0, .. }))
@@ -327,6 +521,7 @@ impl Log {
                     last = (at, t);
                 }
                 Event::State { t, at, .. } => last = (at, t),
+                Event::Pen { .. } => {}
             }
         }
         if let Some((from, down, t0)) = open {
@@ -478,38 +673,81 @@ fn scene(dir: &Path, name: &str, strokes: &[Vec<[f64; 2]>]) -> String {
     name.to_string()
 }
 
-#[test]
-fn the_demo_plots_on_the_real_firmware() {
+/// Plots `input` with `plot --device grbl-servo` on a fresh firmware and checks it from the
+/// execution log: every pen-down segment drawn in order, no Alarm, the stream never letting the
+/// planner run dry, and the plot-time model within 3 % of the firmware's clock.
+fn plots_in_its_predicted_time(name: &str, input: &str) {
     let build = firmware_or_skip!();
     let _one = serial();
     let t0 = Instant::now();
     let fw = Firmware::start(build, &[]);
     let work = tempfile::tempdir().unwrap();
-    let demo = root().join("examples/demo.toml");
-    let demo = demo.to_str().unwrap();
-    let gcode = gcode_of(demo, "grbl-servo", work.path());
-    let (code, err) = finish(fw.penplot(&["plot", demo, "--device", "grbl-servo"], work.path()));
+    let gcode = gcode_of(input, "grbl-servo", work.path());
+    let (code, err) = finish(fw.penplot(&["plot", input, "--device", "grbl-servo"], work.path()));
     assert_eq!(code, 0, "{err}");
-    let log = fw.wait_log("the end of the demo", Log::finished);
+    let log = fw.wait_log("the end of the job", Log::finished);
     let (blocks, _) = check_drawn(&log, &gcode, 0);
     assert!(!log.states().contains(&STATE_ALARM), "no Alarm");
     let fw_s = log.executed_seconds();
     let predicted = predicted_seconds(&gcode);
     if let Some(d) = std::env::var_os("PENPLOT_FIRMWARE_DUMP") {
-        std::fs::write(Path::new(&d).join("demo.gcode"), &gcode).unwrap();
-        std::fs::write(Path::new(&d).join("demo.exec"), fw.exec_log()).unwrap();
+        std::fs::write(Path::new(&d).join(format!("{name}.gcode")), &gcode).unwrap();
+        std::fs::write(Path::new(&d).join(format!("{name}.exec")), fw.exec_log()).unwrap();
     }
+    let (idle, starved) = log.idle_seconds();
     println!(
-        "demo: {blocks} pen-down blocks drawn in order, {} blocks in all, {fw_s:.2} s of firmware time \
-         (the model: {predicted:.2} s, {:+.2} %), {:.1} s wall",
+        "{name}: {blocks} pen-down blocks drawn in order, {} blocks in all, {fw_s:.2} s of firmware time \
+         (the model: {predicted:.2} s, {:+.2} %), stepper idle {:.2} % ({starved:.3} s starved), {:.1} s wall",
         log.blocks(),
         100.0 * (predicted / fw_s - 1.0),
+        100.0 * idle / fw_s,
         t0.elapsed().as_secs_f64()
     );
+    assert!(starved <= 0.01 * fw_s, "the stream let the planner run dry for {starved:.2} s");
     assert!(
         (predicted / fw_s - 1.0).abs() < 0.03,
         "the model says {predicted:.2} s, the firmware took {fw_s:.2} s"
     );
+}
+
+#[test]
+fn the_demo_plots_on_the_real_firmware() {
+    let demo = root().join("examples/demo.toml");
+    plots_in_its_predicted_time("demo", demo.to_str().unwrap());
+}
+
+/// Two wireframes, hidden lines removed and dashed: many short strokes and pen lifts.
+#[test]
+fn a_wireframe_plots_on_the_real_firmware() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("wireframe.toml");
+    std::fs::write(
+        &scene,
+        r#"[page]
+size = "a4"
+landscape = true
+
+[[wireframe]]
+model = "torus"
+params = { radius = 30, tube = 10, segments = 24, rings = 12 }
+rotate = [60, 0, 20]
+projection = "perspective"
+camera = { eye = [0, -200, 120], target = [0, 0, 0], up = [0, 0, 1], fov = 40 }
+hidden = "remove"
+at = [150, 100]
+size = 90
+
+[[wireframe]]
+model = "cube"
+params = { size = 2 }
+projection = "isometric"
+hidden = "dashed"
+at = [60, 60]
+size = 50
+"#,
+    )
+    .unwrap();
+    plots_in_its_predicted_time("wireframe", scene.to_str().unwrap());
 }
 
 /// The plot-time model's seconds for a G-code job on `grbl-servo` (Grbl's planner on the host,
@@ -521,16 +759,14 @@ fn predicted_seconds(gcode: &str) -> f64 {
 
 /// 10,000 lines of G-code (20 strokes of 500 points: circles of 0.6 mm chords turning 3° a step, with
 /// a 90° corner after each, so both the look-ahead and the junction rule matter), streamed
-/// with `plot` to the firmware: every block executed in order, none twice, and the plot-time model
-/// no more than the firmware's clock and close to it.
+/// with `plot` to the firmware: every block executed in order, none twice, the planner never run
+/// dry by the stream (the stepper idle only at pen changes), and the plot-time model close to the
+/// firmware's clock.
 ///
-/// The firmware's clock runs ten times the wall clock, so it needs about 800 lines a wall second; a
-/// loaded host cannot always answer its `ok`s that fast, and the firmware then slows down for want
-/// of data on its own clock (as no machine at its real speed would): 2–5 % on this machine with
-/// builds running beside it.
+/// The harness runs the firmware's clock as fast as this machine allows (two to three times the
+/// wall clock here), so the host must answer `ok`s faster than for a real machine: 200 lines a
+/// wall second.
 #[test]
-#[ignore = "minutes on a loaded machine, where the harness has also been seen to garble a line (Grbl error 20): \
-            run with `cargo test --release --test firmware -- --ignored`"]
 fn ten_thousand_lines_run_in_order_in_the_predicted_time() {
     let build = firmware_or_skip!();
     let _one = serial();
@@ -567,16 +803,16 @@ fn ten_thousand_lines_run_in_order_in_the_predicted_time() {
         std::fs::write(Path::new(&d).join("10k.gcode"), &gcode).unwrap();
         std::fs::write(Path::new(&d).join("10k.exec"), fw.exec_log()).unwrap();
     }
+    let (idle, starved) = log.idle_seconds();
     println!(
-        "10k lines: {blocks} pen-down blocks drawn in order, {fw_s:.2} s of firmware time (the model: {predicted:.2} s, {:+.2} %)",
-        100.0 * (predicted / fw_s - 1.0)
+        "10k lines: {blocks} pen-down blocks drawn in order, {fw_s:.2} s of firmware time (the model: {predicted:.2} s, {:+.2} %), \
+         stepper idle {:.2} % ({starved:.3} s starved)",
+        100.0 * (predicted / fw_s - 1.0),
+        100.0 * idle / fw_s
     );
-    // Where the host fed the planner (the demo) the model is within 3 %; here the firmware, its
-    // clock ten times the wall clock, runs 800 blocks a wall second and is starved now and then by
-    // a loaded host (blocks at cruise taking several times their planned time), which only ever
-    // adds time: the model may not be above the firmware's time, and not far below it.
+    assert!(starved <= 0.01 * fw_s, "the stream let the planner run dry for {starved:.2} s");
     assert!(
-        predicted <= fw_s * 1.005 && predicted >= fw_s * 0.90,
+        (predicted / fw_s - 1.0).abs() < 0.03,
         "the model says {predicted:.2} s, the firmware took {fw_s:.2} s"
     );
 }

@@ -562,6 +562,53 @@ fn grbl_stops_safely_on_cancel_hold_reset_pen_up() {
     assert_eq!(&rep.executed[..drawn], &sent[..drawn]);
 }
 
+/// A Grbl that goes on answering, in Run, but whose position never changes again (its stepper
+/// stopped: seen on the real firmware's host harness) is a device error once the liveness limit
+/// has passed, not a plot that waits for ever: held, reset, pen up, and nothing confirmed that was
+/// not executed.
+#[test]
+fn grbl_in_run_that_never_moves_is_found_held_reset_and_the_pen_lifted() {
+    use penplot::device::grbl::{stream_grbl_units, GrblOptions};
+    use penplot::device::{Faults, GrblSim, PlotJob};
+    let code: String = (0..400).map(|i| format!("G1 X{} Y{}\n", i % 50, i / 50)).collect();
+    let job = PlotJob::gcode(&code, None);
+    let (mut master, mut slave) = pty();
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let faults = Faults { wedged_at: Some(1500), ..Faults::default() };
+    let sim = std::thread::spawn(move || {
+        GrblSim { rate: 20_000.0, faults }.run(&mut master, || d2.load(Ordering::SeqCst))
+    });
+    let o = GrblOptions { timeout: Duration::from_millis(600), ..GrblOptions::default() };
+    let mut rec = penplot::device::Recorder::default();
+    let r = stream_grbl_units(&mut slave, &job.units, 0, 0, &o, &mut rec);
+    done.store(true, Ordering::SeqCst);
+    let rep = sim.join().unwrap();
+    let e = r.expect_err("a machine that stopped moving is an error");
+    assert_eq!(e.kind, penplot::ErrorKind::Device, "{}", e.message);
+    assert_eq!(e.exit_code(), 3);
+    assert!(e.message.contains("has not moved"), "{}", e.message);
+    assert_eq!(rep.resets, 1, "reset once");
+    assert_eq!(rep.executed.last().map(String::as_str), Some("M5"), "the pen goes up last");
+    let drawn = rep.executed.len() - 1;
+    let bytes: usize = rep.executed[..drawn].iter().map(|l| l.len() + 1).sum();
+    assert!(bytes <= 1500, "nothing executed after the wedge ({drawn} lines, {bytes} bytes)");
+    assert!(rec.confirmed <= drawn, "{} confirmed, {drawn} drawn", rec.confirmed);
+}
+
+#[test]
+fn grbl_status_reports_give_the_position_in_either_version() {
+    use penplot::device::grbl::{parse_status, GrblState};
+    let s = parse_status("<Run|MPos:188.456,130.620,0.000|Bf:0,28|FS:3000,30>").unwrap();
+    assert_eq!((s.state, s.free_blocks, s.position), (GrblState::Run, Some(0), Some([188.456, 130.62, 0.0])));
+    let s = parse_status("<Idle,MPos:1.000,-2.500,3.000,WPos:0.000,0.000,0.000>").unwrap();
+    assert_eq!(s.position, Some([1.0, -2.5, 3.0]));
+    let s = parse_status("<Hold:0|WPos:5.000,6.000,0.000|FS:0,0>").unwrap();
+    assert_eq!(s.position, Some([5.0, 6.0, 0.0]));
+    assert_eq!(parse_status("<Run|MPos:1.0,x,0|Bf:3,1>").unwrap().position, None);
+    assert_eq!(parse_status("<Run|Bf:3,1>").unwrap().position, None);
+}
+
 #[test]
 fn an_instruction_longer_than_the_buffer_goes_in_pieces() {
     // A label of 3 kB for a 1 kB buffer: text cannot be re-issued in parts as coordinates can.

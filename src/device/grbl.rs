@@ -126,13 +126,17 @@ pub enum GrblState {
     Other,
 }
 
-/// A parsed status report: the state and, when the report has it (`Bf:`), the free planner blocks.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A parsed status report: the state and, when the report has them, the free planner blocks
+/// (`Bf:`) and the position (`MPos:` or `WPos:`).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GrblStatus {
     /// The machine state.
     pub state: GrblState,
     /// Free planner blocks (`Bf:<blocks>,<bytes>`), if reported.
     pub free_blocks: Option<u32>,
+    /// The position in machine or work coordinates (whichever `$10` asks for), if reported: it
+    /// changes with every step, so a machine in Run whose position stays put has stopped moving.
+    pub position: Option<[f64; 3]>,
 }
 
 /// Parses a status report line (`<…>`); `None` for any other line.
@@ -156,7 +160,13 @@ pub fn parse_status(line: &str) -> Option<GrblStatus> {
         .find_map(|f| f.strip_prefix("Bf:"))
         .and_then(|b| b.split(',').next())
         .and_then(|b| b.trim().parse().ok());
-    Some(GrblStatus { state, free_blocks })
+    // 1.1 separates fields with `|`, 0.9 with `,` as well: the three numbers after the tag.
+    let position = ["MPos:", "WPos:"].iter().find_map(|tag| {
+        let at = body.find(tag)? + tag.len();
+        let mut n = body[at..].split([',', '|']).map(|v| v.trim().parse::<f64>().ok());
+        Some([n.next()??, n.next()??, n.next().flatten().unwrap_or(0.0)])
+    });
+    Some(GrblStatus { state, free_blocks, position })
 }
 
 /// Seconds each G-code line keeps the machine busy, by a simple model that errs long: the length of
@@ -215,6 +225,9 @@ struct Link<'a> {
     /// Idle reports in a row.
     idle_reports: usize,
     polled: Option<Instant>,
+    /// Since when the reports have said Run at one and the same position (`None`: moving, or not
+    /// in Run, or no position reported).
+    still_since: Option<Instant>,
 }
 
 impl<'a> Link<'a> {
@@ -227,6 +240,7 @@ impl<'a> Link<'a> {
             reports: 0,
             idle_reports: 0,
             polled: None,
+            still_since: None,
         }
     }
 
@@ -253,6 +267,10 @@ impl<'a> Link<'a> {
             self.heard = Instant::now();
             if let Some(s) = parse_status(l) {
                 self.idle_reports = if s.state == GrblState::Idle { self.idle_reports + 1 } else { 0 };
+                let still = s.state == GrblState::Run
+                    && s.position.is_some()
+                    && self.status.is_some_and(|p| p.state == GrblState::Run && p.position == s.position);
+                self.still_since = if still { self.still_since.or(Some(Instant::now())) } else { None };
                 self.status = Some(s);
                 self.reports += 1;
             }
@@ -587,6 +605,18 @@ fn stream_lines(
                         Stop::PenUp,
                     ));
                 }
+                // A stepper that stopped in mid-move (a firmware fault, a driver that lost its
+                // enable): Run, answering, and never a step, for longer than any move takes to
+                // show one (a position changes with every step; dwells and holds are not Run).
+                if let Some(still) = link.still_since.map(|t| t.elapsed()).filter(|t| *t > opts.timeout) {
+                    return Err((
+                        Error::device(format!(
+                            "Grbl says Run but has not moved for {:.0} s: its motion stopped (a firmware or driver fault): check the machine, then plot again with --resume",
+                            still.as_secs_f64()
+                        )),
+                        Stop::HoldReset,
+                    ));
+                }
             }
             Some(r) if r.starts_with('[') || r.starts_with('$') || r.is_empty() => {}
             Some(r) => {
@@ -651,6 +681,9 @@ pub fn stream_grbl(
 /// A simulated Grbl controller: banner on start, a 128-byte receive buffer, a planner of
 /// [`GRBL_PLANNER`] lines (a line is acknowledged `ok` when it moves into the planner), lines executed
 /// at `rate` bytes per second, real-time hold/resume/reset, overflow recorded, faults injected.
+/// Its status reports give a position that advances with the work done; wedged
+/// ([`Faults::wedged_at`]) it goes on answering and reporting Run but executes nothing until a
+/// reset, as a Grbl whose stepper has stopped.
 pub struct GrblSim {
     /// Bytes per second.
     pub rate: f64,
@@ -697,6 +730,8 @@ impl GrblSim {
         let mut stalls = f.stall_at.clone();
         let mut refuse_next = false;
         let mut refused_at: Option<Instant> = None;
+        let mut done_bytes = 0.0f64;
+        let (mut wedged, mut wedge_done) = (false, false);
         loop {
             let Some(n) = super::sim::read_some(port, &mut inbuf) else {
                 // The link is gone: the machine finishes what it planned.
@@ -729,10 +764,14 @@ impl GrblSim {
                     stalls.remove(k);
                     stalled_until = Some(Instant::now() + Duration::from_millis(f.stall_ms));
                 }
+                if !wedge_done && f.wedged_at.is_some_and(|w| received >= w) {
+                    wedge_done = true;
+                    wedged = true;
+                }
                 match b {
                     b'?' => out.extend_from_slice(
                         format!(
-                            "<{}|MPos:0,0,0|Bf:{},{}>\r\n",
+                            "<{}|MPos:{:.3},0,0|Bf:{},{}>\r\n",
                             if held {
                                 "Hold:0"
                             } else if planner.is_empty() && !rx.contains(&b'\n') {
@@ -740,6 +779,8 @@ impl GrblSim {
                             } else {
                                 "Run"
                             },
+                            // A position that advances with the work done, as a machine's does.
+                            (done_bytes + credit) / 100.0,
                             16 - planner.len().min(16),
                             GRBL_RX - rx.len()
                         )
@@ -754,6 +795,7 @@ impl GrblSim {
                         rx.clear();
                         planner.clear();
                         held = false;
+                        wedged = false;
                         rep.resets += 1;
                         out.extend_from_slice(BANNER);
                     }
@@ -798,7 +840,7 @@ impl GrblSim {
             if stalled_until.is_some_and(|t| now >= t) {
                 stalled_until = None;
             }
-            if !held && stalled_until.is_none() {
+            if !held && stalled_until.is_none() && !wedged {
                 credit += now.duration_since(last).as_secs_f64() * self.rate;
             }
             last = now;
@@ -808,6 +850,7 @@ impl GrblSim {
                     break;
                 }
                 credit -= cost;
+                done_bytes += cost;
                 if let Some(l) = planner.pop_front() {
                     rep.executed.push(l);
                 }
