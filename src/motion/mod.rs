@@ -13,7 +13,12 @@
 //! [`gcode_time`] plans a G-code program read by the one G-code interpreter
 //! ([`crate::lang::gcode`]); [`Limits::of`] takes the limits from a device profile. Validated against
 //! the real Grbl 1.1h firmware's own clock in `tests/firmware.rs`.
+//!
+//! [`Dda`] and [`Trapezoid`] are what a simulated machine executes: the steps of each move
+//! (Bresenham's DDA) and the moment of each step (a rest-to-rest velocity profile).
 
+mod dda;
 mod planner;
 
+pub use dda::{Dda, Trapezoid};
 pub use planner::{gcode_time, Limits, Planner, GRBL_LOOKAHEAD};
