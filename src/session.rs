@@ -184,14 +184,21 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
     let mut mon = SessionMonitor {
         obs,
         eta: crate::ops::eta::TimeLeft {
-            motion_s: total_s * (1.0 - start as f64 / job.units.len().max(1) as f64),
+            // A simulated HP-GL plotter moves its motors, `speed` times faster than the plotter.
+            motion_s: total_s * (1.0 - start as f64 / job.units.len().max(1) as f64) / speed,
             total_bytes: 0,
             byte_rate: line_rate,
-            link_only: simulated,
+            link_only: simulated && gcode,
             start_bytes: 0,
             // What the device holds ahead of the pen: an HP-GL buffer less its reserve, Grbl's
             // receive buffer (its planner is not counted: lines, not bytes).
             buffered: profile.serial.buffer.saturating_sub(profile.serial.reserve),
+            motion_by_byte: if gcode {
+                Vec::new()
+            } else {
+                let left = total_s * (1.0 - start as f64 / job.units.len().max(1) as f64) / speed;
+                crate::device::pace::Timeline::new(&units, &crate::device::Pace::of(&profile)).by_byte(left)
+            },
         },
         began: Instant::now(),
         strokes: ends.last().map_or(0, |e| e.1),
@@ -398,12 +405,14 @@ fn lines_bytes(lines: &[String]) -> Vec<u8> {
 }
 
 /// Runs the simulated device of `profile`'s kind (HP-GL plotter, Grbl or Marlin controller) on
-/// `port` at `rate` bytes per second until `stop()`.
+/// `port` at `rate` bytes per second until `stop()`. An HP-GL plotter moves its motors at the
+/// profile's speeds, `speedup` times faster on the wall clock, and its sheet is what the steps drew.
 fn run_device(
     profile: &Profile,
     paper: &str,
     flow: Flow,
     rate: f64,
+    speedup: f64,
     port: &mut (impl std::io::Read + std::io::Write),
     stop: impl Fn() -> bool,
 ) -> Result<Drawn> {
@@ -422,8 +431,13 @@ fn run_device(
             let mut cfg = crate::device::SimConfig::new(profile.serial.buffer, rate, &model_of(profile));
             cfg.flow = flow;
             cfg.hard_clip = [p.x_range[0], p.y_range[0], p.x_range[1], p.y_range[1]];
+            cfg.motors = Some(crate::device::Motors {
+                unit_mm: profile.unit_mm,
+                speed: profile.speed.clone(),
+                speedup,
+            });
             let r = crate::device::Simulator::new(cfg).run(port, stop);
-            Drawn { bytes: r.plotted, overflowed: r.overflowed }
+            Drawn { bytes: r.carriage.drawn, overflowed: r.overflowed }
         }
     })
 }
@@ -452,6 +466,10 @@ fn open(
     baud: u32,
     line_rate: f64,
 ) -> Result<(Box<dyn ReadWrite>, Option<SimulatedDevice>, String)> {
+    let speedup = match target {
+        Target::Simulator { speed, .. } => speed.max(0.01),
+        Target::Port(_) => 1.0,
+    };
     match target {
         Target::Port(path) => {
             let p = serialport::new(path, baud)
@@ -479,14 +497,15 @@ fn open(
             let d2 = done.clone();
             let (profile, paper) = (profile.clone(), paper.to_string());
             let thread = std::thread::spawn(move || {
-                run_device(&profile, &paper, flow, line_rate, &mut master, move || d2.load(Ordering::SeqCst))
+                let stop = move || d2.load(Ordering::SeqCst);
+                run_device(&profile, &paper, flow, line_rate, speedup, &mut master, stop)
             });
             let name = slave.name().unwrap_or_else(|| "the simulated plotter".into());
             Ok((Box::new(slave), Some(SimulatedDevice { done, thread }), name))
         }
         #[cfg(not(unix))]
         Target::Simulator { .. } => {
-            let _ = (profile, paper, line_rate);
+            let _ = (profile, paper, line_rate, speedup);
             Err(Error::usage("the simulated plotter needs pseudo-terminals, which this system does not have"))
         }
     }
@@ -556,7 +575,8 @@ pub fn serve(req: &ServeRequest, ready: impl FnOnce(&str)) -> Result<Served> {
         l > 0 && start.elapsed().as_millis() as u64 > l + idle_ms
     };
     let rate = req.profile.serial.baud as f64 / 10.0 * req.speed.max(0.01);
-    let drawn = run_device(&req.profile, &req.paper, flow, rate, &mut watched, idle_over);
+    let drawn =
+        run_device(&req.profile, &req.paper, flow, rate, req.speed.max(0.01), &mut watched, idle_over);
     if let Some(l) = &req.link {
         if std::fs::read_link(l).is_ok_and(|t| t == std::path::Path::new(&name)) {
             let _ = std::fs::remove_file(l);

@@ -318,6 +318,7 @@ fn time_left_uses_the_link_on_a_simulator_and_the_pace_once_known() {
         link_only: true,
         start_bytes: 0,
         buffered: 896,
+        motion_by_byte: Vec::new(),
     };
     assert!((t.left(0, 0.0) - 19.2).abs() < 1e-9);
     // 2 KiB sent, of which 896 bytes still wait in the plotter's buffer: 17,280 bytes to draw.

@@ -5,7 +5,7 @@
 //! put away as far as the link allows.
 
 use penplot::device::{
-    stream_units, Faults, Flow, Pace, PlotJob, Recorder, SimConfig, Simulator, StreamOptions,
+    stream_units, Faults, Flow, Motors, Pace, PlotJob, Recorder, SimConfig, Simulator, StreamOptions,
 };
 use penplot::input::parse_hpgl;
 use penplot::ErrorKind;
@@ -62,7 +62,21 @@ fn run(flow: Flow, faults: Faults) -> (penplot::Result<()>, penplot::device::Sim
     slave.set_timeout(Duration::from_millis(5)).unwrap();
     let mut cfg = SimConfig::new(BUFFER, 50_000.0, "7475A");
     cfg.flow = flow;
-    cfg.speed = SPEED;
+    let pace = options(flow).pace;
+    cfg.motors = Some(Motors {
+        unit_mm: pace.unit_mm,
+        speed: penplot::profile::Speed {
+            pen_down_mm_s: pace.pen_down_mm_s,
+            pen_up_mm_s: pace.pen_up_mm_s,
+            accel_mm_s2: pace.accel_mm_s2,
+            pen_lift_s: 0.0,
+            pen_change_s: 0.0,
+            axis_mm_s: None,
+            axis_accel_mm_s2: None,
+            junction_deviation_mm: None,
+        },
+        speedup: 1.0,
+    });
     cfg.faults = faults;
     let stop = Arc::new(AtomicBool::new(false));
     let s2 = stop.clone();

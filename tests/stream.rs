@@ -279,11 +279,14 @@ fn interrupt_and_resume(device: &str, baud: &str, profile: Option<String>) {
     let device = device.as_str();
     let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
     let out = dir.path().join("plotted.svg");
-    // At the real 9600 baud the demo takes about 3.5 s: interrupt it once the plotter has
-    // confirmed something (the checkpoint appears; it is written at most every 0.5 s).
+    // Interrupt it once the plotter has confirmed something (the checkpoint appears; it is
+    // written at most every 0.5 s).
     let checkpoint = dir.path().join("demo.toml.checkpoint");
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
         .args(["plot", demo, "--device", device, "--baud", baud, "--simulate", out.to_str().unwrap()])
+        // The simulated plotter moves its motors: four times its speed puts a few strokes on the
+        // sheet by the time the first checkpoint is written (half a second in), not all of them.
+        .args(["--speed", "4"])
         .current_dir(dir.path())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -297,10 +300,11 @@ fn interrupt_and_resume(device: &str, baud: &str, profile: Option<String>) {
     assert!(err.contains("stopped by Ctrl-C") && err.contains("--resume"), "{err}");
     let cp = std::fs::read_to_string(&checkpoint).unwrap();
     assert!(cp.contains("confirmed = ") && !cp.contains("confirmed = 0\n"), "{cp}");
-    // The pen was lifted and put away after the abort: the sheet ends with PU;SP0;.
+    // The pen was put away after the abort (the sheet is what the plotter's motors and pen did,
+    // and a pen goes back to its stall only lifted): it ends with SP0.
     let sheet = std::fs::read(dir.path().join("plotted.svg.sheet")).unwrap();
     assert!(
-        sheet.ends_with(b"PU;SP0;"),
+        sheet.ends_with(b";SP0;"),
         "{}",
         String::from_utf8_lossy(&sheet[sheet.len().saturating_sub(40)..])
     );

@@ -16,7 +16,7 @@ pub use grbl::{stream_grbl, GrblReport, GrblSim, GrblSimReport};
 pub use job::{Checkpoint, PlotJob};
 pub use marlin::{numbered, stream_marlin, MarlinReport, MarlinSim};
 pub use pace::Pace;
-pub use sim::{Faults, SimConfig, SimReport, Simulator};
+pub use sim::{Carriage, Faults, Motors, SimConfig, SimReport, Simulator};
 pub use stream::{
     query_hard_clip, split_instructions, stream_hpgl, stream_units, Flow, ReadWrite, StreamOptions,
     StreamReport,

@@ -107,6 +107,15 @@ impl Timeline {
         Timeline { ends, cum }
     }
 
+    /// `(byte, seconds of motion complete by it)` for each move, the seconds scaled so that the
+    /// whole job takes `total` (the shape of the time over the bytes, for
+    /// [`crate::ops::eta::TimeLeft::motion_by_byte`]).
+    pub(crate) fn by_byte(&self, total: f64) -> Vec<(usize, f64)> {
+        let all = self.cum.last().copied().unwrap_or(0.0);
+        let k = if all > 0.0 { total / all } else { 0.0 };
+        self.ends.iter().zip(&self.cum[1..]).map(|(&e, &c)| (e, c * k)).collect()
+    }
+
     /// Seconds of motion the plotter holds when it has taken `consumed` of the `sent` bytes off its
     /// buffer: the move it is carrying out (the last completed by a consumed byte) and every move
     /// completed by the bytes still in its buffer.

@@ -7,12 +7,19 @@
 //! stalls, XOFF storms, corrupted replies and lost XONs, an RS-232 error, an unplugged cable, a
 //! power cycle, a plotter that hangs (silent, or answering but taking nothing).
 //!
-//! With [`SimConfig::speed`] set, pen moves take time as on a real plotter: it takes an
-//! instruction's coordinate pair (or a `CI`) off its buffer, then carries the move out, taking
-//! nothing more meanwhile — a long stroke keeps the buffer full while the plotter answers queries.
+//! With [`SimConfig::motors`] set, the plotter moves motors ([`Carriage`]): each move it takes off
+//! its buffer becomes whole steps of its two motors, distributed by a DDA ([`crate::motion::Dda`]),
+//! each step at its moment on the move's rest-to-rest velocity profile
+//! ([`crate::motion::Trapezoid`]) with the profile's speeds and accelerations (per axis where the
+//! profile gives them), the pen taking its lift and change times. It carries each move out on
+//! the wall clock (divided by [`Motors::speedup`]) before taking anything more — a long stroke keeps
+//! the buffer full while the plotter answers queries — and [`SimReport`] gives its own clock, the
+//! steps and top step rates of each motor, and what the pen drew, made from the steps.
 
 use super::stream::Flow;
 use crate::lang::hpgl::{Control, DeviceControl, Event, Interpreter};
+use crate::motion::{Dda, Trapezoid};
+use crate::profile::Speed;
 use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
@@ -93,9 +100,9 @@ pub struct SimConfig {
     pub hard_clip: [i64; 4],
     /// Faults to inject.
     pub faults: Faults,
-    /// Plotter units per second a pen move takes, pen up or down (0: moves take no time). The
-    /// buffer drains at [`SimConfig::rate`] between moves and not at all during one.
-    pub speed: f64,
+    /// The plotter's motors (`None`: moves take no time). The buffer drains at
+    /// [`SimConfig::rate`] between moves and not at all during one.
+    pub motors: Option<Motors>,
     /// What is already on the sheet (an earlier run of the same job): the plotter carries on from
     /// it, including an instruction cut off by an unplugged cable, and [`SimReport::plotted`] holds it
     /// all.
@@ -112,7 +119,7 @@ impl SimConfig {
             flow: Flow::BufferQuery,
             hard_clip: [0, 0, 10365, 7962],
             faults: Faults::default(),
-            speed: 0.0,
+            motors: None,
             sheet: Vec::new(),
         }
     }
@@ -135,6 +142,169 @@ pub struct SimReport {
     pub unplugged: bool,
     /// What arrived after the plotter went silent ([`Faults::silent_at`]).
     pub ignored: Vec<u8>,
+    /// What its motors did (with [`SimConfig::motors`]).
+    pub carriage: Carriage,
+}
+
+/// A plotter's motors: one step is one plotter unit on either axis.
+#[derive(Clone, Debug)]
+pub struct Motors {
+    /// One plotter unit (one step), mm.
+    pub unit_mm: f64,
+    /// The profile's speeds, accelerations and pen times.
+    pub speed: Speed,
+    /// How many times faster than the plotter it runs on the wall clock (the `--speed` of
+    /// `--simulate`); its own clock ([`Carriage::seconds`]) is the plotter's.
+    pub speedup: f64,
+}
+
+/// The carriage and pen of a simulated plotter, moved step by step.
+#[derive(Clone, Debug, Default)]
+pub struct Carriage {
+    /// Where the steps have put the pen, plotter units (steps from the origin).
+    pub position: [i64; 2],
+    /// The plotter's own clock: every move's profile and every pen lift, drop and change, s.
+    pub seconds: f64,
+    /// Steps taken by each motor.
+    pub steps: [u64; 2],
+    /// Each motor's highest step rate (steps a second, from the interval between two of its
+    /// steps; its first step in a move from the move's start).
+    pub max_step_rate: [f64; 2],
+    /// What the pen drew, as HP-GL made from the steps (`SP`, then `PU x,y;PD x,y,…;` in plotter
+    /// units at the ends of the moves): a sheet drawn by the motors, not by the job's numbers.
+    pub drawn: Vec<u8>,
+    down: bool,
+    /// The pen in the holder (0: none).
+    pen: u32,
+    /// A `PD` of [`Carriage::drawn`] is open (the pen is drawing from the last point written).
+    open: bool,
+    /// The pen-down speed, lowered by a slower `VS`, mm/s (`None`: the profile's).
+    v_down: Option<f64>,
+}
+
+impl Carriage {
+    /// Carries out one thing the interpreter reports, returning the plotter's seconds for it.
+    pub fn execute(&mut self, e: &Event<'_>, m: &Motors) -> f64 {
+        let sp = &m.speed;
+        match *e {
+            Event::Move { to, down, .. } => {
+                let target = [steps_of(to.x), steps_of(to.y)];
+                let d = [target[0] - self.position[0], target[1] - self.position[1]];
+                let lift = self.set_down(down, sp.pen_lift_s);
+                if down && !self.open {
+                    // A stroke starts where the pen went down.
+                    let [x, y] = self.position;
+                    self.drawn.extend_from_slice(format!("PU{x},{y};PD").as_bytes());
+                    self.open = true;
+                } else if down {
+                    self.drawn.push(b',');
+                }
+                let secs = self.step(d, down, m);
+                if down {
+                    let [x, y] = self.position;
+                    self.drawn.extend_from_slice(format!("{x},{y}").as_bytes());
+                }
+                lift + secs
+            }
+            Event::PenState(down) => self.set_down(down, sp.pen_lift_s),
+            Event::SelectPen(pen) if pen != self.pen => {
+                self.close();
+                self.drawn.extend_from_slice(format!("SP{pen};").as_bytes());
+                // Putting a pen back and taking one are half a change each (`SP0` only puts back).
+                let halves = u32::from(self.pen != 0) + u32::from(pen != 0);
+                self.pen = pen;
+                let secs = sp.pen_change_s * f64::from(halves) / 2.0;
+                self.seconds += secs;
+                secs
+            }
+            Event::Velocity(v) if v.is_finite() && v > 0.0 => {
+                self.v_down = Some(self.v_down.unwrap_or(f64::INFINITY).min(v * 10.0));
+                0.0
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// A lift or a drop, if the pen changes state: its time.
+    fn set_down(&mut self, down: bool, lift_s: f64) -> f64 {
+        if self.down == down {
+            return 0.0;
+        }
+        self.down = down;
+        if !down {
+            self.close();
+        }
+        self.seconds += lift_s;
+        lift_s
+    }
+
+    /// Steps a move of `d` through the DDA, timing each step on the move's profile.
+    fn step(&mut self, d: [i64; 2], down: bool, m: &Motors) -> f64 {
+        let sp = &m.speed;
+        let unit = m.unit_mm.max(1e-9);
+        let len_mm = (d[0] as f64).hypot(d[1] as f64) * unit;
+        if len_mm <= 0.0 {
+            return 0.0;
+        }
+        let mut v =
+            if down { sp.pen_down_mm_s.min(self.v_down.unwrap_or(f64::INFINITY)) } else { sp.pen_up_mm_s };
+        let mut a = sp.accel_mm_s2;
+        // An axis moving |dᵢ| of the move's length L runs at v·|dᵢ|/L: its own limit caps v.
+        for i in 0..2 {
+            let share = d[i].unsigned_abs() as f64 * unit / len_mm;
+            if share > 0.0 {
+                if let Some(ax) = sp.axis_mm_s {
+                    v = v.min(ax[i] / share);
+                }
+                if let Some(ax) = sp.axis_accel_mm_s2 {
+                    a = a.min(ax[i] / share);
+                }
+            }
+        }
+        let profile = Trapezoid::new(len_mm, v, a);
+        let dda = Dda::new(d[0], d[1]);
+        let ticks = dda.ticks() as f64;
+        let mut last = [0.0f64; 2];
+        for (k, s) in dda.enumerate() {
+            let t = profile.time_at(len_mm * (k as f64 + 1.0) / ticks);
+            for i in 0..2 {
+                if s[i] != 0 {
+                    self.position[i] += i64::from(s[i]);
+                    self.steps[i] += 1;
+                    let dt = t - last[i];
+                    if dt > 0.0 {
+                        self.max_step_rate[i] = self.max_step_rate[i].max(1.0 / dt);
+                    }
+                    last[i] = t;
+                }
+            }
+        }
+        let secs = profile.seconds();
+        self.seconds += secs;
+        secs
+    }
+
+    fn close(&mut self) {
+        if self.open {
+            self.drawn.push(b';');
+            self.open = false;
+        }
+    }
+
+    /// Ends [`Carriage::drawn`] (closes an open stroke).
+    pub fn finish(&mut self) {
+        self.close();
+    }
+}
+
+/// Plotter units as whole steps (a coordinate beyond any plotter's travel saturates, a
+/// non-finite one is the origin: the interpreter reports neither for a valid job).
+fn steps_of(v: f64) -> i64 {
+    if v.is_finite() {
+        v.round().clamp(-1e12, 1e12) as i64
+    } else {
+        0
+    }
 }
 
 /// A simulated plotter on one end of a link.
@@ -166,6 +336,8 @@ impl Simulator {
         for &b in &rep.plotted {
             hp.feed(b, &mut |_| {});
         }
+        let at = hp.state().pos;
+        rep.carriage.position = [steps_of(at.x), steps_of(at.y)];
         let mut credit = 0.0f64;
         let mut last = Instant::now();
         let mut inbuf = [0u8; 4096];
@@ -348,20 +520,24 @@ impl Simulator {
                 let b = buf.pop_front().unwrap_or(b';');
                 credit -= 1.0;
                 rep.plotted.push(b);
-                let mut units = 0.0;
+                let mut secs = 0.0;
+                let carriage = &mut rep.carriage;
                 hp.feed(b, &mut |e| match e {
-                    Event::Move { from, to, .. } => units += from.distance(to),
                     Event::Output(mn) if &mn == b"OI" => output_reply = Some(cfg.model.clone()),
                     Event::Output(mn) if &mn == b"OH" => {
                         let h = cfg.hard_clip;
                         output_reply = Some(format!("{},{},{},{}", h[0], h[1], h[2], h[3]));
                     }
-                    _ => {}
+                    e => {
+                        if let Some(m) = &cfg.motors {
+                            secs += carriage.execute(&e, m);
+                        }
+                    }
                 });
-                if cfg.speed > 0.0 && units > 0.0 {
+                if let Some(m) = cfg.motors.as_ref().filter(|_| secs > 0.0) {
                     // Carry the move out before taking anything more.
-                    let secs = (units / cfg.speed).min(3600.0);
-                    moving_until = Some(now + Duration::from_secs_f64(secs));
+                    let wall = (secs / m.speedup.max(1e-6)).min(3600.0);
+                    moving_until = Some(now + Duration::from_secs_f64(wall));
                     credit = 0.0;
                 }
             }
@@ -419,6 +595,7 @@ impl Simulator {
                 std::thread::sleep(Duration::from_millis(1));
             }
         }
+        rep.carriage.finish();
         rep
     }
 }

@@ -4,9 +4,11 @@
 //! ahead of the pen, so what is left counts from what was sent less that. Before the plot has shown
 //! its pace, the estimate is a prior: the larger of the plot-time model (motion) and those bytes at
 //! the link's byte rate (a plot of many short strokes at 9600 baud is bound by the line, not the
-//! pen) — or, on a simulator, which consumes at the byte rate and moves no motors, the byte time
-//! alone, which is then exact. On a real device the estimate moves to the pace actually observed,
-//! fully so by a fifth of the way.
+//! pen) — or, on a simulated controller, which consumes at the byte rate and moves no motors, the
+//! byte time alone, which is then exact. What is left of the motion is the model's time of what is
+//! not yet drawn, located in the bytes where the job's moves are ([`TimeLeft::motion_by_byte`]);
+//! on a real device (and on the simulated HP-GL plotter, which moves motors) the estimate moves to
+//! the pace actually observed against the model's, fully so by a fifth of the way.
 
 /// Estimates the time left of a stream.
 #[derive(Clone, Debug)]
@@ -24,6 +26,11 @@ pub struct TimeLeft {
     /// Bytes the device holds unplotted once its buffer is full (its buffer less the reserve kept
     /// free): sent is not drawn until they drain.
     pub buffered: usize,
+    /// Where the model's time falls in the bytes: `(byte, seconds of motion complete once that
+    /// byte is drawn)`, increasing, in the same seconds as [`TimeLeft::motion_s`] (for an HP-GL job
+    /// whose bytes are far from even in time: a short `PD` of a long stroke). Empty: the motion is
+    /// spread evenly over the bytes.
+    pub motion_by_byte: Vec<(usize, f64)>,
 }
 
 impl TimeLeft {
@@ -31,10 +38,10 @@ impl TimeLeft {
     ///
     /// ```
     /// let t = penplot::ops::eta::TimeLeft {
-    ///     motion_s: 100.0, total_bytes: 1000, byte_rate: 10.0, link_only: false, start_bytes: 0,
-    ///     buffered: 0,
+    ///     motion_s: 100.0, total_bytes: 1000, byte_rate: 100.0, link_only: false, start_bytes: 0,
+    ///     buffered: 0, motion_by_byte: Vec::new(),
     /// };
-    /// assert_eq!(t.left(0, 0.0), 100.0); // the model and the link both say 100 s
+    /// assert_eq!(t.left(0, 0.0), 100.0); // the model says 100 s, the link 10 s
     /// // Half done in 10 s: the pace says 10 s more, and by now it is trusted entirely.
     /// assert!((t.left(500, 10.0) - 10.0).abs() < 1e-9);
     /// ```
@@ -47,13 +54,28 @@ impl TimeLeft {
         if self.link_only {
             return link;
         }
-        let prior = (self.motion_s * remaining / total).max(link);
-        let done_here = drawn.saturating_sub(self.start_bytes) as f64;
+        // The model's seconds done once `b` bytes are drawn.
+        let done_by = |b: usize| {
+            if self.motion_by_byte.is_empty() {
+                self.motion_s * (b as f64 / total).min(1.0)
+            } else {
+                let k = self.motion_by_byte.partition_point(|m| m.0 < b);
+                if k == 0 {
+                    0.0
+                } else {
+                    self.motion_by_byte[k - 1].1
+                }
+            }
+        };
+        let model_left = (self.motion_s - done_by(drawn)).max(0.0);
+        let prior = model_left.max(link);
+        let done_here = done_by(drawn) - done_by(self.start_bytes);
         if done_here <= 0.0 || elapsed <= 0.0 {
             return prior;
         }
-        let observed = remaining * elapsed / done_here;
-        let w = (1.0 - (done_here / total) / 0.2).clamp(0.0, 1.0);
+        // The pace observed against the model's, trusted fully by a fifth of the way.
+        let observed = (model_left * elapsed / done_here).max(link);
+        let w = (1.0 - (done_here / self.motion_s.max(1e-9)) / 0.2).clamp(0.0, 1.0);
         w * prior + (1.0 - w) * observed
     }
 }

@@ -1,0 +1,100 @@
+//! The simulated HP-GL plotter moves motors: the demo streamed to it, over a real pseudo-terminal,
+//! is carried out step by step (Bresenham's DDA, each step timed on the move's velocity profile),
+//! and what its steps drew, how long its own clock says it took and how fast each motor stepped
+//! are checked against the job, the plot-time model and the profile.
+
+use penplot::device::{stream_units, Motors, PlotJob, SimConfig, SimReport, Simulator, StreamOptions};
+use penplot::input::parse_hpgl;
+use penplot::profile::Profile;
+use serialport::{SerialPort, TTYPort};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// The demo as HP-GL for `device`, with the model's plot time for it.
+fn demo(device: &str) -> (Vec<u8>, f64, Profile) {
+    let profile = Profile::find(device).unwrap();
+    let opts = penplot::job::Options { optimize: true, device: Some(device.into()), ..Default::default() };
+    let (d, _) =
+        penplot::job::load(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml"), &opts).unwrap();
+    let (data, _) = penplot::job::to_hpgl_for(&d, &profile, &opts).unwrap();
+    let t = penplot::job::plot_time(&d, &data, &profile);
+    (data, t, profile)
+}
+
+/// Streams `data` to a simulated plotter with `profile`'s motors, `speedup` times faster than it.
+fn plot(data: &[u8], profile: &Profile, speedup: f64) -> SimReport {
+    let (mut master, mut slave) = TTYPort::pair().expect("a pseudo-terminal");
+    master.set_timeout(Duration::from_millis(2)).unwrap();
+    slave.set_timeout(Duration::from_millis(20)).unwrap();
+    let mut cfg = SimConfig::new(profile.serial.buffer, 1e6, "7475A");
+    cfg.motors = Some(Motors { unit_mm: profile.unit_mm, speed: profile.speed.clone(), speedup });
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let sim = std::thread::spawn(move || Simulator::new(cfg).run(&mut master, || d2.load(Ordering::SeqCst)));
+    let job = PlotJob::hpgl(data, 256);
+    let opts = StreamOptions { reserve: profile.serial.reserve, ..StreamOptions::default() };
+    stream_units(&mut slave, &job.units, 0, 0, &opts, &mut penplot::device::Quiet).unwrap();
+    done.store(true, Ordering::SeqCst);
+    sim.join().unwrap()
+}
+
+#[test]
+fn the_demo_is_drawn_by_the_steps_in_the_models_time_within_the_profiles_speeds() {
+    for device in ["hp7475a", "draftmaster"] {
+        let (data, model_s, profile) = demo(device);
+        // The plotter's own clock does not depend on how fast the wall clock lets it run.
+        let rep = plot(&data, &profile, 500.0);
+        let c = &rep.carriage;
+        assert!(!rep.overflowed, "{device}");
+        // What the steps drew is the job, to the step (the job's coordinates are whole units).
+        let want = parse_hpgl(&data).strokes;
+        let got = parse_hpgl(&c.drawn).strokes;
+        assert_eq!(got.len(), want.len(), "{device}: strokes");
+        for ((gp, g), (wp, w)) in got.iter().zip(&want) {
+            assert_eq!((gp, g.len()), (wp, w.len()), "{device}: pen and points");
+            for (p, q) in g.iter().zip(w) {
+                assert!((p.x - q.x).abs() <= 1.0 && (p.y - q.y).abs() <= 1.0, "{device}: {p:?} vs {q:?}");
+            }
+        }
+        // Every step was taken: each motor's count is the sum of its moves' lengths in units.
+        let mut hp = penplot::lang::hpgl::Interpreter::new();
+        let mut expect = [0u64; 2];
+        let mut at = [0i64; 2];
+        for &b in &data {
+            hp.feed(b, &mut |e| {
+                if let penplot::lang::hpgl::Event::Move { to, .. } = e {
+                    let t = [to.x.round() as i64, to.y.round() as i64];
+                    expect[0] += (t[0] - at[0]).unsigned_abs();
+                    expect[1] += (t[1] - at[1]).unsigned_abs();
+                    at = t;
+                }
+            });
+        }
+        assert_eq!(c.steps, expect, "{device}");
+        assert_eq!(c.position, at, "{device}: the carriage ends where the job does");
+        // No motor ever stepped faster than the fastest the profile allows along its axis.
+        let sp = &profile.speed;
+        for i in 0..2 {
+            let mut v = sp.pen_down_mm_s.max(sp.pen_up_mm_s);
+            if let Some(ax) = sp.axis_mm_s {
+                v = v.min(ax[i]);
+            }
+            let limit = v / profile.unit_mm;
+            assert!(
+                c.max_step_rate[i] <= limit * (1.0 + 1e-9),
+                "{device}: motor {i}: {} > {limit}",
+                c.max_step_rate[i]
+            );
+            assert!(c.max_step_rate[i] > 0.5 * limit, "{device}: motor {i} reached {}", c.max_step_rate[i]);
+        }
+        // The plotter's clock agrees with the plot-time model.
+        let diff = c.seconds / model_s - 1.0;
+        println!("{device}: plotter {:.2} s, model {model_s:.2} s ({:+.2} %)", c.seconds, 100.0 * diff);
+        assert!(
+            diff.abs() < 0.02,
+            "{device}: the plotter took {:.2} s, the model says {model_s:.2} s",
+            c.seconds
+        );
+    }
+}
