@@ -188,7 +188,8 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
             motion_s: total_s * (1.0 - start as f64 / job.units.len().max(1) as f64) / speed,
             total_bytes: 0,
             byte_rate: line_rate,
-            link_only: simulated && gcode,
+            // Only the simulated Grbl moves no motors (the real firmware is in tests/firmware.rs).
+            link_only: simulated && flow == Flow::Grbl,
             start_bytes: 0,
             // What the device holds ahead of the pen: an HP-GL buffer less its reserve, Grbl's
             // receive buffer (its planner is not counted: lines, not bytes).
@@ -422,8 +423,22 @@ fn run_device(
             Drawn { bytes: lines_bytes(&r.executed), overflowed: r.overflowed }
         }
         Flow::Marlin => {
-            let r = crate::device::MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default() }
-                .run(port, stop);
+            let motors = crate::device::MarlinMotors {
+                motors: crate::device::Motors {
+                    unit_mm: profile.unit_mm,
+                    speed: profile.speed.clone(),
+                    speedup,
+                },
+                limits: crate::motion::Limits::of(profile),
+                dialect: profile.gcode.clone(),
+            };
+            let r = crate::device::MarlinSim {
+                corrupt_every: 0,
+                seed: 0,
+                faults: Default::default(),
+                motors: Some(motors),
+            }
+            .run(port, stop);
             Drawn { bytes: lines_bytes(&r), overflowed: false }
         }
         _ => {

@@ -368,7 +368,8 @@ fn marlin_survives_seeded_fault_runs() {
             let stop = Arc::new(AtomicBool::new(false));
             let s2 = stop.clone();
             let sim = std::thread::spawn(move || {
-                MarlinSim { corrupt_every: 40, seed, faults }.run(&mut master, || s2.load(Ordering::SeqCst))
+                MarlinSim { corrupt_every: 40, seed, faults, motors: None }
+                    .run(&mut master, || s2.load(Ordering::SeqCst))
             });
             let r =
                 stream_marlin_units(&mut slave, units, pre, start, Duration::from_millis(600), pen_up, rec);

@@ -98,3 +98,63 @@ fn the_demo_is_drawn_by_the_steps_in_the_models_time_within_the_profiles_speeds(
         );
     }
 }
+
+/// The demo streamed to the simulated Marlin with motors (its queue planned ahead as the firmware
+/// plans it): every line carried out in order, the carriage where the job ends to the step, and
+/// the machine's clock against the plot-time model.
+#[test]
+fn marlin_carries_the_demo_out_in_the_models_time() {
+    // The profile's corners are stops; at a junction deviation of 0.02 mm the queue's look-ahead
+    // decides the speed through them, planned again as each move starts.
+    let mut cornering = Profile::find("marlin").unwrap();
+    cornering.speed.junction_deviation_mm = Some(0.02);
+    for profile in [Profile::find("marlin").unwrap(), cornering] {
+        marlin_demo(&profile);
+    }
+}
+
+fn marlin_demo(profile: &Profile) {
+    use penplot::device::{stream_marlin, MarlinMotors, MarlinSim};
+    let opts = penplot::job::Options { optimize: true, device: Some("marlin".into()), ..Default::default() };
+    let (d, _) =
+        penplot::job::load(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml"), &opts).unwrap();
+    let (code, _) = penplot::job::to_gcode(&d, &opts).unwrap();
+    let model_s = penplot::job::plot_time(&d, &code, profile);
+    let text = String::from_utf8(code).unwrap();
+    let (mut master, mut slave) = TTYPort::pair().expect("a pseudo-terminal");
+    master.set_timeout(Duration::from_millis(2)).unwrap();
+    slave.set_timeout(Duration::from_millis(20)).unwrap();
+    let motors = MarlinMotors {
+        motors: Motors { unit_mm: profile.unit_mm, speed: profile.speed.clone(), speedup: 500.0 },
+        limits: penplot::motion::Limits::of(profile),
+        dialect: profile.gcode.clone(),
+    };
+    let sim = MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default(), motors: Some(motors) };
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let th = std::thread::spawn(move || sim.run_motors(&mut master, || d2.load(Ordering::SeqCst)));
+    stream_marlin(&mut slave, &text, Duration::from_secs(10), |_, _| {}).unwrap();
+    done.store(true, Ordering::SeqCst);
+    let out = th.join().unwrap().unwrap();
+    let lines: Vec<&str> =
+        text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with(';')).collect();
+    assert_eq!(out.executed, lines, "every line, once, in order");
+    // The carriage is where the job's last move ends, in whole steps (µm).
+    let plot = penplot::input::parse_gcode(&text, profile.gcode.as_ref());
+    let last = plot.strokes.iter().flat_map(|s| s.iter()).last().copied();
+    assert!(last.is_some());
+    let home = [0i64, 0]; // the demo's G-code ends with `G0 X0 Y0`
+    assert_eq!(out.carriage.position, home);
+    let diff = out.carriage.seconds / model_s - 1.0;
+    let jd = profile.speed.junction_deviation_mm.unwrap_or(0.0);
+    println!(
+        "marlin (junction deviation {jd} mm): machine {:.2} s, model {model_s:.2} s ({:+.2} %)",
+        out.carriage.seconds,
+        100.0 * diff
+    );
+    assert!(
+        diff.abs() < 0.02,
+        "the machine took {:.2} s, the model says {model_s:.2} s",
+        out.carriage.seconds
+    );
+}

@@ -143,7 +143,7 @@ fn marlin_resends_corrupted_lines_over_fifty_seeded_runs() {
         let done = Arc::new(AtomicBool::new(false));
         let d2 = done.clone();
         let sim = std::thread::spawn(move || {
-            MarlinSim { corrupt_every: 8, seed, faults: Default::default() }
+            MarlinSim { corrupt_every: 8, seed, faults: Default::default(), motors: None }
                 .run(&mut master, || d2.load(Ordering::SeqCst))
         });
         let rep = stream_marlin(&mut slave, &code, Duration::from_secs(5), |_, _| {}).unwrap();
@@ -166,7 +166,7 @@ fn marlin_that_always_asks_to_resend_ends_the_stream() {
     let done = Arc::new(AtomicBool::new(false));
     let d2 = done.clone();
     let sim = std::thread::spawn(move || {
-        MarlinSim { corrupt_every: 1, seed: 7, faults: Default::default() }
+        MarlinSim { corrupt_every: 1, seed: 7, faults: Default::default(), motors: None }
             .run(&mut master, || d2.load(Ordering::SeqCst))
     });
     let e = stream_marlin(&mut slave, &code, Duration::from_secs(5), |_, _| {}).unwrap_err();

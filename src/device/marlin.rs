@@ -5,6 +5,9 @@
 //! resend path is exercised.
 
 use crate::error::{Error, Result};
+use crate::geom::Point;
+use crate::lang::gcode::Event as GcodeEvent;
+use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
 
@@ -256,11 +259,209 @@ pub struct MarlinSim {
     /// Other faults (positions in bytes received): stalls answered with `busy` keep-alives, a
     /// halting error, an unplugged cable, a power cycle.
     pub faults: super::Faults,
+    /// Motors ([`MarlinMotors`]); `None`: every line is carried out the moment it arrives.
+    pub motors: Option<MarlinMotors>,
+}
+
+/// The motors of a simulated Marlin: a queue of [`MARLIN_PLANNER`] lines (a line is acknowledged
+/// once it is in the queue; with the queue full the acknowledgement waits for the first line to
+/// be carried out), each move planned when it starts over the moves queued behind it to end at
+/// rest ([`crate::motion::front_of_queue`], junction deviation and per-axis limits from the
+/// profile), stepped by the DDA on the wall clock divided by the speed-up, pen commands and dwells
+/// waiting for the queue to empty first.
+#[derive(Clone, Debug)]
+pub struct MarlinMotors {
+    /// Steps (µm for the `marlin` profile), speeds, speed-up.
+    pub motors: super::Motors,
+    /// The machine's limits for the planner.
+    pub limits: crate::motion::Limits,
+    /// The dialect's pen commands.
+    pub dialect: Option<crate::profile::GcodeDialect>,
+}
+
+/// Lines a simulated Marlin plans ahead (Marlin's `BLOCK_BUFFER_SIZE` on 8-bit boards; its command
+/// queue in front of the planner is not simulated, so fewer than [`MARLIN_QUEUE`] are held).
+pub const MARLIN_PLANNER: usize = 16;
+
+/// What a simulated Marlin did with its motors.
+#[derive(Clone, Debug, Default)]
+pub struct MarlinCarriage {
+    /// The carriage, moved step by step.
+    pub carriage: super::Carriage,
+    /// The lines carried out, in order.
+    pub executed: Vec<String>,
+}
+
+/// A queued line: its text and what it asks of the machine.
+struct Queued {
+    text: String,
+    actions: Vec<Action>,
+}
+
+#[derive(Clone, Copy)]
+enum Action {
+    /// A move to a point (mm) at a speed (mm/s; infinite for a rapid), drawing or not.
+    Move(Point, f64, bool),
+    /// Wait for the queue to empty, then change the pen.
+    Pen(bool),
+    /// Wait for the queue to empty, then wait this long.
+    Dwell(f64),
+}
+
+/// The machine behind a simulated Marlin's queue.
+struct Machine {
+    m: MarlinMotors,
+    g: crate::lang::gcode::Interpreter,
+    queue: VecDeque<Queued>,
+    at: Point,
+    speed: f64,
+    prev: Option<(Point, f64)>,
+    out: MarlinCarriage,
+}
+
+impl Machine {
+    fn new(m: MarlinMotors) -> Machine {
+        let g = crate::lang::gcode::Interpreter::new(m.dialect.as_ref());
+        Machine {
+            m,
+            g,
+            queue: VecDeque::new(),
+            at: Point::ZERO,
+            speed: 0.0,
+            prev: None,
+            out: MarlinCarriage::default(),
+        }
+    }
+
+    fn push(&mut self, text: &str) {
+        let feed = self.g.state().feed;
+        let mut actions = Vec::new();
+        let mut events = Vec::new();
+        let kind = self.g.line(text, &mut |e| events.push(e));
+        let st = self.g.state();
+        let feed = st.feed.or(feed).map(|f| f * st.mm_per_unit / 60.0);
+        for e in events {
+            match e {
+                GcodeEvent::Move { to, rapid, down, .. } => actions.push(Action::Move(
+                    to,
+                    if rapid { f64::INFINITY } else { feed.unwrap_or(0.0) },
+                    down,
+                )),
+                GcodeEvent::PenState(d) => actions.push(Action::Pen(d)),
+                GcodeEvent::Dwell(s) => actions.push(Action::Dwell(s)),
+                GcodeEvent::Z { .. } => {}
+            }
+        }
+        if let crate::lang::gcode::LineKind::Pen(d) = kind {
+            if !actions.iter().any(|a| matches!(a, Action::Pen(_))) {
+                actions.push(Action::Pen(d));
+            }
+        }
+        self.queue.push_back(Queued { text: text.to_string(), actions });
+    }
+
+    /// Carries out the first queued line; its seconds on the machine's clock.
+    fn step_front(&mut self) -> f64 {
+        let Some(line) = self.queue.pop_front() else { return 0.0 };
+        let mut secs = 0.0;
+        for (k, a) in line.actions.iter().enumerate() {
+            match *a {
+                Action::Move(to, _, down) => {
+                    // The moves queued behind this one, up to the next wait.
+                    let ahead = line.actions[k..]
+                        .iter()
+                        .chain(self.queue.iter().flat_map(|q| q.actions.iter()))
+                        .map_while(|a| if let Action::Move(p, v, _) = *a { Some((p, v)) } else { None });
+                    let moves: Vec<(Point, f64)> = ahead.take(4 * MARLIN_PLANNER).collect();
+                    let planned =
+                        crate::motion::front_of_queue(&self.m.limits, self.at, self.speed, self.prev, &moves);
+                    let unit = self.m.motors.unit_mm.max(1e-9);
+                    let target = [steps_of(to.x / unit), steps_of(to.y / unit)];
+                    let c = &mut self.out.carriage;
+                    let d = [target[0] - c.position[0], target[1] - c.position[1]];
+                    let t = planned.map_or(0.0, |p| p.0);
+                    c.travel(d, down, t);
+                    secs += t;
+                    if let Some((_, exit, prev)) = planned {
+                        self.speed = exit;
+                        self.prev = Some(prev);
+                    }
+                    self.at = to;
+                }
+                Action::Pen(d) => {
+                    self.rest();
+                    self.out.carriage.pen(d);
+                }
+                Action::Dwell(s) => {
+                    self.rest();
+                    if s.is_finite() && s > 0.0 {
+                        secs += s;
+                        self.out.carriage.seconds += s;
+                    }
+                }
+            }
+        }
+        self.out.executed.push(line.text);
+        secs
+    }
+
+    fn rest(&mut self) {
+        self.speed = 0.0;
+        self.prev = None;
+    }
+
+    /// Whether the first line may start: the queue is full, or holds a wait, or `all` (nothing
+    /// more is coming for now).
+    fn ready(&self, all: bool) -> bool {
+        !self.queue.is_empty()
+            && (all
+                || self.queue.len() >= MARLIN_PLANNER
+                || self.queue.iter().any(|q| q.actions.iter().any(|a| !matches!(a, Action::Move(..))))
+                || self.queue.front().is_some_and(|q| q.actions.is_empty()))
+    }
+}
+
+/// Whole steps of a coordinate (saturating; non-finite is the origin).
+fn steps_of(v: f64) -> i64 {
+    if v.is_finite() {
+        v.round().clamp(-1e15, 1e15) as i64
+    } else {
+        0
+    }
 }
 
 impl MarlinSim {
-    /// Serves `port` until `stop()`.
+    /// Serves `port` until `stop()`: the lines carried out, in order.
     pub fn run(&self, port: &mut (impl Read + Write), stop: impl Fn() -> bool) -> Vec<String> {
+        let (executed, carriage) = self.serve(port, stop);
+        carriage.map_or(executed, |c| c.executed)
+    }
+
+    /// Serves `port` until `stop()`, with [`MarlinSim::motors`]: what the motors did (`None`
+    /// without motors).
+    pub fn run_motors(
+        &self,
+        port: &mut (impl Read + Write),
+        stop: impl Fn() -> bool,
+    ) -> Option<MarlinCarriage> {
+        self.serve(port, stop).1
+    }
+
+    fn serve(
+        &self,
+        port: &mut (impl Read + Write),
+        stop: impl Fn() -> bool,
+    ) -> (Vec<String>, Option<MarlinCarriage>) {
+        let mut machine = self.motors.clone().map(Machine::new);
+        // Carries out the first queued line on the wall clock (the machine's time over the speed-up).
+        let carry_out = |m: &mut Machine| {
+            let secs = m.step_front();
+            let wall = secs / m.m.motors.speedup.max(1e-6);
+            if wall > 0.0 {
+                std::thread::sleep(Duration::from_secs_f64(wall.min(3600.0)));
+            }
+        };
+        let mut quiet_since = Instant::now();
         let mut executed = Vec::new();
         let mut expected = 0usize;
         let mut rng = crate::rng::Rng(self.seed);
@@ -327,9 +528,23 @@ impl MarlinSim {
                         }
                         (true, Some(nn)) if nn == expected => {
                             let cmd = body.split_once(' ').map(|x| x.1).unwrap_or("");
-                            // M400 only waits for the moves to finish (all done here at once).
-                            if cmd.trim() != "M400" {
-                                executed.push(cmd.to_string());
+                            match machine.as_mut() {
+                                Some(m) if cmd.trim() == "M400" => {
+                                    // Waits for the moves to finish.
+                                    while !m.queue.is_empty() {
+                                        carry_out(m);
+                                    }
+                                }
+                                Some(m) => {
+                                    // Into the queue; with it full, the first line goes first.
+                                    while m.queue.len() >= MARLIN_PLANNER {
+                                        carry_out(m);
+                                    }
+                                    m.push(cmd);
+                                }
+                                // M400 only waits for the moves to finish (all done here at once).
+                                None if cmd.trim() == "M400" => {}
+                                None => executed.push(cmd.to_string()),
                             }
                             expected += 1;
                             "ok\n".to_string()
@@ -349,13 +564,29 @@ impl MarlinSim {
                 let _ = port.write_all(reply.as_bytes());
                 let _ = port.flush();
             }
-            if stop() {
+            if n > 0 {
+                quiet_since = Instant::now();
+            }
+            if let Some(m) = machine.as_mut() {
+                // Nothing more for a moment: the queue's first line may start though not full.
+                if m.ready(quiet_since.elapsed() >= Duration::from_millis(20)) {
+                    carry_out(m);
+                }
+            }
+            if stop() && machine.as_ref().is_none_or(|m| m.queue.is_empty()) {
                 break;
             }
             if n == 0 {
                 std::thread::sleep(Duration::from_millis(1));
             }
         }
-        executed
+        if let Some(m) = machine.as_mut() {
+            // The link is gone or the host is done: the machine finishes what it queued.
+            while !m.queue.is_empty() {
+                carry_out(m);
+            }
+            m.out.carriage.finish();
+        }
+        (executed, machine.map(|m| m.out))
     }
 }

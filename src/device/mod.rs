@@ -14,7 +14,9 @@ pub mod stream;
 pub use control::{Monitor, Quiet, Recorder};
 pub use grbl::{stream_grbl, GrblReport, GrblSim, GrblSimReport};
 pub use job::{Checkpoint, PlotJob};
-pub use marlin::{numbered, stream_marlin, MarlinReport, MarlinSim};
+pub use marlin::{
+    numbered, stream_marlin, MarlinCarriage, MarlinMotors, MarlinReport, MarlinSim, MARLIN_PLANNER,
+};
 pub use pace::Pace;
 pub use sim::{Carriage, Faults, Motors, SimConfig, SimReport, Simulator};
 pub use stream::{

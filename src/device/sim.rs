@@ -191,20 +191,7 @@ impl Carriage {
                 let target = [steps_of(to.x), steps_of(to.y)];
                 let d = [target[0] - self.position[0], target[1] - self.position[1]];
                 let lift = self.set_down(down, sp.pen_lift_s);
-                if down && !self.open {
-                    // A stroke starts where the pen went down.
-                    let [x, y] = self.position;
-                    self.drawn.extend_from_slice(format!("PU{x},{y};PD").as_bytes());
-                    self.open = true;
-                } else if down {
-                    self.drawn.push(b',');
-                }
-                let secs = self.step(d, down, m);
-                if down {
-                    let [x, y] = self.position;
-                    self.drawn.extend_from_slice(format!("{x},{y}").as_bytes());
-                }
-                lift + secs
+                lift + self.step(d, down, m)
             }
             Event::PenState(down) => self.set_down(down, sp.pen_lift_s),
             Event::SelectPen(pen) if pen != self.pen => {
@@ -238,7 +225,7 @@ impl Carriage {
         lift_s
     }
 
-    /// Steps a move of `d` through the DDA, timing each step on the move's profile.
+    /// Steps a move of `d` through the DDA, timing each step on the move's rest-to-rest profile.
     fn step(&mut self, d: [i64; 2], down: bool, m: &Motors) -> f64 {
         let sp = &m.speed;
         let unit = m.unit_mm.max(1e-9);
@@ -262,11 +249,45 @@ impl Carriage {
             }
         }
         let profile = Trapezoid::new(len_mm, v, a);
+        let secs = profile.seconds();
+        self.walk(d, down, |f| profile.time_at(len_mm * f));
+        self.seconds += secs;
+        secs
+    }
+
+    /// A move of `d` steps taking `secs`, its steps spread evenly over the time (for a machine
+    /// whose planner gives the move's time, not its profile: the step rates are the move's mean).
+    pub fn travel(&mut self, d: [i64; 2], down: bool, secs: f64) {
+        let secs = if secs.is_finite() { secs.max(0.0) } else { 0.0 };
+        self.down = down;
+        self.walk(d, down, |f| f * secs);
+        self.seconds += secs;
+    }
+
+    /// The pen goes down or up (its time is the caller's: a dwell that follows, say).
+    pub fn pen(&mut self, down: bool) {
+        self.set_down(down, 0.0);
+    }
+
+    /// Takes the DDA's steps of `d`, the k-th of n at `time_at(k / n)` seconds into the move, and
+    /// writes where the move left the pen to [`Carriage::drawn`].
+    fn walk(&mut self, d: [i64; 2], down: bool, time_at: impl Fn(f64) -> f64) {
+        if d == [0, 0] && !down {
+            return;
+        }
+        if down && !self.open {
+            // A stroke starts where the pen went down.
+            let [x, y] = self.position;
+            self.drawn.extend_from_slice(format!("PU{x},{y};PD").as_bytes());
+            self.open = true;
+        } else if down {
+            self.drawn.push(b',');
+        }
         let dda = Dda::new(d[0], d[1]);
         let ticks = dda.ticks() as f64;
         let mut last = [0.0f64; 2];
         for (k, s) in dda.enumerate() {
-            let t = profile.time_at(len_mm * (k as f64 + 1.0) / ticks);
+            let t = time_at((k as f64 + 1.0) / ticks);
             for i in 0..2 {
                 if s[i] != 0 {
                     self.position[i] += i64::from(s[i]);
@@ -279,9 +300,10 @@ impl Carriage {
                 }
             }
         }
-        let secs = profile.seconds();
-        self.seconds += secs;
-        secs
+        if down {
+            let [x, y] = self.position;
+            self.drawn.extend_from_slice(format!("{x},{y}").as_bytes());
+        }
     }
 
     fn close(&mut self) {

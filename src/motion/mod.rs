@@ -21,4 +21,4 @@ mod dda;
 mod planner;
 
 pub use dda::{Dda, Trapezoid};
-pub use planner::{gcode_time, Limits, Planner, GRBL_LOOKAHEAD};
+pub use planner::{front_of_queue, gcode_time, Limits, Planner, GRBL_LOOKAHEAD};

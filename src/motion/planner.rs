@@ -168,13 +168,61 @@ impl Planner {
     }
 }
 
+/// The first move of a firmware's queue as the firmware carries it out: the queue `moves` (each a
+/// target and a speed, as [`Planner::line`] takes them) from `from`, entered at `entry` mm/s coming
+/// from the direction and nominal speed `prev` (`None`: from rest), planned to end at rest after
+/// the last (as a firmware plans its buffer). Returns the first move's seconds, the speed it is left
+/// at, and its direction and nominal speed (the `prev` of the next call); `None` when the first
+/// move has no length (it takes no time and changes nothing).
+///
+/// Re-planned before each move starts, with the moves since buffered, this is the look-ahead a
+/// firmware does; a simulator that calls it for every move it starts takes, with a full queue, the
+/// time [`gcode_time`] predicts.
+pub fn front_of_queue(
+    limits: &Limits,
+    from: Point,
+    entry: f64,
+    prev: Option<(Point, f64)>,
+    moves: &[(Point, f64)],
+) -> Option<(f64, f64, (Point, f64))> {
+    let first = moves.first()?;
+    if (first.0 - from).length().is_nan() || (first.0 - from).length() <= 1e-9 {
+        return None;
+    }
+    let mut p = Planner {
+        limits: Limits { lookahead: None, ..*limits },
+        pos: from,
+        run: Vec::new(),
+        last: prev,
+        seconds: 0.0,
+    };
+    for &(to, speed) in moves {
+        p.line(to, speed);
+    }
+    let dir = p.run.first().map(|_| {
+        let d = first.0 - from;
+        d / d.length()
+    })?;
+    let nominal = p.run[0].nominal_sqr.sqrt();
+    // The first block is entered at the speed the move before it was left at.
+    p.run[0].max_entry_sqr = p.run[0].max_entry_sqr.min(entry * entry);
+    let timed = plan_blocks(&mut p.run, None);
+    let (secs, exit_sqr) = timed.first().copied()?;
+    Some((secs, exit_sqr.max(0.0).sqrt(), (dir, nominal)))
+}
+
 /// Entry speeds by the backward and forward passes, every run ending at rest; with a look-ahead of
 /// `h` blocks, no block is left faster than the machine could stop within the `h − 1` blocks after
 /// it. Returns the run's seconds.
 fn plan(mut run: Vec<Block>, lookahead: Option<usize>) -> f64 {
+    plan_blocks(&mut run, lookahead).iter().map(|b| b.0).sum()
+}
+
+/// [`plan`], block by block: each block's seconds and the squared speed it is left at.
+fn plan_blocks(run: &mut [Block], lookahead: Option<usize>) -> Vec<(f64, f64)> {
     let n = run.len();
     if n == 0 {
-        return 0.0;
+        return Vec::new();
     }
     // Backward pass: a block is entered no faster than it can be left at the next one's entry
     // speed (or at rest after the last).
@@ -202,12 +250,12 @@ fn plan(mut run: Vec<Block>, lookahead: Option<usize>) -> f64 {
             run[i + 1].entry_sqr = reach;
         }
     }
-    let mut t = 0.0;
-    for i in 0..n {
-        let exit_sqr = if i + 1 < n { run[i + 1].entry_sqr } else { 0.0 };
-        t += trapezoid(&run[i], exit_sqr);
-    }
-    t
+    (0..n)
+        .map(|i| {
+            let exit_sqr = if i + 1 < n { run[i + 1].entry_sqr } else { 0.0 };
+            (trapezoid(&run[i], exit_sqr), exit_sqr)
+        })
+        .collect()
 }
 
 /// Seconds of one block entered at `b.entry_sqr`, left at `exit_sqr`: accelerate to the nominal
