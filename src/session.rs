@@ -131,6 +131,8 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         format!("{name}.checkpoint")
     });
     check_writable(&cp_path)?;
+    // The paper is the profile's (a request built by a program may name any).
+    profile.paper(Some(&paper))?;
 
     let (mut port, device, port_name) = open(&target, &profile, &paper, flow, baud, line_rate)?;
     // Drum plotters report the sheet actually loaded.
@@ -138,7 +140,10 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         if let Err(e) = crate::device::query_hard_clip(&mut *port, Duration::from_secs(3))
             .and_then(|(x, y)| profile.set_hard_clip(&paper, x, y))
         {
-            drop(device.map(SimulatedDevice::finish));
+            // A simulated device that stopped on its own says why better than the link does.
+            if let Some(Err(why)) = device.map(SimulatedDevice::finish) {
+                return Err(why);
+            }
             return Err(e.context(&port_name));
         }
     }

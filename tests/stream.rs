@@ -668,3 +668,35 @@ fn ctrl_c_stops_a_grbl_plot_from_the_command_line() {
     assert_eq!(sheet.lines().last(), Some("M5"), "hold, reset, then the pen goes up");
     assert!(dir.path().join("demo.toml.checkpoint").exists());
 }
+
+/// A program that asks the session for a paper its device does not have is told so, before any
+/// link is opened (it was a "broken pipe" from the simulated drum plotter that refused it).
+#[test]
+fn a_plot_request_with_a_paper_the_device_lacks_is_refused_by_name() {
+    use penplot::session::{plot, Observer, PlotRequest, Target};
+    struct Silent;
+    impl Observer for Silent {}
+    let dir = tempfile::tempdir().unwrap();
+    let profile = penplot::profile::Profile::find("draftmaster").unwrap();
+    let options = penplot::job::Options { device: Some("draftmaster".into()), ..Default::default() };
+    let (drawing, _) =
+        penplot::job::load(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml"), &options).unwrap();
+    let req = PlotRequest {
+        input: "demo.toml".into(),
+        drawing,
+        profile,
+        paper: "letter-of-no-size".into(),
+        options,
+        target: Target::Simulator {
+            sheet: dir.path().join("s.svg").to_string_lossy().into_owned(),
+            speed: 100.0,
+        },
+        baud: None,
+        flow: None,
+        checkpoint: Some(dir.path().join("cp").to_string_lossy().into_owned()),
+        resume: false,
+    };
+    let e = plot(req, &mut Silent).unwrap_err();
+    assert_eq!(e.exit_code(), 2, "{}", e.message);
+    assert!(e.message.contains("has no paper `letter-of-no-size`"), "{}", e.message);
+}
