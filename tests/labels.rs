@@ -87,3 +87,168 @@ fn hostile_labels_are_bounded() {
         assert!(p.strokes.len() <= 2 * 65_536);
     }
 }
+
+/// A box `[x0, y0, x1, y1]` grown to hold `p`.
+fn grow(b: [f64; 4], p: penplot::geom::Point) -> [f64; 4] {
+    [b[0].min(p.x), b[1].min(p.y), b[2].max(p.x), b[3].max(p.y)]
+}
+
+const EMPTY: [f64; 4] = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+
+/// Each label of `data` as penplot draws it — its ink's box and its character cell (1.5 × the
+/// width, 2 × the height of `SI`/`SR`, plotter units) — and the box of all the ink.
+fn labels_of(data: &[u8]) -> (Vec<([f64; 4], f64)>, [f64; 4]) {
+    use penplot::lang::hpgl::{Event, Interpreter};
+    let mut hp = Interpreter::new();
+    let mut labels: Vec<([f64; 4], f64)> = Vec::new();
+    let mut all = EMPTY;
+    for &b in data {
+        let cell = hp.state().char_size;
+        let cell = (1.5 * cell.x.abs()).max(2.0 * cell.y.abs());
+        let mut in_label = false;
+        hp.feed(b, &mut |e| match e {
+            Event::Label(_) => {
+                in_label = true;
+                labels.push((EMPTY, cell));
+            }
+            Event::Move { from, to, down: true } => {
+                all = grow(grow(all, from), to);
+                if in_label {
+                    if let Some(l) = labels.last_mut() {
+                        l.0 = grow(grow(l.0, from), to);
+                    }
+                }
+            }
+            _ => {}
+        });
+    }
+    labels.retain(|l| l.0[0].is_finite());
+    (labels, all)
+}
+
+/// Corpus files whose labels penplot does not yet draw within a cell of hp2xx's, and why (the test
+/// fails if one of them comes within a cell, so that the list only shrinks).
+const NOT_YET: &[(&str, &str)] = &[
+    ("286x192.5_lh.hpg", "relative sizes (SR) under a rotation (RO 90) with a plot size (PS)"),
+    ("286x192.5_qh.hpg", "relative sizes (SR) under a rotation (RO 90) with a plot size (PS)"),
+    ("286x192.5_qh2.hpg", "relative sizes (SR) under a rotation (RO 90) with a plot size (PS)"),
+    ("ascii.hp", "relative sizes (SR) after a change of P1 and P2: 1.3 cells"),
+    ("cp.hp", "character plots (CP) after lines of labels: 1.3 cells"),
+    ("dv.hpg", "vertical labels (DV) are not stacked"),
+];
+
+/// hp2xx, an independent HP-GL interpreter with its own stroke font, draws the labels of every
+/// corpus file that has them; at true size (`-t`, plotter units) its vector output, moved to the
+/// same place as penplot's ink (it puts the drawing's corner at the origin), has each label's ink
+/// within one character cell of penplot's on every side — on the first page (hp2xx draws only
+/// that), in every file but those [`NOT_YET`] lists. Skipped, with a line, where hp2xx is not
+/// installed (`.ci/run` installs it from the distribution).
+#[test]
+fn labels_land_where_hp2xx_draws_them_within_a_cell() {
+    let on_path = std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("hp2xx").is_file()));
+    if !on_path {
+        println!("skipped: hp2xx is not installed (Debian: apt-get install hp2xx)");
+        return;
+    }
+    let corpus = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/hpgl/hp2xx");
+    let Ok(dir) = std::fs::read_dir(&corpus) else {
+        println!("skipped: no corpus at {}", corpus.display());
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let mut files: Vec<_> = dir.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    files.sort();
+    let (mut compared, mut labelled) = (0usize, 0usize);
+    let mut far: Vec<String> = Vec::new();
+    for path in files {
+        let data = std::fs::read(&path).unwrap();
+        if !data.windows(2).any(|w| w.eq_ignore_ascii_case(b"LB")) {
+            continue;
+        }
+        // hp2xx draws the first page only: compare up to the first `PG`.
+        let page_end = (0..data.len().saturating_sub(1))
+            .find(|&i| {
+                data[i..i + 2].eq_ignore_ascii_case(b"PG")
+                    && (i == 0 || matches!(data[i - 1], b';' | b'\n' | b'\r' | b' '))
+            })
+            .unwrap_or(data.len());
+        let (labels, ours) = labels_of(&data[..page_end]);
+        if labels.is_empty() {
+            continue;
+        }
+        let out = tmp.path().join("out.hpgl");
+        let _ = std::fs::remove_file(&out);
+        let run = std::process::Command::new("hp2xx")
+            .args(["-q", "-t", "-m", "hpgl", "-f"])
+            .arg(&out)
+            .arg(&path)
+            .output()
+            .unwrap();
+        let Ok(theirs) = std::fs::read(&out) else {
+            println!(
+                "{}: hp2xx wrote nothing ({})",
+                path.display(),
+                String::from_utf8_lossy(&run.stderr).trim()
+            );
+            continue;
+        };
+        let strokes = parse_hpgl(&theirs).strokes;
+        let mut their_all = EMPTY;
+        for (_, s) in &strokes {
+            for &p in s {
+                their_all = grow(their_all, p);
+            }
+        }
+        let shift = penplot::geom::Point::new(ours[0] - their_all[0], ours[1] - their_all[1]);
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let (mut worst, mut missing) = (0.0f64, false);
+        for (b, cell) in &labels {
+            // hp2xx's ink inside the label's box grown by a cell.
+            let mut h = EMPTY;
+            for (_, s) in &strokes {
+                for &p in s {
+                    let q = p + shift;
+                    if q.x >= b[0] - cell && q.x <= b[2] + cell && q.y >= b[1] - cell && q.y <= b[3] + cell {
+                        h = grow(h, q);
+                    }
+                }
+            }
+            if !h[0].is_finite() {
+                missing = true; // hp2xx drew nothing where this label is
+                continue;
+            }
+            let off = (0..4).map(|i| (h[i] - b[i]).abs() / cell).fold(0.0, f64::max);
+            worst = worst.max(off);
+            compared += 1;
+        }
+        labelled += 1;
+        println!("{name}: {} labels, the farthest side {worst:.2} cells from hp2xx's", labels.len());
+        let known = NOT_YET.iter().find(|k| k.0 == name);
+        match (worst > 1.0 || missing, known) {
+            (true, None) => far.push(format!("{name} ({worst:.2} cells)")),
+            (false, Some(_)) => far.push(format!("{name} is now within a cell: take it off NOT_YET")),
+            (true, Some(k)) => println!("  not yet: {}", k.1),
+            (false, None) => {}
+        }
+    }
+    assert!(far.is_empty(), "{}", far.join(", "));
+    println!("{compared} labels in {labelled} files compared with hp2xx");
+    assert!(labelled >= 5, "only {labelled} corpus files with labels");
+}
+
+/// `RO 90` turns the coordinate system on the paper within the plot size: its origin at the lower
+/// right, its x axis up the paper; a label runs up the paper with it.
+#[test]
+fn ro_turns_the_plot_and_its_labels_on_the_paper() {
+    let p = parse_hpgl(b"IN;PS10000,7000;RO90;SP1;PA0,0;PD100,0;PU;");
+    assert_eq!(p.strokes.len(), 1);
+    let s = &p.strokes[0].1;
+    assert_eq!((s[0].x, s[0].y, s[1].x, s[1].y), (10000.0, 0.0, 10000.0, 100.0));
+    // A label at the rotated origin: wider along the paper's y than its x.
+    let b = bounds(b"IN;PS10000,7000;RO90;SP1;PA1000,1000;LBHHHHH\x03");
+    assert!(b[3] - b[1] > 4.0 * (b[2] - b[0]), "{b:?}");
+    // RO 0 (and IN) put it back.
+    assert!(close(bounds(b"IN;RO90;RO0;SP1;PA0,0;PD100,0;"), [0.0, 0.0, 100.0, 0.0]));
+    assert!(close(bounds(b"RO90;IN;SP1;PA0,0;PD100,0;"), [0.0, 0.0, 100.0, 0.0]));
+}

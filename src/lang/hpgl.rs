@@ -109,6 +109,11 @@ pub struct PlotterState {
     pub extra_space: Point,
     /// Where the current line of labels began (a carriage return goes back to it).
     pub label_start: Point,
+    /// The coordinate system's rotation on the paper (`RO`: 0, 90, 180 or 270 degrees
+    /// counter-clockwise): moves are reported on the paper, turned by it.
+    pub rotation: u16,
+    /// The plot's length and width, plotter units (`PS`; the rotation turns about it).
+    pub plot_size: Option<Point>,
 }
 
 impl Default for PlotterState {
@@ -128,6 +133,8 @@ impl Default for PlotterState {
             slant: 0.0,
             label_origin: 1,
             extra_space: Point::ZERO,
+            rotation: 0,
+            plot_size: None,
             label_start: Point::ZERO,
         }
     }
@@ -144,6 +151,22 @@ impl PlotterState {
             self.char_size.x * (1.5 + self.extra_space.x),
             self.char_size.y * (2.0 + self.extra_space.y),
         )
+    }
+
+    /// A point of the (rotated) coordinate system on the paper: turned by [`PlotterState::rotation`]
+    /// within the plot (`RO 90` puts the origin at the lower right, its x axis up the paper).
+    pub fn on_paper(&self, p: Point) -> Point {
+        // The frame the rotation turns: the plot size, or P1–P2's extent from the origin.
+        let size = self
+            .plot_size
+            .unwrap_or(Point::new(self.p1p2.1.x.max(self.p1p2.0.x), self.p1p2.1.y.max(self.p1p2.0.y)));
+        let (l, w) = (size.x.max(size.y), size.x.min(size.y));
+        match self.rotation {
+            90 => Point::new(l - p.y, p.x),
+            180 => Point::new(l - p.x, w - p.y),
+            270 => Point::new(p.y, w - p.x),
+            _ => p,
+        }
     }
 
     /// User units to plotter units.
@@ -166,10 +189,10 @@ impl PlotterState {
 /// Instructions that change nothing a pen drawing shows (line types, character sizes, status and
 /// configuration…): carried out silently.
 const IGNORED: &[&[u8; 2]] = &[
-    b"FS", b"LT", b"PT", b"FT", b"CS", b"CA", b"SS", b"SA", b"PW", b"WU", b"NP", b"BP", b"PS", b"AS", b"CT",
-    b"CV", b"MC", b"PC", b"PG", b"QL", b"RO", b"TL", b"UL", b"LA", b"TR", b"SM", b"AF", b"AH", b"CC", b"CM",
-    b"DC", b"DP", b"DL", b"DS", b"DV", b"GC", b"GM", b"IM", b"KY", b"NR", b"PB", b"SG", b"TB", b"EC", b"FR",
-    b"MG", b"MT", b"RF", b"SV", b"CF", b"LM", b"BL", b"PP", b"SB", b"FN", b"BF", b"WD",
+    b"FS", b"LT", b"PT", b"FT", b"CS", b"CA", b"SS", b"SA", b"PW", b"WU", b"NP", b"BP", b"AS", b"CT", b"CV",
+    b"MC", b"PC", b"PG", b"QL", b"TL", b"UL", b"LA", b"TR", b"SM", b"AF", b"AH", b"CC", b"CM", b"DC", b"DP",
+    b"DL", b"DS", b"DV", b"GC", b"GM", b"IM", b"KY", b"NR", b"PB", b"SG", b"TB", b"EC", b"FR", b"MG", b"MT",
+    b"RF", b"SV", b"CF", b"LM", b"BL", b"PP", b"SB", b"FN", b"BF", b"WD",
 ];
 
 /// Output instructions: the plotter answers them.
@@ -692,23 +715,27 @@ impl Interpreter {
             return;
         }
         let down = self.state.down;
-        match (down, self.state.window) {
+        let st = &self.state;
+        let mut emit = |from: Point, to: Point, down: bool| {
+            sink(Event::Move { from: st.on_paper(from), to: st.on_paper(to), down })
+        };
+        match (down, st.window) {
             (true, Some((lo, hi))) => {
                 let r = Rect::from_corners(lo, hi);
                 match crate::ops::clip::clip_segment(from, to, &r) {
-                    None => sink(Event::Move { from, to, down: false }),
+                    None => emit(from, to, false),
                     Some((a, b, _)) => {
                         if a != from {
-                            sink(Event::Move { from, to: a, down: false });
+                            emit(from, a, false);
                         }
-                        sink(Event::Move { from: a, to: b, down: true });
+                        emit(a, b, true);
                         if b != to {
-                            sink(Event::Move { from: b, to, down: false });
+                            emit(b, to, false);
                         }
                     }
                 }
             }
-            _ => sink(Event::Move { from, to, down }),
+            _ => emit(from, to, down),
         }
     }
 
@@ -749,8 +776,8 @@ impl Interpreter {
         let st = &mut self.state;
         match &mn {
             b"IN" | b"DF" => {
-                let (pos, down, pen, p1p2) = (st.pos, st.down, st.pen, st.p1p2);
-                *st = PlotterState { pos, down, pen, p1p2, ..PlotterState::default() };
+                let (pos, down, pen, p1p2, plot_size) = (st.pos, st.down, st.pen, st.p1p2, st.plot_size);
+                *st = PlotterState { pos, down, pen, p1p2, plot_size, ..PlotterState::default() };
                 self.recording = false;
                 self.polygon.clear();
                 if &mn == b"IN" {
@@ -789,6 +816,19 @@ impl Interpreter {
                 }
             }
             b"IW" => st.window = if nums.len() >= 4 { Some((pt(0), pt(2))) } else { None },
+            b"RO" => {
+                let a = nums.first().copied().unwrap_or(0.0);
+                st.rotation =
+                    if a.is_finite() { ((a.round() as i64).rem_euclid(360) / 90 * 90) as u16 } else { 0 };
+            }
+            b"PS" => {
+                st.plot_size = match nums.len() {
+                    0 => None,
+                    1 => Some(Point::new(nums[0], nums[0])),
+                    _ => Some(pt(0)),
+                }
+                .filter(|p| p.x.is_finite() && p.y.is_finite() && p.x > 0.0 && p.y > 0.0);
+            }
             b"CI" => {
                 if let Some(&r) = nums.first() {
                     let r = st.step(Point::new(r, 0.0)).x.abs();
