@@ -134,7 +134,7 @@ const NOT_YET: &[(&str, &str)] = &[
     ("286x192.5_qh2.hpg", "relative sizes (SR) under a rotation (RO 90) with a plot size (PS)"),
     ("ascii.hp", "relative sizes (SR) after a change of P1 and P2: 1.3 cells"),
     ("cp.hp", "character plots (CP) after lines of labels: 1.3 cells"),
-    ("dv.hpg", "vertical labels (DV) are not stacked"),
+    ("dv.hpg", "vertical labels (DV 1) are stacked as hp2xx stacks them (0.8 cells), but its line feeds between stacked labels differ, which moves the rest of the file"),
 ];
 
 /// hp2xx, an independent HP-GL interpreter with its own stroke font, draws the labels of every
@@ -251,4 +251,16 @@ fn ro_turns_the_plot_and_its_labels_on_the_paper() {
     // RO 0 (and IN) put it back.
     assert!(close(bounds(b"IN;RO90;RO0;SP1;PA0,0;PD100,0;"), [0.0, 0.0, 100.0, 0.0]));
     assert!(close(bounds(b"RO90;IN;SP1;PA0,0;PD100,0;"), [0.0, 0.0, 100.0, 0.0]));
+}
+
+/// `DV 1` stacks a label's characters downward, a line apart, the first on the pen.
+#[test]
+fn dv_stacks_the_characters_downward() {
+    let flat = bounds(b"IN;SP1;SI0.5,1;PA1000,5000;LBHHH\x03");
+    let tall = bounds(b"IN;SP1;SI0.5,1;DV1;PA1000,5000;LBHHH\x03");
+    // Three capitals 400 tall, a cell (800) apart: 2 × 800 + 400 from the lowest to the first's top.
+    assert!(close(tall, [1000.0, 3400.0, 1200.0, 5400.0]), "{tall:?}");
+    assert!((flat[2] - flat[0]) > 3.0 * (tall[2] - tall[0]));
+    // DV 0 lays them along the direction again.
+    assert!(close(bounds(b"IN;SP1;SI0.5,1;DV1;DV0;PA1000,5000;LBHHH\x03"), flat));
 }

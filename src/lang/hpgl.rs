@@ -107,6 +107,8 @@ pub struct PlotterState {
     pub label_origin: u8,
     /// Extra space between characters and lines, in cells (`ES`).
     pub extra_space: Point,
+    /// Labels stacked downward, a character a line (`DV 1`), rather than along their direction.
+    pub vertical: bool,
     /// Where the current line of labels began (a carriage return goes back to it).
     pub label_start: Point,
     /// The coordinate system's rotation on the paper (`RO`: 0, 90, 180 or 270 degrees
@@ -133,6 +135,7 @@ impl Default for PlotterState {
             slant: 0.0,
             label_origin: 1,
             extra_space: Point::ZERO,
+            vertical: false,
             rotation: 0,
             plot_size: None,
             label_start: Point::ZERO,
@@ -625,10 +628,20 @@ impl Interpreter {
         // The label's extent for its origin: the longest line's cells less the trailing half width.
         let lines: Vec<&[u8]> = text.split(|&c| c == b'\n').collect();
         let longest = lines.iter().map(|l| l.iter().filter(|&&c| c >= 32).count()).max().unwrap_or(0);
-        let width = (longest as f64 * cell.x - (cell.x - w)).max(0.0);
+        // A character's advance and a line feed: along the direction and down from it, or, stacked
+        // (`DV 1`), down a line a character and a column to the left a line.
+        let (advance, feed) =
+            if st.vertical { (-uy * cell.y, -ux * cell.x) } else { (ux * cell.x, -uy * cell.y) };
+        let width = if st.vertical {
+            (longest as f64 * cell.y - (cell.y - h)).max(0.0)
+        } else {
+            (longest as f64 * cell.x - (cell.x - w)).max(0.0)
+        };
         let k = st.label_origin.clamp(1, 9) - 1;
-        let shift_x = [0.0, -0.5, -1.0][(k / 3) as usize] * width;
-        let shift_y = [0.0, -0.5, -1.0][(k % 3) as usize] * h;
+        let (sx0, sy0) = ([0.0, -0.5, -1.0][(k / 3) as usize], [0.0, -0.5, -1.0][(k % 3) as usize]);
+        // Stacked, the first character stands on the pen, the rest below it (as hp2xx draws it;
+        // the origin moves it across by its own width only).
+        let (shift_x, shift_y) = if st.vertical { (sx0 * w, 0.0) } else { (sx0 * width, sy0 * h) };
         let start = st.pos + ux * shift_x + uy * shift_y;
         let down = st.down;
         let (mut line_start, mut at) = (start, start);
@@ -638,10 +651,10 @@ impl Interpreter {
             match c {
                 b'\r' => at = line_start,
                 b'\n' => {
-                    line_start -= uy * cell.y;
-                    at -= uy * cell.y;
+                    line_start += feed;
+                    at += feed;
                 }
-                0x08 => at -= ux * cell.x,
+                0x08 => at -= advance,
                 c if c < 32 => {}
                 c => {
                     if let Some((g, _)) = face.glyph_ref(c as char) {
@@ -660,7 +673,7 @@ impl Interpreter {
                             }
                         }
                     }
-                    at += ux * cell.x;
+                    at += advance;
                 }
             }
         }
@@ -816,6 +829,7 @@ impl Interpreter {
                 }
             }
             b"IW" => st.window = if nums.len() >= 4 { Some((pt(0), pt(2))) } else { None },
+            b"DV" => st.vertical = nums.first().is_some_and(|&v| v == 1.0),
             b"RO" => {
                 let a = nums.first().copied().unwrap_or(0.0);
                 st.rotation =
