@@ -264,3 +264,26 @@ fn dv_stacks_the_characters_downward() {
     // DV 0 lays them along the direction again.
     assert!(close(bounds(b"IN;SP1;SI0.5,1;DV1;DV0;PA1000,5000;LBHHH\x03"), flat));
 }
+
+/// `LO 11`–`19` stand the label as 1–9 do, half a character width and half its height further from
+/// the pen (none along an axis it is centred on), as the 7475A manual has it.
+#[test]
+fn lo_eleven_to_nineteen_stand_half_a_character_off() {
+    let at = |lo: u32| bounds(format!("IN;SP1;SI0.5,1;PA2000,2000;LO{lo};LBH\x03").as_bytes());
+    // w = 200, h = 400: half is (100, 200).
+    for (lo, d) in [
+        (1, [100.0, 200.0]),
+        (3, [100.0, -200.0]),
+        (5, [0.0, 0.0]),
+        (7, [-100.0, 200.0]),
+        (9, [-100.0, -200.0]),
+        (4, [0.0, 200.0]),
+    ] {
+        let (a, b) = (at(lo), at(lo + 10));
+        assert!(
+            close(b, [a[0] + d[0], a[1] + d[1], a[2] + d[0], a[3] + d[1]]),
+            "LO{}: {a:?} → {b:?}",
+            lo + 10
+        );
+    }
+}

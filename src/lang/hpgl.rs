@@ -103,7 +103,8 @@ pub struct PlotterState {
     pub label_direction: Point,
     /// The slant of characters, tan θ (`SL`).
     pub slant: f64,
-    /// Where a label stands relative to the pen (`LO`, 1–9: left/centre/right × bottom/middle/top).
+    /// Where a label stands relative to the pen (`LO`, 1–9: left/centre/right × bottom/middle/top;
+    /// 11–19 the same, half a character width and half its height further from the pen).
     pub label_origin: u8,
     /// Extra space between characters and lines, in cells (`ES`).
     pub extra_space: Point,
@@ -637,12 +638,21 @@ impl Interpreter {
         } else {
             (longest as f64 * cell.x - (cell.x - w)).max(0.0)
         };
-        let k = st.label_origin.clamp(1, 9) - 1;
+        let lo = st.label_origin;
+        let k = (if lo > 10 { lo - 10 } else { lo }).clamp(1, 9) - 1;
         let (sx0, sy0) = ([0.0, -0.5, -1.0][(k / 3) as usize], [0.0, -0.5, -1.0][(k % 3) as usize]);
+        // LO 11–19: away from the pen by half a character width and half its height (not along an axis
+        // the label is centred on).
+        let away = if lo > 10 {
+            let (ax, ay) = ([1.0, 0.0, -1.0][(k / 3) as usize], [1.0, 0.0, -1.0][(k % 3) as usize]);
+            ux * (ax * 0.5 * w) + uy * (ay * 0.5 * h)
+        } else {
+            Point::ZERO
+        };
         // Stacked, the first character stands on the pen, the rest below it (as hp2xx draws it;
         // the origin moves it across by its own width only).
         let (shift_x, shift_y) = if st.vertical { (sx0 * w, 0.0) } else { (sx0 * width, sy0 * h) };
-        let start = st.pos + ux * shift_x + uy * shift_y;
+        let start = st.pos + ux * shift_x + uy * shift_y + away;
         let down = st.down;
         let (mut line_start, mut at) = (start, start);
         // Glyph units (cap height 1) to cell units: a capital H is 14/21 cap wide in the face.
@@ -678,11 +688,11 @@ impl Interpreter {
             }
         }
         // The pen ends where the next label would begin, offset back by the origin's shift.
-        let end = at - ux * shift_x - uy * shift_y;
+        let end = at - ux * shift_x - uy * shift_y - away;
         self.set_down(false, sink);
         self.move_to(end, sink);
         self.set_down(down, sink);
-        self.state.label_start = line_start - ux * shift_x - uy * shift_y;
+        self.state.label_start = line_start - ux * shift_x - uy * shift_y - away;
     }
 
     fn end_number(&mut self, sink: &mut impl FnMut(Event<'_>)) {
@@ -931,8 +941,7 @@ impl Interpreter {
             b"LO" => {
                 let n = nums.first().map_or(1, |v| *v as i64);
                 st.label_origin = match n {
-                    1..=9 => n as u8,
-                    11..=19 => (n - 10) as u8,
+                    1..=9 | 11..=19 => n as u8,
                     _ => 1,
                 };
             }
