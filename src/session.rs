@@ -257,7 +257,18 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
                 String::new()
             };
             let mut e = e.context(&port_name);
-            if e.kind == ErrorKind::Interrupted {
+            if hint.is_empty() {
+                // Nothing was confirmed, so no checkpoint is kept: a resume would find none.
+                e.message = e
+                    .message
+                    .replace("plot again with --resume", "plot again")
+                    .replace("`--resume` unlocks it", "`$X` unlocks it");
+                if e.kind == ErrorKind::Interrupted {
+                    e.message.push_str(
+                        ": the pen is up; nothing was confirmed drawn, so plot again from the start",
+                    );
+                }
+            } else if e.kind == ErrorKind::Interrupted {
                 e.message = format!("{}: the pen is up; `--resume` continues{hint}", e.message);
             } else {
                 e.message.push_str(&hint);

@@ -925,3 +925,48 @@ fn a_firmware_that_dies_mid_plot_is_detected() {
     );
     println!("killed firmware: exit 3, `{}`; {:.1} s wall", lines[0], t0.elapsed().as_secs_f64());
 }
+
+/// A profile whose pen command the firmware does not take (a typo in a user's profile: `M3 S3O`
+/// for `M3 S30`): the real Grbl answers `error:N` for it, and the plot stops at once with one line
+/// that names the line and the error, the pen lifted; once the profile is fixed, the plot draws
+/// every stroke once.
+#[test]
+fn a_line_the_firmware_refuses_stops_the_plot_naming_it() {
+    let build = firmware_or_skip!();
+    let _one = serial();
+    let fw = Firmware::start(build, &[]);
+    let work = tempfile::tempdir().unwrap();
+    let profile = std::fs::read_to_string(root().join("profiles/grbl-servo.toml")).unwrap();
+    assert!(profile.contains("pen_down = [\"M3 S30\"]"));
+    let typo = work.path().join("my-plotter.toml");
+    std::fs::write(
+        &typo,
+        profile
+            .replace("name = \"grbl-servo\"", "name = \"my-plotter\"")
+            .replace("pen_down = [\"M3 S30\"]", "pen_down = [\"M3 S3O\"]"),
+    )
+    .unwrap();
+    let input =
+        scene(work.path(), "two.toml", &[vec![[20.0, 20.0], [60.0, 20.0]], vec![[20.0, 40.0], [60.0, 40.0]]]);
+    let (code, err) = finish(fw.penplot(&["plot", &input, "--device", typo.to_str().unwrap()], work.path()));
+    assert_eq!(code, 3, "{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one line: {err}");
+    assert!(
+        lines[0].contains("`M3 S3O`") && lines[0].contains("error"),
+        "names the line and the error: {err}"
+    );
+    let log = Log::parse(&fw.exec_log());
+    assert!(log.segments().iter().all(|s| !s.2), "nothing was drawn with the pen down: {:?}", log.segments());
+    // Nothing was confirmed drawn, so there is no checkpoint and the message says plot again (not
+    // `--resume`, which would find none); with the profile fixed, both strokes are drawn once each.
+    assert!(!lines[0].contains("--resume"), "{err}");
+    std::fs::write(&typo, profile.replace("name = \"grbl-servo\"", "name = \"my-plotter\"")).unwrap();
+    let gcode = gcode_of(&input, typo.to_str().unwrap(), work.path());
+    let (code, err) = finish(fw.penplot(&["plot", &input, "--device", typo.to_str().unwrap()], work.path()));
+    assert_eq!(code, 0, "{err}");
+    let log = fw.wait_log("the end of the job", Log::finished);
+    let (blocks, repeats) = check_drawn(&log, &gcode, 0);
+    assert_eq!((blocks, repeats), (2, 0), "both strokes, once");
+    println!("refused line: exit 3, `{}`; with the profile fixed: {blocks} strokes drawn", lines[0]);
+}
