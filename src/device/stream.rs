@@ -534,7 +534,11 @@ fn buffer_query(
                 }
                 continue;
             }
-            std::thread::sleep(Duration::from_millis(10));
+            // No room yet: ask again soon after the buffer last moved, less often the longer it
+            // has not (a long move), so that queries do not crowd a slow line: as long as it has
+            // been still, from 10 ms up to 160 ms.
+            let idle = last_change.elapsed().as_millis() as u64;
+            std::thread::sleep(Duration::from_millis(idle.clamp(10, 160)));
             continue;
         }
         link.send(&batch)?;
