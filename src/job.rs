@@ -343,6 +343,10 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
         Language::Gcode => {
             Err(Error::usage(format!("device `{}` speaks G-code: write a .gcode file", profile.name)))
         }
+        Language::Ebb => Err(Error::usage(format!(
+            "device `{}` speaks EBB commands, planned on the host: plot to it (`penplot plot`)",
+            profile.name
+        ))),
         Language::Hpgl2 => {
             let base = if opts.pe_base32 { output::PeBase::B32 } else { output::PeBase::B64 };
             let (bytes, r) = output::pe::write_hpgl2_report(drawing, &map, base, profile.resolution());
@@ -399,6 +403,17 @@ pub fn to_gcode(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<Strin
     Ok((text.into_bytes(), writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile)))
 }
 
+/// EBB commands for a drawing on an EBB device (AxiDraw), planned on the host
+/// ([`crate::motion::ebb`]); a drawing beyond the paper (the travel) is refused.
+pub fn to_ebb_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Result<output::ebb::EbbJob> {
+    if profile.language != Language::Ebb {
+        return Err(Error::usage(format!("device `{}` is not an EBB device", profile.name)));
+    }
+    let paper = profile.paper(opts.paper.as_deref())?;
+    let map = PlotterMap::new(profile, paper, drawing.page);
+    output::ebb::write_ebb(drawing, profile, paper, &map)
+}
+
 /// Renders a drawing into the bytes of the format `out` names.
 pub fn emit(
     drawing: &Drawing,
@@ -431,8 +446,14 @@ pub fn emit_format(
 pub fn stats(drawing: &Drawing, opts: &Options) -> Result<Stats> {
     let mut s = Stats::of(drawing);
     if let Some(p) = device(opts)? {
-        let (bytes, _) =
-            if p.language == Language::Gcode { to_gcode(drawing, opts)? } else { to_hpgl(drawing, opts)? };
+        let (bytes, _) = match p.language {
+            Language::Gcode => to_gcode(drawing, opts)?,
+            Language::Ebb => {
+                let j = to_ebb_for(drawing, &p, opts)?;
+                (j.text.into_bytes(), j.warnings)
+            }
+            _ => to_hpgl(drawing, opts)?,
+        };
         s.plot_time_s = Some(plot_time(drawing, &bytes, &p));
         s.bytes = Some(bytes.len());
     }
@@ -444,6 +465,10 @@ pub fn stats(drawing: &Drawing, opts: &Options) -> Result<Stats> {
 /// speeds, look-ahead, stops at pen commands and dwells); for an HP plotter, which plans no
 /// look-ahead, every move from rest to rest ([`ops::plot_time`]).
 pub fn plot_time(drawing: &Drawing, code: &[u8], profile: &Profile) -> f64 {
+    if profile.language == Language::Ebb {
+        // The host planned it all: the commands' own durations and delays.
+        return output::ebb::ebb_time(code);
+    }
     if profile.language == Language::Gcode {
         let limits = crate::motion::Limits::of(profile);
         crate::motion::gcode_time(&String::from_utf8_lossy(code), profile.gcode.as_ref(), &limits)

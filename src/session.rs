@@ -111,7 +111,15 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         None => profile.serial.flow,
     };
     let gcode = profile.language == Language::Gcode;
-    if gcode != matches!(flow, Flow::Grbl | Flow::Marlin) {
+    let ebb = profile.language == Language::Ebb;
+    if ebb != (flow == Flow::Ebb) {
+        return Err(Error::usage(format!(
+            "--flow {} does not fit {}: EBB devices (AxiDraw) take `ebb`, and only they do",
+            flow.name(),
+            profile.name
+        )));
+    }
+    if !ebb && gcode != matches!(flow, Flow::Grbl | Flow::Marlin) {
         return Err(Error::usage(format!(
             "--flow {} does not fit {} ({}): HP-GL plotters take buffer-query, xonxoff, hardware or enq-ack; G-code controllers grbl or marlin",
             flow.name(),
@@ -131,10 +139,18 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         format!("{name}.checkpoint")
     });
     check_writable(&cp_path)?;
+    // An EBB job is planned before the port opens: a drawing beyond the travel never reaches it.
+    let ebb_job = if ebb {
+        let j = job::to_ebb_for(&drawing, &profile, &Options { paper: Some(paper.clone()), ..options.clone() })?;
+        j.warnings.iter().for_each(|w| obs.note(&format!("warning: {w}")));
+        Some(j)
+    } else {
+        None
+    };
 
     let (mut port, device, port_name) = open(&target, &profile, &paper, flow, baud, line_rate)?;
     // Drum plotters report the sheet actually loaded.
-    if profile.origin == Origin::Center && !gcode {
+    if profile.origin == Origin::Center && !gcode && !ebb {
         if let Err(e) = crate::device::query_hard_clip(&mut *port, Duration::from_secs(3))
             .and_then(|(x, y)| profile.set_hard_clip(&paper, x, y))
         {
@@ -142,7 +158,9 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
             return Err(e.context(&port_name));
         }
     }
-    let (job, total_s) = if gcode {
+    let (job, total_s) = if let (Some(j), Some(limits)) = (&ebb_job, crate::motion::ebb::EbbLimits::of(&profile)) {
+        (PlotJob::ebb(&j.text, limits), j.seconds)
+    } else if gcode {
         let (code, w) = job::to_gcode(&drawing, &options)?;
         w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
         let t = job::plot_time(&drawing, &code, &profile);
@@ -274,6 +292,14 @@ fn stream(
             r.notes.iter().for_each(|n| mon.obs.note(&format!("note: {n}")));
             Ok(format!("{} lines", r.lines))
         }
+        Flow::Ebb => {
+            let o = crate::device::EbbOptions {
+                limits: crate::motion::ebb::EbbLimits::of(profile),
+                ..Default::default()
+            };
+            let r = crate::device::stream_ebb_units(port, units, preamble, start, &o, mon)?;
+            Ok(format!("{} commands, {:.1} s of motion ({})", r.commands, r.motion_ms as f64 / 1000.0, r.version))
+        }
         Flow::Marlin => {
             let r = crate::device::marlin::stream_marlin_units(
                 port,
@@ -366,6 +392,14 @@ impl Monitor for SessionMonitor<'_> {
 /// What a simulated device drew, as a drawing on `page`: its HP-GL bytes, or the G-code lines a
 /// controller executed, read by the language's interpreter.
 pub fn drawn_sheet(profile: &Profile, map: &PlotterMap, page: PageSize, drawn: &[u8]) -> Drawing {
+    if profile.language == Language::Ebb {
+        // The EBB's steps from home, XY steps = plotter units.
+        let mut d = Drawing::new(page);
+        for s in crate::lang::ebb::strokes(drawn) {
+            d.add(1, Polyline::new(s.iter().map(|q| map.to_page(*q)).collect()));
+        }
+        return d;
+    }
     if profile.language != Language::Gcode {
         return crate::input::parse_hpgl(drawn).to_drawing(Some((map, page)), profile.unit_mm);
     }
@@ -411,6 +445,10 @@ fn run_device(
         Flow::Grbl => {
             let r = crate::device::GrblSim::new(rate).run(port, stop);
             Drawn { bytes: lines_bytes(&r.executed), overflowed: r.overflowed }
+        }
+        Flow::Ebb => {
+            let r = crate::device::EbbSim::of(profile).run(port, stop);
+            Drawn { bytes: r.executed, overflowed: false }
         }
         Flow::Marlin => {
             let r = crate::device::MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default() }

@@ -27,6 +27,12 @@ pub enum JobLanguage {
         /// Lines that lower the pen.
         pen_down: Vec<String>,
     },
+    /// EBB commands (relative timed moves), with the planner's limits (a resume drives from home
+    /// to where the job was, pen up).
+    Ebb {
+        /// The limits.
+        limits: crate::motion::ebb::EbbLimits,
+    },
 }
 
 /// A plotter file cut into resumable units.
@@ -57,6 +63,17 @@ impl PlotJob {
         PlotJob { units, language: JobLanguage::Gcode { pen_up, pen_down } }
     }
 
+    /// EBB commands cut at their `\r` ends.
+    pub fn ebb(text: &str, limits: crate::motion::ebb::EbbLimits) -> PlotJob {
+        let units = text
+            .split(['\r', '\n'])
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .map(|l| format!("{l}\r").into_bytes())
+            .collect();
+        PlotJob { units, language: JobLanguage::Ebb { limits } }
+    }
+
     /// Total bytes of the units.
     pub fn bytes(&self) -> usize {
         self.units.iter().map(Vec::len).sum()
@@ -85,6 +102,7 @@ impl PlotJob {
         match &self.language {
             JobLanguage::Hpgl => hpgl_preamble(&self.units[..k]),
             JobLanguage::Gcode { pen_up, pen_down } => gcode_preamble(&self.units[..k], pen_up, pen_down),
+            JobLanguage::Ebb { limits } => ebb_preamble(&self.units[..k], limits),
         }
     }
 
@@ -126,6 +144,16 @@ impl PlotJob {
                     out.push(begun.get());
                 }
             }
+            JobLanguage::Ebb { .. } => {
+                let mut it = crate::lang::ebb::Interpreter::new();
+                for u in units {
+                    if let Ok(c) = crate::lang::ebb::parse(&String::from_utf8_lossy(u)) {
+                        it.apply(&c);
+                        count(it.down);
+                    }
+                    out.push(begun.get());
+                }
+            }
             JobLanguage::Gcode { pen_up, pen_down } => {
                 let dialect = dialect_of(pen_up, pen_down);
                 let mut g = gcode::Interpreter::new(Some(&dialect));
@@ -163,6 +191,31 @@ const HPGL_MOTION: &[&[u8; 2]] = &[
     b"PA", b"PR", b"PU", b"PD", b"PE", b"CI", b"AA", b"AR", b"AT", b"RT", b"EA", b"ER", b"RA", b"RR", b"EP",
     b"FP", b"EW", b"WG", b"LB", b"CP", b"BZ", b"BR", b"PM", b"SP", b"IN", b"DF",
 ];
+
+/// The EBB preamble before unit `k` (whose units are `done`): the set-up commands (`EM`, `SC`),
+/// pen up, a planned pen-up drive from home (where a stopped EBB plot leaves the carriage) to where
+/// the job stood, and the pen down if it was.
+fn ebb_preamble(done: &[Vec<u8>], limits: &crate::motion::ebb::EbbLimits) -> Vec<Vec<u8>> {
+    use crate::lang::ebb::{parse, Command, Interpreter};
+    let mut it = Interpreter::new();
+    let mut out: Vec<Vec<u8>> = Vec::new();
+    for u in done {
+        if let Ok(c) = parse(&String::from_utf8_lossy(u)) {
+            if matches!(c, Command::Em { .. } | Command::Sc { .. }) {
+                out.push(u.clone());
+            }
+            it.apply(&c);
+        }
+    }
+    let at = it.xy();
+    let mut plan = crate::motion::ebb::EbbPlan::new(*limits);
+    plan.travel_to([at.x.round() as i64, at.y.round() as i64]);
+    if it.down {
+        plan.pen(true);
+    }
+    out.extend(plan.moves().iter().map(|m| m.command().into_bytes()));
+    out
+}
 
 fn hpgl_preamble(before: &[Vec<u8>]) -> Vec<Vec<u8>> {
     let data = before.concat();

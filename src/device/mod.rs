@@ -4,6 +4,7 @@
 //! the real ones on the other end of a pseudo-terminal, with fault injection ([`sim`]).
 
 pub mod control;
+pub mod ebb;
 pub mod grbl;
 pub mod job;
 pub mod marlin;
@@ -12,6 +13,7 @@ pub mod sim;
 pub mod stream;
 
 pub use control::{Monitor, Quiet, Recorder};
+pub use ebb::{stream_ebb_units, EbbFaults, EbbOptions, EbbReport, EbbSim, EbbSimReport};
 pub use grbl::{stream_grbl, GrblReport, GrblSim, GrblSimReport};
 pub use job::{Checkpoint, PlotJob};
 pub use marlin::{numbered, stream_marlin, MarlinReport, MarlinSim};

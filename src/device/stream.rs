@@ -415,8 +415,8 @@ pub fn stream_units(
         Flow::BufferQuery => buffer_query(&mut link, &job, size, opts, monitor, &mut rep),
         Flow::XonXoff | Flow::Hardware => paced(&mut link, &job, size, opts, monitor, &mut rep),
         Flow::EnqAck => enq_ack(&mut link, &job, size, opts, monitor, &mut rep),
-        Flow::Grbl | Flow::Marlin => {
-            return Err(Error::usage(format!("{} flow control is for G-code devices", opts.flow.name())))
+        Flow::Grbl | Flow::Marlin | Flow::Ebb => {
+            return Err(Error::usage(format!("{} flow control is not for HP-GL plotters", opts.flow.name())))
         }
     };
     if let Err(e) = result {

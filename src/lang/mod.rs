@@ -6,6 +6,7 @@
 //! splitter and resume preamble in [`crate::device`], the host's motion estimate, and the simulated
 //! plotters.
 
+pub mod ebb;
 pub mod gcode;
 pub mod hpgl;
 pub mod pe;

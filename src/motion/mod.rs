@@ -14,10 +14,15 @@
 //! ([`crate::lang::gcode`]); [`Limits::of`] takes the limits from a device profile. Validated against
 //! the real Grbl 1.1h firmware's own clock in `tests/firmware.rs`.
 //!
+//! [`ebb`] plans on the host for EiBotBoard plotters (AxiDraw), which plan nothing themselves:
+//! per-motor limits of a CoreXY carriage, junction deviation, look-ahead over each polyline,
+//! `SM` time slices in whole steps and milliseconds.
+//!
 //! [`Dda`] and [`Trapezoid`] are what a simulated machine executes: the steps of each move
 //! (Bresenham's DDA) and the moment of each step (a rest-to-rest velocity profile).
 
 mod dda;
+pub mod ebb;
 mod planner;
 
 pub use dda::{Dda, Trapezoid};

@@ -1,6 +1,7 @@
 //! Emitters: SVG and PNG previews, HP-GL, and the page → plotter mapping; plus atomic file writing
 //! so that no half-written output is ever left behind.
 
+pub mod ebb;
 pub mod gcode;
 pub mod hpgl;
 pub mod pe;

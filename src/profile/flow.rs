@@ -24,6 +24,9 @@ pub enum Flow {
     /// Marlin line numbers and checksums, one line at a time.
     #[serde(rename = "marlin")]
     Marlin,
+    /// EiBotBoard: one command at a time, each answered `OK` once queued.
+    #[serde(rename = "ebb")]
+    Ebb,
 }
 
 impl Flow {
@@ -44,9 +47,10 @@ impl Flow {
             "enq-ack" | "enqack" => Flow::EnqAck,
             "grbl" => Flow::Grbl,
             "marlin" => Flow::Marlin,
+            "ebb" => Flow::Ebb,
             other => {
                 return Err(Error::usage(format!(
-                    "unknown flow control `{other}`: use buffer-query, xonxoff, hardware, enq-ack, grbl or marlin"
+                    "unknown flow control `{other}`: use buffer-query, xonxoff, hardware, enq-ack, grbl, marlin or ebb"
                 )))
             }
         })
@@ -61,6 +65,7 @@ impl Flow {
             Flow::EnqAck => "enq-ack",
             Flow::Grbl => "grbl",
             Flow::Marlin => "marlin",
+            Flow::Ebb => "ebb",
         }
     }
 

@@ -22,6 +22,9 @@ pub const SHIPPED: &[(&str, &str)] = &[
     ("grbl-servo", include_str!("../../profiles/grbl-servo.toml")),
     ("grbl-z", include_str!("../../profiles/grbl-z.toml")),
     ("marlin", include_str!("../../profiles/marlin.toml")),
+    ("axidraw-v3", include_str!("../../profiles/axidraw-v3.toml")),
+    ("axidraw-se-a3", include_str!("../../profiles/axidraw-se-a3.toml")),
+    ("axidraw-minikit", include_str!("../../profiles/axidraw-minikit.toml")),
 ];
 
 /// The most pens a profile may have (HP-GL `SP` takes at most 255 on any HP plotter).
@@ -41,6 +44,8 @@ pub enum Language {
     Hpgl2,
     /// G-code (Grbl, Marlin).
     Gcode,
+    /// The EiBotBoard's command set (AxiDraw): the host plans every move ([`crate::motion::ebb`]).
+    Ebb,
 }
 
 /// Where plotter (0, 0) is.
@@ -144,6 +149,34 @@ pub struct GcodeDialect {
     pub decimals: usize,
 }
 
+/// An EiBotBoard device (AxiDraw): motors, servo and the planner's extra limits (`[ebb]`).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EbbSettings {
+    /// `EM` microstepping mode (1 = 16×, 2 = 8×, 3 = 4×, 4 = 2×, 5 = full steps).
+    pub microstepping: u32,
+    /// Steps of the XY grid per mm (motor 1 takes x + y of them, motor 2 x − y).
+    pub steps_per_mm: f64,
+    /// The firmware's highest step rate of one motor, steps/s.
+    pub max_step_rate: f64,
+    /// Acceleration with the pen up, mm/s² (`speed.accel_mm_s2` is the pen-down one).
+    pub pen_up_accel_mm_s2: f64,
+    /// Servo pen-up position (`SC,4`), 83.3 ns units.
+    pub servo_up: u32,
+    /// Servo pen-down position (`SC,5`).
+    pub servo_down: u32,
+    /// Servo rate raising the pen (`SC,11`).
+    pub servo_rate_up: u32,
+    /// Servo rate lowering the pen (`SC,12`).
+    pub servo_rate_down: u32,
+    /// Delay after raising the pen (`SP,1,<ms>`), ms.
+    pub pen_up_ms: u32,
+    /// Delay after lowering the pen (`SP,0,<ms>`), ms.
+    pub pen_down_ms: u32,
+    /// Longest `SM` time slice, ms.
+    pub slice_ms: u32,
+}
+
 fn default_decimals() -> usize {
     3
 }
@@ -183,6 +216,9 @@ pub struct Profile {
     /// The G-code dialect (G-code devices only).
     #[serde(default)]
     pub gcode: Option<GcodeDialect>,
+    /// The EBB settings (EBB devices only).
+    #[serde(default)]
+    pub ebb: Option<EbbSettings>,
 }
 
 impl Profile {
@@ -264,6 +300,32 @@ impl Profile {
             }
             if let Some(f) = ps.force {
                 range("pen.force", f as f64, 1.0, 255.0, "")?;
+            }
+        }
+        if (self.language == Language::Ebb) != (ser.flow == Flow::Ebb) {
+            return Err("an EBB device (`language = \"ebb\"`) takes `serial.flow = \"ebb\"`, and only it does".into());
+        }
+        if self.language == Language::Ebb {
+            let e = self
+                .ebb
+                .as_ref()
+                .ok_or_else(|| "an EBB profile needs an [ebb] table (steps_per_mm, servo, delays)".to_string())?;
+            range("ebb.microstepping", e.microstepping as f64, 1.0, 5.0, "")?;
+            positive("ebb.steps_per_mm", e.steps_per_mm, 1000.0, "steps/mm")?;
+            range("ebb.max_step_rate", e.max_step_rate, 1.0, 25_000.0, "steps/s")?;
+            positive("ebb.pen_up_accel_mm_s2", e.pen_up_accel_mm_s2, 1e6, "mm/s²")?;
+            range("ebb.servo_up", e.servo_up as f64, 1.0, 65535.0, "")?;
+            range("ebb.servo_down", e.servo_down as f64, 1.0, 65535.0, "")?;
+            range("ebb.servo_rate_up", e.servo_rate_up as f64, 0.0, 65535.0, "")?;
+            range("ebb.servo_rate_down", e.servo_rate_down as f64, 0.0, 65535.0, "")?;
+            range("ebb.pen_up_ms", e.pen_up_ms as f64, 0.0, 60_000.0, "ms")?;
+            range("ebb.pen_down_ms", e.pen_down_ms as f64, 0.0, 60_000.0, "ms")?;
+            range("ebb.slice_ms", e.slice_ms as f64, 5.0, 1000.0, "ms")?;
+            if (e.steps_per_mm * self.unit_mm - 1.0).abs() > 1e-9 {
+                return Err("an EBB profile's `unit_mm` is one step: 1 / `ebb.steps_per_mm`".into());
+            }
+            if s.axis_mm_s.is_none() || s.axis_accel_mm_s2.is_none() {
+                return Err("an EBB profile gives its motors' limits: `speed.axis_mm_s` and `speed.axis_accel_mm_s2`".into());
             }
         }
         if self.language == Language::Gcode && self.gcode.is_none() {

@@ -1,0 +1,441 @@
+//! EiBotBoard (EBB) streaming, and a simulated EBB.
+//!
+//! The EBB answers every command with `OK` (queries first with their data) once it has taken it:
+//! a motion command (`SM`, `SP` with its delay) goes into the firmware's one-deep motion queue
+//! behind the move being executed, and the `OK` is withheld while that queue is full. Sending the
+//! next command as soon as the last `OK` arrives therefore keeps the queue full (the motors never
+//! wait on the host while a move is queued) and can never overrun it. Errors come back as
+//! `!<code> Err: <message>`; a board that resets sends its version banner unasked.
+//!
+//! [`stream_ebb_units`] asks `V` first (is an EBB there?), then sends the job one command at a time,
+//! checking every reply; the wait for an `OK` is the reply timeout plus the motion already queued
+//! ahead of it. The plot ends when `QM` reports the motors idle. Ctrl-C lets the (at most two)
+//! queued moves finish, raises the pen and drives home with the pen up, so that `--resume` starts
+//! where every plot starts; any other way out raises the pen where the link still carries it, and
+//! the one-line error says so.
+//!
+//! [`EbbSim`] executes the commands as the firmware does: each timed move's steps distributed over
+//! its duration by [`crate::motion::Dda`], positions as the sum of the steps taken, the motion clock
+//! as the sum of the durations and pen delays. It refuses what the firmware refuses
+//! ([`crate::lang::ebb::parse`]), measures every motor's speed and acceleration from the steps and
+//! their timing, and can be made to fail (silence, an error, a reset, a closed link).
+
+use crate::error::{Error, ErrorKind, Result};
+use crate::lang::ebb::{self as lang, Command};
+use crate::motion::ebb::{EbbLimits, EbbPlan, EbbMove};
+use crate::motion::Dda;
+use std::io::{Read, Write};
+use std::time::{Duration, Instant};
+
+/// The version the simulated EBB reports.
+pub const SIM_VERSION: &str = "EBBv13_and_above EB Firmware Version 2.8.1";
+
+/// Streaming options.
+#[derive(Clone, Debug)]
+pub struct EbbOptions {
+    /// The wait for a reply beyond the motion queued ahead of the command.
+    pub reply_timeout: Duration,
+    /// The planner's limits (for the pen-up drive home after Ctrl-C).
+    pub limits: Option<EbbLimits>,
+}
+
+impl Default for EbbOptions {
+    fn default() -> Self {
+        EbbOptions { reply_timeout: Duration::from_secs(3), limits: None }
+    }
+}
+
+/// What a stream did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EbbReport {
+    /// Commands acknowledged.
+    pub commands: usize,
+    /// The firmware's version line.
+    pub version: String,
+    /// The motion sent, ms (durations and delays).
+    pub motion_ms: u64,
+}
+
+fn send(port: &mut dyn super::ReadWrite, cmd: &str) -> Result<()> {
+    port.write_all(cmd.as_bytes())
+        .and_then(|_| port.flush())
+        .map_err(|e| Error::device(format!("writing to the EBB failed: {e} (is the cable unplugged?)")))
+}
+
+/// Waits for the `OK` of `cmd` until `deadline`: an `!` error, the version banner (a reset board),
+/// silence or a closed link are errors.
+fn await_ok(port: &mut dyn super::ReadWrite, pending: &mut Vec<u8>, cmd: &str, deadline: Instant) -> Result<()> {
+    let shown = cmd.trim();
+    loop {
+        match super::stream::read_protocol_line(port, pending, deadline, "the EBB")? {
+            None => {
+                return Err(Error::device(format!(
+                    "no `OK` from the EBB for `{shown}`: is the board powered and is this its port?"
+                )))
+            }
+            Some(l) if l.is_empty() => {}
+            Some(l) if l.starts_with("OK") => return Ok(()),
+            Some(l) if l.starts_with('!') => {
+                return Err(Error::device(format!(
+                    "the EBB refused `{shown}`: {} (`{l}`)",
+                    lang::error_meaning(&l)
+                )))
+            }
+            Some(l) if lang::is_banner(&l) => {
+                return Err(Error::device(format!(
+                    "the EBB sent its version banner in mid-plot (`{l}`): the board was reset and its position is lost; put the carriage home by hand before --resume"
+                )))
+            }
+            Some(_) => {} // a query's data line
+        }
+    }
+}
+
+/// The motion a command queues, ms.
+fn motion_ms(cmd: &str) -> u64 {
+    match lang::parse(cmd.trim()) {
+        Ok(Command::Sm { ms, .. }) | Ok(Command::Xm { ms, .. }) => ms as u64,
+        Ok(Command::Sp { ms, .. }) | Ok(Command::Tp { ms }) => ms as u64,
+        _ => 0,
+    }
+}
+
+/// Streams EBB `units` (from [`super::PlotJob::from_unit`]: `preamble` of them replay the state,
+/// the rest start at job unit `first`). See the [module documentation](self).
+pub fn stream_ebb_units(
+    port: &mut dyn super::ReadWrite,
+    units: &[Vec<u8>],
+    preamble: usize,
+    first: usize,
+    opts: &EbbOptions,
+    monitor: &mut dyn super::Monitor,
+) -> Result<EbbReport> {
+    let mut pending = Vec::new();
+    let mut rep = EbbReport::default();
+    // Is an EBB there?
+    send(port, "V\r")?;
+    let deadline = Instant::now() + opts.reply_timeout;
+    loop {
+        match super::stream::read_protocol_line(port, &mut pending, deadline, "the EBB")? {
+            None => {
+                return Err(Error::device(
+                    "no EBB answered `V` (its version): is it an AxiDraw/EBB, powered, on this port?",
+                ))
+            }
+            Some(l) if l.contains("EBB") => {
+                rep.version = l;
+                break;
+            }
+            Some(_) => {}
+        }
+    }
+    // Some firmware sends `OK` after the version; take it if it comes.
+    let total: usize = units.iter().map(Vec::len).sum();
+    let mut sent = 0usize;
+    let mut motors = [0i64; 2];
+    let mut queued: [u64; 2] = [0, 0];
+    let result = (|| -> Result<()> {
+        for (j, u) in units.iter().enumerate() {
+            if monitor.cancelled() {
+                return Err(Error::interrupted("stopped"));
+            }
+            let cmd = String::from_utf8_lossy(u).to_string();
+            send(port, &cmd)?;
+            let m = motion_ms(&cmd);
+            let wait = opts.reply_timeout + Duration::from_millis(queued[0] + queued[1]);
+            await_ok(port, &mut pending, &cmd, Instant::now() + wait)?;
+            queued = [queued[1], m];
+            rep.motion_ms += m;
+            if let Ok(Command::Sm { steps, .. }) | Ok(Command::Xm { steps, .. }) = lang::parse(cmd.trim()) {
+                motors = [motors[0] + steps[0], motors[1] + steps[1]];
+            }
+            rep.commands += 1;
+            sent += u.len();
+            monitor.progress(sent, total);
+            if j >= preamble {
+                // Acknowledged means queued: the two moves the board may hold are not yet done.
+                let done = first + (j - preamble) + 1;
+                monitor.confirmed(done.saturating_sub(2).max(first));
+            }
+        }
+        // Wait for the motors to stop.
+        let deadline = Instant::now() + opts.reply_timeout + Duration::from_millis(queued[0] + queued[1]) * 2;
+        loop {
+            send(port, "QM\r")?;
+            let mut idle = None;
+            while idle.is_none() {
+                match super::stream::read_protocol_line(port, &mut pending, deadline, "the EBB")? {
+                    None => return Err(Error::device("the EBB did not report its motors idle (`QM`)")),
+                    Some(l) if l.starts_with("QM,") => {
+                        idle = Some(l.split(',').skip(1).all(|f| f.trim() == "0"));
+                    }
+                    Some(l) if lang::is_banner(&l) => {
+                        return Err(Error::device("the EBB was reset at the end of the plot (its version banner came)"))
+                    }
+                    Some(_) => {}
+                }
+            }
+            if idle == Some(true) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        if let Some(f) = units.len().checked_sub(preamble) {
+            monitor.confirmed(first + f);
+        }
+        Ok(())
+    })();
+    match result {
+        Ok(()) => Ok(rep),
+        Err(e) if e.kind == ErrorKind::Interrupted => {
+            // The queued moves finish; then the pen goes up and the carriage home, pen up.
+            let mut cmds = vec!["SP,1\r".to_string()];
+            if let Some(l) = opts.limits {
+                let here = crate::motion::ebb::xy_steps(motors);
+                let mut plan = EbbPlan::at(l, [here.x.round() as i64, here.y.round() as i64]);
+                plan.travel_to([0, 0]);
+                cmds = plan.moves().iter().map(EbbMove::command).collect();
+            }
+            for c in &cmds {
+                let wait = opts.reply_timeout + Duration::from_millis(motion_ms(c) * 2);
+                if let Err(f) = send(port, c).and_then(|_| await_ok(port, &mut pending, c, Instant::now() + wait)) {
+                    return Err(Error::device(format!("stopped, but the pen could not be raised: {}", f.message)));
+                }
+            }
+            Err(Error::interrupted("stopped: the carriage is home"))
+        }
+        Err(e) => {
+            // Raise the pen where the link still carries it.
+            let up = send(port, "SP,1\r")
+                .and_then(|_| await_ok(port, &mut pending, "SP,1", Instant::now() + Duration::from_secs(1)));
+            let pen = if up.is_ok() { "the pen was raised" } else { "the pen could not be raised" };
+            Err(Error { kind: e.kind, message: format!("{}; {pen}", e.message) })
+        }
+    }
+}
+
+/// Faults the simulated EBB can be made to show, by the count of commands received (1-based).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EbbFaults {
+    /// From this command on, nothing is answered or done.
+    pub silent_from: Option<usize>,
+    /// This command is answered with an error (a motor power failure).
+    pub error_at: Option<usize>,
+    /// Before this command the board resets: it sends its version banner, forgets its state.
+    pub reset_at: Option<usize>,
+    /// At this command the link closes.
+    pub close_at: Option<usize>,
+}
+
+/// The simulated EBB: what it checks against and the faults to show.
+#[derive(Clone, Debug, Default)]
+pub struct EbbSim {
+    /// The profile's limits; with them, every motor's speed and acceleration are checked.
+    pub limits: Option<EbbLimits>,
+    /// Faults.
+    pub faults: EbbFaults,
+}
+
+/// What the simulated EBB did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EbbSimReport {
+    /// The commands it carried out, each ended by `\r`.
+    pub executed: Vec<u8>,
+    /// The motion clock: the sum of the durations of the moves and pen delays executed, ms.
+    pub executed_ms: u64,
+    /// Steps taken by each motor (every step of every move's DDA).
+    pub steps: [u64; 2],
+    /// Motor positions: the sum of the steps taken.
+    pub motors: [i64; 2],
+    /// Timed moves executed, and how many of them with the pen down.
+    pub moves: usize,
+    /// Moves with the pen down.
+    pub pen_down_moves: usize,
+    /// The highest step rate of each motor, steps/s.
+    pub max_rate: [f64; 2],
+    /// The highest acceleration of each motor between consecutive moves along one line, steps/s²,
+    /// net of the rounding of each move to whole steps and milliseconds.
+    pub max_accel: [f64; 2],
+    /// The largest change of a motor's rate at a change of direction, steps/s, net of rounding and
+    /// of the acceleration the two moves' averaging allows.
+    pub max_jump: [f64; 2],
+    /// Moves over the motor speed limit, pairs over the acceleration limit, corners over the
+    /// junction bound (with limits).
+    pub over_speed: usize,
+    /// See `over_speed`.
+    pub over_accel: usize,
+    /// See `over_speed`.
+    pub over_jump: usize,
+    /// Commands refused, with the reply.
+    pub refused: Vec<String>,
+}
+
+/// The last move, for acceleration: its rates, duration (s) and steps.
+#[derive(Clone, Copy)]
+struct Last {
+    rate: [f64; 2],
+    d: f64,
+    steps: [i64; 2],
+}
+
+impl EbbSim {
+    /// The simulated EBB of `profile`, checking its limits.
+    pub fn of(profile: &crate::profile::Profile) -> EbbSim {
+        EbbSim { limits: EbbLimits::of(profile), faults: EbbFaults::default() }
+    }
+
+    /// Carries out one line; returns the reply.
+    fn execute(&self, line: &str, it: &mut lang::Interpreter, r: &mut EbbSimReport, last: &mut Option<Last>) -> String {
+        let c = match lang::parse(line) {
+            Ok(c) => c,
+            Err(e) => {
+                r.refused.push(format!("{line}: {}", e.reply()));
+                return format!("{}\r\n", e.reply());
+            }
+        };
+        let reply = match c {
+            Command::V => format!("{SIM_VERSION}\r\n"),
+            Command::Qm => "QM,0,0,0,0\r\n".to_string(),
+            Command::Qp => format!("{}\r\nOK\r\n", if it.down { 0 } else { 1 }),
+            Command::Qs => format!("{},{}\r\nOK\r\n", it.motors[0], it.motors[1]),
+            Command::Qb => "0\r\nOK\r\n".to_string(),
+            Command::Es => "0,0,0,0,0\r\nOK\r\n".to_string(),
+            _ => "OK\r\n".to_string(),
+        };
+        match c {
+            Command::Sm { ms, steps } | Command::Xm { ms, steps } => self.step(ms, steps, it, r, last),
+            Command::Sp { .. } | Command::Tp { .. } => *last = None,
+            _ => {}
+        }
+        let before = it.motors;
+        it.apply(&c);
+        // The motors' position is what the DDA stepped, not what the command said.
+        if matches!(c, Command::Sm { .. } | Command::Xm { .. }) {
+            it.motors = r.motors;
+        } else if c != Command::Cs {
+            it.motors = before;
+        } else {
+            r.motors = [0, 0];
+        }
+        r.executed_ms = it.clock_ms;
+        r.executed.extend_from_slice(line.as_bytes());
+        r.executed.push(b'\r');
+        reply
+    }
+
+    /// One timed move: its steps by the DDA, its rates and accelerations checked.
+    fn step(&self, ms: u32, steps: [i64; 2], it: &lang::Interpreter, r: &mut EbbSimReport, last: &mut Option<Last>) {
+        let mut pos = r.motors;
+        for s in Dda::new(steps[0], steps[1]) {
+            for i in 0..2 {
+                if s[i] != 0 {
+                    pos[i] += s[i] as i64;
+                    r.steps[i] += 1;
+                }
+            }
+        }
+        r.motors = pos;
+        r.moves += 1;
+        if it.down {
+            r.pen_down_moves += 1;
+        }
+        let d = ms as f64 / 1000.0;
+        let rate = [steps[0] as f64 / d, steps[1] as f64 / d];
+        let prev = last.unwrap_or(Last { rate: [0.0; 2], d: 0.0, steps: [0; 2] });
+        // Rounding: each end of a move is within half a step per axis (one motor step) and half a
+        // millisecond of the plan.
+        let err = |rt: [f64; 2], d: f64, i: usize| if d > 0.0 { (2.0 + rt[i].abs() * 0.001) / d } else { 0.0 };
+        let cross = (prev.steps[0] as i128 * steps[1] as i128 - prev.steps[1] as i128 * steps[0] as i128).abs();
+        let size = |s: [i64; 2]| s[0].abs().max(s[1].abs()) as i128;
+        let dot = prev.steps[0] as i128 * steps[0] as i128 + prev.steps[1] as i128 * steps[1] as i128;
+        let collinear = last.is_none() || (dot >= 0 && cross <= 2 * (size(prev.steps) + size(steps)) + 4);
+        let mean = (prev.d + d) / 2.0;
+        for i in 0..2 {
+            r.max_rate[i] = r.max_rate[i].max(rate[i].abs());
+            let delta = (rate[i] - prev.rate[i]).abs();
+            let net = (delta - err(prev.rate, prev.d, i) - err(rate, d, i)).max(0.0);
+            if let Some(l) = &self.limits {
+                let spm = l.steps_per_mm;
+                if rate[i].abs() > l.motor_mm_s[i] * spm * (1.0 + 1e-9) + 1e-9 {
+                    r.over_speed += 1;
+                }
+                if collinear {
+                    let a = net / mean;
+                    r.max_accel[i] = r.max_accel[i].max(a);
+                    if a > l.motor_accel_mm_s2[i] * spm * (1.0 + 1e-6) {
+                        r.over_accel += 1;
+                    }
+                } else {
+                    // The junction bound: √(8√2·δ·A) per motor, plus what averaging allows.
+                    let am = l.motor_accel_mm_s2[i] * spm;
+                    let bound = (8.0 * 2f64.sqrt() * l.junction_deviation_mm * spm * am).sqrt();
+                    let jump = (net - am * mean).max(0.0);
+                    r.max_jump[i] = r.max_jump[i].max(jump);
+                    if jump > bound * (1.0 + 1e-6) {
+                        r.over_jump += 1;
+                    }
+                }
+            }
+        }
+        *last = Some(Last { rate, d, steps });
+    }
+
+    /// Runs on `port` until the link closes or `stop()` (polled while idle) says so.
+    pub fn run(&self, port: &mut (impl Read + Write), stop: impl Fn() -> bool) -> EbbSimReport {
+        let mut r = EbbSimReport::default();
+        let mut it = lang::Interpreter::new();
+        let mut last: Option<Last> = None;
+        let mut line: Vec<u8> = Vec::new();
+        let mut buf = [0u8; 1024];
+        let mut received = 0usize;
+        let f = &self.faults;
+        'serve: loop {
+            let n = match super::sim::read_some(port, &mut buf) {
+                None => break,
+                Some(0) => {
+                    if stop() {
+                        break;
+                    }
+                    continue;
+                }
+                Some(n) => n,
+            };
+            for &b in &buf[..n] {
+                if b != b'\r' && b != b'\n' {
+                    if line.len() < 256 {
+                        line.push(b);
+                    }
+                    continue;
+                }
+                if line.is_empty() {
+                    continue;
+                }
+                let l = String::from_utf8_lossy(&std::mem::take(&mut line)).trim().to_string();
+                received += 1;
+                if f.close_at.is_some_and(|c| received >= c) {
+                    break 'serve;
+                }
+                if f.silent_from.is_some_and(|s| received >= s) {
+                    continue;
+                }
+                if f.reset_at == Some(received) {
+                    it = lang::Interpreter { clock_ms: it.clock_ms, motors: it.motors, ..lang::Interpreter::new() };
+                    last = None;
+                    let _ = port.write_all(format!("{SIM_VERSION}\r\n").as_bytes());
+                    continue;
+                }
+                if f.error_at == Some(received) {
+                    let e = "!0 Err: motor power lost (below 5 V)";
+                    r.refused.push(format!("{l}: {e}"));
+                    let _ = port.write_all(format!("{e}\r\n").as_bytes());
+                    continue;
+                }
+                let reply = self.execute(&l, &mut it, &mut r, &mut last);
+                if port.write_all(reply.as_bytes()).and_then(|_| port.flush()).is_err() {
+                    break 'serve;
+                }
+            }
+        }
+        r
+    }
+}
