@@ -141,7 +141,8 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
     check_writable(&cp_path)?;
     // An EBB job is planned before the port opens: a drawing beyond the travel never reaches it.
     let ebb_job = if ebb {
-        let j = job::to_ebb_for(&drawing, &profile, &Options { paper: Some(paper.clone()), ..options.clone() })?;
+        let j =
+            job::to_ebb_for(&drawing, &profile, &Options { paper: Some(paper.clone()), ..options.clone() })?;
         j.warnings.iter().for_each(|w| obs.note(&format!("warning: {w}")));
         Some(j)
     } else {
@@ -158,22 +159,23 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
             return Err(e.context(&port_name));
         }
     }
-    let (job, total_s) = if let (Some(j), Some(limits)) = (&ebb_job, crate::motion::ebb::EbbLimits::of(&profile)) {
-        (PlotJob::ebb(&j.text, limits), j.seconds)
-    } else if gcode {
-        let (code, w) = job::to_gcode(&drawing, &options)?;
-        w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
-        let t = job::plot_time(&drawing, &code, &profile);
-        (PlotJob::gcode(&String::from_utf8_lossy(&code), profile.gcode.as_ref()), t)
-    } else {
-        let (data, w) = job::to_hpgl_for(&drawing, &profile, &options)?;
-        w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
-        // Instructions fit an ENQ/ACK block (≤ 256 bytes) whatever the flow, so a checkpoint fits
-        // the job under any flow.
-        let max = 256.min(profile.serial.buffer.saturating_sub(profile.serial.reserve).max(16));
-        let t = job::plot_time(&drawing, &data, &profile);
-        (PlotJob::hpgl(&data, max), t)
-    };
+    let (job, total_s) =
+        if let (Some(j), Some(limits)) = (&ebb_job, crate::motion::ebb::EbbLimits::of(&profile)) {
+            (PlotJob::ebb(&j.text, limits), j.seconds)
+        } else if gcode {
+            let (code, w) = job::to_gcode(&drawing, &options)?;
+            w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
+            let t = job::plot_time(&drawing, &code, &profile);
+            (PlotJob::gcode(&String::from_utf8_lossy(&code), profile.gcode.as_ref()), t)
+        } else {
+            let (data, w) = job::to_hpgl_for(&drawing, &profile, &options)?;
+            w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
+            // Instructions fit an ENQ/ACK block (≤ 256 bytes) whatever the flow, so a checkpoint fits
+            // the job under any flow.
+            let max = 256.min(profile.serial.buffer.saturating_sub(profile.serial.reserve).max(16));
+            let t = job::plot_time(&drawing, &data, &profile);
+            (PlotJob::hpgl(&data, max), t)
+        };
     let start = if resume {
         let c = Checkpoint::load(&cp_path, &job)?;
         obs.note(&format!(
@@ -298,7 +300,12 @@ fn stream(
                 ..Default::default()
             };
             let r = crate::device::stream_ebb_units(port, units, preamble, start, &o, mon)?;
-            Ok(format!("{} commands, {:.1} s of motion ({})", r.commands, r.motion_ms as f64 / 1000.0, r.version))
+            Ok(format!(
+                "{} commands, {:.1} s of motion ({})",
+                r.commands,
+                r.motion_ms as f64 / 1000.0,
+                r.version
+            ))
         }
         Flow::Marlin => {
             let r = crate::device::marlin::stream_marlin_units(

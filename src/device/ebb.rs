@@ -22,7 +22,7 @@
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::lang::ebb::{self as lang, Command};
-use crate::motion::ebb::{EbbLimits, EbbPlan, EbbMove};
+use crate::motion::ebb::{EbbLimits, EbbMove, EbbPlan};
 use crate::motion::Dda;
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
@@ -64,10 +64,25 @@ fn send(port: &mut dyn super::ReadWrite, cmd: &str) -> Result<()> {
 
 /// Waits for the `OK` of `cmd` until `deadline`: an `!` error, the version banner (a reset board),
 /// silence or a closed link are errors.
-fn await_ok(port: &mut dyn super::ReadWrite, pending: &mut Vec<u8>, cmd: &str, deadline: Instant) -> Result<()> {
+fn await_ok(
+    port: &mut dyn super::ReadWrite,
+    pending: &mut Vec<u8>,
+    cmd: &str,
+    deadline: Instant,
+) -> Result<()> {
     let shown = cmd.trim();
     loop {
-        match super::stream::read_protocol_line(port, pending, deadline, "the EBB")? {
+        let line = super::stream::read_protocol_line(port, pending, deadline, "the EBB").map_err(|e| {
+            if e.message.contains("closed") {
+                e
+            } else {
+                Error::device(format!(
+                    "{}: the link to the EBB was lost (is the cable unplugged?)",
+                    e.message
+                ))
+            }
+        })?;
+        match line {
             None => {
                 return Err(Error::device(format!(
                     "no `OK` from the EBB for `{shown}`: is the board powered and is this its port?"
@@ -134,12 +149,24 @@ pub fn stream_ebb_units(
     let mut sent = 0usize;
     let mut motors = [0i64; 2];
     let mut queued: [u64; 2] = [0, 0];
+    let mut last_rest: Option<usize> = None;
+    let last_rest = &mut last_rest;
     let result = (|| -> Result<()> {
+        let mut down = false;
+        let mut rests: Vec<usize> = Vec::new();
         for (j, u) in units.iter().enumerate() {
-            if monitor.cancelled() {
+            let cmd = String::from_utf8_lossy(u).to_string();
+            let parsed = lang::parse(cmd.trim());
+            // Stop only with the pen up and the carriage at rest: a stroke being drawn is finished
+            // (its last moves decelerate to rest; stopping dead at speed would lose steps).
+            if !down && monitor.cancelled() {
                 return Err(Error::interrupted("stopped"));
             }
-            let cmd = String::from_utf8_lossy(u).to_string();
+            match parsed {
+                Ok(Command::Sp { up, .. }) => down = !up,
+                Ok(Command::Tp { .. }) => down = !down,
+                _ => {}
+            }
             send(port, &cmd)?;
             let m = motion_ms(&cmd);
             let wait = opts.reply_timeout + Duration::from_millis(queued[0] + queued[1]);
@@ -154,8 +181,16 @@ pub fn stream_ebb_units(
             monitor.progress(sent, total);
             if j >= preamble {
                 // Acknowledged means queued: the two moves the board may hold are not yet done.
-                let done = first + (j - preamble) + 1;
-                monitor.confirmed(done.saturating_sub(2).max(first));
+                // Only points of rest (after a pen lift) are confirmed, so a resume never starts
+                // in the middle of a stroke at speed: it redraws at most the stroke in progress.
+                let acked = first + (j - preamble) + 1;
+                if matches!(parsed, Ok(Command::Sp { up: true, .. })) {
+                    rests.push(acked);
+                }
+                if let Some(&r) = rests.iter().rev().find(|&&r| r + 2 <= acked) {
+                    monitor.confirmed(r);
+                }
+                *last_rest = rests.last().copied();
             }
         }
         // Wait for the motors to stop.
@@ -170,7 +205,9 @@ pub fn stream_ebb_units(
                         idle = Some(l.split(',').skip(1).all(|f| f.trim() == "0"));
                     }
                     Some(l) if lang::is_banner(&l) => {
-                        return Err(Error::device("the EBB was reset at the end of the plot (its version banner came)"))
+                        return Err(Error::device(
+                            "the EBB was reset at the end of the plot (its version banner came)",
+                        ))
                     }
                     Some(_) => {}
                 }
@@ -198,9 +235,18 @@ pub fn stream_ebb_units(
             }
             for c in &cmds {
                 let wait = opts.reply_timeout + Duration::from_millis(motion_ms(c) * 2);
-                if let Err(f) = send(port, c).and_then(|_| await_ok(port, &mut pending, c, Instant::now() + wait)) {
-                    return Err(Error::device(format!("stopped, but the pen could not be raised: {}", f.message)));
+                if let Err(f) =
+                    send(port, c).and_then(|_| await_ok(port, &mut pending, c, Instant::now() + wait))
+                {
+                    return Err(Error::device(format!(
+                        "stopped, but the pen could not be raised: {}",
+                        f.message
+                    )));
                 }
+            }
+            // Everything sent has now been carried out: up to the last pen lift.
+            if let Some(r) = *last_rest {
+                monitor.confirmed(r);
             }
             Err(Error::interrupted("stopped: the carriage is home"))
         }
@@ -268,6 +314,8 @@ pub struct EbbSimReport {
     pub over_jump: usize,
     /// Commands refused, with the reply.
     pub refused: Vec<String>,
+    /// Whether the pen was down when the link ended.
+    pub down: bool,
 }
 
 /// The last move, for acceleration: its rates, duration (s) and steps.
@@ -285,7 +333,13 @@ impl EbbSim {
     }
 
     /// Carries out one line; returns the reply.
-    fn execute(&self, line: &str, it: &mut lang::Interpreter, r: &mut EbbSimReport, last: &mut Option<Last>) -> String {
+    fn execute(
+        &self,
+        line: &str,
+        it: &mut lang::Interpreter,
+        r: &mut EbbSimReport,
+        last: &mut Option<Last>,
+    ) -> String {
         let c = match lang::parse(line) {
             Ok(c) => c,
             Err(e) => {
@@ -318,13 +372,21 @@ impl EbbSim {
             r.motors = [0, 0];
         }
         r.executed_ms = it.clock_ms;
+        r.down = it.down;
         r.executed.extend_from_slice(line.as_bytes());
         r.executed.push(b'\r');
         reply
     }
 
     /// One timed move: its steps by the DDA, its rates and accelerations checked.
-    fn step(&self, ms: u32, steps: [i64; 2], it: &lang::Interpreter, r: &mut EbbSimReport, last: &mut Option<Last>) {
+    fn step(
+        &self,
+        ms: u32,
+        steps: [i64; 2],
+        it: &lang::Interpreter,
+        r: &mut EbbSimReport,
+        last: &mut Option<Last>,
+    ) {
         let mut pos = r.motors;
         for s in Dda::new(steps[0], steps[1]) {
             for i in 0..2 {
@@ -344,8 +406,10 @@ impl EbbSim {
         let prev = last.unwrap_or(Last { rate: [0.0; 2], d: 0.0, steps: [0; 2] });
         // Rounding: each end of a move is within half a step per axis (one motor step) and half a
         // millisecond of the plan.
-        let err = |rt: [f64; 2], d: f64, i: usize| if d > 0.0 { (2.0 + rt[i].abs() * 0.001) / d } else { 0.0 };
-        let cross = (prev.steps[0] as i128 * steps[1] as i128 - prev.steps[1] as i128 * steps[0] as i128).abs();
+        let err =
+            |rt: [f64; 2], d: f64, i: usize| if d > 0.0 { (2.0 + rt[i].abs() * 0.001) / d } else { 0.0 };
+        let cross =
+            (prev.steps[0] as i128 * steps[1] as i128 - prev.steps[1] as i128 * steps[0] as i128).abs();
         let size = |s: [i64; 2]| s[0].abs().max(s[1].abs()) as i128;
         let dot = prev.steps[0] as i128 * steps[0] as i128 + prev.steps[1] as i128 * steps[1] as i128;
         let collinear = last.is_none() || (dot >= 0 && cross <= 2 * (size(prev.steps) + size(steps)) + 4);
@@ -419,7 +483,11 @@ impl EbbSim {
                     continue;
                 }
                 if f.reset_at == Some(received) {
-                    it = lang::Interpreter { clock_ms: it.clock_ms, motors: it.motors, ..lang::Interpreter::new() };
+                    it = lang::Interpreter {
+                        clock_ms: it.clock_ms,
+                        motors: it.motors,
+                        ..lang::Interpreter::new()
+                    };
                     last = None;
                     let _ = port.write_all(format!("{SIM_VERSION}\r\n").as_bytes());
                     continue;

@@ -138,7 +138,10 @@ fn timed(ms: i64, steps: [i64; 2]) -> Result<(u32, [i64; 2]), EbbError> {
             return Err(EbbError::new(2, format!("axis {} steps {s} outside ±{MAX_SM_STEPS}", i + 1)));
         }
         if s.unsigned_abs() as f64 * 1000.0 / ms as f64 > MAX_STEP_RATE {
-            return Err(EbbError::new(4, format!("axis {} step rate too high ({s} steps in {ms} ms)", i + 1)));
+            return Err(EbbError::new(
+                4,
+                format!("axis {} step rate too high ({s} steps in {ms} ms)", i + 1),
+            ));
         }
     }
     Ok((ms as u32, steps))
@@ -161,7 +164,8 @@ pub fn parse(line: &str) -> Result<Command, EbbError> {
     let a = |i: usize| args.get(i).copied();
     let cmd = match name.as_str() {
         "SM" => {
-            let (ms, steps) = timed(int(a(0), "duration")?, [int(a(1), "axis1")?, opt_int(a(2), "axis2", 0)?])?;
+            let (ms, steps) =
+                timed(int(a(0), "duration")?, [int(a(1), "axis1")?, opt_int(a(2), "axis2", 0)?])?;
             Command::Sm { ms, steps }
         }
         "XM" => {

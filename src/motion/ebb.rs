@@ -79,7 +79,9 @@ impl EbbLimits {
         Some(EbbLimits {
             steps_per_mm: e.steps_per_mm,
             motor_mm_s: s.axis_mm_s.unwrap_or([e.max_step_rate / e.steps_per_mm; 2]),
-            motor_accel_mm_s2: s.axis_accel_mm_s2.unwrap_or([s.accel_mm_s2.max(e.pen_up_accel_mm_s2) * 2f64.sqrt(); 2]),
+            motor_accel_mm_s2: s
+                .axis_accel_mm_s2
+                .unwrap_or([s.accel_mm_s2.max(e.pen_up_accel_mm_s2) * 2f64.sqrt(); 2]),
             max_step_rate: e.max_step_rate,
             junction_deviation_mm: s.junction_deviation_mm.unwrap_or(0.0),
             down: PenLimits { speed_mm_s: s.pen_down_mm_s, accel_mm_s2: s.accel_mm_s2 },
@@ -208,7 +210,15 @@ pub struct EbbPlan {
 impl EbbPlan {
     /// A plan for a machine at home (0, 0) with the pen up.
     pub fn new(limits: EbbLimits) -> EbbPlan {
-        EbbPlan { limits, moves: Vec::new(), pos: [0, 0], down: false, clock_s: 0.0, boundary_ms: 0, total_ms: 0 }
+        EbbPlan {
+            limits,
+            moves: Vec::new(),
+            pos: [0, 0],
+            down: false,
+            clock_s: 0.0,
+            boundary_ms: 0,
+            total_ms: 0,
+        }
     }
 
     /// A plan starting at `pos` (XY steps) with the pen up.
@@ -368,10 +378,7 @@ impl EbbPlan {
                 b.to
             } else {
                 let s = p.distance_at(m as f64 / 1000.0 - start) / b.length;
-                [
-                    (b.from[0] as f64 + d[0] * s).round() as i64,
-                    (b.from[1] as f64 + d[1] * s).round() as i64,
-                ]
+                [(b.from[0] as f64 + d[0] * s).round() as i64, (b.from[1] as f64 + d[1] * s).round() as i64]
             };
             let steps = motor_steps(next[0] - at[0], next[1] - at[1]);
             let mut ms = (m - self.boundary_ms).max(1);

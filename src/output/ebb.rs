@@ -55,9 +55,11 @@ pub fn write_ebb(drawing: &Drawing, profile: &Profile, paper: &Paper, map: &Plot
                 let q = [d.x.round() as i64, d.y.round() as i64];
                 if q[0] < xr[0] || q[0] > xr[1] || q[1] < yr[0] || q[1] > yr[1] {
                     return Err(Error::input(format!(
-                        "the drawing reaches ({:.1}, {:.1}) mm, beyond the {} mm × {} mm of `{}` paper `{}` (the carriage would hit its frame): scale it with --fit, or give a larger --paper",
+                        "the drawing's point ({:.1}, {:.1}) mm on its {:.1} × {:.1} mm page lies beyond the {} mm × {} mm of `{}` paper `{}` (the carriage would hit its frame): scale it with --fit, or give a larger --paper",
                         p.x,
                         p.y,
+                        drawing.page.width,
+                        drawing.page.height,
                         (xr[1] - xr[0]) as f64 * unit,
                         (yr[1] - yr[0]) as f64 * unit,
                         profile.name,

@@ -303,13 +303,14 @@ impl Profile {
             }
         }
         if (self.language == Language::Ebb) != (ser.flow == Flow::Ebb) {
-            return Err("an EBB device (`language = \"ebb\"`) takes `serial.flow = \"ebb\"`, and only it does".into());
+            return Err(
+                "an EBB device (`language = \"ebb\"`) takes `serial.flow = \"ebb\"`, and only it does".into(),
+            );
         }
         if self.language == Language::Ebb {
-            let e = self
-                .ebb
-                .as_ref()
-                .ok_or_else(|| "an EBB profile needs an [ebb] table (steps_per_mm, servo, delays)".to_string())?;
+            let e = self.ebb.as_ref().ok_or_else(|| {
+                "an EBB profile needs an [ebb] table (steps_per_mm, servo, delays)".to_string()
+            })?;
             range("ebb.microstepping", e.microstepping as f64, 1.0, 5.0, "")?;
             positive("ebb.steps_per_mm", e.steps_per_mm, 1000.0, "steps/mm")?;
             range("ebb.max_step_rate", e.max_step_rate, 1.0, 25_000.0, "steps/s")?;
@@ -325,7 +326,10 @@ impl Profile {
                 return Err("an EBB profile's `unit_mm` is one step: 1 / `ebb.steps_per_mm`".into());
             }
             if s.axis_mm_s.is_none() || s.axis_accel_mm_s2.is_none() {
-                return Err("an EBB profile gives its motors' limits: `speed.axis_mm_s` and `speed.axis_accel_mm_s2`".into());
+                return Err(
+                    "an EBB profile gives its motors' limits: `speed.axis_mm_s` and `speed.axis_accel_mm_s2`"
+                        .into(),
+                );
             }
         }
         if self.language == Language::Gcode && self.gcode.is_none() {
