@@ -146,6 +146,7 @@ fn check_sheet(drawing: &Drawing, profile: &Profile, paper: &str, executed: &[u8
 
 /// The motors never exceed the profile's limits: rates recomputed from the executed moves, and
 /// the simulator's accelerations (from the same steps and durations).
+#[allow(clippy::needless_range_loop)]
 fn check_motion(profile: &Profile, sim: &EbbSimReport) {
     let l = EbbLimits::of(profile).unwrap();
     let mut max = [0f64; 2];
