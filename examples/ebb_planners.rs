@@ -174,13 +174,16 @@ fn main() -> Result<(), penplot::Error> {
         // A check that the plan is what penplot's planner gives directly.
         let mut p = EbbPlan::new(l);
         for s in &strokes {
-            let steps: Vec<[i64; 2]> =
-                s.iter().map(|q| [(q.x * l.steps_per_mm).round() as i64, (q.y * l.steps_per_mm).round() as i64]).collect();
+            let steps: Vec<[i64; 2]> = s
+                .iter()
+                .map(|q| [(q.x * l.steps_per_mm).round() as i64, (q.y * l.steps_per_mm).round() as i64])
+                .collect();
             p.stroke(&steps);
         }
         p.travel_to([0, 0]);
         assert_eq!(p.seconds(), ours.seconds);
-        let name = std::path::Path::new(&path).file_name().and_then(|n| n.to_str()).unwrap_or("?").to_string();
+        let name =
+            std::path::Path::new(&path).file_name().and_then(|n| n.to_str()).unwrap_or("?").to_string();
         println!(
             "| {name} | {device} | {} | {:.1} s | {:.1} s | {:.1} s | {:.1} s |",
             strokes.len(),

@@ -155,6 +155,44 @@ enum Command {
         #[arg(long, value_name = "OUT")]
         sample: Option<String>,
     },
+    /// Raise, lower or toggle the pen (EBB devices: AxiDraw).
+    Pen {
+        /// up, down or toggle.
+        #[arg(value_parser = ["up", "down", "toggle"])]
+        state: String,
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// The serial port.
+        #[arg(long, value_name = "PATH")]
+        port: String,
+    },
+    /// Drive the carriage home with the pen up (EBB devices).
+    Home {
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// The serial port.
+        #[arg(long, value_name = "PATH")]
+        port: String,
+    },
+    /// `motors off`: the carriage moves by hand (EBB devices).
+    Motors {
+        /// off.
+        #[arg(value_parser = ["off"])]
+        state: String,
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// The serial port.
+        #[arg(long, value_name = "PATH")]
+        port: String,
+    },
+    /// The device's state (EBB: version, motors, pen, step counters).
+    Status {
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// The serial port.
+        #[arg(long, value_name = "PATH")]
+        port: String,
+    },
     /// List serial ports.
     Ports,
     /// List the device profiles (shipped and your own) with their papers.
@@ -591,6 +629,18 @@ fn run(cli: Cli) -> Result<()> {
         Command::Simulate { dev, pty, render, idle, speed } => {
             simulate(dev, pty.as_deref(), &render, idle, speed)
         }
+        Command::Pen { state, dev, port } => {
+            use penplot::device::ebb::EbbAction;
+            let a = match state.as_str() {
+                "up" => EbbAction::PenUp,
+                "down" => EbbAction::PenDown,
+                _ => EbbAction::PenToggle,
+            };
+            control(dev, &port, a)
+        }
+        Command::Home { dev, port } => control(dev, &port, penplot::device::ebb::EbbAction::Home),
+        Command::Motors { dev, port, .. } => control(dev, &port, penplot::device::ebb::EbbAction::MotorsOff),
+        Command::Status { dev, port } => control(dev, &port, penplot::device::ebb::EbbAction::Status),
         Command::Ports => {
             let ports = serialport::available_ports()
                 .map_err(|e| Error::device(format!("cannot list serial ports: {e}")))?;
@@ -841,6 +891,16 @@ fn plot(a: PlotArgs) -> Result<()> {
         eprintln!("penplot: {out}: the simulated {name} has plotted {n} strokes on its sheet");
     }
     eprintln!("penplot: sent {} to {}", done.summary, done.port);
+    Ok(())
+}
+
+/// `penplot pen|home|motors off|status`: one direct command to the device on `port`
+/// ([`penplot::session::control`]).
+fn control(dev: DeviceArgs, port: &str, action: penplot::device::ebb::EbbAction) -> Result<()> {
+    let opts = options(dev, None, false);
+    let profile = job::device(&opts)?.ok_or_else(|| Error::usage("give --device (see `penplot devices`)"))?;
+    let said = penplot::session::control(&profile, port, action)?;
+    out!("{said}");
     Ok(())
 }
 

@@ -537,6 +537,23 @@ fn open(
     }
 }
 
+/// A direct command to a device on a serial port (`penplot pen up|down|toggle`, `home`,
+/// `motors off`, `status`): done for EBB devices (AxiDraw); other languages are refused with a
+/// usage error for now. Returns what to tell the user; errors name the port.
+pub fn control(profile: &Profile, port: &str, action: crate::device::ebb::EbbAction) -> Result<String> {
+    let Some(limits) = crate::motion::ebb::EbbLimits::of(profile) else {
+        return Err(Error::usage(format!(
+            "this command is done for EBB devices (AxiDraw) in this version; `{}` speaks {:?}",
+            profile.name, profile.language
+        )));
+    };
+    let target = Target::Port(port.to_string());
+    let (mut link, _, name) = open(&target, profile, "", Flow::Ebb, profile.serial.baud, 0.0)?;
+    let setup = crate::output::ebb::setup(profile);
+    crate::device::ebb::ebb_control(&mut *link, action, &limits, &setup, Duration::from_secs(3))
+        .map_err(|e| e.context(&name))
+}
+
 /// A simulated device served on a pseudo-terminal for other programs ([`serve`]).
 #[derive(Clone, Debug)]
 pub struct ServeRequest {

@@ -376,3 +376,46 @@ fn ctrl_c_stops_pen_up_at_home_and_the_resume_finishes_without_a_gap() {
         }
     }
 }
+
+#[test]
+fn pen_home_motors_off_and_status_talk_to_the_board() {
+    use penplot::device::ebb::{ebb_control, EbbAction};
+    use std::io::{Read, Write};
+    let profile = Profile::find("axidraw-v3").unwrap();
+    let l = EbbLimits::of(&profile).unwrap();
+    let setup = penplot::output::ebb::setup(&profile);
+    let (mut master, mut slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(5)).unwrap();
+    slave.set_timeout(Duration::from_millis(20)).unwrap();
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let sim = EbbSim::of(&profile);
+    let t = std::thread::spawn(move || sim.run(&mut master, move || d2.load(Ordering::SeqCst)));
+    let timeout = Duration::from_secs(2);
+    let said = ebb_control(&mut slave, EbbAction::PenDown, &l, &setup, timeout).unwrap();
+    assert_eq!(said, "the pen is down");
+    let said = ebb_control(&mut slave, EbbAction::Status, &l, &setup, timeout).unwrap();
+    assert!(said.contains("pen down") && said.contains("EBB"), "{said}");
+    // Move the carriage 50 mm along x and 25 mm along y by hand-written moves (motor 1 = x + y).
+    slave.write_all(b"SP,1,0\rSM,1000,6000,2000\r").unwrap();
+    let mut got = Vec::new();
+    let mut b = [0u8; 64];
+    while got.windows(2).filter(|w| w == b"OK").count() < 2 {
+        if let Ok(n) = slave.read(&mut b) {
+            got.extend_from_slice(&b[..n]);
+        }
+    }
+    let said = ebb_control(&mut slave, EbbAction::Status, &l, &setup, timeout).unwrap();
+    assert!(said.contains("(50.00, 25.00) mm"), "{said}");
+    let said = ebb_control(&mut slave, EbbAction::Home, &l, &setup, timeout).unwrap();
+    assert!(said.starts_with("home: moved from (50.00, 25.00) mm"), "{said}");
+    let said = ebb_control(&mut slave, EbbAction::MotorsOff, &l, &setup, timeout).unwrap();
+    assert!(said.contains("motors are off"), "{said}");
+    done.store(true, Ordering::SeqCst);
+    drop(slave);
+    let sim = t.join().unwrap();
+    assert_eq!(sim.motors, [0, 0], "home is where the steps sum to nothing");
+    assert!(!sim.down);
+    assert!(sim.executed.ends_with(b"EM,0,0\r"));
+    check_motion(&profile, &sim);
+}
