@@ -454,7 +454,9 @@ fn run_device(
             Drawn { bytes: lines_bytes(&r.executed), overflowed: r.overflowed }
         }
         Flow::Ebb => {
-            let r = crate::device::EbbSim::of(profile).run(port, stop);
+            // In real time at `rate` over the profile's byte rate (the `--speed` factor).
+            let speed = rate / (profile.serial.baud as f64 / 10.0);
+            let r = crate::device::EbbSim { pace: Some(speed), ..crate::device::EbbSim::of(profile) }.run(port, stop);
             Drawn { bytes: r.executed, overflowed: false }
         }
         Flow::Marlin => {

@@ -280,6 +280,11 @@ pub struct EbbSim {
     pub limits: Option<EbbLimits>,
     /// Faults.
     pub faults: EbbFaults,
+    /// Run in real time, this many times faster (`None`: on the motion clock only, answering at
+    /// once — what the tests use). Paced, a motion command is taken (answered `OK`) only once the
+    /// move before it has begun, as the firmware's one-deep queue takes it, and `QM` reports the
+    /// motors moving until the motion clock has run out.
+    pub pace: Option<f64>,
 }
 
 /// What the simulated EBB did.
@@ -329,7 +334,7 @@ struct Last {
 impl EbbSim {
     /// The simulated EBB of `profile`, checking its limits.
     pub fn of(profile: &crate::profile::Profile) -> EbbSim {
-        EbbSim { limits: EbbLimits::of(profile), faults: EbbFaults::default() }
+        EbbSim { limits: EbbLimits::of(profile), faults: EbbFaults::default(), pace: None }
     }
 
     /// Carries out one line; returns the reply.
@@ -453,6 +458,8 @@ impl EbbSim {
         let mut buf = [0u8; 1024];
         let mut received = 0usize;
         let f = &self.faults;
+        let began = Instant::now();
+        let mut ahead = 0u64;
         'serve: loop {
             let n = match super::sim::read_some(port, &mut buf) {
                 None => break,
@@ -498,7 +505,22 @@ impl EbbSim {
                     let _ = port.write_all(format!("{e}\r\n").as_bytes());
                     continue;
                 }
-                let reply = self.execute(&l, &mut it, &mut r, &mut last);
+                let before = it.clock_ms;
+                let mut reply = self.execute(&l, &mut it, &mut r, &mut last);
+                if let Some(speed) = self.pace.filter(|s| s.is_finite() && *s > 0.0) {
+                    let at = |ms: u64| began + Duration::from_secs_f64(ms as f64 / 1000.0 / speed);
+                    if it.clock_ms > before {
+                        // Taken once the move ahead of it has begun (it is then in the queue).
+                        let due = at(ahead);
+                        ahead = before;
+                        while Instant::now() < due {
+                            std::thread::sleep((due - Instant::now()).min(Duration::from_millis(20)));
+                        }
+                    }
+                    if reply.starts_with("QM") && Instant::now() < at(it.clock_ms) {
+                        reply = "QM,1,1,1,0\r\n".to_string();
+                    }
+                }
                 if port.write_all(reply.as_bytes()).and_then(|_| port.flush()).is_err() {
                     break 'serve;
                 }
