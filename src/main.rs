@@ -819,6 +819,23 @@ impl penplot::session::Observer for Terminal {
     fn note(&mut self, message: &str) {
         self.bar.suspend(|| eprintln!("penplot: {message}"));
     }
+    fn pen_change(&mut self, pen: u32) -> bool {
+        // The pen is up and the carriage parked: ask for the pen (Enter goes on, `q` stops; an
+        // input that is not a terminal or has ended goes on at once).
+        use std::io::IsTerminal;
+        if !std::io::stdin().is_terminal() {
+            self.note(&format!("pen change: pen {pen} (not asked: standard input is not a terminal)"));
+            return true;
+        }
+        let mut line = String::new();
+        self.bar.suspend(|| {
+            eprint!(
+                "penplot: load pen {pen}, then press Enter (q and Enter stops; --resume goes on from here): "
+            );
+            let _ = std::io::stdin().read_line(&mut line);
+        });
+        !CANCEL.load(std::sync::atomic::Ordering::SeqCst) && line.trim() != "q"
+    }
 }
 
 fn human_time(s: f64) -> String {

@@ -86,6 +86,11 @@ pub trait Observer {
     fn progress(&mut self, _progress: &Progress) {}
     /// Something the user should know now (a resume, a warning).
     fn note(&mut self, _message: &str) {}
+    /// The plot has paused for a pen change (pen up, carriage parked): return once `pen` is
+    /// loaded, or `false` to stop there. By default it goes on at once.
+    fn pen_change(&mut self, _pen: u32) -> bool {
+        true
+    }
 }
 
 /// How a plot ended well.
@@ -227,7 +232,9 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         saved: Instant::now(),
         start,
     };
-    let result = stream(&mut *port, &units, preamble, start, flow, &profile, line_rate, &mut mon);
+    let pen_changes = ebb_job.as_ref().map(|j| j.pen_changes.clone()).unwrap_or_default();
+    let result =
+        stream(&mut *port, &units, preamble, start, flow, &profile, line_rate, &pen_changes, &mut mon);
     let drawn = device.map(SimulatedDevice::finish).transpose()?;
     drop(port);
     let mut sheet_strokes = None;
@@ -284,6 +291,7 @@ fn stream(
     flow: Flow,
     profile: &Profile,
     line_rate: f64,
+    pen_changes: &[(usize, u32)],
     mon: &mut SessionMonitor<'_>,
 ) -> Result<String> {
     let pen_up = profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
@@ -297,6 +305,7 @@ fn stream(
         Flow::Ebb => {
             let o = crate::device::EbbOptions {
                 limits: crate::motion::ebb::EbbLimits::of(profile),
+                pen_changes: pen_changes.to_vec(),
                 ..Default::default()
             };
             let r = crate::device::stream_ebb_units(port, units, preamble, start, &o, mon)?;
@@ -386,6 +395,10 @@ impl Monitor for SessionMonitor<'_> {
         let stroke = self.ends.get(k).map_or(0, |e| e.1);
         self.obs.progress(&Progress { sent, total, stroke, strokes: self.strokes, time_left_s });
     }
+    fn pen_change(&mut self, pen: u32) -> bool {
+        self.save();
+        self.obs.pen_change(pen)
+    }
     fn confirmed(&mut self, units: usize) {
         if units > self.checkpoint.confirmed {
             self.checkpoint.confirmed = units;
@@ -456,7 +469,8 @@ fn run_device(
         Flow::Ebb => {
             // In real time at `rate` over the profile's byte rate (the `--speed` factor).
             let speed = rate / (profile.serial.baud as f64 / 10.0);
-            let r = crate::device::EbbSim { pace: Some(speed), ..crate::device::EbbSim::of(profile) }.run(port, stop);
+            let r = crate::device::EbbSim { pace: Some(speed), ..crate::device::EbbSim::of(profile) }
+                .run(port, stop);
             Drawn { bytes: r.executed, overflowed: false }
         }
         Flow::Marlin => {

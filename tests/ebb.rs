@@ -26,6 +26,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+thread_local! {
+    /// The pen changes of the job being streamed on this thread.
+    static PEN_CHANGES: std::cell::RefCell<Vec<(usize, u32)>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 const DEMO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
 const SKULL: &str = "/work/shared/corpus/svg/vpype/benchmark/multi_skull.svg";
 
@@ -51,9 +56,13 @@ fn load(path: &str, device: &str) -> (Drawing, Profile, Options) {
 }
 
 /// A monitor that stops the plot once `at` units are confirmed.
+#[derive(Default)]
 struct StopAt {
     at: Option<usize>,
     confirmed: usize,
+    /// The pen changes asked for, and a pen to refuse (stop at).
+    pens: Vec<u32>,
+    refuse: Option<u32>,
 }
 
 impl Monitor for StopAt {
@@ -62,6 +71,10 @@ impl Monitor for StopAt {
     }
     fn confirmed(&mut self, units: usize) {
         self.confirmed = self.confirmed.max(units);
+    }
+    fn pen_change(&mut self, pen: u32) -> bool {
+        self.pens.push(pen);
+        self.refuse != Some(pen)
     }
 }
 
@@ -81,7 +94,11 @@ fn stream(
     let d2 = done.clone();
     let sim = EbbSim { faults, ..EbbSim::of(profile) };
     let t = std::thread::spawn(move || sim.run(&mut master, move || d2.load(Ordering::SeqCst)));
-    let opts = EbbOptions { reply_timeout: Duration::from_millis(300), limits: EbbLimits::of(profile) };
+    let opts = EbbOptions {
+        reply_timeout: Duration::from_millis(300),
+        limits: EbbLimits::of(profile),
+        pen_changes: PEN_CHANGES.with(|c| c.borrow().clone()),
+    };
     let r = stream_ebb_units(&mut slave, units, preamble, first, &opts, mon);
     done.store(true, Ordering::SeqCst);
     drop(slave);
@@ -91,6 +108,7 @@ fn stream(
 fn plan(drawing: &Drawing, profile: &Profile, opts: &Options) -> (penplot::output::ebb::EbbJob, PlotJob) {
     let j = job::to_ebb_for(drawing, profile, opts).unwrap();
     let pj = PlotJob::ebb(&j.text, EbbLimits::of(profile).unwrap());
+    PEN_CHANGES.with(|c| *c.borrow_mut() = j.pen_changes.clone());
     (j, pj)
 }
 
@@ -219,7 +237,7 @@ fn full_run(path: &str, device: &str) {
     let (drawing, profile, opts) = load(path, device);
     let paper = profile.paper(None).unwrap().name.clone();
     let (ej, pj) = plan(&drawing, &profile, &opts);
-    let mut mon = StopAt { at: None, confirmed: 0 };
+    let mut mon = StopAt::default();
     let (r, sim) = stream(&profile, &pj.units, 0, 0, EbbFaults::default(), &mut mon);
     let r = r.unwrap();
     assert_eq!(r.commands, pj.units.len());
@@ -262,7 +280,7 @@ fn one_line(e: &Error) {
 fn demo_fault(faults: EbbFaults) -> (Error, EbbSimReport) {
     let (drawing, profile, opts) = load(DEMO, "axidraw-v3");
     let (_, pj) = plan(&drawing, &profile, &opts);
-    let mut mon = StopAt { at: None, confirmed: 0 };
+    let mut mon = StopAt::default();
     let (r, sim) = stream(&profile, &pj.units, 0, 0, faults, &mut mon);
     let e = r.unwrap_err();
     one_line(&e);
@@ -344,7 +362,7 @@ fn ctrl_c_stops_pen_up_at_home_and_the_resume_finishes_without_a_gap() {
     let paper = profile.paper(None).unwrap().name.clone();
     let (_, pj) = plan(&drawing, &profile, &opts);
     let stop = pj.units.len() / 3;
-    let mut mon = StopAt { at: Some(stop), confirmed: 0 };
+    let mut mon = StopAt { at: Some(stop), ..StopAt::default() };
     let (r, first) = stream(&profile, &pj.units, 0, 0, EbbFaults::default(), &mut mon);
     let e = r.unwrap_err();
     assert_eq!(e.kind, ErrorKind::Interrupted);
@@ -355,7 +373,7 @@ fn ctrl_c_stops_pen_up_at_home_and_the_resume_finishes_without_a_gap() {
     let k = mon.confirmed;
     assert!(k >= stop && k < pj.units.len());
     let (units, pre) = pj.from_unit(k);
-    let mut mon2 = StopAt { at: None, confirmed: 0 };
+    let mut mon2 = StopAt::default();
     let (r, second) = stream(&profile, &units, pre, k, EbbFaults::default(), &mut mon2);
     r.unwrap();
     assert_eq!(mon2.confirmed, pj.units.len());
@@ -418,4 +436,37 @@ fn pen_home_motors_off_and_status_talk_to_the_board() {
     assert!(!sim.down);
     assert!(sim.executed.ends_with(b"EM,0,0\r"));
     check_motion(&profile, &sim);
+}
+
+#[test]
+fn layers_pause_for_their_pen_parked_at_home_and_a_refused_pen_stops_resumably() {
+    let (drawing, profile, opts) = load(DEMO, "axidraw-v3");
+    let (ej, pj) = plan(&drawing, &profile, &opts);
+    // The demo's three layers: two pen changes, each with the pen up and the carriage home.
+    assert_eq!(ej.pen_changes.iter().map(|c| c.1).collect::<Vec<_>>(), vec![2, 3]);
+    for &(u, _) in &ej.pen_changes {
+        let mut it = penplot::lang::ebb::Interpreter::new();
+        for unit in &pj.units[..u] {
+            it.apply(&parse(&String::from_utf8_lossy(unit)).unwrap());
+        }
+        assert!(!it.down && it.motors == [0, 0], "unit {u}: {it:?}");
+    }
+    // The user stops at pen 3; the resume asks for it again and finishes.
+    let mut mon = StopAt { refuse: Some(3), ..StopAt::default() };
+    let (r, first) = stream(&profile, &pj.units, 0, 0, EbbFaults::default(), &mut mon);
+    assert_eq!(r.unwrap_err().kind, ErrorKind::Interrupted);
+    assert_eq!(mon.pens, vec![2, 3]);
+    assert_eq!(mon.confirmed, ej.pen_changes[1].0);
+    assert!(!first.down && first.motors == [0, 0]);
+    let (units, pre) = pj.from_unit(mon.confirmed);
+    let mut again = StopAt::default();
+    let (r, second) = stream(&profile, &units, pre, mon.confirmed, EbbFaults::default(), &mut again);
+    r.unwrap();
+    assert_eq!(again.pens, vec![3]);
+    // The two runs drew every stroke once: together they are the whole sheet.
+    let mut all = first.executed.clone();
+    all.extend_from_slice(&second.executed);
+    let paper = profile.paper(None).unwrap().name.clone();
+    assert_eq!(check_sheet(&drawing, &profile, &paper, &all), ej.strokes);
+    check_motion(&profile, &second);
 }

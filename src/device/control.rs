@@ -17,6 +17,12 @@ pub trait Monitor {
     }
     /// `sent` of `total` plot bytes have gone out.
     fn progress(&mut self, _sent: usize, _total: usize) {}
+    /// The plot has paused for a pen change, with the pen raised and the carriage parked: return
+    /// once the user has loaded `pen` (`true`), or `false` to stop the plot there (it ends as
+    /// interrupted, resumable from the new pen's first unit). By default the plot goes on at once.
+    fn pen_change(&mut self, _pen: u32) -> bool {
+        true
+    }
     /// The device has certainly carried out the first `units` units of the job (HP-GL
     /// instructions, G-code lines), counted from the start of the whole job; a resumed job
     /// continues from there.

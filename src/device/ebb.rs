@@ -37,11 +37,14 @@ pub struct EbbOptions {
     pub reply_timeout: Duration,
     /// The planner's limits (for the pen-up drive home after Ctrl-C).
     pub limits: Option<EbbLimits>,
+    /// Pen changes: before job unit `.0` (the carriage parked, the pen up), the plot waits for the
+    /// motion to finish and asks the monitor to have pen `.1` loaded ([`super::Monitor::pen_change`]).
+    pub pen_changes: Vec<(usize, u32)>,
 }
 
 impl Default for EbbOptions {
     fn default() -> Self {
-        EbbOptions { reply_timeout: Duration::from_secs(3), limits: None }
+        EbbOptions { reply_timeout: Duration::from_secs(3), limits: None, pen_changes: Vec::new() }
     }
 }
 
@@ -106,6 +109,31 @@ fn await_ok(
     }
 }
 
+/// Asks `QM` until the motors are idle, within `within`.
+fn wait_idle(port: &mut dyn super::ReadWrite, pending: &mut Vec<u8>, within: Duration) -> Result<()> {
+    let deadline = Instant::now() + within;
+    loop {
+        send(port, "QM\r")?;
+        let mut idle = None;
+        while idle.is_none() {
+            match super::stream::read_protocol_line(port, pending, deadline, "the EBB")? {
+                None => return Err(Error::device("the EBB did not report its motors idle (`QM`)")),
+                Some(l) if l.starts_with("QM,") => {
+                    idle = Some(l.split(',').skip(1).all(|f| f.trim() == "0"));
+                }
+                Some(l) if lang::is_banner(&l) => {
+                    return Err(Error::device("the EBB was reset (its version banner came)"))
+                }
+                Some(_) => {}
+            }
+        }
+        if idle == Some(true) {
+            return Ok(());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 /// The motion a command queues, ms.
 fn motion_ms(cmd: &str) -> u64 {
     match lang::parse(cmd.trim()) {
@@ -162,6 +190,19 @@ pub fn stream_ebb_units(
             if !down && monitor.cancelled() {
                 return Err(Error::interrupted("stopped"));
             }
+            if j >= preamble {
+                let unit = first + (j - preamble);
+                if let Some(&(_, pen)) = opts.pen_changes.iter().find(|c| c.0 == unit) {
+                    // A point of rest: wait for the motors, then for the user.
+                    let within = opts.reply_timeout + Duration::from_millis(queued[0] + queued[1]) * 2;
+                    wait_idle(port, &mut pending, within)?;
+                    monitor.confirmed(unit);
+                    *last_rest = Some(unit);
+                    if !monitor.pen_change(pen) {
+                        return Err(Error::interrupted(format!("stopped at the change to pen {pen}")));
+                    }
+                }
+            }
             match parsed {
                 Ok(Command::Sp { up, .. }) => down = !up,
                 Ok(Command::Tp { .. }) => down = !down,
@@ -194,29 +235,7 @@ pub fn stream_ebb_units(
             }
         }
         // Wait for the motors to stop.
-        let deadline = Instant::now() + opts.reply_timeout + Duration::from_millis(queued[0] + queued[1]) * 2;
-        loop {
-            send(port, "QM\r")?;
-            let mut idle = None;
-            while idle.is_none() {
-                match super::stream::read_protocol_line(port, &mut pending, deadline, "the EBB")? {
-                    None => return Err(Error::device("the EBB did not report its motors idle (`QM`)")),
-                    Some(l) if l.starts_with("QM,") => {
-                        idle = Some(l.split(',').skip(1).all(|f| f.trim() == "0"));
-                    }
-                    Some(l) if lang::is_banner(&l) => {
-                        return Err(Error::device(
-                            "the EBB was reset at the end of the plot (its version banner came)",
-                        ))
-                    }
-                    Some(_) => {}
-                }
-            }
-            if idle == Some(true) {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        wait_idle(port, &mut pending, opts.reply_timeout + Duration::from_millis(queued[0] + queued[1]) * 2)?;
         if let Some(f) = units.len().checked_sub(preamble) {
             monitor.confirmed(first + f);
         }

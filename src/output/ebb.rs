@@ -18,8 +18,11 @@ pub struct EbbJob {
     pub moves: usize,
     /// Strokes drawn.
     pub strokes: usize,
-    /// Warnings (several pens on a one-pen machine).
+    /// Warnings.
     pub warnings: Vec<String>,
+    /// Pen changes: before unit `.0` of the job (the commands of `text`, one a unit), with the
+    /// pen up and the carriage parked at home, pen `.1` is to be loaded.
+    pub pen_changes: Vec<(usize, u32)>,
 }
 
 /// The set-up commands of `profile`'s EBB: motors enabled with its microstepping, the servo's
@@ -43,7 +46,7 @@ pub fn write_ebb(drawing: &Drawing, profile: &Profile, paper: &Paper, map: &Plot
         .ok_or_else(|| Error::usage(format!("device `{}` is not an EBB device", profile.name)))?;
     let (xr, yr) = (paper.x_range, paper.y_range);
     let unit = profile.unit_mm;
-    let mut strokes: Vec<Vec<[i64; 2]>> = Vec::new();
+    let mut strokes: Vec<(u32, Vec<[i64; 2]>)> = Vec::new();
     for layer in &drawing.layers {
         for path in &layer.paths {
             let mut pts: Vec<[i64; 2]> = Vec::with_capacity(path.points.len());
@@ -71,22 +74,22 @@ pub fn write_ebb(drawing: &Drawing, profile: &Profile, paper: &Paper, map: &Plot
                 }
             }
             if pts.len() > 1 {
-                strokes.push(pts);
+                strokes.push((layer.pen, pts));
             }
         }
     }
-    let mut warnings = Vec::new();
-    let pens: Vec<u32> = drawing.layers.iter().filter(|l| !l.paths.is_empty()).map(|l| l.pen).collect();
-    if pens.len() > 1 && profile.pens == 1 {
-        warnings.push(format!(
-            "the drawing has {} layers (pens {:?}) and `{}` holds one pen: they are plotted one after another with the same pen",
-            pens.len(),
-            pens,
-            profile.name
-        ));
-    }
+    let warnings = Vec::new();
+    let head = setup(profile).len();
     let mut plan = EbbPlan::new(limits);
-    for s in &strokes {
+    let mut pen_changes = Vec::new();
+    let mut pen = strokes.first().map(|s| s.0);
+    for (p, s) in &strokes {
+        if Some(*p) != pen {
+            // A one-pen machine: park at home with the pen up, and pause for the next pen.
+            plan.travel_to([0, 0]);
+            pen_changes.push((head + plan.moves().len(), *p));
+            pen = Some(*p);
+        }
         plan.stroke(s);
     }
     plan.travel_to([0, 0]);
@@ -97,7 +100,7 @@ pub fn write_ebb(drawing: &Drawing, profile: &Profile, paper: &Paper, map: &Plot
     for m in moves {
         text.push_str(&m.command());
     }
-    Ok(EbbJob { text, seconds, moves: count, strokes: strokes.len(), warnings })
+    Ok(EbbJob { text, seconds, moves: count, strokes: strokes.len(), warnings, pen_changes })
 }
 
 /// The motion time of EBB commands: the sum of their `SM`/`XM` durations and `SP`/`TP` delays, read
