@@ -95,11 +95,18 @@ fn saxi_path(points: &[Point], p: Saxi) -> f64 {
     time.iter().sum()
 }
 
-/// saxi's `plan`: travel, drop, path, lift per path; then home.
-fn saxi_plan(strokes: &[Vec<Point>], down: Saxi, up: Saxi, drop_s: f64, lift_s: f64) -> f64 {
+/// saxi's `plan`: travel, drop, path, lift per path; then home. (Between layers, as penplot
+/// parks for a pen change, the travel goes by home.)
+fn saxi_plan(strokes: &[(u32, Vec<Point>)], down: Saxi, up: Saxi, drop_s: f64, lift_s: f64) -> f64 {
     let mut at = Point::ZERO;
     let mut t = 0.0;
-    for s in strokes {
+    let mut pen = strokes.first().map(|s| s.0);
+    for (p, s) in strokes {
+        if Some(*p) != pen {
+            t += saxi_path(&[at, Point::ZERO], up);
+            at = Point::ZERO;
+            pen = Some(*p);
+        }
         t += saxi_path(&[at, s[0]], up) + drop_s + saxi_path(s, down) + lift_s;
         at = s[s.len() - 1];
     }
@@ -131,8 +138,8 @@ fn main() -> Result<(), penplot::Error> {
         let paper = profile.paper(None)?;
         let map = PlotterMap::new(&profile, paper, drawing.page);
         // The same whole-step points the EBB writer plans, in mm.
-        let mut strokes: Vec<Vec<Point>> = Vec::new();
-        for s in drawing.paths() {
+        let mut strokes: Vec<(u32, Vec<Point>)> = Vec::new();
+        for (pen, s) in drawing.layers.iter().flat_map(|l| l.paths.iter().map(move |s| (l.pen, s))) {
             let mut pts: Vec<Point> = Vec::new();
             for q in &s.points {
                 let d = map.to_device(*q);
@@ -142,14 +149,20 @@ fn main() -> Result<(), penplot::Error> {
                 }
             }
             if pts.len() > 1 {
-                strokes.push(pts);
+                strokes.push((pen, pts));
             }
         }
         // Constant speed: length over speed, the same pen delays.
         let (up_s, down_s) = (l.pen_up_ms as f64 / 1000.0, l.pen_down_ms as f64 / 1000.0);
         let mut at = Point::ZERO;
         let mut constant = up_s;
-        for s in &strokes {
+        let mut pen = strokes.first().map(|s| s.0);
+        for (p, s) in &strokes {
+            if Some(*p) != pen {
+                constant += at.length() / l.up.speed_mm_s;
+                at = Point::ZERO;
+                pen = Some(*p);
+            }
             constant += (s[0] - at).length() / l.up.speed_mm_s + down_s + up_s;
             constant += s.windows(2).map(|w| (w[1] - w[0]).length()).sum::<f64>() / l.down.speed_mm_s;
             at = s[s.len() - 1];
@@ -173,7 +186,12 @@ fn main() -> Result<(), penplot::Error> {
         );
         // A check that the plan is what penplot's planner gives directly.
         let mut p = EbbPlan::new(l);
-        for s in &strokes {
+        let mut pen = strokes.first().map(|s| s.0);
+        for (q, s) in &strokes {
+            if Some(*q) != pen {
+                p.travel_to([0, 0]);
+                pen = Some(*q);
+            }
             let steps: Vec<[i64; 2]> = s
                 .iter()
                 .map(|q| [(q.x * l.steps_per_mm).round() as i64, (q.y * l.steps_per_mm).round() as i64])
