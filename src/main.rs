@@ -185,6 +185,22 @@ enum Command {
         #[arg(long, value_name = "PATH")]
         port: String,
     },
+    /// Trace the drawing's bounding box with the pen up (EBB devices), to check the paper.
+    Frame {
+        /// The drawing (scene, SVG, HP-GL, G-code).
+        input: String,
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// The serial port.
+        #[arg(long, value_name = "PATH")]
+        port: String,
+        /// Scale and centre the drawing onto the paper, as `plot --fit` does.
+        #[arg(long)]
+        fit: bool,
+        /// Margin for --fit, mm.
+        #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative)]
+        margin: f64,
+    },
     /// The device's state (EBB: version, motors, pen, step counters).
     Status {
         #[command(flatten)]
@@ -637,6 +653,18 @@ fn run(cli: Cli) -> Result<()> {
                 _ => EbbAction::PenToggle,
             };
             control(dev, &port, a)
+        }
+        Command::Frame { input, dev, port, fit, margin } => {
+            let mut opts = options(dev, None, false);
+            opts.fit = fit;
+            opts.margin = margin;
+            let profile = job::device(&opts)?.ok_or_else(|| Error::usage("frame needs --device"))?;
+            let paper = profile.paper(opts.paper.as_deref())?.name.clone();
+            let (drawing, w) = job::load(&input, &opts)?;
+            warn(&w);
+            let said = penplot::session::frame(&profile, &paper, &drawing, &port)?;
+            out!("{said}");
+            Ok(())
         }
         Command::Home { dev, port } => control(dev, &port, penplot::device::ebb::EbbAction::Home),
         Command::Motors { dev, port, .. } => control(dev, &port, penplot::device::ebb::EbbAction::MotorsOff),

@@ -14,7 +14,7 @@
 
 use crate::device::{Checkpoint, Flow, Monitor, PlotJob, ReadWrite, StreamOptions};
 use crate::error::{Error, ErrorKind, Result};
-use crate::geom::{Drawing, PageSize, Polyline};
+use crate::geom::{Drawing, PageSize, Point, Polyline};
 use crate::job::{self, Options};
 use crate::profile::PlotterMap;
 use crate::profile::{Language, Origin, Profile};
@@ -567,6 +567,48 @@ pub fn control(profile: &Profile, port: &str, action: crate::device::ebb::EbbAct
     let (mut link, _, name) = open(&target, profile, "", Flow::Ebb, profile.serial.baud, 0.0)?;
     let setup = crate::output::ebb::setup(profile);
     crate::device::ebb::ebb_control(&mut *link, action, &limits, &setup, Duration::from_secs(3))
+        .map_err(|e| e.context(&name))
+}
+
+/// `penplot frame`: traces the bounding box of `drawing` (as it would be plotted on `paper`) with
+/// the pen up, on the EBB device on `port`. A drawing beyond the paper is refused (as `plot` would).
+pub fn frame(profile: &Profile, paper: &str, drawing: &Drawing, port: &str) -> Result<String> {
+    let Some(limits) = crate::motion::ebb::EbbLimits::of(profile) else {
+        return Err(Error::usage(format!(
+            "`frame` is done for EBB devices (AxiDraw) in this version; `{}` speaks {:?}",
+            profile.name, profile.language
+        )));
+    };
+    let p = profile.paper(Some(paper))?;
+    let map = PlotterMap::new(profile, p, drawing.page);
+    let b = drawing.bounds();
+    if b.is_empty() {
+        return Err(Error::input("the drawing is empty: nothing to frame"));
+    }
+    let mut corners = [[0i64; 2]; 4];
+    for (k, q) in
+        [b.min, Point::new(b.max.x, b.min.y), b.max, Point::new(b.min.x, b.max.y)].iter().enumerate()
+    {
+        let d = map.to_device(*q);
+        let r = [d.x.round() as i64, d.y.round() as i64];
+        if !d.x.is_finite()
+            || !d.y.is_finite()
+            || r[0] < p.x_range[0]
+            || r[0] > p.x_range[1]
+            || r[1] < p.y_range[0]
+            || r[1] > p.y_range[1]
+        {
+            return Err(Error::input(format!(
+                "the drawing's corner ({:.1}, {:.1}) mm lies beyond `{}` paper `{}`: scale it with --fit, or give a larger --paper",
+                q.x, q.y, profile.name, p.name
+            )));
+        }
+        corners[k] = r;
+    }
+    let (mut link, _, name) =
+        open(&Target::Port(port.to_string()), profile, "", Flow::Ebb, profile.serial.baud, 0.0)?;
+    let setup = crate::output::ebb::setup(profile);
+    crate::device::ebb::ebb_frame(&mut *link, corners, &limits, &setup, Duration::from_secs(3))
         .map_err(|e| e.context(&name))
 }
 

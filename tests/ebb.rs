@@ -470,3 +470,41 @@ fn layers_pause_for_their_pen_parked_at_home_and_a_refused_pen_stops_resumably()
     assert_eq!(check_sheet(&drawing, &profile, &paper, &all), ej.strokes);
     check_motion(&profile, &second);
 }
+
+#[test]
+fn frame_traces_the_bounding_box_with_the_pen_up_and_returns_home() {
+    use penplot::device::ebb::ebb_frame;
+    let profile = Profile::find("axidraw-v3").unwrap();
+    let l = EbbLimits::of(&profile).unwrap();
+    let (mut master, mut slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(5)).unwrap();
+    slave.set_timeout(Duration::from_millis(20)).unwrap();
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let sim = EbbSim::of(&profile);
+    let t = std::thread::spawn(move || sim.run(&mut master, move || d2.load(Ordering::SeqCst)));
+    let corners = [[1200, 1200], [22560, 1200], [22560, 15600], [1200, 15600]];
+    let said =
+        ebb_frame(&mut slave, corners, &l, &penplot::output::ebb::setup(&profile), Duration::from_secs(2))
+            .unwrap();
+    assert!(said.starts_with("framed (15.0, 15.0) – (282.0, 195.0) mm"), "{said}");
+    done.store(true, Ordering::SeqCst);
+    drop(slave);
+    let sim = t.join().unwrap();
+    // Every corner visited, in order, with the pen up all the way; home at the end.
+    let mut it = penplot::lang::ebb::Interpreter::new();
+    let mut next = 0;
+    for line in sim.executed.split(|&b| b == b'\r') {
+        let Ok(c) = parse(&String::from_utf8_lossy(line)) else { continue };
+        it.apply(&c);
+        assert!(!it.down, "the pen went down while framing");
+        let p = it.xy();
+        if next < 5 && [p.x as i64, p.y as i64] == corners[next % 4] {
+            next += 1;
+        }
+    }
+    assert_eq!(next, 5, "the frame's corners and its close");
+    assert_eq!(sim.motors, [0, 0]);
+    assert_eq!(sim.pen_down_moves, 0);
+    check_motion(&profile, &sim);
+}

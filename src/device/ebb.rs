@@ -689,3 +689,43 @@ fn parse_qs(lines: &[String]) -> Result<[i64; 2]> {
         _ => Err(Error::device(format!("the EBB's `QS` answer `{l}` is not two step counts"))),
     }
 }
+
+/// Traces the rectangle `corners` (XY steps, in order) with the pen up, from where the step
+/// counters (`QS`) say the carriage is, and back home (`penplot frame`: does the drawing fit the
+/// paper?). Returns what to tell the user.
+pub fn ebb_frame(
+    port: &mut dyn super::ReadWrite,
+    corners: [[i64; 2]; 4],
+    limits: &EbbLimits,
+    setup: &[String],
+    timeout: Duration,
+) -> Result<String> {
+    let mut pending = Vec::new();
+    let version = query(port, &mut pending, "V\r", timeout)?.join(" ");
+    if !version.contains("EBB") {
+        return Err(Error::device(format!("the device answered `V` with `{version}`: not an EBB")));
+    }
+    let at = crate::motion::ebb::xy_steps(parse_qs(&query(port, &mut pending, "QS\r", timeout)?)?);
+    let mut plan = EbbPlan::at(*limits, [at.x.round() as i64, at.y.round() as i64]);
+    plan.pen(false);
+    plan.path(&[corners[0]]);
+    plan.path(&[corners[1], corners[2], corners[3], corners[0]]);
+    plan.path(&[[0, 0]]);
+    let mut cmds = setup.to_vec();
+    cmds.extend(plan.moves().iter().map(EbbMove::command));
+    for c in &cmds {
+        send(port, c)?;
+        let wait = timeout + Duration::from_millis(motion_ms(c) * 2);
+        await_ok(port, &mut pending, c, Instant::now() + wait)?;
+    }
+    let mm = |q: [i64; 2]| (q[0] as f64 / limits.steps_per_mm, q[1] as f64 / limits.steps_per_mm);
+    let (a, b) = (mm(corners[0]), mm(corners[2]));
+    Ok(format!(
+        "framed ({:.1}, {:.1}) – ({:.1}, {:.1}) mm from home with the pen up in {:.1} s; the carriage is home",
+        a.0,
+        a.1,
+        b.0,
+        b.1,
+        plan.seconds()
+    ))
+}
