@@ -566,8 +566,20 @@ pub fn control(profile: &Profile, port: &str, action: crate::device::ebb::EbbAct
     let target = Target::Port(port.to_string());
     let (mut link, _, name) = open(&target, profile, "", Flow::Ebb, profile.serial.baud, 0.0)?;
     let setup = crate::output::ebb::setup(profile);
-    crate::device::ebb::ebb_control(&mut *link, action, &limits, &setup, Duration::from_secs(3))
-        .map_err(|e| e.context(&name))
+    crate::device::ebb::ebb_control(
+        &mut *link,
+        action,
+        &limits,
+        &setup,
+        travel(profile),
+        Duration::from_secs(3),
+    )
+    .map_err(|e| e.context(&name))
+}
+
+/// The largest range of the profile's papers, plotter units (an EBB's travel, in XY steps).
+fn travel(profile: &Profile) -> [i64; 2] {
+    profile.papers.iter().fold([1, 1], |t, p| [t[0].max(p.x_range[1]), t[1].max(p.y_range[1])])
 }
 
 /// `penplot frame`: traces the bounding box of `drawing` (as it would be plotted on `paper`) with
@@ -608,8 +620,15 @@ pub fn frame(profile: &Profile, paper: &str, drawing: &Drawing, port: &str) -> R
     let (mut link, _, name) =
         open(&Target::Port(port.to_string()), profile, "", Flow::Ebb, profile.serial.baud, 0.0)?;
     let setup = crate::output::ebb::setup(profile);
-    crate::device::ebb::ebb_frame(&mut *link, corners, &limits, &setup, Duration::from_secs(3))
-        .map_err(|e| e.context(&name))
+    crate::device::ebb::ebb_frame(
+        &mut *link,
+        corners,
+        &limits,
+        &setup,
+        travel(profile),
+        Duration::from_secs(3),
+    )
+    .map_err(|e| e.context(&name))
 }
 
 /// A simulated device served on a pseudo-terminal for other programs ([`serve`]).

@@ -31,6 +31,9 @@ thread_local! {
     static PEN_CHANGES: std::cell::RefCell<Vec<(usize, u32)>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
+/// The AxiDraw V3's travel in steps (300 × 218 mm).
+const TRAVEL: [i64; 2] = [24000, 17440];
+
 const DEMO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
 const SKULL: &str = "/work/shared/corpus/svg/vpype/benchmark/multi_skull.svg";
 
@@ -410,9 +413,9 @@ fn pen_home_motors_off_and_status_talk_to_the_board() {
     let sim = EbbSim::of(&profile);
     let t = std::thread::spawn(move || sim.run(&mut master, move || d2.load(Ordering::SeqCst)));
     let timeout = Duration::from_secs(2);
-    let said = ebb_control(&mut slave, EbbAction::PenDown, &l, &setup, timeout).unwrap();
+    let said = ebb_control(&mut slave, EbbAction::PenDown, &l, &setup, TRAVEL, timeout).unwrap();
     assert_eq!(said, "the pen is down");
-    let said = ebb_control(&mut slave, EbbAction::Status, &l, &setup, timeout).unwrap();
+    let said = ebb_control(&mut slave, EbbAction::Status, &l, &setup, TRAVEL, timeout).unwrap();
     assert!(said.contains("pen down") && said.contains("EBB"), "{said}");
     // Move the carriage 50 mm along x and 25 mm along y by hand-written moves (motor 1 = x + y).
     slave.write_all(b"SP,1,0\rSM,1000,6000,2000\r").unwrap();
@@ -423,11 +426,11 @@ fn pen_home_motors_off_and_status_talk_to_the_board() {
             got.extend_from_slice(&b[..n]);
         }
     }
-    let said = ebb_control(&mut slave, EbbAction::Status, &l, &setup, timeout).unwrap();
+    let said = ebb_control(&mut slave, EbbAction::Status, &l, &setup, TRAVEL, timeout).unwrap();
     assert!(said.contains("(50.00, 25.00) mm"), "{said}");
-    let said = ebb_control(&mut slave, EbbAction::Home, &l, &setup, timeout).unwrap();
+    let said = ebb_control(&mut slave, EbbAction::Home, &l, &setup, TRAVEL, timeout).unwrap();
     assert!(said.starts_with("home: moved from (50.00, 25.00) mm"), "{said}");
-    let said = ebb_control(&mut slave, EbbAction::MotorsOff, &l, &setup, timeout).unwrap();
+    let said = ebb_control(&mut slave, EbbAction::MotorsOff, &l, &setup, TRAVEL, timeout).unwrap();
     assert!(said.contains("motors are off"), "{said}");
     done.store(true, Ordering::SeqCst);
     drop(slave);
@@ -484,9 +487,15 @@ fn frame_traces_the_bounding_box_with_the_pen_up_and_returns_home() {
     let sim = EbbSim::of(&profile);
     let t = std::thread::spawn(move || sim.run(&mut master, move || d2.load(Ordering::SeqCst)));
     let corners = [[1200, 1200], [22560, 1200], [22560, 15600], [1200, 15600]];
-    let said =
-        ebb_frame(&mut slave, corners, &l, &penplot::output::ebb::setup(&profile), Duration::from_secs(2))
-            .unwrap();
+    let said = ebb_frame(
+        &mut slave,
+        corners,
+        &l,
+        &penplot::output::ebb::setup(&profile),
+        TRAVEL,
+        Duration::from_secs(2),
+    )
+    .unwrap();
     assert!(said.starts_with("framed (15.0, 15.0) – (282.0, 195.0) mm"), "{said}");
     done.store(true, Ordering::SeqCst);
     drop(slave);
@@ -507,4 +516,35 @@ fn frame_traces_the_bounding_box_with_the_pen_up_and_returns_home() {
     assert_eq!(sim.motors, [0, 0]);
     assert_eq!(sim.pen_down_moves, 0);
     check_motion(&profile, &sim);
+}
+
+#[test]
+fn step_counters_far_outside_the_travel_are_refused_not_driven_home() {
+    use penplot::device::ebb::{ebb_control, EbbAction};
+    use std::io::{Read, Write};
+    let profile = Profile::find("axidraw-v3").unwrap();
+    let l = EbbLimits::of(&profile).unwrap();
+    let (mut master, mut slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(5)).unwrap();
+    slave.set_timeout(Duration::from_millis(20)).unwrap();
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let sim = EbbSim::of(&profile);
+    let t = std::thread::spawn(move || sim.run(&mut master, move || d2.load(Ordering::SeqCst)));
+    // 3 m along x: no AxiDraw's travel.
+    slave.write_all(b"SM,10000,240000,240000\r").unwrap();
+    let mut got = Vec::new();
+    let mut b = [0u8; 64];
+    while !got.windows(2).any(|w| w == b"OK") {
+        if let Ok(n) = slave.read(&mut b) {
+            got.extend_from_slice(&b[..n]);
+        }
+    }
+    let e = ebb_control(&mut slave, EbbAction::Home, &l, &[], TRAVEL, Duration::from_secs(2)).unwrap_err();
+    assert_eq!(e.exit_code(), 3);
+    assert!(e.message.contains("outside its travel"), "{}", e.message);
+    done.store(true, Ordering::SeqCst);
+    drop(slave);
+    let sim = t.join().unwrap();
+    assert_eq!(sim.moves, 1, "nothing was sent after the refusal");
 }

@@ -21,6 +21,7 @@
 //! their timing, and can be made to fail (silence, an error, a reset, a closed link).
 
 use crate::error::{Error, ErrorKind, Result};
+use crate::geom::Point;
 use crate::lang::ebb::{self as lang, Command};
 use crate::motion::ebb::{EbbLimits, EbbMove, EbbPlan};
 use crate::motion::Dda;
@@ -600,14 +601,37 @@ fn query(
     }
 }
 
+/// Where the step counters (`QS`) put the carriage, XY steps; refused beyond the machine's
+/// `travel` (XY steps; a margin of one travel each way), so that a board's bad answer never sends
+/// the carriage on a journey.
+fn counted_position(
+    port: &mut dyn super::ReadWrite,
+    pending: &mut Vec<u8>,
+    travel: [i64; 2],
+    timeout: Duration,
+) -> Result<[i64; 2]> {
+    let m = parse_qs(&query(port, pending, "QS\r", timeout)?)?;
+    let at = crate::motion::ebb::xy_steps(m);
+    let at = [at.x.round() as i64, at.y.round() as i64];
+    if (0..2).any(|i| at[i] < -travel[i] || at[i] > 2 * travel[i]) {
+        return Err(Error::device(format!(
+            "the EBB's step counters ({}, {}) put the carriage far outside its travel: they were not cleared at home; put the carriage home by hand (`penplot motors off`) and power the board off and on",
+            m[0], m[1]
+        )));
+    }
+    Ok(at)
+}
+
 /// Carries out `action` on the EBB on `port` (after checking with `V` that one is there); returns
 /// what to tell the user. `setup` are the profile's set-up commands (motors enabled with its
-/// microstepping, the servo's positions and rates), sent before the pen or the motors move.
+/// microstepping, the servo's positions and rates), sent before the pen or the motors move;
+/// `travel` is the machine's travel in XY steps (step counters beyond it are refused).
 pub fn ebb_control(
     port: &mut dyn super::ReadWrite,
     action: EbbAction,
     limits: &EbbLimits,
     setup: &[String],
+    travel: [i64; 2],
     timeout: Duration,
 ) -> Result<String> {
     let mut pending = Vec::new();
@@ -646,10 +670,9 @@ pub fn ebb_control(
             "the motors are off: the carriage moves by hand (put it home, top left, before plotting)".into()
         }
         EbbAction::Home => {
-            let qs = query(port, &mut pending, "QS\r", timeout)?;
-            let m = parse_qs(&qs)?;
-            let at = crate::motion::ebb::xy_steps(m);
-            let mut plan = EbbPlan::at(*limits, [at.x.round() as i64, at.y.round() as i64]);
+            let here = counted_position(port, &mut pending, travel, timeout)?;
+            let at = Point::new(here[0] as f64, here[1] as f64);
+            let mut plan = EbbPlan::at(*limits, here);
             plan.travel_to([0, 0]);
             let mut cmds = setup.to_vec();
             cmds.extend(plan.moves().iter().map(EbbMove::command));
@@ -698,6 +721,7 @@ pub fn ebb_frame(
     corners: [[i64; 2]; 4],
     limits: &EbbLimits,
     setup: &[String],
+    travel: [i64; 2],
     timeout: Duration,
 ) -> Result<String> {
     let mut pending = Vec::new();
@@ -705,8 +729,8 @@ pub fn ebb_frame(
     if !version.contains("EBB") {
         return Err(Error::device(format!("the device answered `V` with `{version}`: not an EBB")));
     }
-    let at = crate::motion::ebb::xy_steps(parse_qs(&query(port, &mut pending, "QS\r", timeout)?)?);
-    let mut plan = EbbPlan::at(*limits, [at.x.round() as i64, at.y.round() as i64]);
+    let at = counted_position(port, &mut pending, travel, timeout)?;
+    let mut plan = EbbPlan::at(*limits, at);
     plan.pen(false);
     plan.path(&[corners[0]]);
     plan.path(&[corners[1], corners[2], corners[3], corners[0]]);

@@ -322,6 +322,11 @@ impl Profile {
             range("ebb.pen_up_ms", e.pen_up_ms as f64, 0.0, 60_000.0, "ms")?;
             range("ebb.pen_down_ms", e.pen_down_ms as f64, 0.0, 60_000.0, "ms")?;
             range("ebb.slice_ms", e.slice_ms as f64, 5.0, 1000.0, "ms")?;
+            // The host plans every move: a crawl would be millions of commands.
+            range("speed.pen_down_mm_s", s.pen_down_mm_s, 1.0, MAX_SPEED_MM_S, "mm/s (an EBB plan)")?;
+            range("speed.pen_up_mm_s", s.pen_up_mm_s, 1.0, MAX_SPEED_MM_S, "mm/s (an EBB plan)")?;
+            range("speed.accel_mm_s2", s.accel_mm_s2, 1.0, 1e6, "mm/s² (an EBB plan)")?;
+            range("ebb.pen_up_accel_mm_s2", e.pen_up_accel_mm_s2, 1.0, 1e6, "mm/s² (an EBB plan)")?;
             if (e.steps_per_mm * self.unit_mm - 1.0).abs() > 1e-9 {
                 return Err("an EBB profile's `unit_mm` is one step: 1 / `ebb.steps_per_mm`".into());
             }
