@@ -548,3 +548,35 @@ fn step_counters_far_outside_the_travel_are_refused_not_driven_home() {
     let sim = t.join().unwrap();
     assert_eq!(sim.moves, 1, "nothing was sent after the refusal");
 }
+
+#[test]
+fn the_simulator_catches_what_breaks_the_limits_and_refuses_what_the_firmware_refuses() {
+    let profile = Profile::find("axidraw-v3").unwrap();
+    PEN_CHANGES.with(|c| c.borrow_mut().clear());
+    let units = |v: &[&str]| v.iter().map(|s| format!("{s}\r").into_bytes()).collect::<Vec<_>>();
+    // From rest to 20,000 steps/s in 25 ms: 1.6·10⁶ steps/s², over the 172,400 allowed.
+    let (r, sim) = stream(
+        &profile,
+        &units(&["SM,25,500,500", "SM,25,-500,-500"]),
+        0,
+        0,
+        EbbFaults::default(),
+        &mut StopAt::default(),
+    );
+    r.unwrap();
+    assert!(sim.over_accel > 0 && sim.max_accel[0] > 172_400.0, "{sim:?}");
+    // A right-angle turn at 160 mm/s (motor 1: +12,800 steps/s to −12,800): over the junction bound.
+    let ramp: Vec<String> = (1..=40).map(|k| format!("SM,10,{},{}", k * 3, k * 3)).collect();
+    let mut v: Vec<&str> = ramp.iter().map(String::as_str).collect();
+    v.push("SM,10,128,-128");
+    let (r, sim) = stream(&profile, &units(&v), 0, 0, EbbFaults::default(), &mut StopAt::default());
+    r.unwrap();
+    assert!(sim.over_jump > 0, "{sim:?}");
+    // 100 kHz: the firmware refuses it, and so the stream fails with the reason.
+    let (r, sim) =
+        stream(&profile, &units(&["SM,1,100,0"]), 0, 0, EbbFaults::default(), &mut StopAt::default());
+    let e = r.unwrap_err();
+    assert!(e.message.contains("step rate too high") && e.exit_code() == 3, "{}", e.message);
+    assert_eq!(sim.moves, 0);
+    assert_eq!(sim.refused.len(), 1);
+}
