@@ -978,6 +978,9 @@ fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f6
         served.drawn.bytes.len(),
         if served.drawn.overflowed { " (the buffer OVERFLOWED)" } else { "" }
     );
+    if let Some(n) = &served.drawn.note {
+        eprintln!("penplot: {n}");
+    }
     Ok(())
 }
 

@@ -242,6 +242,9 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         if drawn.overflowed {
             mon.obs.note("warning: the simulated device's buffer OVERFLOWED");
         }
+        if let Some(n) = &drawn.note {
+            mon.obs.note(n);
+        }
         let sheet_file = format!("{sheet}.sheet");
         let mut all = if resume { std::fs::read(&sheet_file).unwrap_or_default() } else { Vec::new() };
         all.extend_from_slice(&drawn.bytes);
@@ -444,11 +447,32 @@ pub struct Drawn {
     pub bytes: Vec<u8>,
     /// Whether its buffer overflowed (the host broke the flow control).
     pub overflowed: bool,
+    /// What the device measured, for the user (the simulated EBB: its motion clock, each motor's
+    /// top speed and acceleration, anything over the profile's limits).
+    pub note: Option<String>,
 }
 
 /// Executed G-code lines as the bytes of a sheet.
 fn lines_bytes(lines: &[String]) -> Vec<u8> {
     lines.iter().flat_map(|l| [l.as_bytes(), b"\n"]).flatten().copied().collect()
+}
+
+/// The simulated EBB's measurements in one line.
+fn ebb_note(r: &crate::device::EbbSimReport, profile: &Profile) -> String {
+    let spm = profile.ebb.as_ref().map_or(1.0, |e| e.steps_per_mm);
+    let over = r.over_speed + r.over_accel + r.over_jump;
+    format!(
+        "the simulated EBB executed {:.3} s of motion ({} moves, {} with the pen down); motors' top speeds {:.1} / {:.1} mm/s, accelerations {:.0} / {:.0} mm/s²{}{}",
+        r.executed_ms as f64 / 1000.0,
+        r.moves,
+        r.pen_down_moves,
+        r.max_rate[0] / spm,
+        r.max_rate[1] / spm,
+        r.max_accel[0] / spm,
+        r.max_accel[1] / spm,
+        if over > 0 { format!("; OVER the profile's limits {over} times") } else { String::new() },
+        if r.refused.is_empty() { String::new() } else { format!("; {} commands refused", r.refused.len()) }
+    )
 }
 
 /// Runs the simulated device of `profile`'s kind (HP-GL plotter, Grbl or Marlin controller) on
@@ -464,19 +488,20 @@ fn run_device(
     Ok(match flow {
         Flow::Grbl => {
             let r = crate::device::GrblSim::new(rate).run(port, stop);
-            Drawn { bytes: lines_bytes(&r.executed), overflowed: r.overflowed }
+            Drawn { bytes: lines_bytes(&r.executed), overflowed: r.overflowed, note: None }
         }
         Flow::Ebb => {
             // In real time at `rate` over the profile's byte rate (the `--speed` factor).
             let speed = rate / (profile.serial.baud as f64 / 10.0);
             let r = crate::device::EbbSim { pace: Some(speed), ..crate::device::EbbSim::of(profile) }
                 .run(port, stop);
-            Drawn { bytes: r.executed, overflowed: false }
+            let note = ebb_note(&r, profile);
+            Drawn { bytes: r.executed, overflowed: false, note: Some(note) }
         }
         Flow::Marlin => {
             let r = crate::device::MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default() }
                 .run(port, stop);
-            Drawn { bytes: lines_bytes(&r), overflowed: false }
+            Drawn { bytes: lines_bytes(&r), overflowed: false, note: None }
         }
         _ => {
             let p = profile.paper(Some(paper))?;
@@ -484,7 +509,7 @@ fn run_device(
             cfg.flow = flow;
             cfg.hard_clip = [p.x_range[0], p.y_range[0], p.x_range[1], p.y_range[1]];
             let r = crate::device::Simulator::new(cfg).run(port, stop);
-            Drawn { bytes: r.plotted, overflowed: r.overflowed }
+            Drawn { bytes: r.plotted, overflowed: r.overflowed, note: None }
         }
     })
 }

@@ -9,10 +9,12 @@
 //!
 //! [`stream_ebb_units`] asks `V` first (is an EBB there?), then sends the job one command at a time,
 //! checking every reply; the wait for an `OK` is the reply timeout plus the motion already queued
-//! ahead of it. The plot ends when `QM` reports the motors idle. Ctrl-C lets the (at most two)
-//! queued moves finish, raises the pen and drives home with the pen up, so that `--resume` starts
-//! where every plot starts; any other way out raises the pen where the link still carries it, and
-//! the one-line error says so.
+//! ahead of it. The plot ends when `QM` reports the motors idle. Ctrl-C finishes the stroke being
+//! drawn (a carriage at speed cannot stop dead), raises the pen and drives home with the pen up, so
+//! that `--resume` starts where every plot starts; the checkpoint only ever holds points of rest
+//! (after a pen lift), so a resume never starts a move at speed. Between layers the carriage parks
+//! at home and the plot waits for [`super::Monitor::pen_change`]. Any other way out raises the pen
+//! where the link still carries it, and the one-line error says so.
 //!
 //! [`EbbSim`] executes the commands as the firmware does: each timed move's steps distributed over
 //! its duration by [`crate::motion::Dda`], positions as the sum of the steps taken, the motion clock
