@@ -212,7 +212,8 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
             motion_s: total_s * (1.0 - start as f64 / job.units.len().max(1) as f64),
             total_bytes: 0,
             byte_rate: line_rate,
-            link_only: simulated,
+            // The simulated EBB moves on its motion clock: the model, not the line, paces it.
+            link_only: simulated && !ebb,
             start_bytes: 0,
             // What the device holds ahead of the pen: an HP-GL buffer less its reserve, Grbl's
             // receive buffer (its planner is not counted: lines, not bytes).
