@@ -580,3 +580,50 @@ fn the_simulator_catches_what_breaks_the_limits_and_refuses_what_the_firmware_re
     assert_eq!(sim.moves, 0);
     assert_eq!(sim.refused.len(), 1);
 }
+
+/// A faulty simulated EBB on a pseudo-terminal that `session::plot` opens by its name, as a user
+/// gives `--port`: the error names the port.
+fn session_fault(faults: EbbFaults) -> (Error, String) {
+    let (drawing, profile, opts) = load(DEMO, "axidraw-v3");
+    let (mut master, slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(5)).unwrap();
+    let name = slave.name().unwrap();
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let sim = EbbSim { faults, ..EbbSim::of(&profile) };
+    let t = std::thread::spawn(move || sim.run(&mut master, move || d2.load(Ordering::SeqCst)));
+    let dir = tempfile::tempdir().unwrap();
+    let req = penplot::session::PlotRequest {
+        input: DEMO.into(),
+        drawing,
+        paper: profile.paper(None).unwrap().name.clone(),
+        profile,
+        options: opts,
+        target: penplot::session::Target::Port(name.clone()),
+        baud: None,
+        flow: None,
+        checkpoint: Some(dir.path().join("demo.checkpoint").to_string_lossy().into_owned()),
+        resume: false,
+    };
+    struct Quiet;
+    impl penplot::session::Observer for Quiet {}
+    let e = penplot::session::plot(req, &mut Quiet).unwrap_err();
+    done.store(true, Ordering::SeqCst);
+    drop(slave);
+    let _ = t.join();
+    one_line(&e);
+    (e, name)
+}
+
+#[test]
+fn faults_through_a_plot_session_name_the_port() {
+    for faults in [
+        EbbFaults { error_at: Some(100), ..Default::default() },
+        EbbFaults { reset_at: Some(150), ..Default::default() },
+    ] {
+        let (e, port) = session_fault(faults);
+        assert_eq!(e.exit_code(), 3, "{}", e.message);
+        assert!(e.message.starts_with(&format!("{port}: ")), "{}", e.message);
+        assert!(e.message.contains("pen was raised"), "{}", e.message);
+    }
+}
