@@ -96,7 +96,7 @@ fn await_ok(
             }
             Some(l) if l.is_empty() => {}
             Some(l) if l.starts_with("OK") => return Ok(()),
-            Some(l) if l.starts_with('!') => {
+            Some(l) if l.starts_with('!') || l.contains("Err:") => {
                 return Err(Error::device(format!(
                     "the EBB refused `{shown}`: {} (`{l}`)",
                     lang::error_meaning(&l)
@@ -586,7 +586,7 @@ fn query(
             None => return Err(Error::device(format!("no answer from the EBB to `{}`", cmd.trim()))),
             Some(l) if l.is_empty() => {}
             Some(l) if l.starts_with("OK") => return Ok(out),
-            Some(l) if l.starts_with('!') => {
+            Some(l) if l.starts_with('!') || l.contains("Err:") => {
                 return Err(Error::device(format!(
                     "the EBB refused `{}`: {} (`{l}`)",
                     cmd.trim(),
