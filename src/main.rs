@@ -125,7 +125,7 @@ enum Command {
     /// Plot on a plotter over a serial port, or on the simulated one (`--simulate OUT.svg`), with the
     /// device's flow control, a progress bar, Ctrl-C that stops safely and `--resume`.
     Plot(PlotArgs),
-    /// Run a simulated device (the profile's HP-GL plotter, Grbl or Marlin) on a pseudo-terminal: prints the port to plot to (or links it at
+    /// Run a simulated device (the profile's HP-GL plotter, Grbl, Marlin or EBB) on a pseudo-terminal: prints the port to plot to (or links it at
     /// --pty), plots what arrives, and writes the drawing when the link has been idle for --idle s.
     Simulate {
         #[command(flatten)]
@@ -799,7 +799,7 @@ struct PlotArgs {
     /// Simulator speed-up over the real byte rate (1 = as fast as the plotter would take it).
     #[arg(long, default_value_t = 1.0, value_name = "X", value_parser = speed_up)]
     speed: f64,
-    /// Flow control: buffer-query, xonxoff, hardware, enq-ack (HP-GL plotters), grbl, marlin
+    /// Flow control: buffer-query, xonxoff, hardware, enq-ack (HP-GL plotters), grbl, marlin, ebb
     /// (default: the profile's).
     #[arg(long, value_name = "FLOW")]
     flow: Option<String>,
