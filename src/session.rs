@@ -144,6 +144,8 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         format!("{name}.checkpoint")
     });
     check_writable(&cp_path)?;
+    // The paper is the profile's (a request built by a program may name any).
+    profile.paper(Some(&paper))?;
     // An EBB job is planned before the port opens: a drawing beyond the travel never reaches it.
     let ebb_job = if ebb {
         let j =
@@ -160,7 +162,10 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         if let Err(e) = crate::device::query_hard_clip(&mut *port, Duration::from_secs(3))
             .and_then(|(x, y)| profile.set_hard_clip(&paper, x, y))
         {
-            drop(device.map(SimulatedDevice::finish));
+            // A simulated device that stopped on its own says why better than the link does.
+            if let Some(Err(why)) = device.map(SimulatedDevice::finish) {
+                return Err(why);
+            }
             return Err(e.context(&port_name));
         }
     }
@@ -209,15 +214,22 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
     let mut mon = SessionMonitor {
         obs,
         eta: crate::ops::eta::TimeLeft {
-            motion_s: total_s * (1.0 - start as f64 / job.units.len().max(1) as f64),
+            // A simulated HP-GL plotter moves its motors, `speed` times faster than the plotter.
+            motion_s: total_s * (1.0 - start as f64 / job.units.len().max(1) as f64) / speed,
             total_bytes: 0,
             byte_rate: line_rate,
-            // The simulated EBB moves on its motion clock: the model, not the line, paces it.
-            link_only: simulated && !ebb,
+            // Only the simulated Grbl moves no motors (the real firmware is in tests/firmware.rs).
+            link_only: simulated && flow == Flow::Grbl,
             start_bytes: 0,
             // What the device holds ahead of the pen: an HP-GL buffer less its reserve, Grbl's
             // receive buffer (its planner is not counted: lines, not bytes).
             buffered: profile.serial.buffer.saturating_sub(profile.serial.reserve),
+            motion_by_byte: if gcode {
+                Vec::new()
+            } else {
+                let left = total_s * (1.0 - start as f64 / job.units.len().max(1) as f64) / speed;
+                crate::device::pace::Timeline::new(&units, &crate::device::Pace::of(&profile)).by_byte(left)
+            },
         },
         began: Instant::now(),
         strokes: ends.last().map_or(0, |e| e.1),
@@ -275,7 +287,18 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
                 String::new()
             };
             let mut e = e.context(&port_name);
-            if e.kind == ErrorKind::Interrupted {
+            if hint.is_empty() {
+                // Nothing was confirmed, so no checkpoint is kept: a resume would find none.
+                e.message = e
+                    .message
+                    .replace("plot again with --resume", "plot again")
+                    .replace("`--resume` unlocks it", "`$X` unlocks it");
+                if e.kind == ErrorKind::Interrupted {
+                    e.message.push_str(
+                        ": the pen is up; nothing was confirmed drawn, so plot again from the start",
+                    );
+                }
+            } else if e.kind == ErrorKind::Interrupted {
                 e.message = format!("{}: the pen is up; `--resume` continues{hint}", e.message);
             } else {
                 e.message.push_str(&hint);
@@ -477,12 +500,14 @@ fn ebb_note(r: &crate::device::EbbSimReport, profile: &Profile) -> String {
 }
 
 /// Runs the simulated device of `profile`'s kind (HP-GL plotter, Grbl or Marlin controller) on
-/// `port` at `rate` bytes per second until `stop()`.
+/// `port` at `rate` bytes per second until `stop()`. An HP-GL plotter moves its motors at the
+/// profile's speeds, `speedup` times faster on the wall clock, and its sheet is what the steps drew.
 fn run_device(
     profile: &Profile,
     paper: &str,
     flow: Flow,
     rate: f64,
+    speedup: f64,
     port: &mut (impl std::io::Read + std::io::Write),
     stop: impl Fn() -> bool,
 ) -> Result<Drawn> {
@@ -500,8 +525,22 @@ fn run_device(
             Drawn { bytes: r.executed, overflowed: false, note: Some(note) }
         }
         Flow::Marlin => {
-            let r = crate::device::MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default() }
-                .run(port, stop);
+            let motors = crate::device::MarlinMotors {
+                motors: crate::device::Motors {
+                    unit_mm: profile.unit_mm,
+                    speed: profile.speed.clone(),
+                    speedup,
+                },
+                limits: crate::motion::Limits::of(profile),
+                dialect: profile.gcode.clone(),
+            };
+            let r = crate::device::MarlinSim {
+                corrupt_every: 0,
+                seed: 0,
+                faults: Default::default(),
+                motors: Some(motors),
+            }
+            .run(port, stop);
             Drawn { bytes: lines_bytes(&r), overflowed: false, note: None }
         }
         _ => {
@@ -509,8 +548,13 @@ fn run_device(
             let mut cfg = crate::device::SimConfig::new(profile.serial.buffer, rate, &model_of(profile));
             cfg.flow = flow;
             cfg.hard_clip = [p.x_range[0], p.y_range[0], p.x_range[1], p.y_range[1]];
+            cfg.motors = Some(crate::device::Motors {
+                unit_mm: profile.unit_mm,
+                speed: profile.speed.clone(),
+                speedup,
+            });
             let r = crate::device::Simulator::new(cfg).run(port, stop);
-            Drawn { bytes: r.plotted, overflowed: r.overflowed, note: None }
+            Drawn { bytes: r.carriage.drawn, overflowed: r.overflowed, note: None }
         }
     })
 }
@@ -539,6 +583,10 @@ fn open(
     baud: u32,
     line_rate: f64,
 ) -> Result<(Box<dyn ReadWrite>, Option<SimulatedDevice>, String)> {
+    let speedup = match target {
+        Target::Simulator { speed, .. } => speed.max(0.01),
+        Target::Port(_) => 1.0,
+    };
     match target {
         Target::Port(path) => {
             let p = serialport::new(path, baud)
@@ -566,14 +614,15 @@ fn open(
             let d2 = done.clone();
             let (profile, paper) = (profile.clone(), paper.to_string());
             let thread = std::thread::spawn(move || {
-                run_device(&profile, &paper, flow, line_rate, &mut master, move || d2.load(Ordering::SeqCst))
+                let stop = move || d2.load(Ordering::SeqCst);
+                run_device(&profile, &paper, flow, line_rate, speedup, &mut master, stop)
             });
             let name = slave.name().unwrap_or_else(|| "the simulated plotter".into());
             Ok((Box::new(slave), Some(SimulatedDevice { done, thread }), name))
         }
         #[cfg(not(unix))]
         Target::Simulator { .. } => {
-            let _ = (profile, paper, line_rate);
+            let _ = (profile, paper, line_rate, speedup);
             Err(Error::usage("the simulated plotter needs pseudo-terminals, which this system does not have"))
         }
     }
@@ -721,7 +770,8 @@ pub fn serve(req: &ServeRequest, ready: impl FnOnce(&str)) -> Result<Served> {
         l > 0 && start.elapsed().as_millis() as u64 > l + idle_ms
     };
     let rate = req.profile.serial.baud as f64 / 10.0 * req.speed.max(0.01);
-    let drawn = run_device(&req.profile, &req.paper, flow, rate, &mut watched, idle_over);
+    let drawn =
+        run_device(&req.profile, &req.paper, flow, rate, req.speed.max(0.01), &mut watched, idle_over);
     if let Some(l) = &req.link {
         if std::fs::read_link(l).is_ok_and(|t| t == std::path::Path::new(&name)) {
             let _ = std::fs::remove_file(l);

@@ -143,7 +143,7 @@ fn marlin_resends_corrupted_lines_over_fifty_seeded_runs() {
         let done = Arc::new(AtomicBool::new(false));
         let d2 = done.clone();
         let sim = std::thread::spawn(move || {
-            MarlinSim { corrupt_every: 8, seed, faults: Default::default() }
+            MarlinSim { corrupt_every: 8, seed, faults: Default::default(), motors: None }
                 .run(&mut master, || d2.load(Ordering::SeqCst))
         });
         let rep = stream_marlin(&mut slave, &code, Duration::from_secs(5), |_, _| {}).unwrap();
@@ -166,7 +166,7 @@ fn marlin_that_always_asks_to_resend_ends_the_stream() {
     let done = Arc::new(AtomicBool::new(false));
     let d2 = done.clone();
     let sim = std::thread::spawn(move || {
-        MarlinSim { corrupt_every: 1, seed: 7, faults: Default::default() }
+        MarlinSim { corrupt_every: 1, seed: 7, faults: Default::default(), motors: None }
             .run(&mut master, || d2.load(Ordering::SeqCst))
     });
     let e = stream_marlin(&mut slave, &code, Duration::from_secs(5), |_, _| {}).unwrap_err();
@@ -279,11 +279,14 @@ fn interrupt_and_resume(device: &str, baud: &str, profile: Option<String>) {
     let device = device.as_str();
     let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
     let out = dir.path().join("plotted.svg");
-    // At the real 9600 baud the demo takes about 3.5 s: interrupt it once the plotter has
-    // confirmed something (the checkpoint appears; it is written at most every 0.5 s).
+    // Interrupt it once the plotter has confirmed something (the checkpoint appears; it is
+    // written at most every 0.5 s).
     let checkpoint = dir.path().join("demo.toml.checkpoint");
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
         .args(["plot", demo, "--device", device, "--baud", baud, "--simulate", out.to_str().unwrap()])
+        // The simulated plotter moves its motors: four times its speed puts a few strokes on the
+        // sheet by the time the first checkpoint is written (half a second in), not all of them.
+        .args(["--speed", "4"])
         .current_dir(dir.path())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -297,10 +300,11 @@ fn interrupt_and_resume(device: &str, baud: &str, profile: Option<String>) {
     assert!(err.contains("stopped by Ctrl-C") && err.contains("--resume"), "{err}");
     let cp = std::fs::read_to_string(&checkpoint).unwrap();
     assert!(cp.contains("confirmed = ") && !cp.contains("confirmed = 0\n"), "{cp}");
-    // The pen was lifted and put away after the abort: the sheet ends with PU;SP0;.
+    // The pen was put away after the abort (the sheet is what the plotter's motors and pen did,
+    // and a pen goes back to its stall only lifted): it ends with SP0.
     let sheet = std::fs::read(dir.path().join("plotted.svg.sheet")).unwrap();
     assert!(
-        sheet.ends_with(b"PU;SP0;"),
+        sheet.ends_with(b";SP0;"),
         "{}",
         String::from_utf8_lossy(&sheet[sheet.len().saturating_sub(40)..])
     );
@@ -663,4 +667,36 @@ fn ctrl_c_stops_a_grbl_plot_from_the_command_line() {
     let sheet = std::fs::read_to_string(dir.path().join("g.svg.sheet")).unwrap();
     assert_eq!(sheet.lines().last(), Some("M5"), "hold, reset, then the pen goes up");
     assert!(dir.path().join("demo.toml.checkpoint").exists());
+}
+
+/// A program that asks the session for a paper its device does not have is told so, before any
+/// link is opened (it was a "broken pipe" from the simulated drum plotter that refused it).
+#[test]
+fn a_plot_request_with_a_paper_the_device_lacks_is_refused_by_name() {
+    use penplot::session::{plot, Observer, PlotRequest, Target};
+    struct Silent;
+    impl Observer for Silent {}
+    let dir = tempfile::tempdir().unwrap();
+    let profile = penplot::profile::Profile::find("draftmaster").unwrap();
+    let options = penplot::job::Options { device: Some("draftmaster".into()), ..Default::default() };
+    let (drawing, _) =
+        penplot::job::load(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml"), &options).unwrap();
+    let req = PlotRequest {
+        input: "demo.toml".into(),
+        drawing,
+        profile,
+        paper: "letter-of-no-size".into(),
+        options,
+        target: Target::Simulator {
+            sheet: dir.path().join("s.svg").to_string_lossy().into_owned(),
+            speed: 100.0,
+        },
+        baud: None,
+        flow: None,
+        checkpoint: Some(dir.path().join("cp").to_string_lossy().into_owned()),
+        resume: false,
+    };
+    let e = plot(req, &mut Silent).unwrap_err();
+    assert_eq!(e.exit_code(), 2, "{}", e.message);
+    assert!(e.message.contains("has no paper `letter-of-no-size`"), "{}", e.message);
 }

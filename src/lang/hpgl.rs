@@ -103,12 +103,20 @@ pub struct PlotterState {
     pub label_direction: Point,
     /// The slant of characters, tan θ (`SL`).
     pub slant: f64,
-    /// Where a label stands relative to the pen (`LO`, 1–9: left/centre/right × bottom/middle/top).
+    /// Where a label stands relative to the pen (`LO`, 1–9: left/centre/right × bottom/middle/top;
+    /// 11–19 the same, half a character width and half its height further from the pen).
     pub label_origin: u8,
     /// Extra space between characters and lines, in cells (`ES`).
     pub extra_space: Point,
+    /// Labels stacked downward, a character a line (`DV 1`), rather than along their direction.
+    pub vertical: bool,
     /// Where the current line of labels began (a carriage return goes back to it).
     pub label_start: Point,
+    /// The coordinate system's rotation on the paper (`RO`: 0, 90, 180 or 270 degrees
+    /// counter-clockwise): moves are reported on the paper, turned by it.
+    pub rotation: u16,
+    /// The plot's length and width, plotter units (`PS`; the rotation turns about it).
+    pub plot_size: Option<Point>,
 }
 
 impl Default for PlotterState {
@@ -128,6 +136,9 @@ impl Default for PlotterState {
             slant: 0.0,
             label_origin: 1,
             extra_space: Point::ZERO,
+            vertical: false,
+            rotation: 0,
+            plot_size: None,
             label_start: Point::ZERO,
         }
     }
@@ -144,6 +155,22 @@ impl PlotterState {
             self.char_size.x * (1.5 + self.extra_space.x),
             self.char_size.y * (2.0 + self.extra_space.y),
         )
+    }
+
+    /// A point of the (rotated) coordinate system on the paper: turned by [`PlotterState::rotation`]
+    /// within the plot (`RO 90` puts the origin at the lower right, its x axis up the paper).
+    pub fn on_paper(&self, p: Point) -> Point {
+        // The frame the rotation turns: the plot size, or P1–P2's extent from the origin.
+        let size = self
+            .plot_size
+            .unwrap_or(Point::new(self.p1p2.1.x.max(self.p1p2.0.x), self.p1p2.1.y.max(self.p1p2.0.y)));
+        let (l, w) = (size.x.max(size.y), size.x.min(size.y));
+        match self.rotation {
+            90 => Point::new(l - p.y, p.x),
+            180 => Point::new(l - p.x, w - p.y),
+            270 => Point::new(p.y, w - p.x),
+            _ => p,
+        }
     }
 
     /// User units to plotter units.
@@ -166,10 +193,10 @@ impl PlotterState {
 /// Instructions that change nothing a pen drawing shows (line types, character sizes, status and
 /// configuration…): carried out silently.
 const IGNORED: &[&[u8; 2]] = &[
-    b"FS", b"LT", b"PT", b"FT", b"CS", b"CA", b"SS", b"SA", b"PW", b"WU", b"NP", b"BP", b"PS", b"AS", b"CT",
-    b"CV", b"MC", b"PC", b"PG", b"QL", b"RO", b"TL", b"UL", b"LA", b"TR", b"SM", b"AF", b"AH", b"CC", b"CM",
-    b"DC", b"DP", b"DL", b"DS", b"DV", b"GC", b"GM", b"IM", b"KY", b"NR", b"PB", b"SG", b"TB", b"EC", b"FR",
-    b"MG", b"MT", b"RF", b"SV", b"CF", b"LM", b"BL", b"PP", b"SB", b"FN", b"BF", b"WD",
+    b"FS", b"LT", b"PT", b"FT", b"CS", b"CA", b"SS", b"SA", b"PW", b"WU", b"NP", b"BP", b"AS", b"CT", b"CV",
+    b"MC", b"PC", b"PG", b"QL", b"TL", b"UL", b"LA", b"TR", b"SM", b"AF", b"AH", b"CC", b"CM", b"DC", b"DP",
+    b"DL", b"DS", b"DV", b"GC", b"GM", b"IM", b"KY", b"NR", b"PB", b"SG", b"TB", b"EC", b"FR", b"MG", b"MT",
+    b"RF", b"SV", b"CF", b"LM", b"BL", b"PP", b"SB", b"FN", b"BF", b"WD",
 ];
 
 /// Output instructions: the plotter answers them.
@@ -602,11 +629,30 @@ impl Interpreter {
         // The label's extent for its origin: the longest line's cells less the trailing half width.
         let lines: Vec<&[u8]> = text.split(|&c| c == b'\n').collect();
         let longest = lines.iter().map(|l| l.iter().filter(|&&c| c >= 32).count()).max().unwrap_or(0);
-        let width = (longest as f64 * cell.x - (cell.x - w)).max(0.0);
-        let k = st.label_origin.clamp(1, 9) - 1;
-        let shift_x = [0.0, -0.5, -1.0][(k / 3) as usize] * width;
-        let shift_y = [0.0, -0.5, -1.0][(k % 3) as usize] * h;
-        let start = st.pos + ux * shift_x + uy * shift_y;
+        // A character's advance and a line feed: along the direction and down from it, or, stacked
+        // (`DV 1`), down a line a character and a column to the left a line.
+        let (advance, feed) =
+            if st.vertical { (-uy * cell.y, -ux * cell.x) } else { (ux * cell.x, -uy * cell.y) };
+        let width = if st.vertical {
+            (longest as f64 * cell.y - (cell.y - h)).max(0.0)
+        } else {
+            (longest as f64 * cell.x - (cell.x - w)).max(0.0)
+        };
+        let lo = st.label_origin;
+        let k = (if lo > 10 { lo - 10 } else { lo }).clamp(1, 9) - 1;
+        let (sx0, sy0) = ([0.0, -0.5, -1.0][(k / 3) as usize], [0.0, -0.5, -1.0][(k % 3) as usize]);
+        // LO 11–19: away from the pen by half a character width and half its height (not along an axis
+        // the label is centred on).
+        let away = if lo > 10 {
+            let (ax, ay) = ([1.0, 0.0, -1.0][(k / 3) as usize], [1.0, 0.0, -1.0][(k % 3) as usize]);
+            ux * (ax * 0.5 * w) + uy * (ay * 0.5 * h)
+        } else {
+            Point::ZERO
+        };
+        // Stacked, the first character stands on the pen, the rest below it (as hp2xx draws it;
+        // the origin moves it across by its own width only).
+        let (shift_x, shift_y) = if st.vertical { (sx0 * w, 0.0) } else { (sx0 * width, sy0 * h) };
+        let start = st.pos + ux * shift_x + uy * shift_y + away;
         let down = st.down;
         let (mut line_start, mut at) = (start, start);
         // Glyph units (cap height 1) to cell units: a capital H is 14/21 cap wide in the face.
@@ -615,10 +661,10 @@ impl Interpreter {
             match c {
                 b'\r' => at = line_start,
                 b'\n' => {
-                    line_start -= uy * cell.y;
-                    at -= uy * cell.y;
+                    line_start += feed;
+                    at += feed;
                 }
-                0x08 => at -= ux * cell.x,
+                0x08 => at -= advance,
                 c if c < 32 => {}
                 c => {
                     if let Some((g, _)) = face.glyph_ref(c as char) {
@@ -637,16 +683,16 @@ impl Interpreter {
                             }
                         }
                     }
-                    at += ux * cell.x;
+                    at += advance;
                 }
             }
         }
         // The pen ends where the next label would begin, offset back by the origin's shift.
-        let end = at - ux * shift_x - uy * shift_y;
+        let end = at - ux * shift_x - uy * shift_y - away;
         self.set_down(false, sink);
         self.move_to(end, sink);
         self.set_down(down, sink);
-        self.state.label_start = line_start - ux * shift_x - uy * shift_y;
+        self.state.label_start = line_start - ux * shift_x - uy * shift_y - away;
     }
 
     fn end_number(&mut self, sink: &mut impl FnMut(Event<'_>)) {
@@ -692,23 +738,27 @@ impl Interpreter {
             return;
         }
         let down = self.state.down;
-        match (down, self.state.window) {
+        let st = &self.state;
+        let mut emit = |from: Point, to: Point, down: bool| {
+            sink(Event::Move { from: st.on_paper(from), to: st.on_paper(to), down })
+        };
+        match (down, st.window) {
             (true, Some((lo, hi))) => {
                 let r = Rect::from_corners(lo, hi);
                 match crate::ops::clip::clip_segment(from, to, &r) {
-                    None => sink(Event::Move { from, to, down: false }),
+                    None => emit(from, to, false),
                     Some((a, b, _)) => {
                         if a != from {
-                            sink(Event::Move { from, to: a, down: false });
+                            emit(from, a, false);
                         }
-                        sink(Event::Move { from: a, to: b, down: true });
+                        emit(a, b, true);
                         if b != to {
-                            sink(Event::Move { from: b, to, down: false });
+                            emit(b, to, false);
                         }
                     }
                 }
             }
-            _ => sink(Event::Move { from, to, down }),
+            _ => emit(from, to, down),
         }
     }
 
@@ -749,8 +799,8 @@ impl Interpreter {
         let st = &mut self.state;
         match &mn {
             b"IN" | b"DF" => {
-                let (pos, down, pen, p1p2) = (st.pos, st.down, st.pen, st.p1p2);
-                *st = PlotterState { pos, down, pen, p1p2, ..PlotterState::default() };
+                let (pos, down, pen, p1p2, plot_size) = (st.pos, st.down, st.pen, st.p1p2, st.plot_size);
+                *st = PlotterState { pos, down, pen, p1p2, plot_size, ..PlotterState::default() };
                 self.recording = false;
                 self.polygon.clear();
                 if &mn == b"IN" {
@@ -789,6 +839,20 @@ impl Interpreter {
                 }
             }
             b"IW" => st.window = if nums.len() >= 4 { Some((pt(0), pt(2))) } else { None },
+            b"DV" => st.vertical = nums.first().is_some_and(|&v| v == 1.0),
+            b"RO" => {
+                let a = nums.first().copied().unwrap_or(0.0);
+                st.rotation =
+                    if a.is_finite() { ((a.round() as i64).rem_euclid(360) / 90 * 90) as u16 } else { 0 };
+            }
+            b"PS" => {
+                st.plot_size = match nums.len() {
+                    0 => None,
+                    1 => Some(Point::new(nums[0], nums[0])),
+                    _ => Some(pt(0)),
+                }
+                .filter(|p| p.x.is_finite() && p.y.is_finite() && p.x > 0.0 && p.y > 0.0);
+            }
             b"CI" => {
                 if let Some(&r) = nums.first() {
                     let r = st.step(Point::new(r, 0.0)).x.abs();
@@ -877,8 +941,7 @@ impl Interpreter {
             b"LO" => {
                 let n = nums.first().map_or(1, |v| *v as i64);
                 st.label_origin = match n {
-                    1..=9 => n as u8,
-                    11..=19 => (n - 10) as u8,
+                    1..=9 | 11..=19 => n as u8,
                     _ => 1,
                 };
             }
