@@ -125,7 +125,7 @@ enum Command {
     /// Plot on a plotter over a serial port, or on the simulated one (`--simulate OUT.svg`), with the
     /// device's flow control, a progress bar, Ctrl-C that stops safely and `--resume`.
     Plot(PlotArgs),
-    /// Run a simulated device (the profile's HP-GL plotter, Grbl or Marlin) on a pseudo-terminal: prints the port to plot to (or links it at
+    /// Run a simulated device (the profile's HP-GL plotter, Grbl, Marlin or EBB) on a pseudo-terminal: prints the port to plot to (or links it at
     /// --pty), plots what arrives, and writes the drawing when the link has been idle for --idle s.
     Simulate {
         #[command(flatten)]
@@ -154,6 +154,60 @@ enum Command {
         /// .hpgl, .gcode).
         #[arg(long, value_name = "OUT")]
         sample: Option<String>,
+    },
+    /// Raise, lower or toggle the pen (EBB devices: AxiDraw).
+    Pen {
+        /// up, down or toggle.
+        #[arg(value_parser = ["up", "down", "toggle"])]
+        state: String,
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// The serial port.
+        #[arg(long, value_name = "PATH")]
+        port: String,
+    },
+    /// Drive the carriage home with the pen up (EBB devices).
+    Home {
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// The serial port.
+        #[arg(long, value_name = "PATH")]
+        port: String,
+    },
+    /// `motors off`: the carriage moves by hand (EBB devices).
+    Motors {
+        /// off.
+        #[arg(value_parser = ["off"])]
+        state: String,
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// The serial port.
+        #[arg(long, value_name = "PATH")]
+        port: String,
+    },
+    /// Trace the drawing's bounding box with the pen up (EBB devices), to check the paper.
+    Frame {
+        /// The drawing (scene, SVG, HP-GL, G-code).
+        input: String,
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// The serial port.
+        #[arg(long, value_name = "PATH")]
+        port: String,
+        /// Scale and centre the drawing onto the paper, as `plot --fit` does.
+        #[arg(long)]
+        fit: bool,
+        /// Margin for --fit, mm.
+        #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative)]
+        margin: f64,
+    },
+    /// The device's state (EBB: version, motors, pen, step counters).
+    Status {
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// The serial port.
+        #[arg(long, value_name = "PATH")]
+        port: String,
     },
     /// List serial ports.
     Ports,
@@ -591,6 +645,30 @@ fn run(cli: Cli) -> Result<()> {
         Command::Simulate { dev, pty, render, idle, speed } => {
             simulate(dev, pty.as_deref(), &render, idle, speed)
         }
+        Command::Pen { state, dev, port } => {
+            use penplot::device::ebb::EbbAction;
+            let a = match state.as_str() {
+                "up" => EbbAction::PenUp,
+                "down" => EbbAction::PenDown,
+                _ => EbbAction::PenToggle,
+            };
+            control(dev, &port, a)
+        }
+        Command::Frame { input, dev, port, fit, margin } => {
+            let mut opts = options(dev, None, false);
+            opts.fit = fit;
+            opts.margin = margin;
+            let profile = job::device(&opts)?.ok_or_else(|| Error::usage("frame needs --device"))?;
+            let paper = profile.paper(opts.paper.as_deref())?.name.clone();
+            let (drawing, w) = job::load(&input, &opts)?;
+            warn(&w);
+            let said = penplot::session::frame(&profile, &paper, &drawing, &port)?;
+            out!("{said}");
+            Ok(())
+        }
+        Command::Home { dev, port } => control(dev, &port, penplot::device::ebb::EbbAction::Home),
+        Command::Motors { dev, port, .. } => control(dev, &port, penplot::device::ebb::EbbAction::MotorsOff),
+        Command::Status { dev, port } => control(dev, &port, penplot::device::ebb::EbbAction::Status),
         Command::Ports => {
             let ports = serialport::available_ports()
                 .map_err(|e| Error::device(format!("cannot list serial ports: {e}")))?;
@@ -721,7 +799,7 @@ struct PlotArgs {
     /// Simulator speed-up over the real byte rate (1 = as fast as the plotter would take it).
     #[arg(long, default_value_t = 1.0, value_name = "X", value_parser = speed_up)]
     speed: f64,
-    /// Flow control: buffer-query, xonxoff, hardware, enq-ack (HP-GL plotters), grbl, marlin
+    /// Flow control: buffer-query, xonxoff, hardware, enq-ack (HP-GL plotters), grbl, marlin, ebb
     /// (default: the profile's).
     #[arg(long, value_name = "FLOW")]
     flow: Option<String>,
@@ -768,6 +846,23 @@ impl penplot::session::Observer for Terminal {
     }
     fn note(&mut self, message: &str) {
         self.bar.suspend(|| eprintln!("penplot: {message}"));
+    }
+    fn pen_change(&mut self, pen: u32) -> bool {
+        // The pen is up and the carriage parked: ask for the pen (Enter goes on, `q` stops; an
+        // input that is not a terminal or has ended goes on at once).
+        use std::io::IsTerminal;
+        if !std::io::stdin().is_terminal() {
+            self.note(&format!("pen change: pen {pen} (not asked: standard input is not a terminal)"));
+            return true;
+        }
+        let mut line = String::new();
+        self.bar.suspend(|| {
+            eprint!(
+                "penplot: load pen {pen}, then press Enter (q and Enter stops; --resume goes on from here): "
+            );
+            let _ = std::io::stdin().read_line(&mut line);
+        });
+        !CANCEL.load(std::sync::atomic::Ordering::SeqCst) && line.trim() != "q"
     }
 }
 
@@ -844,6 +939,16 @@ fn plot(a: PlotArgs) -> Result<()> {
     Ok(())
 }
 
+/// `penplot pen|home|motors off|status`: one direct command to the device on `port`
+/// ([`penplot::session::control`]).
+fn control(dev: DeviceArgs, port: &str, action: penplot::device::ebb::EbbAction) -> Result<()> {
+    let opts = options(dev, None, false);
+    let profile = job::device(&opts)?.ok_or_else(|| Error::usage("give --device (see `penplot devices`)"))?;
+    let said = penplot::session::control(&profile, port, action)?;
+    out!("{said}");
+    Ok(())
+}
+
 /// `penplot simulate`: a simulated plotter on a pseudo-terminal for other programs to plot to
 /// ([`penplot::session::serve`]).
 #[cfg(unix)]
@@ -873,6 +978,9 @@ fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f6
         served.drawn.bytes.len(),
         if served.drawn.overflowed { " (the buffer OVERFLOWED)" } else { "" }
     );
+    if let Some(n) = &served.drawn.note {
+        eprintln!("penplot: {n}");
+    }
     Ok(())
 }
 

@@ -14,7 +14,7 @@
 
 use crate::device::{Checkpoint, Flow, Monitor, PlotJob, ReadWrite, StreamOptions};
 use crate::error::{Error, ErrorKind, Result};
-use crate::geom::{Drawing, PageSize, Polyline};
+use crate::geom::{Drawing, PageSize, Point, Polyline};
 use crate::job::{self, Options};
 use crate::profile::PlotterMap;
 use crate::profile::{Language, Origin, Profile};
@@ -86,6 +86,11 @@ pub trait Observer {
     fn progress(&mut self, _progress: &Progress) {}
     /// Something the user should know now (a resume, a warning).
     fn note(&mut self, _message: &str) {}
+    /// The plot has paused for a pen change (pen up, carriage parked): return once `pen` is
+    /// loaded, or `false` to stop there. By default it goes on at once.
+    fn pen_change(&mut self, _pen: u32) -> bool {
+        true
+    }
 }
 
 /// How a plot ended well.
@@ -111,7 +116,15 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         None => profile.serial.flow,
     };
     let gcode = profile.language == Language::Gcode;
-    if gcode != matches!(flow, Flow::Grbl | Flow::Marlin) {
+    let ebb = profile.language == Language::Ebb;
+    if ebb != (flow == Flow::Ebb) {
+        return Err(Error::usage(format!(
+            "--flow {} does not fit {}: EBB devices (AxiDraw) take `ebb`, and only they do",
+            flow.name(),
+            profile.name
+        )));
+    }
+    if !ebb && gcode != matches!(flow, Flow::Grbl | Flow::Marlin) {
         return Err(Error::usage(format!(
             "--flow {} does not fit {} ({}): HP-GL plotters take buffer-query, xonxoff, hardware or enq-ack; G-code controllers grbl or marlin",
             flow.name(),
@@ -133,10 +146,19 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
     check_writable(&cp_path)?;
     // The paper is the profile's (a request built by a program may name any).
     profile.paper(Some(&paper))?;
+    // An EBB job is planned before the port opens: a drawing beyond the travel never reaches it.
+    let ebb_job = if ebb {
+        let j =
+            job::to_ebb_for(&drawing, &profile, &Options { paper: Some(paper.clone()), ..options.clone() })?;
+        j.warnings.iter().for_each(|w| obs.note(&format!("warning: {w}")));
+        Some(j)
+    } else {
+        None
+    };
 
     let (mut port, device, port_name) = open(&target, &profile, &paper, flow, baud, line_rate)?;
     // Drum plotters report the sheet actually loaded.
-    if profile.origin == Origin::Center && !gcode {
+    if profile.origin == Origin::Center && !gcode && !ebb {
         if let Err(e) = crate::device::query_hard_clip(&mut *port, Duration::from_secs(3))
             .and_then(|(x, y)| profile.set_hard_clip(&paper, x, y))
         {
@@ -147,20 +169,23 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
             return Err(e.context(&port_name));
         }
     }
-    let (job, total_s) = if gcode {
-        let (code, w) = job::to_gcode(&drawing, &options)?;
-        w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
-        let t = job::plot_time(&drawing, &code, &profile);
-        (PlotJob::gcode(&String::from_utf8_lossy(&code), profile.gcode.as_ref()), t)
-    } else {
-        let (data, w) = job::to_hpgl_for(&drawing, &profile, &options)?;
-        w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
-        // Instructions fit an ENQ/ACK block (≤ 256 bytes) whatever the flow, so a checkpoint fits
-        // the job under any flow.
-        let max = 256.min(profile.serial.buffer.saturating_sub(profile.serial.reserve).max(16));
-        let t = job::plot_time(&drawing, &data, &profile);
-        (PlotJob::hpgl(&data, max), t)
-    };
+    let (job, total_s) =
+        if let (Some(j), Some(limits)) = (&ebb_job, crate::motion::ebb::EbbLimits::of(&profile)) {
+            (PlotJob::ebb(&j.text, limits), j.seconds)
+        } else if gcode {
+            let (code, w) = job::to_gcode(&drawing, &options)?;
+            w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
+            let t = job::plot_time(&drawing, &code, &profile);
+            (PlotJob::gcode(&String::from_utf8_lossy(&code), profile.gcode.as_ref()), t)
+        } else {
+            let (data, w) = job::to_hpgl_for(&drawing, &profile, &options)?;
+            w.iter().for_each(|w| obs.note(&format!("warning: {w}")));
+            // Instructions fit an ENQ/ACK block (≤ 256 bytes) whatever the flow, so a checkpoint fits
+            // the job under any flow.
+            let max = 256.min(profile.serial.buffer.saturating_sub(profile.serial.reserve).max(16));
+            let t = job::plot_time(&drawing, &data, &profile);
+            (PlotJob::hpgl(&data, max), t)
+        };
     let start = if resume {
         let c = Checkpoint::load(&cp_path, &job)?;
         obs.note(&format!(
@@ -220,13 +245,18 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         saved: Instant::now(),
         start,
     };
-    let result = stream(&mut *port, &units, preamble, start, flow, &profile, line_rate, &mut mon);
+    let pen_changes = ebb_job.as_ref().map(|j| j.pen_changes.clone()).unwrap_or_default();
+    let result =
+        stream(&mut *port, &units, preamble, start, flow, &profile, line_rate, &pen_changes, &mut mon);
     let drawn = device.map(SimulatedDevice::finish).transpose()?;
     drop(port);
     let mut sheet_strokes = None;
     if let (Target::Simulator { sheet, .. }, Some(drawn)) = (&target, drawn) {
         if drawn.overflowed {
             mon.obs.note("warning: the simulated device's buffer OVERFLOWED");
+        }
+        if let Some(n) = &drawn.note {
+            mon.obs.note(n);
         }
         let sheet_file = format!("{sheet}.sheet");
         let mut all = if resume { std::fs::read(&sheet_file).unwrap_or_default() } else { Vec::new() };
@@ -288,6 +318,7 @@ fn stream(
     flow: Flow,
     profile: &Profile,
     line_rate: f64,
+    pen_changes: &[(usize, u32)],
     mon: &mut SessionMonitor<'_>,
 ) -> Result<String> {
     let pen_up = profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
@@ -297,6 +328,20 @@ fn stream(
             let r = crate::device::grbl::stream_grbl_units(port, units, preamble, start, &o, mon)?;
             r.notes.iter().for_each(|n| mon.obs.note(&format!("note: {n}")));
             Ok(format!("{} lines", r.lines))
+        }
+        Flow::Ebb => {
+            let o = crate::device::EbbOptions {
+                limits: crate::motion::ebb::EbbLimits::of(profile),
+                pen_changes: pen_changes.to_vec(),
+                ..Default::default()
+            };
+            let r = crate::device::stream_ebb_units(port, units, preamble, start, &o, mon)?;
+            Ok(format!(
+                "{} commands, {:.1} s of motion ({})",
+                r.commands,
+                r.motion_ms as f64 / 1000.0,
+                r.version
+            ))
         }
         Flow::Marlin => {
             let r = crate::device::marlin::stream_marlin_units(
@@ -377,6 +422,10 @@ impl Monitor for SessionMonitor<'_> {
         let stroke = self.ends.get(k).map_or(0, |e| e.1);
         self.obs.progress(&Progress { sent, total, stroke, strokes: self.strokes, time_left_s });
     }
+    fn pen_change(&mut self, pen: u32) -> bool {
+        self.save();
+        self.obs.pen_change(pen)
+    }
     fn confirmed(&mut self, units: usize) {
         if units > self.checkpoint.confirmed {
             self.checkpoint.confirmed = units;
@@ -390,6 +439,14 @@ impl Monitor for SessionMonitor<'_> {
 /// What a simulated device drew, as a drawing on `page`: its HP-GL bytes, or the G-code lines a
 /// controller executed, read by the language's interpreter.
 pub fn drawn_sheet(profile: &Profile, map: &PlotterMap, page: PageSize, drawn: &[u8]) -> Drawing {
+    if profile.language == Language::Ebb {
+        // The EBB's steps from home, XY steps = plotter units.
+        let mut d = Drawing::new(page);
+        for s in crate::lang::ebb::strokes(drawn) {
+            d.add(1, Polyline::new(s.iter().map(|q| map.to_page(*q)).collect()));
+        }
+        return d;
+    }
     if profile.language != Language::Gcode {
         return crate::input::parse_hpgl(drawn).to_drawing(Some((map, page)), profile.unit_mm);
     }
@@ -414,11 +471,32 @@ pub struct Drawn {
     pub bytes: Vec<u8>,
     /// Whether its buffer overflowed (the host broke the flow control).
     pub overflowed: bool,
+    /// What the device measured, for the user (the simulated EBB: its motion clock, each motor's
+    /// top speed and acceleration, anything over the profile's limits).
+    pub note: Option<String>,
 }
 
 /// Executed G-code lines as the bytes of a sheet.
 fn lines_bytes(lines: &[String]) -> Vec<u8> {
     lines.iter().flat_map(|l| [l.as_bytes(), b"\n"]).flatten().copied().collect()
+}
+
+/// The simulated EBB's measurements in one line.
+fn ebb_note(r: &crate::device::EbbSimReport, profile: &Profile) -> String {
+    let spm = profile.ebb.as_ref().map_or(1.0, |e| e.steps_per_mm);
+    let over = r.over_speed + r.over_accel + r.over_jump;
+    format!(
+        "the simulated EBB executed {:.3} s of motion ({} moves, {} with the pen down); motors' top speeds {:.1} / {:.1} mm/s, accelerations {:.0} / {:.0} mm/s²{}{}",
+        r.executed_ms as f64 / 1000.0,
+        r.moves,
+        r.pen_down_moves,
+        r.max_rate[0] / spm,
+        r.max_rate[1] / spm,
+        r.max_accel[0] / spm,
+        r.max_accel[1] / spm,
+        if over > 0 { format!("; OVER the profile's limits {over} times") } else { String::new() },
+        if r.refused.is_empty() { String::new() } else { format!("; {} commands refused", r.refused.len()) }
+    )
 }
 
 /// Runs the simulated device of `profile`'s kind (HP-GL plotter, Grbl or Marlin controller) on
@@ -436,7 +514,15 @@ fn run_device(
     Ok(match flow {
         Flow::Grbl => {
             let r = crate::device::GrblSim::new(rate).run(port, stop);
-            Drawn { bytes: lines_bytes(&r.executed), overflowed: r.overflowed }
+            Drawn { bytes: lines_bytes(&r.executed), overflowed: r.overflowed, note: None }
+        }
+        Flow::Ebb => {
+            // In real time at `rate` over the profile's byte rate (the `--speed` factor).
+            let speed = rate / (profile.serial.baud as f64 / 10.0);
+            let r = crate::device::EbbSim { pace: Some(speed), ..crate::device::EbbSim::of(profile) }
+                .run(port, stop);
+            let note = ebb_note(&r, profile);
+            Drawn { bytes: r.executed, overflowed: false, note: Some(note) }
         }
         Flow::Marlin => {
             let motors = crate::device::MarlinMotors {
@@ -455,7 +541,7 @@ fn run_device(
                 motors: Some(motors),
             }
             .run(port, stop);
-            Drawn { bytes: lines_bytes(&r), overflowed: false }
+            Drawn { bytes: lines_bytes(&r), overflowed: false, note: None }
         }
         _ => {
             let p = profile.paper(Some(paper))?;
@@ -468,7 +554,7 @@ fn run_device(
                 speedup,
             });
             let r = crate::device::Simulator::new(cfg).run(port, stop);
-            Drawn { bytes: r.carriage.drawn, overflowed: r.overflowed }
+            Drawn { bytes: r.carriage.drawn, overflowed: r.overflowed, note: None }
         }
     })
 }
@@ -540,6 +626,84 @@ fn open(
             Err(Error::usage("the simulated plotter needs pseudo-terminals, which this system does not have"))
         }
     }
+}
+
+/// A direct command to a device on a serial port (`penplot pen up|down|toggle`, `home`,
+/// `motors off`, `status`): done for EBB devices (AxiDraw); other languages are refused with a
+/// usage error for now. Returns what to tell the user; errors name the port.
+pub fn control(profile: &Profile, port: &str, action: crate::device::ebb::EbbAction) -> Result<String> {
+    let Some(limits) = crate::motion::ebb::EbbLimits::of(profile) else {
+        return Err(Error::usage(format!(
+            "this command is done for EBB devices (AxiDraw) in this version; `{}` speaks {:?}",
+            profile.name, profile.language
+        )));
+    };
+    let target = Target::Port(port.to_string());
+    let (mut link, _, name) = open(&target, profile, "", Flow::Ebb, profile.serial.baud, 0.0)?;
+    let setup = crate::output::ebb::setup(profile);
+    crate::device::ebb::ebb_control(
+        &mut *link,
+        action,
+        &limits,
+        &setup,
+        travel(profile),
+        Duration::from_secs(3),
+    )
+    .map_err(|e| e.context(&name))
+}
+
+/// The largest range of the profile's papers, plotter units (an EBB's travel, in XY steps).
+fn travel(profile: &Profile) -> [i64; 2] {
+    profile.papers.iter().fold([1, 1], |t, p| [t[0].max(p.x_range[1]), t[1].max(p.y_range[1])])
+}
+
+/// `penplot frame`: traces the bounding box of `drawing` (as it would be plotted on `paper`) with
+/// the pen up, on the EBB device on `port`. A drawing beyond the paper is refused (as `plot` would).
+pub fn frame(profile: &Profile, paper: &str, drawing: &Drawing, port: &str) -> Result<String> {
+    let Some(limits) = crate::motion::ebb::EbbLimits::of(profile) else {
+        return Err(Error::usage(format!(
+            "`frame` is done for EBB devices (AxiDraw) in this version; `{}` speaks {:?}",
+            profile.name, profile.language
+        )));
+    };
+    let p = profile.paper(Some(paper))?;
+    let map = PlotterMap::new(profile, p, drawing.page);
+    let b = drawing.bounds();
+    if b.is_empty() {
+        return Err(Error::input("the drawing is empty: nothing to frame"));
+    }
+    let mut corners = [[0i64; 2]; 4];
+    for (k, q) in
+        [b.min, Point::new(b.max.x, b.min.y), b.max, Point::new(b.min.x, b.max.y)].iter().enumerate()
+    {
+        let d = map.to_device(*q);
+        let r = [d.x.round() as i64, d.y.round() as i64];
+        if !d.x.is_finite()
+            || !d.y.is_finite()
+            || r[0] < p.x_range[0]
+            || r[0] > p.x_range[1]
+            || r[1] < p.y_range[0]
+            || r[1] > p.y_range[1]
+        {
+            return Err(Error::input(format!(
+                "the drawing's corner ({:.1}, {:.1}) mm lies beyond `{}` paper `{}`: scale it with --fit, or give a larger --paper",
+                q.x, q.y, profile.name, p.name
+            )));
+        }
+        corners[k] = r;
+    }
+    let (mut link, _, name) =
+        open(&Target::Port(port.to_string()), profile, "", Flow::Ebb, profile.serial.baud, 0.0)?;
+    let setup = crate::output::ebb::setup(profile);
+    crate::device::ebb::ebb_frame(
+        &mut *link,
+        corners,
+        &limits,
+        &setup,
+        travel(profile),
+        Duration::from_secs(3),
+    )
+    .map_err(|e| e.context(&name))
 }
 
 /// A simulated device served on a pseudo-terminal for other programs ([`serve`]).
