@@ -980,9 +980,9 @@ fn a_line_the_firmware_refuses_stops_the_plot_naming_it() {
 /// Grbl in Alarm (a reset in motion), unlocks it, and the drawing is finished with every segment
 /// drawn, at most the planner's blocks twice.
 #[test]
-#[ignore = "open: passed here, but a CI run drew the resumed plot's block 100 6 mm from the segment it should be \
-            (same vector): a resume gap after a reset in motion, or the harness losing position on the reset; \
-            run with `cargo test --release --test firmware -- --ignored reset`"]
+#[ignore = "open: passed here, but a CI run drew the resumed plot 6 mm off (the reset came in a pen-up move): a reset \
+            in motion may lose position (Grbl's ALARM:3 says so), and the resume unlocks with $X and trusts it; it \
+            should ask for homing instead. Run with `cargo test --release --test firmware -- --ignored reset`"]
 fn a_firmware_reset_mid_plot_is_found_and_the_plot_resumes() {
     let build = firmware_or_skip!();
     let _one = serial();
