@@ -34,6 +34,7 @@
 //! The plan's time is the sum of its `SM` durations and `SP` delays: exactly what the firmware
 //! executes, and what `penplot stats` reports as the plot time.
 
+use super::planner::{junction_sqr, plan_blocks, Block};
 use crate::geom::Point;
 use crate::profile::Profile;
 
@@ -159,18 +160,6 @@ impl EbbMove {
     }
 }
 
-/// A planned block: a segment with its limits and planned speeds (squared, mm²/s²).
-#[derive(Clone, Copy, Debug)]
-struct Block {
-    from: [i64; 2],
-    to: [i64; 2],
-    length: f64,
-    accel: f64,
-    nominal_sqr: f64,
-    max_entry_sqr: f64,
-    entry_sqr: f64,
-}
-
 /// The plan of a whole job, built stroke by stroke. See the [module documentation](self).
 ///
 /// ```
@@ -291,6 +280,7 @@ impl EbbPlan {
         let pen = if self.down { l.down } else { l.up };
         let spm = l.steps_per_mm;
         let mut blocks: Vec<Block> = Vec::new();
+        let mut ends: Vec<([i64; 2], [i64; 2])> = Vec::new();
         let mut last: Option<(Point, f64)> = None;
         let mut from = self.pos;
         for &to in points {
@@ -310,61 +300,37 @@ impl EbbPlan {
             let max_entry_sqr = match last {
                 None => 0.0,
                 Some((prev_u, prev_nominal)) => {
-                    let cos_theta = -prev_u.dot(u);
-                    let junction_sqr = if cos_theta > 0.999_999 {
-                        0.0
-                    } else if cos_theta < -0.999_999 {
-                        f64::INFINITY
-                    } else {
-                        let ju = u - prev_u;
-                        let ja = l.along(pen.accel_mm_s2, l.motor_accel_mm_s2, ju / ju.length());
-                        let sin_half = (0.5 * (1.0 - cos_theta)).sqrt();
-                        ja * l.junction_deviation_mm * sin_half / (1.0 - sin_half)
-                    };
-                    junction_sqr.min(nominal * nominal).min(prev_nominal * prev_nominal)
+                    let along = |v| l.along(pen.accel_mm_s2, l.motor_accel_mm_s2, v);
+                    let j = junction_sqr(prev_u, u, along, l.junction_deviation_mm);
+                    j.min(nominal * nominal).min(prev_nominal * prev_nominal)
                 }
             };
             blocks.push(Block {
-                from,
-                to,
                 length,
                 accel,
                 nominal_sqr: nominal * nominal,
                 max_entry_sqr,
                 entry_sqr: 0.0,
             });
+            ends.push((from, to));
             last = Some((u, nominal));
             from = to;
         }
-        // Backward pass from rest at the end, then forward from rest at the start.
-        let mut next_entry = 0.0;
-        for b in blocks.iter_mut().rev() {
-            b.entry_sqr = b.max_entry_sqr.min(next_entry + 2.0 * b.accel * b.length);
-            next_entry = b.entry_sqr;
-        }
-        if let Some(b) = blocks.first_mut() {
-            b.entry_sqr = 0.0;
-        }
-        for i in 1..blocks.len() {
-            let reach = blocks[i - 1].entry_sqr + 2.0 * blocks[i - 1].accel * blocks[i - 1].length;
-            if blocks[i].entry_sqr > reach {
-                blocks[i].entry_sqr = reach;
-            }
-        }
-        for i in 0..blocks.len() {
-            let exit_sqr = blocks.get(i + 1).map_or(0.0, |b| b.entry_sqr);
-            self.slice(&blocks[i], exit_sqr);
+        // Grbl's passes, from rest at the start and at the end (the whole path is known).
+        let timed = plan_blocks(&mut blocks, None);
+        for ((b, &(from, to)), &(_, exit_sqr)) in blocks.iter().zip(&ends).zip(&timed) {
+            self.slice(from, to, b, exit_sqr);
         }
     }
 
     /// Cuts one block into `SM` slices on the global clock.
-    fn slice(&mut self, b: &Block, exit_sqr: f64) {
+    fn slice(&mut self, from: [i64; 2], to: [i64; 2], b: &Block, exit_sqr: f64) {
         let p = Profile1::new(b, exit_sqr);
         let tau = p.seconds();
         let start = self.clock_s;
         let n = ((tau * 1000.0 / self.limits.slice_ms as f64).ceil() as i64).max(1);
-        let d = [(b.to[0] - b.from[0]) as f64, (b.to[1] - b.from[1]) as f64];
-        let mut at = b.from;
+        let d = [(to[0] - from[0]) as f64, (to[1] - from[1]) as f64];
+        let mut at = from;
         for k in 1..=n {
             let t = start + tau * k as f64 / n as f64;
             let mut m = (t * 1000.0).round() as i64;
@@ -375,10 +341,10 @@ impl EbbPlan {
                 m = m.max(self.boundary_ms + 1);
             }
             let next = if k == n {
-                b.to
+                to
             } else {
                 let s = p.distance_at(m as f64 / 1000.0 - start) / b.length;
-                [(b.from[0] as f64 + d[0] * s).round() as i64, (b.from[1] as f64 + d[1] * s).round() as i64]
+                [(from[0] as f64 + d[0] * s).round() as i64, (from[1] as f64 + d[1] * s).round() as i64]
             };
             let steps = motor_steps(next[0] - at[0], next[1] - at[1]);
             let mut ms = (m - self.boundary_ms).max(1);
@@ -393,7 +359,7 @@ impl EbbPlan {
             at = next;
         }
         self.clock_s = start + tau;
-        self.pos = b.to;
+        self.pos = to;
     }
 }
 

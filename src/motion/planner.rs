@@ -47,14 +47,31 @@ impl Limits {
     }
 }
 
-/// A planned line of motion.
+/// A planned line of motion (squared speeds, mm²/s²).
 #[derive(Clone, Copy, Debug)]
-struct Block {
-    length: f64,
-    accel: f64,
-    nominal_sqr: f64,
-    max_entry_sqr: f64,
-    entry_sqr: f64,
+pub(crate) struct Block {
+    pub(crate) length: f64,
+    pub(crate) accel: f64,
+    pub(crate) nominal_sqr: f64,
+    pub(crate) max_entry_sqr: f64,
+    pub(crate) entry_sqr: f64,
+}
+
+/// The squared speed a machine may keep through the junction from direction `prev` into `u` (unit
+/// vectors) by Grbl's junction-deviation rule: `a·δ·sin(θ/2)/(1 − sin(θ/2))`, θ the angle between
+/// the reversed incoming and the outgoing direction, `a` the acceleration `accel_along` allows
+/// along the change of direction; a reversal stops, straight on is unlimited.
+pub(crate) fn junction_sqr(prev: Point, u: Point, accel_along: impl Fn(Point) -> f64, deviation: f64) -> f64 {
+    let cos_theta = -prev.dot(u);
+    if cos_theta > 0.999_999 {
+        0.0 // a reversal: stop
+    } else if cos_theta < -0.999_999 {
+        f64::INFINITY // straight on
+    } else {
+        let ju = u - prev;
+        let sin_half = (0.5 * (1.0 - cos_theta)).sqrt();
+        accel_along(ju / ju.length()) * deviation * sin_half / (1.0 - sin_half)
+    }
 }
 
 /// Plans motion as Grbl does and adds up its time. See the [module documentation](super).
@@ -126,19 +143,8 @@ impl Planner {
         let max_entry_sqr = match self.last {
             None => 0.0,
             Some((prev_u, prev_nominal)) => {
-                // The angle between the reversed previous direction and this one: cos θ = −u_prev·u.
-                let cos_theta = -prev_u.dot(u);
-                let junction_sqr = if cos_theta > 0.999_999 {
-                    0.0 // a reversal: stop
-                } else if cos_theta < -0.999_999 {
-                    f64::INFINITY // straight on
-                } else {
-                    let ju = u - prev_u;
-                    let ja = Limits::along(l.accel_mm_s2, ju / ju.length());
-                    let sin_half = (0.5 * (1.0 - cos_theta)).sqrt();
-                    ja * l.junction_deviation_mm * sin_half / (1.0 - sin_half)
-                };
-                junction_sqr.min(nominal * nominal).min(prev_nominal * prev_nominal)
+                let j = junction_sqr(prev_u, u, |v| Limits::along(l.accel_mm_s2, v), l.junction_deviation_mm);
+                j.min(nominal * nominal).min(prev_nominal * prev_nominal)
             }
         };
         self.run.push(Block { length, accel, nominal_sqr: nominal * nominal, max_entry_sqr, entry_sqr: 0.0 });
@@ -219,7 +225,7 @@ fn plan(mut run: Vec<Block>, lookahead: Option<usize>) -> f64 {
 }
 
 /// [`plan`], block by block: each block's seconds and the squared speed it is left at.
-fn plan_blocks(run: &mut [Block], lookahead: Option<usize>) -> Vec<(f64, f64)> {
+pub(crate) fn plan_blocks(run: &mut [Block], lookahead: Option<usize>) -> Vec<(f64, f64)> {
     let n = run.len();
     if n == 0 {
         return Vec::new();
