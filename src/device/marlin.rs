@@ -376,7 +376,7 @@ impl Machine {
                     let planned =
                         crate::motion::front_of_queue(&self.m.limits, self.at, self.speed, self.prev, &moves);
                     let unit = self.m.motors.unit_mm.max(1e-9);
-                    let target = [steps_of(to.x / unit), steps_of(to.y / unit)];
+                    let target = [super::sim::steps_of(to.x / unit), super::sim::steps_of(to.y / unit)];
                     let c = &mut self.out.carriage;
                     let d = [target[0] - c.position[0], target[1] - c.position[1]];
                     let t = planned.map_or(0.0, |p| p.0);
@@ -421,14 +421,6 @@ impl Machine {
     }
 }
 
-/// Whole steps of a coordinate (saturating; non-finite is the origin).
-fn steps_of(v: f64) -> i64 {
-    if v.is_finite() {
-        v.round().clamp(-1e15, 1e15) as i64
-    } else {
-        0
-    }
-}
 
 impl MarlinSim {
     /// Serves `port` until `stop()`: the lines carried out, in order.

@@ -321,7 +321,7 @@ impl Carriage {
 
 /// Plotter units as whole steps (a coordinate beyond any plotter's travel saturates, a
 /// non-finite one is the origin: the interpreter reports neither for a valid job).
-fn steps_of(v: f64) -> i64 {
+pub(crate) fn steps_of(v: f64) -> i64 {
     if v.is_finite() {
         v.round().clamp(-1e12, 1e12) as i64
     } else {
