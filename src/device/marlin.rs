@@ -421,7 +421,6 @@ impl Machine {
     }
 }
 
-
 impl MarlinSim {
     /// Serves `port` until `stop()`: the lines carried out, in order.
     pub fn run(&self, port: &mut (impl Read + Write), stop: impl Fn() -> bool) -> Vec<String> {
