@@ -292,6 +292,10 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
                 e.message = e
                     .message
                     .replace("plot again with --resume", "plot again")
+                    .replace(
+                        "plot again (it homes the machine with $H where homing is on, else unlocks it with $X)",
+                        "home it with $H (or unlock it with $X), then plot again",
+                    )
                     .replace("`--resume` unlocks it", "`$X` unlocks it");
                 if e.kind == ErrorKind::Interrupted {
                     e.message.push_str(

@@ -36,6 +36,60 @@ fn capitals_fill_their_cells_as_the_manual_draws_them() {
     assert!(close(b, [0.0, 0.0, 76.0, 108.0]), "{b:?}");
 }
 
+/// Each line's ink box, for a label of H's (whose first stroke spans the line's height), in order.
+fn line_boxes(data: &[u8]) -> Vec<[f64; 4]> {
+    let p = parse_hpgl(data);
+    let mut lines: Vec<[f64; 4]> = Vec::new();
+    for (_, s) in &p.strokes {
+        let b = s.iter().fold(EMPTY, |b, &q| grow(b, q));
+        match lines.iter_mut().find(|l| b[1] >= l[1] - 1.0 && b[3] <= l[3] + 1.0) {
+            Some(l) => *l = [l[0].min(b[0]), l[1].min(b[1]), l[2].max(b[2]), l[3].max(b[3])],
+            None => lines.push(b),
+        }
+    }
+    lines
+}
+
+#[test]
+fn lo_places_each_line_of_a_label_by_its_own_length_and_a_buffered_one_as_a_block() {
+    // SI0.5,1: capitals 200 × 400 in cells of 300 × 800. LO4, centre-bottom: given directly (LB),
+    // "HH" (2 cells less the trailing 100: 500 across) and "HHHH" (1100) are each centred on the
+    // pen, the second a line (800) below the first.
+    let l = line_boxes(b"IN;SP1;SI0.5,1;LO4;PA5000,5000;LBHH\r\nHHHH\x03");
+    assert_eq!(l.len(), 2, "{l:?}");
+    assert!(close(l[0], [4750.0, 5000.0, 5250.0, 5400.0]), "{l:?}");
+    assert!(close(l[1], [4450.0, 4200.0, 5550.0, 4600.0]), "{l:?}");
+    // The same text buffered (BL) and printed (PB) is placed as a block: both lines start where
+    // the longest is centred, and the block stands on the pen, its first line raised a line.
+    let l = line_boxes(b"IN;SP1;SI0.5,1;LO4;PA5000,5000;BLHH\r\nHHHH\x03PB;");
+    assert_eq!(l.len(), 2, "{l:?}");
+    assert!(close(l[0], [4450.0, 5800.0, 4950.0, 6200.0]), "{l:?}");
+    assert!(close(l[1], [4450.0, 5000.0, 5550.0, 5400.0]), "{l:?}");
+    // BL alone draws nothing.
+    assert!(parse_hpgl(b"IN;SP1;PA5000,5000;BLHH\x03").strokes.is_empty());
+}
+
+#[test]
+fn relative_sizes_follow_p1_and_p2_and_in_restores_the_plotters_own() {
+    use penplot::geom::Point;
+    use penplot::lang::hpgl::Interpreter;
+    let size = |hp: &mut Interpreter, data: &[u8]| {
+        hp.run(data, &mut |_| {});
+        hp.state().char_size
+    };
+    let mut hp = Interpreter::new();
+    // SR 1,2 on P2 − P1 = 10000 × 7500, then on 20000 × 10000.
+    assert_eq!(size(&mut hp, b"IN;SR1,2;"), Point::new(100.0, 150.0));
+    assert_eq!(size(&mut hp, b"IP0,0,20000,10000;"), Point::new(200.0, 200.0));
+    // An absolute size (SI) stays put when P1 and P2 move.
+    assert_eq!(size(&mut hp, b"SI0.5,1;IP0,0,1000,1000;"), Point::new(200.0, 400.0));
+    // A plotter whose P1 and P2 are (0, 0) and (33600, 47520): IN and IP; go back to them.
+    let mut hp = Interpreter::with_scaling_points(Point::ZERO, Point::new(33600.0, 47520.0));
+    hp.run(b"IP10,10,110,110;IN;", &mut |_| {});
+    assert_eq!(hp.state().p1p2, (Point::ZERO, Point::new(33600.0, 47520.0)));
+    assert_eq!(size(&mut hp, b"IP10,10,110,110;SR1,1;IP;"), Point::new(336.0, 475.2));
+}
+
 #[test]
 fn direction_origin_and_slant_move_the_label() {
     // DI0,1: the label runs up the page; the capitals' height points to −x.
@@ -96,10 +150,13 @@ fn grow(b: [f64; 4], p: penplot::geom::Point) -> [f64; 4] {
 const EMPTY: [f64; 4] = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
 
 /// Each label of `data` as penplot draws it — its ink's box and its character cell (1.5 × the
-/// width, 2 × the height of `SI`/`SR`, plotter units) — and the box of all the ink.
+/// width, 2 × the height of `SI`/`SR`, plotter units) — and the box of all the ink. penplot is set
+/// up as the plotter hp2xx assumes: P1 and P2 at (0, 0) and (33600, 47520), A0 media
+/// (`P1X_default`… in hp2xx's `hpgl.c`), which relative sizes (`SR`) are measured on.
 fn labels_of(data: &[u8]) -> (Vec<([f64; 4], f64)>, [f64; 4]) {
+    use penplot::geom::Point;
     use penplot::lang::hpgl::{Event, Interpreter};
-    let mut hp = Interpreter::new();
+    let mut hp = Interpreter::with_scaling_points(Point::ZERO, Point::new(33600.0, 47520.0));
     let mut labels: Vec<([f64; 4], f64)> = Vec::new();
     let mut all = EMPTY;
     for &b in data {
@@ -129,11 +186,16 @@ fn labels_of(data: &[u8]) -> (Vec<([f64; 4], f64)>, [f64; 4]) {
 /// Corpus files whose labels penplot does not yet draw within a cell of hp2xx's, and why (the test
 /// fails if one of them comes within a cell, so that the list only shrinks).
 const NOT_YET: &[(&str, &str)] = &[
-    ("286x192.5_lh.hpg", "relative sizes (SR) under a rotation (RO 90) with a plot size (PS)"),
-    ("286x192.5_qh.hpg", "relative sizes (SR) under a rotation (RO 90) with a plot size (PS)"),
-    ("286x192.5_qh2.hpg", "relative sizes (SR) under a rotation (RO 90) with a plot size (PS)"),
-    ("ascii.hp", "relative sizes (SR) after a change of P1 and P2: 1.3 cells"),
-    ("cp.hp", "character plots (CP) after lines of labels: 1.3 cells"),
+    // hp2xx leaves out the ink at negative plotter coordinates, even with `-N` (of the frame's
+    // 11,440 × 7,700 units it draws 5,830 × 9,570), so the two drawings cannot be aligned on their
+    // corners; its label is as long as penplot's (about 4,100 units).
+    ("286x192.5_lh.hpg", "hp2xx cuts the frame at negative coordinates: no common corner to align on"),
+    ("286x192.5_qh.hpg", "hp2xx cuts the frame at negative coordinates: no common corner to align on"),
+    ("286x192.5_qh2.hpg", "hp2xx cuts the frame (larger than its PS) at negative coordinates"),
+    // hp2xx's size after IN is its own, 0.5 % × 0.75 % of P2 − P1 and rescaled by every IP
+    // (`init_text_par`), not HP's 0.19 × 0.27 cm: after this file's IP its lines are 150 units
+    // apart against 216, and the lines of labels drift apart.
+    ("cp.hp", "hp2xx's own default character size (0.5 % × 0.75 % of P2 − P1): lines 150 units apart, not 216"),
     ("dv.hpg", "vertical labels (DV 1) are stacked as hp2xx stacks them (0.8 cells), but its line feeds between stacked labels differ, which moves the rest of the file"),
 ];
 
@@ -180,7 +242,9 @@ fn labels_land_where_hp2xx_draws_them_within_a_cell() {
         let out = tmp.path().join("out.hpgl");
         let _ = std::fs::remove_file(&out);
         let run = std::process::Command::new("hp2xx")
-            .args(["-q", "-t", "-m", "hpgl", "-f"])
+            // `-N`: no page from `PS` (whose clipping would cut ink penplot keeps until a
+            // device clips it, and so move the corner both drawings are aligned on).
+            .args(["-q", "-t", "-N", "-m", "hpgl", "-f"])
             .arg(&out)
             .arg(&path)
             .output()

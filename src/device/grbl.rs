@@ -344,6 +344,27 @@ impl<'a> Link<'a> {
         true
     }
 
+    /// Sends one system command and waits for its end: `Ok(Ok(replies))` on `ok` (with the lines
+    /// before it, such as `$$`'s settings), `Ok(Err(reply))` on an `error:N` or `ALARM:N`.
+    fn command(&mut self, line: &str, timeout: Duration) -> Result<std::result::Result<Vec<String>, String>> {
+        self.write(format!("{line}\n").as_bytes())?;
+        let deadline = Instant::now() + timeout;
+        let mut replies = Vec::new();
+        loop {
+            match self.line(deadline)? {
+                Some(r) if r == "ok" => return Ok(Ok(replies)),
+                Some(r) if r.starts_with("error") || r.starts_with("ALARM:") => return Ok(Err(r)),
+                Some(r) => replies.push(r),
+                None => {
+                    return Err(Error::device(format!(
+                        "Grbl did not finish `{line}` within {:.0} s",
+                        timeout.as_secs_f64()
+                    )))
+                }
+            }
+        }
+    }
+
     /// After a feed hold: polls until the machine is at rest (`Hold:0`, or idle twice, or stopped by
     /// an alarm), at most `limit`. Whether it came to rest.
     fn wait_rest(&mut self, limit: Duration) -> Result<bool> {
@@ -435,9 +456,10 @@ impl<'a> Link<'a> {
 /// state, the rest start at job unit `first`).
 ///
 /// Waits for the banner (opening the port resets many boards; one that stays silent gets a soft
-/// reset) and asks the machine's state: a resumed job (`first > 0` or a preamble) unlocks an Alarm
-/// with `$X` — the preamble then moves to where the job stopped — and a new one stops with what to
-/// do. Then it sends by character counting, asking `?` every [`GrblOptions::poll`] while lines are in
+/// reset) and asks the machine's state: a resumed job (`first > 0` or a preamble) in Alarm — after
+/// a reset in motion Grbl cannot vouch for its position — homes a machine with homing (`$22=1`,
+/// read with `$$`) with `$H` and unlocks one without with `$X`; the preamble then moves to where the
+/// job stopped. A new job in Alarm stops with what to do. Then it sends by character counting, asking `?` every [`GrblOptions::poll`] while lines are in
 /// flight: a status report is a sign of life, so a long move (Grbl answers nothing while its planner
 /// is full, and `M3`/`M5`/`G4` only once the motion before them is done) never looks like a dead
 /// link, and Grbl idle with lines unanswered for longer than the motion it holds is a stall. At the
@@ -492,8 +514,32 @@ fn connect(link: &mut Link, opts: &GrblOptions, resuming: bool, rep: &mut GrblRe
             "Grbl is in Alarm: home it with $H (or, after checking the machine, unlock it with $X), then plot again",
         ));
     }
-    // A resume after a stop that left the machine in Alarm (a reset in motion, ALARM:3): unlock it;
-    // the resume preamble lifts the pen and moves to where the job stopped.
+    // A resume after a stop that left the machine in Alarm (a reset in motion, ALARM:3, after
+    // which Grbl cannot vouch for its position). A machine with homing ($22=1) is homed, which
+    // finds its position again; one without has nothing to home against and is unlocked. Then the
+    // resume preamble lifts the pen and moves to where the job stopped.
+    let homing = match link.command("$$", Duration::from_secs(3))? {
+        Ok(settings) => settings.iter().any(|l| l.trim().starts_with("$22=1")),
+        Err(_) => false,
+    };
+    if homing {
+        return match link.command("$H", HOMING_TIMEOUT)? {
+            Ok(_) => {
+                rep.notes
+                    .push("Grbl was in Alarm (reset while moving?); homed it with $H before resuming".into());
+                Ok(())
+            }
+            Err(reply) => {
+                let why = reply
+                    .strip_prefix("ALARM:")
+                    .and_then(|c| c.trim().parse().ok())
+                    .map_or_else(|| reply.clone(), |c| format!("{reply}, {}", grbl_alarm(c)));
+                Err(Error::device(format!(
+                    "Grbl is in Alarm and homing ($H) failed ({why}): check the limit switches and the path to them, then plot again with --resume"
+                )))
+            }
+        };
+    }
     if !link.send_and_wait(&["$X".to_string()], Duration::from_secs(3)) {
         return Err(Error::device(
             "Grbl is in Alarm and did not unlock with $X: home it with $H, then plot again with --resume",
@@ -505,6 +551,10 @@ fn connect(link: &mut Link, opts: &GrblOptions, resuming: bool, rep: &mut GrblRe
     );
     Ok(())
 }
+
+/// How long a homing cycle may take: Grbl seeks up to 1.5 × each axis's travel at its seek rate
+/// (a 400 mm axis at 500 mm/min is 72 s), then locates the switch slowly.
+const HOMING_TIMEOUT: Duration = Duration::from_secs(120);
 
 type Failure = (Error, Stop);
 
@@ -568,7 +618,7 @@ fn stream_lines(
                 monitor.confirmed(confirmed(rep.lines));
                 let e = if code == 9 {
                     Error::device(format!(
-                        "Grbl is in Alarm and refused line `{line}` (error 9): check the machine, then plot again with --resume (it unlocks with $X)"
+                        "Grbl is in Alarm and refused line `{line}` (error 9): check the machine, then plot again with --resume (it homes the machine with $H where homing is on, else unlocks it with $X)"
                     ))
                 } else {
                     Error::device(format!(
@@ -582,7 +632,7 @@ fn stream_lines(
                 let code: u32 = r[6..].trim().parse().unwrap_or(0);
                 return Err((
                     Error::device(format!(
-                        "Grbl raised {r} ({}): the machine stopped; check it, then plot again with --resume (it unlocks with $X)",
+                        "Grbl raised {r} ({}): the machine stopped; check it, then plot again with --resume (it homes the machine with $H where homing is on, else unlocks it with $X)",
                         grbl_alarm(code)
                     )),
                     Stop::PenUp,
@@ -600,7 +650,7 @@ fn stream_lines(
                 if link.state() == Some(GrblState::Alarm) {
                     return Err((
                         Error::device(
-                            "Grbl went into Alarm: the machine stopped; check it, then plot again with --resume (it unlocks with $X)",
+                            "Grbl went into Alarm: the machine stopped; check it, then plot again with --resume (it homes the machine with $H where homing is on, else unlocks it with $X)",
                         ),
                         Stop::PenUp,
                     ));

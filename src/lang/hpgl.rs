@@ -99,6 +99,9 @@ pub struct PlotterState {
     pub label_end: u8,
     /// Character width and cap height, plotter units (`SI`, `SR`; 0.19 × 0.27 cm after `IN`).
     pub char_size: Point,
+    /// The size `SR` gave, in per cent of P2 − P1 (`None` after `SI` or `IN`): while it holds, a
+    /// change of P1 and P2 (`IP`) resizes the characters with them, as the HP manuals say.
+    pub relative_size: Option<Point>,
     /// The direction labels run in, a unit vector (`DI`, `DR`).
     pub label_direction: Point,
     /// The slant of characters, tan θ (`SL`).
@@ -132,6 +135,7 @@ impl Default for PlotterState {
             chord_deg: 5.0,
             label_end: 0x03,
             char_size: Point::new(0.19 * CM, 0.27 * CM),
+            relative_size: None,
             label_direction: Point::new(1.0, 0.0),
             slant: 0.0,
             label_origin: 1,
@@ -146,6 +150,15 @@ impl Default for PlotterState {
 
 /// Plotter units per centimetre (the HP unit of 0.025 mm).
 const CM: f64 = 400.0;
+
+/// The relative character size of `SR;`: 0.75 % of P2 − P1's width by 1.5 % of its height.
+const DEFAULT_RELATIVE_SIZE: Point = Point::new(0.75, 1.5);
+
+/// The character size `SR w,h` gives: `w` and `h` per cent of P2 − P1's width and height.
+fn relative_char_size(r: Point, (p1, p2): (Point, Point)) -> Point {
+    let d = p2 - p1;
+    Point::new(r.x * d.x.abs(), r.y * d.y.abs()) / 100.0
+}
 
 impl PlotterState {
     /// A character cell: 1.5 character widths across, 2 cap heights up (7475A manual, "Character
@@ -195,8 +208,8 @@ impl PlotterState {
 const IGNORED: &[&[u8; 2]] = &[
     b"FS", b"LT", b"PT", b"FT", b"CS", b"CA", b"SS", b"SA", b"PW", b"WU", b"NP", b"BP", b"AS", b"CT", b"CV",
     b"MC", b"PC", b"PG", b"QL", b"TL", b"UL", b"LA", b"TR", b"SM", b"AF", b"AH", b"CC", b"CM", b"DC", b"DP",
-    b"DL", b"DS", b"DV", b"GC", b"GM", b"IM", b"KY", b"NR", b"PB", b"SG", b"TB", b"EC", b"FR", b"MG", b"MT",
-    b"RF", b"SV", b"CF", b"LM", b"BL", b"PP", b"SB", b"FN", b"BF", b"WD",
+    b"DL", b"DS", b"DV", b"GC", b"GM", b"IM", b"KY", b"NR", b"SG", b"TB", b"EC", b"FR", b"MG", b"MT", b"RF",
+    b"SV", b"CF", b"LM", b"PP", b"SB", b"FN", b"BF", b"WD",
 ];
 
 /// Output instructions: the plotter answers them.
@@ -375,6 +388,10 @@ pub struct Interpreter {
     recording: bool,
     polygon: Vec<Vec<Point>>,
     moves: usize,
+    /// The label `BL` kept for `PB`.
+    buffered: Vec<u8>,
+    /// Where `IN` and `IP;` put P1 and P2: the plotter's own scaling points.
+    default_p1p2: (Point, Point),
 }
 
 impl Default for Interpreter {
@@ -403,7 +420,30 @@ impl Interpreter {
             recording: false,
             polygon: Vec::new(),
             moves: 0,
+            default_p1p2: PlotterState::default().p1p2,
+            buffered: Vec::new(),
         }
+    }
+
+    /// A plotter whose scaling points P1 and P2 default to `p1` and `p2` (plotter units), as a
+    /// plotter sets them from its paper: `IN` and `IP;` go back to them. [`Interpreter::new`] takes
+    /// (0, 0) and (10000, 7500).
+    ///
+    /// ```
+    /// use penplot::lang::hpgl::Interpreter;
+    /// use penplot::geom::Point;
+    /// let mut hp = Interpreter::with_scaling_points(Point::ZERO, Point::new(33600.0, 47520.0));
+    /// hp.run(b"IN;IP0,0,100,100;SR1,1;IP;", &mut |_| {});
+    /// // The relative size follows P1 and P2 back to the plotter's own.
+    /// assert_eq!(hp.state().char_size, Point::new(336.0, 475.2));
+    /// ```
+    pub fn with_scaling_points(p1: Point, p2: Point) -> Interpreter {
+        let mut hp = Interpreter::new();
+        if p1.is_finite() && p2.is_finite() && p1 != p2 {
+            hp.default_p1p2 = (p1, p2);
+            hp.state.p1p2 = (p1, p2);
+        }
+        hp
     }
 
     /// The plotter's state now.
@@ -605,12 +645,31 @@ impl Interpreter {
         }
     }
 
+    /// The text of `LB` is drawn now; that of `BL` is kept for `PB`; that of `WD` goes to the
+    /// front panel, not the paper.
     fn label(&mut self, sink: &mut impl FnMut(Event<'_>)) {
         let text = std::mem::take(&mut self.text);
-        sink(Event::Label(&text));
-        self.draw_label(&text, sink);
+        match &self.mn {
+            b"LB" => {
+                sink(Event::Label(&text));
+                self.draw_label(&text, false, sink);
+            }
+            b"BL" => {
+                self.buffered.clear();
+                self.buffered.extend_from_slice(&text);
+            }
+            _ => {}
+        }
         self.text = text;
         self.text.clear();
+    }
+
+    /// `PB`: draws the text `BL` kept.
+    fn print_buffered(&mut self, sink: &mut impl FnMut(Event<'_>)) {
+        let text = std::mem::take(&mut self.buffered);
+        sink(Event::Label(&text));
+        self.draw_label(&text, true, sink);
+        self.buffered = text;
     }
 
     /// Draws label text with the pen as the plotter's character generator does: each character in
@@ -619,24 +678,40 @@ impl Interpreter {
     /// `SL`; CR returns to the line's start, LF goes down a line, BS back a cell. The stroke font is
     /// penplot's single-stroke sans ([`crate::text`]), the Hershey face closest to HP's. The pen
     /// ends after the last cell, as after `CP`, and is up or down as it was.
-    fn draw_label(&mut self, text: &[u8], sink: &mut impl FnMut(Event<'_>)) {
+    ///
+    /// The label origin (`LO`) places each line of a label given directly (`LB`) by that line's
+    /// own length — the plotter justifies a line at a time, as it receives it; a buffered label
+    /// (`BL`, then `PB`) is placed as a block, by its longest line and its number of lines.
+    fn draw_label(&mut self, text: &[u8], buffered: bool, sink: &mut impl FnMut(Event<'_>)) {
         let face = crate::text::Face::default_face();
         let st = &self.state;
         let (w, h) = (st.char_size.x, st.char_size.y);
         let cell = st.cell();
         let (ux, uy) = (st.label_direction, Point::new(-st.label_direction.y, st.label_direction.x));
         let slant = st.slant;
-        // The label's extent for its origin: the longest line's cells less the trailing half width.
-        let lines: Vec<&[u8]> = text.split(|&c| c == b'\n').collect();
-        let longest = lines.iter().map(|l| l.iter().filter(|&&c| c >= 32).count()).max().unwrap_or(0);
+        let vertical = st.vertical;
+        // A line's extent for the origin: its cells (a backspace takes one back) less the trailing
+        // half width; a line ends at a carriage return.
+        let cells_of = |line: &[u8]| {
+            line.iter().fold(0.0f64, |n, &c| match c {
+                0x08 => n - 1.0,
+                c if c >= 32 => n + 1.0,
+                _ => n,
+            })
+        };
+        let rows: Vec<&[u8]> = text.split(|&c| c == b'\r').collect();
+        let longest = rows.iter().map(|l| cells_of(l)).fold(0.0, f64::max);
+        let feeds = text.iter().filter(|&&c| c == b'\n').count() as f64;
         // A character's advance and a line feed: along the direction and down from it, or, stacked
         // (`DV 1`), down a line a character and a column to the left a line.
         let (advance, feed) =
-            if st.vertical { (-uy * cell.y, -ux * cell.x) } else { (ux * cell.x, -uy * cell.y) };
-        let width = if st.vertical {
-            (longest as f64 * cell.y - (cell.y - h)).max(0.0)
-        } else {
-            (longest as f64 * cell.x - (cell.x - w)).max(0.0)
+            if vertical { (-uy * cell.y, -ux * cell.x) } else { (ux * cell.x, -uy * cell.y) };
+        let extent = |cells: f64| {
+            if vertical {
+                (cells * cell.y - (cell.y - h)).max(0.0)
+            } else {
+                (cells * cell.x - (cell.x - w)).max(0.0)
+            }
         };
         let lo = st.label_origin;
         let k = (if lo > 10 { lo - 10 } else { lo }).clamp(1, 9) - 1;
@@ -651,17 +726,35 @@ impl Interpreter {
         };
         // Stacked, the first character stands on the pen, the rest below it (as hp2xx draws it;
         // the origin moves it across by its own width only).
-        let (shift_x, shift_y) = if st.vertical { (sx0 * w, 0.0) } else { (sx0 * width, sy0 * h) };
-        let start = st.pos + ux * shift_x + uy * shift_y + away;
+        let shift_of = |line: &[u8]| {
+            if vertical {
+                sx0 * w
+            } else {
+                sx0 * extent(if buffered { longest } else { cells_of(line) })
+            }
+        };
+        let mut shift_x = shift_of(rows.first().copied().unwrap_or(&[]));
+        // A buffered block stands with its last line where a one-line label would: raised by its
+        // line feeds for a bottom origin, by half of them for a middle one.
+        let block = if buffered && !vertical { [feeds, feeds / 2.0, 0.0][(k % 3) as usize] } else { 0.0 };
+        let shift_y = if vertical { 0.0 } else { sy0 * h + block * cell.y };
+        // Where the current line begins before the origin's shift along it.
+        let mut base = st.pos + uy * shift_y + away;
         let down = st.down;
-        let (mut line_start, mut at) = (start, start);
+        let mut at = base + ux * shift_x;
+        let mut rest = text;
         // Glyph units (cap height 1) to cell units: a capital H is 14/21 cap wide in the face.
         let sx = w / (14.0 / 21.0);
-        for &c in text {
+        while let Some((&c, after)) = rest.split_first() {
+            rest = after;
             match c {
-                b'\r' => at = line_start,
+                b'\r' => {
+                    let line = rest.split(|&c| c == b'\r').next().unwrap_or(&[]);
+                    shift_x = shift_of(line);
+                    at = base + ux * shift_x;
+                }
                 b'\n' => {
-                    line_start += feed;
+                    base += feed;
                     at += feed;
                 }
                 0x08 => at -= advance,
@@ -692,7 +785,7 @@ impl Interpreter {
         self.set_down(false, sink);
         self.move_to(end, sink);
         self.set_down(down, sink);
-        self.state.label_start = line_start - ux * shift_x - uy * shift_y - away;
+        self.state.label_start = base - uy * shift_y - away;
     }
 
     fn end_number(&mut self, sink: &mut impl FnMut(Event<'_>)) {
@@ -799,7 +892,11 @@ impl Interpreter {
         let st = &mut self.state;
         match &mn {
             b"IN" | b"DF" => {
-                let (pos, down, pen, p1p2, plot_size) = (st.pos, st.down, st.pen, st.p1p2, st.plot_size);
+                let (pos, down, pen, mut p1p2, plot_size) = (st.pos, st.down, st.pen, st.p1p2, st.plot_size);
+                // `IN` puts P1 and P2 back where the plotter keeps them; `DF` leaves them.
+                if &mn == b"IN" {
+                    p1p2 = self.default_p1p2;
+                }
                 *st = PlotterState { pos, down, pen, p1p2, plot_size, ..PlotterState::default() };
                 self.recording = false;
                 self.polygon.clear();
@@ -824,6 +921,11 @@ impl Interpreter {
                 } else if nums.len() >= 2 {
                     let d = st.p1p2.1 - st.p1p2.0;
                     st.p1p2 = (pt(0), pt(0) + d);
+                } else {
+                    st.p1p2 = self.default_p1p2;
+                }
+                if let Some(r) = st.relative_size {
+                    st.char_size = relative_char_size(r, st.p1p2);
                 }
             }
             b"SC" => {
@@ -912,17 +1014,18 @@ impl Interpreter {
                 // Beyond a plotter's reach (a 250 m character) is no size.
                 if size.abs().max_element() <= 1e8 {
                     st.char_size = size;
+                    st.relative_size = None;
                 }
             }
             b"SR" => {
-                let d = st.p1p2.1 - st.p1p2.0;
-                let (w, h) = match nums[..] {
-                    [w, h, ..] => (w, h),
-                    _ => (0.75, 1.5),
+                let r = match nums[..] {
+                    [w, h, ..] => Point::new(w, h),
+                    _ => DEFAULT_RELATIVE_SIZE,
                 };
-                let size = Point::new(w * d.x.abs(), h * d.y.abs()) / 100.0;
+                let size = relative_char_size(r, st.p1p2);
                 if size.abs().max_element() <= 1e8 {
                     st.char_size = size;
+                    st.relative_size = Some(r);
                 }
             }
             b"DI" | b"DR" => {
@@ -972,7 +1075,8 @@ impl Interpreter {
                     }
                 }
             }
-            b"PA" | b"PR" | b"PU" | b"PD" | b"PE" | b"DT" | b"LB" => {}
+            b"PB" => self.print_buffered(sink),
+            b"PA" | b"PR" | b"PU" | b"PD" | b"PE" | b"DT" | b"LB" | b"BL" => {}
             m if OUTPUT.contains(&m) => sink(Event::Output(mn)),
             m if IGNORED.contains(&m) => {}
             m => sink(Event::Unsupported(std::str::from_utf8(m).unwrap_or("??"))),
