@@ -1,7 +1,7 @@
 //! penplot against the real Grbl 1.1h firmware (`../shared/firmware/grbl`, its parser, planner and
 //! stepper timing run on this machine by the grbl-sim harness), on a pseudo-terminal.
 //!
-//! The firmware is built once into `target/tmp/grbl-patched` (a lock directory keeps parallel test
+//! The firmware is built once into `target/tmp/grbl-patched-<hash of the edits>` (a lock directory keeps parallel test
 //! runs from building it twice), from a copy of its sources with three faults of the host harness
 //! put right ([`HARNESS_EDITS`]: interrupts that could interleave with the main program, dwells on
 //! the wall clock, a sleep per byte received), and runs with its clock sped up (`-t`); everything
@@ -62,9 +62,13 @@ fn firmware() -> Result<Result<&'static Path, &'static str>, &'static str> {
             if !on_path("make") {
                 return Ok(Err("no make to build the Grbl firmware".into()));
             }
-            let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("grbl-patched");
+            // Named by the edits, so a change to them builds afresh.
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            std::hash::Hash::hash(&(HARNESS_EDITS, ISR_LOCK, SIM_WAIT), &mut h);
+            let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+                .join(format!("grbl-patched-{:016x}", std::hash::Hasher::finish(&h)));
             let exe = out.join("grbl_sim.exe");
-            // Built before (the sources are read-only): reuse it.
+            // Built before from these edits (the sources are read-only): reuse it.
             if exe.is_file() && out.join("EEPROM.DAT").is_file() {
                 return Ok(Ok(out));
             }
@@ -168,6 +172,15 @@ const HARNESS_EDITS: &[(&str, &str, &str, usize)] = &[
         "sim_wait_ticks((uint64_t)i * (F_CPU / 1000000));",
         1,
     ),
+    // Limit switches for homing: with `SIM_SWITCH_STEPS` set, an axis's switch is closed from
+    // that many steps (its position) upward — where a homing cycle, seeking toward +, finds it,
+    // pulls off and finds it again. The harness has no switches otherwise (every one reads closed).
+    (
+        "grbl/limits.c",
+        "  uint8_t limit_state = 0;\n  uint8_t pin = (LIMIT_PIN & LIMIT_MASK);\n",
+        "  uint8_t limit_state = 0;\n  if (sim_switch_steps() > 0) {\n    uint8_t i;\n    for (i = 0; i < N_AXIS; i++) { if (sys_position[i] >= sim_switch_steps()) { limit_state |= (1 << i); } }\n    return limit_state;\n  }\n  uint8_t pin = (LIMIT_PIN & LIMIT_MASK);\n",
+        1,
+    ),
 ];
 
 /// The lock itself, appended to the harness's system_declares.c (linked into both its programs).
@@ -178,6 +191,13 @@ static pthread_mutex_t sim_isr_mutex = PTHREAD_MUTEX_INITIALIZER;
 __thread int sim_isr_depth;
 void sim_isr_enter(void) { if (sim_isr_depth++ == 0) pthread_mutex_lock(&sim_isr_mutex); }
 void sim_isr_exit(void) { if (--sim_isr_depth == 0) pthread_mutex_unlock(&sim_isr_mutex); }
+/* Where the limit switches close, in steps (0: no switches), from SIM_SWITCH_STEPS. */
+#include <stdlib.h>
+long sim_switch_steps(void) {
+  static long steps = -1;
+  if (steps < 0) { const char *e = getenv(\"SIM_SWITCH_STEPS\"); steps = e ? atol(e) : 0; }
+  return steps;
+}
 ";
 
 /// A wait on the firmware's clock, appended to the harness's util/delay.c. Never with the lock
@@ -214,7 +234,7 @@ fn build_patched(src: &Path, out: &Path) -> Result<(), String> {
     let copy = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("grbl.src.{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&copy);
     copy_tree(src, &copy).map_err(|e| format!("cannot copy the firmware sources: {e}"))?;
-    let declare = "#include <stdint.h>\nvoid sim_isr_enter(void);\nvoid sim_isr_exit(void);\nvoid sim_wait_ticks(uint64_t ticks);\n";
+    let declare = "#include <stdint.h>\nvoid sim_isr_enter(void);\nvoid sim_isr_exit(void);\nvoid sim_wait_ticks(uint64_t ticks);\nlong sim_switch_steps(void);\n";
     let mut edited: Vec<&str> = Vec::new();
     for &(file, find, replace, times) in HARNESS_EDITS {
         let path = copy.join(file);
@@ -295,6 +315,12 @@ fn cloexec(fd: &impl AsRawFd) {
 impl Firmware {
     /// Starts the firmware, waits for its banner and applies `settings` (`$120=100`…).
     fn start(build: &Path, settings: &[&str]) -> Firmware {
+        Firmware::start_with(build, settings, None)
+    }
+
+    /// [`Firmware::start`] with limit switches closing `switch_steps` steps up each axis (for
+    /// homing; see [`HARNESS_EDITS`]).
+    fn start_with(build: &Path, settings: &[&str], switch_steps: Option<u32>) -> Firmware {
         let dir = tempfile::tempdir().unwrap();
         std::fs::copy(build.join("EEPROM.DAT"), dir.path().join("EEPROM.DAT")).unwrap();
         let (master, mut tty) = TTYPort::pair().expect("a pseudo-terminal");
@@ -309,6 +335,7 @@ impl Firmware {
             .args(["-n", "-t", SPEEDUP, "-r", "0", "-s", "/dev/null", "-b", "blocks.out"])
             .current_dir(dir.path())
             .env("SIM_EXEC_LOG", dir.path().join("exec.out"))
+            .env("SIM_SWITCH_STEPS", switch_steps.unwrap_or(0).to_string())
             .stdin(Stdio::from(master))
             .stdout(Stdio::from(stdout))
             .stderr(Stdio::null())
@@ -1056,4 +1083,42 @@ fn a_resume_after_a_reset_homes_a_machine_with_homing() {
     let drawn_after = Log::parse(&fw.exec_log()).segments().iter().filter(|s| s.2).count();
     assert_eq!(drawn_after, drawn_before, "nothing drawn without a position");
     println!("homing resume: exit 3, `{}`", lines[0]);
+}
+
+/// Soft limits (`$20=1`, which needs homing, `$22=1`) on the real firmware: after a reset in
+/// mid-plot, `--resume` homes the machine (switches one millimetre up each axis, so homing
+/// succeeds and puts the machine at −1 mm, Grbl's travel being negative from home) and the
+/// resume's first move, to positive coordinates, is outside the travel: Grbl raises `ALARM:2` on
+/// that line, and the plot stops with one line naming the alarm and the line, its checkpoint kept.
+#[test]
+fn a_soft_limit_stops_the_plot_naming_the_line() {
+    let build = firmware_or_skip!();
+    let _one = serial();
+    let mut fw = Firmware::start_with(build, &[], Some(250));
+    let work = tempfile::tempdir().unwrap();
+    let demo = root().join("examples/demo.toml");
+    let demo = demo.to_str().unwrap();
+    let args = ["plot", demo, "--device", "grbl-servo", "--checkpoint", "soft.checkpoint"];
+    let child = fw.penplot(&args, work.path());
+    fw.wait_log("a fifth of the demo", |l| l.blocks() >= 90);
+    fw.tty.write_all(&[0x18]).unwrap();
+    let (code, err) = finish(child);
+    assert_eq!(code, 3, "a reset is a device stop: {err}");
+    for s in ["$22=1", "$20=1"] {
+        fw.tty.write_all(format!("{s}\n").as_bytes()).unwrap();
+        fw.expect_line(|l| l == "ok", s);
+    }
+    let mut resume = args.to_vec();
+    resume.push("--resume");
+    let (code, err) = finish(fw.penplot(&resume, work.path()));
+    assert_eq!(code, 3, "a soft limit is a device stop: {err}");
+    let lines: Vec<&str> = err.lines().filter(|l| l.contains("error")).collect();
+    assert_eq!(lines.len(), 1, "one line: {err}");
+    assert!(lines[0].contains("ALARM:2") && lines[0].contains("soft limit"), "names the alarm: {err}");
+    assert!(lines[0].contains("at line `G"), "names the line: {err}");
+    assert!(work.path().join("soft.checkpoint").is_file(), "the checkpoint is kept: {err}");
+    // Homing ran (Grbl's state 4) and left the machine at −1 mm on each axis (−250 steps).
+    let log = Log::parse(&fw.exec_log());
+    assert!(log.states().contains(&4), "homed: {:?}", log.states());
+    println!("soft limit: exit 3, `{}`", lines[0]);
 }

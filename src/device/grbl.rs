@@ -630,11 +630,17 @@ fn stream_lines(
             }
             Some(r) if r.starts_with("ALARM:") => {
                 let code: u32 = r[6..].trim().parse().unwrap_or(0);
+                // The oldest line not acknowledged is the one Grbl was taking: for a soft limit
+                // (ALARM:2) the line whose target is outside the travel.
+                let at = inflight.front().map_or(String::new(), |(i, _)| format!(" at line `{}`", lines[*i]));
+                let what = if code == 2 {
+                    // Grbl's travel runs from home toward negative machine coordinates.
+                    "the drawing reaches outside the machine's travel ($130/$131 from home, toward negative coordinates): set a work origin at the paper's corner (e.g. `G10 L20 P1 X0 Y0` there) or fix the travel settings, then plot again with --resume"
+                } else {
+                    "the machine stopped; check it, then plot again with --resume (it homes the machine with $H where homing is on, else unlocks it with $X)"
+                };
                 return Err((
-                    Error::device(format!(
-                        "Grbl raised {r} ({}): the machine stopped; check it, then plot again with --resume (it homes the machine with $H where homing is on, else unlocks it with $X)",
-                        grbl_alarm(code)
-                    )),
+                    Error::device(format!("Grbl raised {r} ({}){at}: {what}", grbl_alarm(code))),
                     Stop::PenUp,
                 ));
             }
