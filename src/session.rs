@@ -244,6 +244,9 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         path: cp_path.clone(),
         saved: Instant::now(),
         start,
+        sent: 0,
+        total: 0,
+        plotted: None,
     };
     let pen_changes = ebb_job.as_ref().map(|j| j.pen_changes.clone()).unwrap_or_default();
     let result =
@@ -403,9 +406,24 @@ struct SessionMonitor<'a> {
     path: String,
     saved: Instant,
     start: usize,
+    /// The last progress: bytes sent, of the total; and what the device said it has taken from
+    /// its buffer.
+    sent: usize,
+    total: usize,
+    plotted: Option<usize>,
 }
 
 impl SessionMonitor<'_> {
+    /// Tells the observer where the plot is, with the time left.
+    fn report(&mut self) {
+        let (sent, total) = (self.sent, self.total);
+        self.eta.total_bytes = total;
+        let time_left_s = self.eta.left_plotted(sent, self.plotted, self.began.elapsed().as_secs_f64());
+        let k = self.ends.partition_point(|e| e.0 < sent).min(self.ends.len().saturating_sub(1));
+        let stroke = self.ends.get(k).map_or(0, |e| e.1);
+        self.obs.progress(&Progress { sent, total, stroke, strokes: self.strokes, time_left_s });
+    }
+
     fn save(&mut self) {
         // Only once something was confirmed: a plot that never started leaves nothing behind.
         if self.checkpoint.confirmed > self.start || self.start > 0 {
@@ -420,11 +438,14 @@ impl Monitor for SessionMonitor<'_> {
         self.obs.cancelled()
     }
     fn progress(&mut self, sent: usize, total: usize) {
-        self.eta.total_bytes = total;
-        let time_left_s = self.eta.left(sent, self.began.elapsed().as_secs_f64());
-        let k = self.ends.partition_point(|e| e.0 < sent).min(self.ends.len().saturating_sub(1));
-        let stroke = self.ends.get(k).map_or(0, |e| e.1);
-        self.obs.progress(&Progress { sent, total, stroke, strokes: self.strokes, time_left_s });
+        (self.sent, self.total) = (sent, total);
+        self.report();
+    }
+    fn plotted(&mut self, bytes: usize) {
+        if self.total > 0 && self.plotted != Some(bytes) {
+            self.plotted = Some(bytes);
+            self.report();
+        }
     }
     fn pen_change(&mut self, pen: u32) -> bool {
         self.save();

@@ -331,6 +331,46 @@ fn time_left_uses_the_link_on_a_simulator_and_the_pace_once_known() {
 }
 
 #[test]
+fn time_left_adds_the_line_bound_and_the_pen_bound_parts_of_a_plot() {
+    use penplot::ops::eta::TimeLeft;
+    // 500 bytes of moves too short to time (5 s at 100 bytes a second), then 500 bytes carrying
+    // one 10 s stroke: the stroke cannot start before its bytes are in, at 10 s, so the plot
+    // takes 20 s — not the 10 s of the larger of the line's 10 s and the pen's 10 s.
+    let t = TimeLeft {
+        motion_s: 10.0,
+        total_bytes: 1000,
+        byte_rate: 100.0,
+        link_only: false,
+        start_bytes: 0,
+        buffered: 200,
+        motion_by_byte: vec![(500, 0.0), (1000, 10.0)],
+    };
+    assert!((t.left_plotted(0, Some(0), 0.0) - 20.0).abs() < 1e-9);
+    // Everything sent and the short moves drawn: the stroke alone is left.
+    assert!((t.left_plotted(1000, Some(600), 0.0) - 10.0).abs() < 1e-9);
+    // Sent, but the plotter says it has taken only the first 500 bytes: still the whole stroke.
+    assert!((t.left_plotted(1000, Some(500), 0.0) - 10.0).abs() < 1e-9);
+    // 600 sent, 500 drawn: 400 bytes more take 4 s, then the stroke its 10 s.
+    assert!((t.left_plotted(600, Some(500), 5.0) - 14.0).abs() < 1e-9);
+    // A pen-bound job on a device twice as slow as its profile: half its motion done in 20 s
+    // where 10 s were expected. Past 15 % (the model's own error) the pace is trusted, fully by
+    // half of the way: the 10 s left become 10 × (1 + 0.85).
+    let t = TimeLeft {
+        motion_s: 20.0,
+        total_bytes: 200,
+        byte_rate: 1e9,
+        link_only: false,
+        start_bytes: 0,
+        buffered: 1000,
+        motion_by_byte: vec![(100, 10.0), (200, 20.0)],
+    };
+    assert!((t.left_plotted(200, Some(101), 0.0) - 10.0).abs() < 1e-6);
+    assert!((t.left_plotted(200, Some(101), 20.0) - 18.5).abs() < 1e-6);
+    // At 11 s (10 % slow) it stays the model's 10 s.
+    assert!((t.left_plotted(200, Some(101), 11.0) - 10.0).abs() < 1e-6);
+}
+
+#[test]
 fn plot_fits_onto_the_devices_paper_when_asked() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();

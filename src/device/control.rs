@@ -17,6 +17,10 @@ pub trait Monitor {
     }
     /// `sent` of `total` plot bytes have gone out.
     fn progress(&mut self, _sent: usize, _total: usize) {}
+    /// The device has taken the first `bytes` of the plot bytes out of its buffer (drawn, or the
+    /// instruction under way): from an HP-GL plotter's free buffer space, after every query —
+    /// also while the buffer is full and nothing can be sent.
+    fn plotted(&mut self, _bytes: usize) {}
     /// The plot has paused for a pen change, with the pen raised and the carriage parked: return
     /// once the user has loaded `pen` (`true`), or `false` to stop the plot there (it ends as
     /// interrupted, resumable from the new pen's first unit). By default the plot goes on at once.

@@ -380,14 +380,31 @@ impl Simulator {
         let mut silent = false;
         let mut wedged = false;
         let mut moving_until: Option<Instant> = None;
+        // With motors, the line is modelled as a real one is: bytes reach the plotter at `rate`
+        // while it draws (`wire` holds what is still on its way), it takes them off its buffer as
+        // fast as it parses, and each move starts when the one before ends on the carriage's own
+        // clock (`clock`) — or when its bytes arrive, if later (`arrived`: when each buffered byte
+        // came in) — not when the loop next looks.
+        let motors = cfg.motors.is_some();
+        let mut wire: VecDeque<u8> = VecDeque::new();
+        let mut wire_credit = 0.0f64;
+        let mut wire_last = Instant::now();
+        let mut arrived: VecDeque<Instant> = VecDeque::new();
+        let mut clock: Option<Instant> = None;
         let corrupt = |rng: &mut crate::rng::Rng, made: &mut u64| -> bool {
             *made += 1;
             f.corrupt_every > 0 && (rng.next_f64() * f.corrupt_every as f64) < 1.0
         };
         loop {
-            let free = cfg.buffer - buf.len();
+            let free = (cfg.buffer - buf.len()).saturating_sub(wire.len());
             // Hardware flow: CTS is low while the buffer is full, so nothing arrives.
             let want = if cfg.flow == Flow::Hardware { free.min(inbuf.len()) } else { inbuf.len() };
+            // On the wire, at most what the line carries in a second or two.
+            let want = if motors {
+                want.min(((2.0 * cfg.rate.max(64.0)) as usize).saturating_sub(wire.len()))
+            } else {
+                want
+            };
             let n = if want == 0 {
                 std::thread::sleep(Duration::from_millis(1));
                 0
@@ -405,7 +422,21 @@ impl Simulator {
             };
             let mut replies: Vec<u8> = Vec::new();
             let mut unplug = false;
-            for &b in &inbuf[..n] {
+            let incoming: Vec<u8> = if motors {
+                wire.extend(&inbuf[..n]);
+                let now = Instant::now();
+                wire_credit += now.duration_since(wire_last).as_secs_f64() * cfg.rate;
+                wire_last = now;
+                let k = (wire_credit.max(0.0) as usize).min(wire.len());
+                wire_credit -= k as f64;
+                if wire.is_empty() {
+                    wire_credit = wire_credit.min(1.0);
+                }
+                wire.drain(..k).collect()
+            } else {
+                inbuf[..n].to_vec()
+            };
+            for &b in &incoming {
                 rep.received += 1;
                 let at = rep.received;
                 if silent || f.silent_at.is_some_and(|s| at >= s) {
@@ -512,6 +543,9 @@ impl Simulator {
                     continue;
                 }
                 buf.push_back(b);
+                if motors {
+                    arrived.push_back(Instant::now());
+                }
                 rep.max_fill = rep.max_fill.max(buf.len());
             }
             if unplug {
@@ -531,6 +565,9 @@ impl Simulator {
             let stalled = stalled_until.is_some() || moving_until.is_some() || silent || wedged;
             credit += if stalled {
                 0.0
+            } else if motors {
+                // Parsing takes no time next to the motion and the line.
+                f64::INFINITY
             } else if cfg.rate > 0.0 {
                 now.duration_since(last).as_secs_f64() * cfg.rate
             } else {
@@ -540,6 +577,7 @@ impl Simulator {
             let mut output_reply: Option<String> = None;
             while credit >= 1.0 && !buf.is_empty() {
                 let b = buf.pop_front().unwrap_or(b';');
+                let came = arrived.pop_front();
                 credit -= 1.0;
                 rep.plotted.push(b);
                 let mut secs = 0.0;
@@ -557,10 +595,19 @@ impl Simulator {
                     }
                 });
                 if let Some(m) = cfg.motors.as_ref().filter(|_| secs > 0.0) {
-                    // Carry the move out before taking anything more.
+                    // Carry the move out before taking anything more: from the end of the one
+                    // before, or from when its last byte came, whichever is later.
                     let wall = (secs / m.speedup.max(1e-6)).min(3600.0);
-                    moving_until = Some(now + Duration::from_secs_f64(wall));
+                    let start = match (clock, came) {
+                        (Some(c), Some(a)) => c.max(a),
+                        (Some(c), None) => c,
+                        (None, a) => a.unwrap_or(now),
+                    };
+                    let end = start + Duration::from_secs_f64(wall);
+                    clock = Some(end);
+                    moving_until = Some(end);
                     credit = 0.0;
+                    break;
                 }
             }
             if credit.is_infinite() || buf.is_empty() {
@@ -610,7 +657,10 @@ impl Simulator {
             if n > 0 {
                 quiet_since = Instant::now();
             }
-            if (buf.is_empty() || silent || wedged) && stop() && quiet_since.elapsed() >= QUIET_BEFORE_STOP {
+            if (buf.is_empty() && wire.is_empty() && moving_until.is_none() || silent || wedged)
+                && stop()
+                && quiet_since.elapsed() >= QUIET_BEFORE_STOP
+            {
                 break;
             }
             if n == 0 {

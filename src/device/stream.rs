@@ -481,6 +481,7 @@ fn buffer_query(
     let mut last_free = usize::MAX;
     let mut last_change = Instant::now();
     let mut checked_at = 0usize;
+    let mut empty_free: Option<usize> = None;
     let total = job.total();
     loop {
         if monitor.cancelled() {
@@ -491,14 +492,26 @@ fn buffer_query(
         rep.min_free = rep.min_free.min(free);
         let consumed = sent.saturating_sub(size.saturating_sub(free));
         monitor.confirmed(job.confirmed(consumed));
-        if next >= job.units.len() {
-            break;
-        }
+        monitor.plotted(consumed);
+        // The free space before anything was sent is the empty buffer's.
+        let empty = *empty_free.get_or_insert(free);
         let limit = opts.stall + job.held(consumed, sent);
         link.patience = limit;
         if free != last_free {
             last_free = free;
             last_change = Instant::now();
+        }
+        if next >= job.units.len() {
+            // All sent: wait while the plotter draws what its buffer holds (the time left counts
+            // down, the checkpoint fills), until the buffer is as empty as it was at the start —
+            // or it has not moved for as long as its moves could take, which ends the wait, not
+            // the plot (a plotter that never reports its whole buffer free).
+            if free >= empty || last_change.elapsed() > limit {
+                break;
+            }
+            let idle = last_change.elapsed().as_millis() as u64;
+            std::thread::sleep(Duration::from_millis(idle.clamp(10, 160)));
+            continue;
         }
         if sent - checked_at >= ERROR_CHECK_BYTES {
             check_error(link, opts.reply_timeout)?;
@@ -599,6 +612,7 @@ fn paced(
             rep.min_free = rep.min_free.min(free);
             consumed = consumed.max(sent.saturating_sub(size.saturating_sub(free)));
             monitor.confirmed(job.confirmed(consumed));
+            monitor.plotted(consumed);
             // A lost XON: there is room again.
             if link.held && (free >= 2 * opts.xoff_threshold.max(1) || free * 2 >= size) {
                 link.held = false;
@@ -710,6 +724,7 @@ fn enq_ack(
                 let free = link.query(b"\x1b.B", opts.reply_timeout, &mut rep.retries)?;
                 rep.queries += 1;
                 consumed = consumed.max(sent.saturating_sub(size.saturating_sub(free)));
+                monitor.plotted(consumed);
                 if free != last_free {
                     if last_free != usize::MAX {
                         progress_at = Instant::now();
