@@ -40,6 +40,8 @@ pub mod rng;
 pub mod scene;
 pub mod session;
 pub mod text;
+#[cfg(feature = "view")]
+pub mod view;
 pub mod wire;
 
 pub use error::{Error, ErrorKind, Result};

@@ -143,6 +143,37 @@ enum Command {
         #[arg(long, default_value_t = 1.0, value_name = "X", value_parser = speed_up)]
         speed: f64,
     },
+    /// Look at a drawing in the browser before plotting: zoom, pan, layers, pen-up moves, the plot
+    /// order played back; options live, and a reload when the input changes. Serves 127.0.0.1 only
+    /// and prints the page's address.
+    View {
+        /// A scene (.toml), SVG, HP-GL or G-code file.
+        input: String,
+        #[command(flatten)]
+        dev: DeviceArgs,
+        /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
+        #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
+        tolerance: Option<f64>,
+        /// Keep strokes in input order and direction.
+        #[arg(long)]
+        no_optimize: bool,
+        /// Scale and centre the drawing onto the device's paper (or its own page).
+        #[arg(long)]
+        fit: bool,
+        /// Margin for --fit, mm.
+        #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative)]
+        margin: f64,
+        /// Where to listen: a loopback address and port (a taken port moves to the next free one).
+        #[arg(long, default_value = "127.0.0.1:7878", value_name = "ADDR")]
+        listen: String,
+        /// Do not open the page in the browser; only print its address.
+        #[arg(long)]
+        no_open: bool,
+        #[command(flatten)]
+        ops: OpsArgs,
+        #[command(flatten)]
+        svg: SvgArgs,
+    },
     /// Set a quick label in a single-stroke font (the extension of -o picks the format).
     Text(TextArgs),
     /// List the single-stroke fonts (`--sample OUT` draws each with a sample line).
@@ -525,6 +556,30 @@ struct DeviceArgs {
 /// `--allow-outside-files`, a global flag, set once by `main`.
 static ALLOW_OUTSIDE_FILES: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
+/// Opens `url` in the desktop's browser, if there is one to ask (`xdg-open`, `open`, `start`);
+/// the address is printed either way.
+fn open_browser(url: &str) {
+    let tries: &[(&str, &[&str])] = if cfg!(target_os = "macos") {
+        &[("open", &[])]
+    } else if cfg!(windows) {
+        &[("cmd", &["/C", "start", ""])]
+    } else {
+        &[("xdg-open", &[])]
+    };
+    for (cmd, pre) in tries {
+        let spawned = std::process::Command::new(cmd)
+            .args(*pre)
+            .arg(url)
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn();
+        if spawned.is_ok() {
+            return;
+        }
+    }
+}
+
 fn options(dev: DeviceArgs, tolerance: Option<f64>, no_optimize: bool) -> Options {
     Options {
         device: dev.device,
@@ -642,6 +697,25 @@ fn run(cli: Cli) -> Result<()> {
         Command::Plot(args) => plot(args),
         Command::Text(args) => text(args),
         Command::Fonts { json, sample } => fonts(json, sample.as_deref()),
+        Command::View { input, dev, tolerance, no_optimize, fit, margin, listen, no_open, ops, svg } => {
+            let mut opts = options(dev, tolerance, no_optimize);
+            ops.apply(&mut opts)?;
+            svg.apply(&mut opts)?;
+            opts.fit = fit;
+            opts.margin = margin;
+            let viewer = penplot::view::Viewer::bind(&listen, &input, opts)?;
+            viewer.check()?;
+            if let Some(n) = viewer.note() {
+                eprintln!("penplot: {n}");
+            }
+            let url = viewer.url();
+            out!("{url}");
+            if !no_open {
+                open_browser(&url);
+            }
+            eprintln!("penplot: viewing {input} at {url} (Ctrl-C to stop)");
+            viewer.serve()
+        }
         Command::Simulate { dev, pty, render, idle, speed } => {
             simulate(dev, pty.as_deref(), &render, idle, speed)
         }

@@ -1104,7 +1104,11 @@ fn a_soft_limit_stops_the_plot_naming_the_line() {
     fw.tty.write_all(&[0x18]).unwrap();
     let (code, err) = finish(child);
     assert_eq!(code, 3, "a reset is a device stop: {err}");
-    for s in ["$22=1", "$20=1"] {
+    // Homing seeks slowly ($25, mm/min): the switch is 3 s of firmware time away, the end of the
+    // search quarter of an hour. The cycle's main loop sees the switch by polling; starved by the
+    // host (the harness's PATCH 5), at the default 500 mm/min it could miss the whole search
+    // (ALARM:9, once in CI).
+    for s in ["$22=1", "$20=1", "$25=20"] {
         fw.tty.write_all(format!("{s}\n").as_bytes()).unwrap();
         fw.expect_line(|l| l == "ok", s);
     }

@@ -1,0 +1,425 @@
+//! The viewer: `penplot view INPUT` serves a page on the loopback interface that shows the drawing
+//! as it will be plotted — the paper and the device's hard-clip area, each pen's layer in its
+//! colour with its own statistics, the pen-up moves, the plot order played back — and re-renders
+//! it with other options (tolerance, optimisation, device, paper, `--fit`) or when the input
+//! changes on disk.
+//!
+//! It is served by penplot itself over plain HTTP/1.1 ([`http`]), one thread per connection, to
+//! 127.0.0.1 (or another loopback address) only; the page ([`PAGE`]) is one self-contained HTML
+//! file with its script inline and no network dependencies, so any browser on any platform shows
+//! it without a GPU toolkit. Its requests:
+//!
+//! - `GET /` — the page;
+//! - `GET /drawing.json?tolerance=MM&optimize=0|1&device=D&paper=P&fit=0|1` — the drawing loaded
+//!   through the same pipeline as `render` ([`crate::job::load`]) with those options over the
+//!   command line's, as [`drawing_json`] writes it; while the input does not load (it vanished, or
+//!   is being written), the last good drawing with the error;
+//! - `GET /version` — the input's modification time and size, which the page polls to reload;
+//! - `GET /devices` — the device names for the page's menu;
+//! - `GET /report?frame_ms=…` — the page, opened with `?bench=1`, reports the time it took to draw
+//!   a frame of the whole drawing (the median of five); `GET /report/wait` answers with that report
+//!   once there is one (at most a minute), so a test or a benchmark can wait on the browser.
+//!
+//! The library never prints: [`Viewer::bind`] says in [`Viewer::note`] when the asked-for port
+//! was taken and another chosen, and `main.rs` prints the URL.
+
+pub mod http;
+
+use crate::error::{Error, Result};
+use crate::geom::Drawing;
+use crate::job::Options;
+use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::{Arc, Mutex};
+
+/// The viewer's page: HTML, CSS and script in one file, no network dependencies.
+pub const PAGE: &str = include_str!("page.html");
+
+/// Ports tried after the asked-for one when it is taken.
+const PORTS_TRIED: u16 = 20;
+
+/// A viewer bound to its address, ready to serve.
+pub struct Viewer {
+    listener: TcpListener,
+    addr: SocketAddr,
+    note: Option<String>,
+    state: Arc<Mutex<State>>,
+    report: Arc<(Mutex<Option<String>>, std::sync::Condvar)>,
+}
+
+/// What the connections share: the input, the command line's options, the last good drawing.
+struct State {
+    input: String,
+    opts: Options,
+    /// The query of the last drawing served and its JSON, while the input is unchanged.
+    cache: Option<(String, Version, String)>,
+    /// The last drawing that loaded, to show (with the error) while the input does not.
+    last_good: Option<String>,
+}
+
+/// The input file's modification time (ns since the epoch) and length: a change reloads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Version(u128, u64);
+
+fn version_of(path: &str) -> Option<Version> {
+    let m = std::fs::metadata(path).ok()?;
+    let t = m.modified().ok()?.duration_since(std::time::UNIX_EPOCH).ok()?.as_nanos();
+    Some(Version(t, m.len()))
+}
+
+impl Viewer {
+    /// Binds `listen` (`127.0.0.1:PORT`, `localhost:PORT` or `[::1]:PORT`; port 0 lets the system
+    /// choose) for viewing `input` with `opts`. A taken port moves on to the next free one of the
+    /// following 20 and says so in [`Viewer::note`]. An address that is not loopback
+    /// is refused: the viewer serves files, and only to this machine.
+    ///
+    /// ```
+    /// let v = penplot::view::Viewer::bind("127.0.0.1:0", "examples/demo.toml", Default::default())?;
+    /// assert!(v.url().starts_with("http://127.0.0.1:"));
+    /// # Ok::<(), penplot::Error>(())
+    /// ```
+    pub fn bind(listen: &str, input: &str, opts: Options) -> Result<Viewer> {
+        let (host, port) = split_listen(listen)?;
+        let ip: std::net::IpAddr = match host.as_str() {
+            "localhost" => std::net::Ipv4Addr::LOCALHOST.into(),
+            h => h.trim_start_matches('[').trim_end_matches(']').parse().map_err(|_| {
+                Error::usage(format!("--listen {listen}: not an address (give 127.0.0.1:PORT)"))
+            })?,
+        };
+        if !ip.is_loopback() {
+            return Err(Error::usage(format!(
+                "--listen {listen}: the viewer serves this machine only; give 127.0.0.1:PORT"
+            )));
+        }
+        let mut note = None;
+        let mut bound = None;
+        let last = if port == 0 { 0 } else { port.saturating_add(PORTS_TRIED) };
+        for p in port..=last {
+            match TcpListener::bind(SocketAddr::new(ip, p)) {
+                Ok(l) => {
+                    if p != port {
+                        note = Some(format!("port {port} is taken: the viewer listens on port {p}"));
+                    }
+                    bound = Some(l);
+                    break;
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AddrInUse => continue,
+                Err(e) => return Err(Error::usage(format!("--listen {listen}: {e}"))),
+            }
+        }
+        let listener = bound.ok_or_else(|| {
+            Error::usage(format!(
+                "--listen {listen}: ports {port}–{last} are all taken; give another with --listen 127.0.0.1:PORT"
+            ))
+        })?;
+        let addr = listener.local_addr().map_err(|e| Error::usage(format!("--listen {listen}: {e}")))?;
+        let state = State { input: input.to_string(), opts, cache: None, last_good: None };
+        let report = Arc::new((Mutex::new(None), std::sync::Condvar::new()));
+        Ok(Viewer { listener, addr, note, state: Arc::new(Mutex::new(state)), report })
+    }
+
+    /// The page's address.
+    pub fn url(&self) -> String {
+        format!("http://{}/", self.addr)
+    }
+
+    /// Something the user should know about the binding (a taken port), if any.
+    pub fn note(&self) -> Option<&str> {
+        self.note.as_deref()
+    }
+
+    /// Loads the drawing once, so that a bad input is refused before the page is offered.
+    pub fn check(&self) -> Result<()> {
+        let mut st = lock(&self.state);
+        let json = load_json(&mut st, &Query::default())?;
+        st.last_good = Some(json);
+        Ok(())
+    }
+
+    /// Serves until the process ends, one thread per connection. Returns only if the listener
+    /// fails.
+    pub fn serve(self) -> Result<()> {
+        for conn in self.listener.incoming() {
+            let Ok(conn) = conn else { continue };
+            let state = Arc::clone(&self.state);
+            let report = Arc::clone(&self.report);
+            std::thread::spawn(move || handle(conn, &state, &report));
+        }
+        Err(Error::device("the viewer's listener closed".to_string()))
+    }
+}
+
+fn split_listen(listen: &str) -> Result<(String, u16)> {
+    let (host, port) = listen
+        .rsplit_once(':')
+        .ok_or_else(|| Error::usage(format!("--listen {listen}: give HOST:PORT, e.g. 127.0.0.1:7878")))?;
+    let port = port
+        .parse::<u16>()
+        .map_err(|_| Error::usage(format!("--listen {listen}: the port is a number from 0 to 65535")))?;
+    Ok((host.to_string(), port))
+}
+
+fn lock(state: &Mutex<State>) -> std::sync::MutexGuard<'_, State> {
+    state.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// The options a page asks for, over the command line's.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Query {
+    tolerance: Option<f64>,
+    optimize: Option<bool>,
+    device: Option<String>,
+    paper: Option<String>,
+    fit: Option<bool>,
+}
+
+impl Query {
+    fn parse(query: &str) -> std::result::Result<Query, String> {
+        let mut q = Query::default();
+        for (k, v) in http::query_pairs(query) {
+            let flag = |v: &str| match v {
+                "1" | "true" | "on" => Ok(true),
+                "0" | "false" | "off" => Ok(false),
+                _ => Err(format!("{k}={v}: give 0 or 1")),
+            };
+            match k.as_str() {
+                "tolerance" if !v.is_empty() => {
+                    let t: f64 = v.parse().map_err(|_| format!("tolerance={v}: not a number"))?;
+                    q.tolerance = Some(t);
+                }
+                "optimize" => q.optimize = Some(flag(&v)?),
+                "fit" => q.fit = Some(flag(&v)?),
+                "device" => q.device = Some(v).filter(|v| !v.is_empty()),
+                "paper" => q.paper = Some(v).filter(|v| !v.is_empty()),
+                _ => {}
+            }
+        }
+        Ok(q)
+    }
+
+    fn key(&self) -> String {
+        format!("{self:?}")
+    }
+}
+
+fn load_json(st: &mut State, q: &Query) -> Result<String> {
+    let mut opts = st.opts.clone();
+    if let Some(t) = q.tolerance {
+        crate::scene::check_tolerance(t).map_err(|m| Error::usage(format!("tolerance: {m}")))?;
+        opts.tolerance = Some(t);
+    }
+    if let Some(o) = q.optimize {
+        opts.optimize = o;
+    }
+    if let Some(f) = q.fit {
+        opts.fit = f;
+    }
+    if q.device.is_some() {
+        opts.device = q.device.clone();
+        opts.paper = None;
+    }
+    if q.paper.is_some() {
+        opts.paper = q.paper.clone();
+    }
+    let (drawing, warnings) = crate::job::load(&st.input, &opts)?;
+    drawing_json(&drawing, &st.input, &opts, &warnings)
+}
+
+fn handle(mut conn: TcpStream, state: &Mutex<State>, report: &(Mutex<Option<String>>, std::sync::Condvar)) {
+    let _ = conn.set_read_timeout(Some(std::time::Duration::from_secs(10)));
+    let Ok(req) = http::read_request(&mut conn) else {
+        let _ = http::respond(&mut conn, 400, "text/plain", b"bad request\n");
+        return;
+    };
+    let (path, query) = req.target.split_once('?').unwrap_or((req.target.as_str(), ""));
+    let _ = match (req.method.as_str(), path) {
+        ("GET", "/") | ("GET", "/index.html") => {
+            http::respond(&mut conn, 200, "text/html; charset=utf-8", PAGE.as_bytes())
+        }
+        ("GET", "/version") => {
+            let input = lock(state).input.clone();
+            let body = match version_of(&input) {
+                Some(Version(t, n)) => format!("{{\"version\":\"{t}-{n}\"}}"),
+                None => format!(
+                    "{{\"version\":null,\"error\":{}}}",
+                    json_string(&format!("{input}: cannot be read"))
+                ),
+            };
+            http::respond(&mut conn, 200, "application/json", body.as_bytes())
+        }
+        ("GET", "/devices") => {
+            let names: Vec<String> = crate::profile::Profile::all()
+                .into_iter()
+                .filter_map(|(_, p)| p.ok())
+                .map(|p| json_string(&p.name))
+                .collect();
+            http::respond(&mut conn, 200, "application/json", format!("[{}]", names.join(",")).as_bytes())
+        }
+        ("GET", "/drawing.json") => {
+            let body = drawing_for(state, query);
+            http::respond(&mut conn, 200, "application/json", body.as_bytes())
+        }
+        ("GET", "/report") => {
+            let fields: Vec<String> = http::query_pairs(query)
+                .into_iter()
+                .filter(|(k, _)| k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
+                .map(|(k, v)| match v.parse::<f64>() {
+                    Ok(x) if x.is_finite() => format!("\"{k}\":{x}"),
+                    _ => format!("\"{k}\":{}", json_string(&v)),
+                })
+                .collect();
+            let (slot, ready) = report;
+            *slot.lock().unwrap_or_else(|p| p.into_inner()) = Some(format!("{{{}}}", fields.join(",")));
+            ready.notify_all();
+            http::respond(&mut conn, 200, "application/json", b"{}")
+        }
+        ("GET", "/report/wait") => {
+            let (slot, ready) = report;
+            let guard = slot.lock().unwrap_or_else(|p| p.into_inner());
+            let (guard, _) = ready
+                .wait_timeout_while(guard, std::time::Duration::from_secs(60), |r| r.is_none())
+                .unwrap_or_else(|p| p.into_inner());
+            let body = guard.clone().unwrap_or_else(|| "{\"error\":\"no report within 60 s\"}".into());
+            http::respond(&mut conn, 200, "application/json", body.as_bytes())
+        }
+        ("GET", _) => http::respond(&mut conn, 404, "text/plain", b"not found\n"),
+        _ => http::respond(&mut conn, 405, "text/plain", b"only GET\n"),
+    };
+}
+
+/// The drawing for a page's query: from the cache while the input and query are unchanged; on an
+/// error, the last good drawing with `"error"` set (or only the error).
+fn drawing_for(state: &Mutex<State>, query: &str) -> String {
+    let mut st = lock(state);
+    let q = match Query::parse(query) {
+        Ok(q) => q,
+        Err(e) => return with_error(st.last_good.as_deref(), &e),
+    };
+    let version = version_of(&st.input);
+    if let (Some((key, v, json)), Some(now)) = (&st.cache, version) {
+        if *key == q.key() && *v == now {
+            return json.clone();
+        }
+    }
+    match load_json(&mut st, &q) {
+        Ok(json) => {
+            if let Some(v) = version {
+                st.cache = Some((q.key(), v, json.clone()));
+            }
+            st.last_good = Some(json.clone());
+            json
+        }
+        Err(e) => with_error(st.last_good.as_deref(), &e.message),
+    }
+}
+
+/// `json` (an object) with `"error"` set to `message`; `{"error": …}` alone when there is none.
+fn with_error(json: Option<&str>, message: &str) -> String {
+    match json.and_then(|j| j.strip_prefix('{')) {
+        Some(rest) => format!("{{\"error\":{},{rest}", json_string(message)),
+        None => format!("{{\"error\":{}}}", json_string(message)),
+    }
+}
+
+/// A JSON string literal.
+pub fn json_string(s: &str) -> String {
+    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
+}
+
+/// The drawing as the page reads it: the page size, the paper's hard-clip area (with a device),
+/// and per layer its pen, label, colour, statistics and strokes as flat `[x0, y0, x1, y1, …]`
+/// arrays in page millimetres (to the micrometre), in plot order.
+///
+/// ```
+/// let mut d = penplot::geom::Drawing::new(penplot::geom::PageSize::new(100.0, 50.0));
+/// d.add(2, penplot::geom::Polyline::new(vec![(10.0, 10.0).into(), (40.0, 10.0).into()]));
+/// let json = penplot::view::drawing_json(&d, "x.svg", &Default::default(), &[])?;
+/// let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+/// assert_eq!(v["layers"][0]["pen"], 2);
+/// assert_eq!(v["layers"][0]["paths"][0], serde_json::json!([10, 10, 40, 10]));
+/// assert_eq!(v["layers"][0]["down_mm"], 30.0);
+/// # Ok::<(), penplot::Error>(())
+/// ```
+pub fn drawing_json(drawing: &Drawing, input: &str, opts: &Options, warnings: &[String]) -> Result<String> {
+    use serde_json::{json, Value};
+    use std::fmt::Write as _;
+    let device = crate::job::device(opts)?;
+    let clip = match &device {
+        Some(p) => {
+            let paper = p.paper(opts.paper.as_deref())?;
+            let r = crate::profile::PlotterMap::new(p, paper, drawing.page).clip_rect();
+            json!([r.min.x, r.min.y, r.max.x, r.max.y])
+        }
+        None => Value::Null,
+    };
+    let total = crate::job::stats(drawing, opts)?;
+    let mut layers = String::new();
+    let mut prev: Option<crate::geom::Point> = None;
+    for (i, layer) in drawing.layers.iter().enumerate() {
+        let mut one = Drawing::new(drawing.page);
+        one.layers.push(layer.clone());
+        let s = crate::ops::stats::Stats::of(&one);
+        // The pen-up travel into the layer, from the last stroke before it, is the layer's.
+        let into = match (prev, layer.paths.first().and_then(|p| p.points.first())) {
+            (Some(a), Some(&b)) => a.distance(b),
+            _ => 0.0,
+        };
+        prev = layer.paths.last().and_then(|p| p.points.last()).copied().or(prev);
+        let time = device.as_ref().map(|p| crate::ops::plot_time(&one, &p.speed));
+        let color = crate::output::svg::PEN_COLORS
+            [(layer.pen as usize).saturating_sub(1) % crate::output::svg::PEN_COLORS.len()];
+        if i > 0 {
+            layers.push(',');
+        }
+        let head = json!({
+            "pen": layer.pen,
+            "label": layer.label(),
+            "color": color,
+            "strokes": layer.paths.len(),
+            "segments": s.segments,
+            "down_mm": s.pen_down_mm,
+            "up_mm": s.pen_up_mm + into,
+            "time_s": time,
+        });
+        let head = head.to_string();
+        layers.push_str(&head[..head.len() - 1]);
+        layers.push_str(",\"paths\":[");
+        for (k, path) in layer.paths.iter().enumerate() {
+            if k > 0 {
+                layers.push(',');
+            }
+            layers.push('[');
+            for (j, p) in path.points.iter().enumerate() {
+                if j > 0 {
+                    layers.push(',');
+                }
+                let _ = write!(layers, "{},{}", round_um(p.x), round_um(p.y));
+            }
+            layers.push(']');
+        }
+        layers.push_str("]}");
+    }
+    let head = json!({
+        "input": input,
+        "page": [drawing.page.width, drawing.page.height],
+        "clip": clip,
+        "device": device.as_ref().map(|p| p.name.clone()),
+        "paper": opts.paper,
+        "tolerance": opts.tolerance,
+        "optimize": opts.optimize,
+        "fit": opts.fit,
+        "warnings": warnings,
+        "stats": serde_json::to_value(&total).map_err(|e| Error::input(e.to_string()))?,
+    })
+    .to_string();
+    Ok(format!("{},\"layers\":[{layers}]}}", &head[..head.len() - 1]))
+}
+
+/// `v` to the micrometre, as JSON writes it (no `-0`).
+fn round_um(v: f64) -> f64 {
+    let r = (v * 1000.0).round() / 1000.0;
+    if r == 0.0 {
+        0.0
+    } else {
+        r
+    }
+}

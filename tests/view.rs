@@ -1,0 +1,385 @@
+//! `penplot view`: the real binary serving the viewer on the loopback interface, read over HTTP
+//! and — where Chromium is installed (`.ci/run` installs it; Debian: `apt-get install chromium`) —
+//! in a real headless browser, whose screenshots are checked against the PNG preview. Every test
+//! waits on events (a line the server prints, a response, a browser's exit), never on time.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A running `penplot view`, killed when dropped.
+struct View {
+    child: Child,
+    url: String,
+    stderr: std::process::ChildStderr,
+}
+
+impl Drop for View {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Starts `penplot view ARGS --no-open` (on a port the system picks unless ARGS say) and waits for
+/// the address it prints.
+fn view(args: &[&str], cwd: &Path) -> View {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_penplot"));
+    cmd.arg("view").args(args).arg("--no-open");
+    if !args.contains(&"--listen") {
+        cmd.args(["--listen", "127.0.0.1:0"]);
+    }
+    let mut child = cmd.current_dir(cwd).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let stderr = child.stderr.take().unwrap();
+    assert!(line.starts_with("http://127.0.0.1:"), "the address, first: {line:?}");
+    View { child, url: line.trim().to_string(), stderr }
+}
+
+/// `GET path` from the viewer: (status, body).
+fn get(url: &str, path: &str) -> (u16, String) {
+    let host = url.trim_start_matches("http://").trim_end_matches('/');
+    let mut s = TcpStream::connect(host).unwrap();
+    write!(s, "GET {path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n").unwrap();
+    let mut text = String::new();
+    s.read_to_string(&mut text).unwrap();
+    let (head, body) = text.split_once("\r\n\r\n").unwrap();
+    let status = head.split_whitespace().nth(1).unwrap().parse().unwrap();
+    (status, body.to_string())
+}
+
+fn json(s: &str) -> serde_json::Value {
+    serde_json::from_str(s).unwrap_or_else(|e| panic!("{e}: {}", &s[..s.len().min(300)]))
+}
+
+/// The pen-down length of the drawing as the page gets it, summed here from its coordinates.
+fn drawn_mm(d: &serde_json::Value) -> f64 {
+    let mut total = 0.0;
+    for l in d["layers"].as_array().unwrap() {
+        for p in l["paths"].as_array().unwrap() {
+            let v: Vec<f64> = p.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+            total += v
+                .chunks(2)
+                .zip(v.chunks(2).skip(1))
+                .map(|(a, b)| (b[0] - a[0]).hypot(b[1] - a[1]))
+                .sum::<f64>();
+        }
+    }
+    total
+}
+
+fn stats(input: &str, extra: &[&str]) -> serde_json::Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args(["stats", input, "--json"])
+        .args(extra)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    json(&String::from_utf8_lossy(&out.stdout))
+}
+
+#[test]
+fn the_page_gets_the_drawing_the_pipeline_makes_with_the_options_it_asks_for() {
+    let v = view(&["examples/demo.toml"], &root());
+    let (status, page) = get(&v.url, "/");
+    assert_eq!(status, 200);
+    assert!(
+        page.contains("<canvas") && !page.contains("http://") && !page.contains("https://"),
+        "no network"
+    );
+    let d = json(&get(&v.url, "/drawing.json").1);
+    let s = stats("examples/demo.toml", &[]);
+    assert_eq!(d["stats"]["paths"], s["paths"]);
+    let layers = d["layers"].as_array().unwrap();
+    assert_eq!(layers.iter().map(|l| l["pen"].as_u64().unwrap()).collect::<Vec<_>>(), [1, 2, 3]);
+    let strokes: u64 = layers.iter().map(|l| l["strokes"].as_u64().unwrap()).sum();
+    assert_eq!(strokes, s["paths"].as_u64().unwrap());
+    // The coordinates the page draws add up to the pen-down length `stats` reports (to the
+    // micrometre the JSON rounds to).
+    let down = s["pen_down_mm"].as_f64().unwrap();
+    assert!(
+        (drawn_mm(&d) - down).abs() < 1e-3 * s["segments"].as_f64().unwrap(),
+        "{} vs {down}",
+        drawn_mm(&d)
+    );
+    // Live options: a device (its paper's hard-clip area and plot time), no optimisation.
+    let d = json(&get(&v.url, "/drawing.json?device=hp7475a&optimize=0").1);
+    let s = stats("examples/demo.toml", &["--device", "hp7475a", "--no-optimize"]);
+    assert_eq!(d["device"], "hp7475a");
+    assert_eq!(d["clip"].as_array().unwrap().len(), 4);
+    assert!((d["stats"]["plot_time_s"].as_f64().unwrap() - s["plot_time_s"].as_f64().unwrap()).abs() < 1e-9);
+    assert!((drawn_mm(&d) - s["pen_down_mm"].as_f64().unwrap()).abs() < 1e-3 * 431.0);
+    assert!((d["stats"]["pen_up_mm"].as_f64().unwrap() - s["pen_up_mm"].as_f64().unwrap()).abs() < 1e-9);
+    // --fit onto the device's paper: the page becomes its plottable area, the hard-clip box.
+    let d = json(&get(&v.url, "/drawing.json?device=hp7475a&fit=1").1);
+    let (page, clip) = (&d["page"], &d["clip"]);
+    assert!((page[0].as_f64().unwrap() - clip[2].as_f64().unwrap()).abs() < 1e-6, "{page} {clip}");
+    assert!((page[1].as_f64().unwrap() - clip[3].as_f64().unwrap()).abs() < 1e-6, "{page} {clip}");
+    // A bad option is said, with the last good drawing kept.
+    let d = json(&get(&v.url, "/drawing.json?tolerance=-1").1);
+    assert!(d["error"].as_str().unwrap().contains("tolerance"), "{d}");
+    assert!(d["layers"].is_array());
+    assert_eq!(get(&v.url, "/nothing").0, 404);
+}
+
+#[test]
+fn a_taken_port_moves_to_the_next_and_says_so_and_only_loopback_is_served() {
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port();
+    let listen = format!("127.0.0.1:{port}");
+    let mut v = view(&["examples/demo.toml", "--listen", &listen], &root());
+    assert!(!v.url.contains(&format!(":{port}/")), "{}", v.url);
+    assert_eq!(get(&v.url, "/version").0, 200);
+    let mut line = String::new();
+    BufReader::new(&mut v.stderr).read_line(&mut line).unwrap();
+    assert!(line.contains(&format!("port {port} is taken")), "{line}");
+    // Not loopback: refused, exit 2, one line.
+    let out = Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args(["view", "examples/demo.toml", "--no-open", "--listen", "0.0.0.0:0"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("127.0.0.1"), "{err}");
+}
+
+#[test]
+fn an_input_that_turns_invalid_or_vanishes_keeps_the_last_drawing_and_says_so() {
+    let tmp = tempfile::tempdir().unwrap();
+    let svg = tmp.path().join("edit.svg");
+    let good = r#"<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="50mm" viewBox="0 0 100 50"><path d="M10 10 L90 10" stroke="black"/></svg>"#;
+    std::fs::write(&svg, good).unwrap();
+    let v = view(&["edit.svg"], tmp.path());
+    let first = json(&get(&v.url, "/drawing.json").1);
+    assert!((drawn_mm(&first) - 80.0).abs() < 1e-6);
+    let v0 = json(&get(&v.url, "/version").1)["version"].clone();
+    // An editor saves a longer line: a new version, the new drawing.
+    std::fs::write(&svg, good.replace("L90 10", "L90 40")).unwrap();
+    assert_ne!(json(&get(&v.url, "/version").1)["version"], v0);
+    let second = json(&get(&v.url, "/drawing.json").1);
+    assert!((drawn_mm(&second) - 80f64.hypot(30.0)).abs() < 1e-6);
+    // Half-written: the error, and the last good drawing.
+    std::fs::write(&svg, "<svg xmlns=").unwrap();
+    let bad = json(&get(&v.url, "/drawing.json").1);
+    assert!(bad["error"].as_str().unwrap().contains("edit.svg"), "{bad}");
+    assert!((drawn_mm(&bad) - 80f64.hypot(30.0)).abs() < 1e-6);
+    // Gone: the same.
+    std::fs::remove_file(&svg).unwrap();
+    let gone = json(&get(&v.url, "/drawing.json").1);
+    assert!(gone["error"].is_string() && gone["layers"].is_array(), "{gone}");
+    assert!(json(&get(&v.url, "/version").1)["error"].is_string());
+}
+
+// In a real browser.
+
+fn chromium() -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    ["chromium", "chromium-browser", "google-chrome", "google-chrome-stable"]
+        .iter()
+        .flat_map(|n| std::env::split_paths(&path).map(move |d| d.join(n)))
+        .find(|p| p.is_file())
+}
+
+macro_rules! chromium_or_skip {
+    () => {
+        match chromium() {
+            Some(c) => c,
+            None => {
+                println!("skipped: no Chromium (Debian: apt-get install chromium)");
+                return;
+            }
+        }
+    };
+}
+
+const W: u32 = 1000;
+const H: u32 = 720;
+
+/// Headless Chromium's screenshot of `url` at W × H, once the page's script has run.
+fn screenshot(chrome: &Path, url: &str, out: &Path) -> tiny_skia::Pixmap {
+    let status = Command::new(chrome)
+        .args([
+            "--headless=new",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--hide-scrollbars",
+            "--force-device-scale-factor=1",
+        ])
+        .arg(format!("--window-size={W},{H}"))
+        .arg("--virtual-time-budget=8000")
+        .arg(format!("--screenshot={}", out.display()))
+        .arg(url)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success(), "chromium ran");
+    tiny_skia::Pixmap::load_png(out).unwrap()
+}
+
+/// Pixels whose darkest channel is below 200 (ink on white) matching `keep`: their count and box.
+fn ink(p: &tiny_skia::Pixmap, keep: impl Fn([u8; 3]) -> bool) -> (usize, [f64; 4]) {
+    let (mut n, mut b) = (0, [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY]);
+    for y in 0..p.height() {
+        for x in 0..p.width() {
+            let c = p.pixel(x, y).unwrap().demultiply();
+            let rgb = [c.red(), c.green(), c.blue()];
+            if rgb.iter().min().copied().unwrap_or(255) < 200 && keep(rgb) {
+                n += 1;
+                b = [
+                    b[0].min(x as f64),
+                    b[1].min(y as f64),
+                    b[2].max(x as f64 + 1.0),
+                    b[3].max(y as f64 + 1.0),
+                ];
+            }
+        }
+    }
+    (n, b)
+}
+
+#[test]
+fn in_a_browser_the_drawing_lands_where_the_preview_puts_it_and_layers_and_the_scrubber_work() {
+    let chrome = chromium_or_skip!();
+    let tmp = tempfile::tempdir().unwrap();
+    let corpus = root().join("../shared/corpus/svg/vpype/benchmark/multi_skull.svg");
+    let input = if corpus.is_file() { corpus } else { root().join("examples/demo.toml") };
+    let input = input.to_str().unwrap();
+    let v = view(&[input], &root());
+    let page = json(&get(&v.url, "/drawing.json").1);
+    let (pw, ph) = (page["page"][0].as_f64().unwrap(), page["page"][1].as_f64().unwrap());
+    let shot = screenshot(&chrome, &format!("{}?embed=1&travel=0", v.url), &tmp.path().join("all.png"));
+    // The sheet is the white on the grey: its box in pixels is the page, pw × ph mm.
+    let sheet = ink(&shot, |_| true).1;
+    let (_, white) = {
+        let (mut n, mut b) = (0usize, [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY]);
+        for y in 0..shot.height() {
+            for x in 0..shot.width() {
+                let c = shot.pixel(x, y).unwrap().demultiply();
+                if c.red() == 255 && c.green() == 255 && c.blue() == 255 {
+                    n += 1;
+                    b = [
+                        b[0].min(x as f64),
+                        b[1].min(y as f64),
+                        b[2].max(x as f64 + 1.0),
+                        b[3].max(y as f64 + 1.0),
+                    ];
+                }
+            }
+        }
+        (n, b)
+    };
+    let s = (white[2] - white[0]) / pw;
+    assert!(((white[3] - white[1]) / ph - s).abs() < 0.02 * s, "the sheet keeps its proportions: {white:?}");
+    assert!(sheet[0] >= white[0] && sheet[2] <= white[2], "the ink is on the sheet");
+    let (ox, oy) = (white[0], white[1]);
+    let (n_all, b) = ink(&shot, |_| true);
+    assert!(n_all > 1000, "the drawing appears: {n_all} ink pixels");
+    let seen = [(b[0] - ox) / s, (b[1] - oy) / s, (b[2] - ox) / s, (b[3] - oy) / s];
+    // The PNG preview at 96 dpi: its ink's box in page millimetres.
+    let png = tmp.path().join("preview.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args(["preview", input, "-o", png.to_str().unwrap(), "--dpi", "96"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (_, pb) = ink(&tiny_skia::Pixmap::load_png(&png).unwrap(), |_| true);
+    let mm = 25.4 / 96.0;
+    let want = [pb[0] * mm, pb[1] * mm, pb[2] * mm, pb[3] * mm];
+    for k in 0..4 {
+        assert!(
+            (seen[k] - want[k]).abs() < 1.0,
+            "ink box {seen:?} mm in the viewer, {want:?} mm in the preview"
+        );
+    }
+    // The scrubber at 50 %: about half the ink.
+    let half =
+        screenshot(&chrome, &format!("{}?embed=1&travel=0&t=0.5", v.url), &tmp.path().join("half.png"));
+    let (n_half, _) = ink(&half, |_| true);
+    let share = n_half as f64 / n_all as f64;
+    assert!((0.3..0.7).contains(&share), "half the pen-down length shows {share:.2} of the ink");
+    println!("viewer: ink box {seen:.1?} mm (preview {want:.1?}); at 50 % {share:.2} of the ink");
+}
+
+#[test]
+fn in_a_browser_a_layer_toggle_removes_its_strokes() {
+    let chrome = chromium_or_skip!();
+    let tmp = tempfile::tempdir().unwrap();
+    let v = view(&["examples/demo.toml"], &root());
+    // Pen 2 is drawn in #d62728.
+    let red = |c: [u8; 3]| c[0] > 170 && c[1] < 110 && c[2] < 110;
+    let all = screenshot(&chrome, &format!("{}?embed=1&travel=0", v.url), &tmp.path().join("all.png"));
+    let hidden =
+        screenshot(&chrome, &format!("{}?embed=1&travel=0&hide=2", v.url), &tmp.path().join("hide.png"));
+    let (red_all, _) = ink(&all, red);
+    let (red_hidden, _) = ink(&hidden, red);
+    let (n_all, _) = ink(&all, |_| true);
+    let (n_hidden, _) = ink(&hidden, |_| true);
+    assert!(red_all > 500, "pen 2 drawn: {red_all}");
+    assert_eq!(red_hidden, 0, "pen 2 hidden");
+    assert!(n_hidden + red_all / 2 < n_all, "the rest stays: {n_hidden} of {n_all}");
+}
+
+#[test]
+fn in_a_browser_a_million_segments_draw_and_the_frame_time_is_measured() {
+    let chrome = chromium_or_skip!();
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(
+        tmp.path().join("hilbert.toml"),
+        "[page]\nsize = \"a4\"\n\n[[fractal]]\ntype = \"hilbert\"\ndepth = 10\nsize = 180\n",
+    )
+    .unwrap();
+    let t0 = std::time::Instant::now();
+    let v = view(&["hilbert.toml", "--no-optimize"], tmp.path());
+    let d = get(&v.url, "/drawing.json").1;
+    let served = t0.elapsed().as_secs_f64();
+    let segments = json(&d)["stats"]["segments"].as_u64().unwrap();
+    assert!(segments >= 1_000_000, "{segments}");
+    // On the real clock (no virtual time): the page reports its frame time, and the test waits
+    // for that report.
+    let mut browser = Command::new(&chrome)
+        .args(["--headless=new", "--no-sandbox", "--disable-gpu", "--force-device-scale-factor=1"])
+        .arg(format!("--window-size={W},{H}"))
+        .arg(format!("--user-data-dir={}", tmp.path().join("profile").display()))
+        .arg(format!("{}?embed=1&bench=1", v.url))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let report = json(&get(&v.url, "/report/wait").1);
+    let _ = browser.kill();
+    let _ = browser.wait();
+    assert_eq!(report["segments"].as_u64(), Some(segments), "{report}");
+    let frame = report["frame_ms"].as_f64().unwrap();
+    assert!(frame > 0.0, "{report}");
+    println!(
+        "{segments} segments: started and served in {served:.2} s; a whole frame drawn in {frame:.1} ms (headless Chromium, software, {}x{} px)",
+        report["width"], report["height"]
+    );
+}
+
+#[test]
+fn random_lines_10k_opens_quickly() {
+    let corpus = root().join("../shared/corpus/svg/bench/random_lines_10k.svg");
+    if !corpus.is_file() {
+        println!("skipped: no corpus at {}", corpus.display());
+        return;
+    }
+    let t0 = std::time::Instant::now();
+    let v = view(&[corpus.to_str().unwrap()], &root());
+    let (status, body) = get(&v.url, "/drawing.json");
+    let secs = t0.elapsed().as_secs_f64();
+    assert_eq!(status, 200);
+    let s = stats(corpus.to_str().unwrap(), &[]);
+    assert_eq!(json(&body)["stats"]["paths"], s["paths"]);
+    println!("random_lines_10k.svg: the viewer started and served the drawing in {secs:.2} s");
+}
