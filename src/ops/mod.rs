@@ -51,6 +51,10 @@ pub struct Optimize {
     pub sort: bool,
     /// Improvement passes for `sort`.
     pub passes: usize,
+    /// Kicks of the sort's iterated local search, per 100 strokes (see [`tour::Search`]).
+    pub effort: usize,
+    /// Seed of those kicks.
+    pub seed: u64,
     /// Move the seams of closed strokes to where the pen arrives.
     pub reloop: bool,
     /// Douglas–Peucker tolerance, mm (`None`: no simplification).
@@ -72,6 +76,8 @@ impl Default for Optimize {
             merge_tolerance: 0.05,
             sort: true,
             passes: sort::DEFAULT_PASSES,
+            effort: tour::DEFAULT_EFFORT,
+            seed: 1,
             reloop: true,
             simplify: None,
             dedupe: false,
@@ -126,12 +132,13 @@ pub fn optimize(drawing: &mut Drawing, opts: &Optimize) {
         }
     }
     if opts.sort {
+        let search = tour::Search { passes: opts.passes, effort: opts.effort, seed: opts.seed };
         match &opts.speed {
             Some(sp) => {
                 let (v, a) = (sp.pen_up_mm_s, sp.accel_mm_s2);
-                sort::sort_drawing_by(drawing, opts.passes, move |l| stats::move_time(l, v, a));
+                sort::sort_drawing_by(drawing, &search, move |l| stats::move_time(l, v, a));
             }
-            None => sort::sort_drawing_with(drawing, opts.passes),
+            None => sort::sort_drawing_by(drawing, &search, |l| l),
         }
     }
     if opts.reloop {

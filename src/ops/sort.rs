@@ -2,21 +2,23 @@
 //! where that shortens the pen-up move.
 
 use crate::geom::{spatial_order, Drawing, Point, PointGrid, Polyline};
+use crate::ops::tour::Search;
 
 /// Orders every layer's strokes to shorten pen-up travel, starting from the pen's home (the page
 /// origin) and continuing from where the previous layer ended. Layer order is kept: greedy nearest
-/// neighbour, then [`crate::ops::tour::improve`] (2-opt and Or-opt) with a budget of `passes`
-/// examinations per stroke.
+/// neighbour, then [`crate::ops::tour::improve_with`] (2-opt and Or-opt with a budget of `passes`
+/// examinations per stroke, then the default effort of kicks).
 pub fn sort_drawing_with(drawing: &mut Drawing, passes: usize) {
-    sort_drawing_by(drawing, passes, |l| l)
+    sort_drawing_by(drawing, &Search { passes, ..Search::default() }, |l| l)
 }
 
-/// [`sort_drawing_with`] minimising `Σ cost(pen-up length)` (for example the plot time of the moves).
-pub fn sort_drawing_by(drawing: &mut Drawing, passes: usize, cost: impl Fn(f64) -> f64 + Copy) {
+/// [`sort_drawing_with`] with every setting of the improvement given, minimising `Σ cost(pen-up
+/// length)` (the length itself, or for example the plot time of the moves).
+pub fn sort_drawing_by(drawing: &mut Drawing, search: &Search, cost: impl Fn(f64) -> f64 + Copy) {
     let mut pos = Point::ZERO;
     for layer in &mut drawing.layers {
         let paths = std::mem::take(&mut layer.paths);
-        layer.paths = crate::ops::tour::improve_by(sort_greedy(paths, pos), pos, passes, cost);
+        layer.paths = crate::ops::tour::improve_with(sort_greedy(paths, pos), pos, search, cost);
         if let Some(e) = layer.paths.last().and_then(Polyline::end) {
             pos = e;
         }

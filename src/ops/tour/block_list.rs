@@ -57,6 +57,18 @@ pub(crate) struct BlockList {
     free: Vec<u32>,
     /// Nominal block size.
     size: usize,
+    /// While recording (see [`BlockList::record`]): the changes made, to undo them.
+    journal: Option<Vec<Change>>,
+}
+
+/// One recorded change of the tour, as its undoing needs it.
+#[derive(Clone, Copy, Debug)]
+enum Change {
+    /// The stretch from the first stroke to the second was reversed (it now runs from the second to
+    /// the first).
+    Reverse(u32, u32),
+    /// The stroke's entry was changed from this endpoint.
+    Entry(u32, u32),
 }
 
 impl BlockList {
@@ -71,6 +83,7 @@ impl BlockList {
             seq: Vec::new(),
             free: Vec::new(),
             size: size.max(2),
+            journal: None,
         };
         list.fill(entries);
         list
@@ -194,9 +207,37 @@ impl BlockList {
 
     /// Makes the tour enter stroke `s` by endpoint `e` (an endpoint of `s`).
     pub fn set_entry(&mut self, s: u32, e: u32) {
-        if self.entry(s) != e {
+        let old = self.entry(s);
+        if old != e {
             self.loc[s as usize].slot ^= SIDE;
+            if let Some(j) = &mut self.journal {
+                j.push(Change::Entry(s, old));
+            }
         }
+    }
+
+    /// Starts recording the changes made from now on (forgetting any recorded before), so that
+    /// [`BlockList::undo`] can take them back.
+    pub fn record(&mut self) {
+        match &mut self.journal {
+            Some(j) => j.clear(),
+            None => self.journal = Some(Vec::new()),
+        }
+    }
+
+    /// Takes back every change recorded since [`BlockList::record`], newest first (a reversal is
+    /// undone by reversing the same stretch again, an entry by setting the old one), and goes on
+    /// recording from the restored tour.
+    pub fn undo(&mut self) {
+        let Some(mut j) = self.journal.take() else { return };
+        for &c in j.iter().rev() {
+            match c {
+                Change::Reverse(lo, hi) => self.reverse(hi, lo),
+                Change::Entry(s, e) => self.set_entry(s, e),
+            }
+        }
+        j.clear();
+        self.journal = Some(j);
     }
 
     /// Reverses block `bi`'s storage and its reversal bit (the tour reads it the same), O(block).
@@ -308,6 +349,9 @@ impl BlockList {
     /// Reverses the stretch of the tour from stroke `lo` to stroke `hi` (`lo` not after `hi`):
     /// their order and each one's direction.
     pub fn reverse(&mut self, lo: u32, hi: u32) {
+        if let Some(j) = &mut self.journal {
+            j.push(Change::Reverse(lo, hi));
+        }
         let plo = self.position(lo);
         debug_assert!(plo <= self.position(hi));
         let (llo, lhi) = (self.loc[lo as usize], self.loc[hi as usize]);
@@ -348,34 +392,40 @@ impl BlockList {
         }
     }
 
-    /// Moves stroke `s` to just after stroke `after` (`None`: to the front), entered by endpoint
-    /// `entry`, by two reversals.
-    pub fn relocate(&mut self, s: u32, after: Option<u32>, entry: u32) {
-        debug_assert!(after != Some(s));
-        let k = self.position(s);
+    /// Moves the stretch of strokes from `lo` to `hi` (`lo` not after `hi`) to just after stroke
+    /// `after` (`None`: to the front; not inside the stretch), turned round (order and directions)
+    /// if `turned`: an Or-opt move of a segment, by three reversals at most.
+    pub fn move_segment(&mut self, lo: u32, hi: u32, after: Option<u32>, turned: bool) {
+        let (plo, phi) = (self.position(lo), self.position(hi));
+        debug_assert!(plo <= phi);
         match after {
-            Some(a) if self.position(a) > k => {
-                // Reversing s ..= a puts s where a was; reversing what now lies between restores it.
-                self.reverse(s, a);
-                if let Some(p) = self.prev(s) {
-                    self.reverse(a, p);
-                }
+            Some(a) if self.position(a) > phi => {
+                // lo‥hi f‥a → (a‥f)(hi‥lo) → f‥a hi‥lo.
+                let Some(f) = self.next(hi) else { return };
+                self.reverse(lo, a);
+                self.reverse(a, f);
             }
             _ => {
-                // The stroke now at the target position (just after `after`, or first).
-                let first = match after {
+                // g‥p lo‥hi → (hi‥lo)(p‥g) → hi‥lo g‥p.
+                let g = match after {
                     Some(a) => self.next(a),
                     None => Some(self.stroke_at(0)),
                 };
-                if let Some(f) = first.filter(|&f| f != s) {
-                    self.reverse(f, s);
-                    if let Some(nx) = self.next(s) {
-                        self.reverse(nx, f);
+                let Some(g) = g.filter(|&g| g != lo) else {
+                    if turned {
+                        self.reverse(lo, hi);
                     }
-                }
+                    return;
+                };
+                let Some(p) = self.prev(lo) else { return };
+                self.reverse(g, hi);
+                self.reverse(p, g);
             }
         }
-        self.set_entry(s, entry);
+        // The stretch now runs hi‥lo.
+        if !turned {
+            self.reverse(hi, lo);
+        }
     }
 }
 
@@ -400,13 +450,15 @@ mod tests {
     }
 
     proptest! {
-        /// Random reversals and relocations on small blocks (so splits, merges and re-blocking all
-        /// happen) give the same tour as the same moves on an array.
+        /// Random reversals and moves of one stroke on small blocks (so splits, merges and
+        /// re-blocking all happen), then recorded moves of segments, give the same tour as the same
+        /// moves on an array; undoing the recorded moves gives back the tour before them.
         #[test]
         fn moves_match_an_array(
             n in 2usize..60,
             size in 2usize..9,
             moves in prop::collection::vec((any::<u32>(), any::<u32>(), any::<bool>(), any::<bool>()), 1..80),
+            segments in prop::collection::vec((any::<u32>(), 0usize..4, any::<u32>(), any::<bool>()), 0..20),
         ) {
             let mut model: Vec<u32> = (0..n as u32).map(|s| 2 * s).collect();
             let mut list = BlockList::new(&model, size);
@@ -416,8 +468,8 @@ mod tests {
                     // Move the stroke at i to after the stroke at j (or to the front if i == j).
                     let s = model[i] / 2;
                     let after = (i != j).then(|| model[j] / 2);
-                    let entry = 2 * s + side as u32;
-                    list.relocate(s, after, entry);
+                    let entry = if side { model[i] ^ 1 } else { model[i] };
+                    list.move_segment(s, s, after, side);
                     model.remove(i);
                     let at = match after {
                         Some(a) => model.iter().position(|&e| e / 2 == a).unwrap() + 1,
@@ -434,6 +486,29 @@ mod tests {
                 }
                 agrees(&list, &model);
             }
+            // Segment moves, recorded, then all undone.
+            let saved = model.clone();
+            list.record();
+            for (x, len, y, turned) in segments {
+                let i = x as usize % n;
+                let j = (i + len).min(n - 1);
+                let seg: Vec<u32> = model[i..=j].to_vec();
+                let rest: Vec<u32> = model[..i].iter().chain(&model[j + 1..]).copied().collect();
+                let at = y as usize % (rest.len() + 1);
+                let after = at.checked_sub(1).map(|k| rest[k] / 2);
+                list.move_segment(model[i] / 2, model[j] / 2, after, turned);
+                let mut seg = seg;
+                if turned {
+                    seg.reverse();
+                    for e in &mut seg {
+                        *e ^= 1;
+                    }
+                }
+                model = rest[..at].iter().chain(&seg).chain(&rest[at..]).copied().collect();
+                agrees(&list, &model);
+            }
+            list.undo();
+            agrees(&list, &saved);
         }
     }
 }

@@ -27,9 +27,13 @@
 //! Every move strictly shortens the travel, so the result is never worse than the greedy start.
 
 mod block_list;
+mod bound;
+
+pub use bound::lower_bound;
 
 use crate::geom::{spatial_order, Point, PointGrid, Polyline};
 use block_list::BlockList;
+use crate::rng::Rng;
 use rayon::prelude::*;
 use std::collections::VecDeque;
 
@@ -58,6 +62,17 @@ impl Tour {
     fn exit_point(&self, s: u32) -> Point {
         self.point(self.list.entry(s) ^ 1)
     }
+    /// The whole travel (for checks).
+    #[cfg(debug_assertions)]
+    fn total(&self, d: &impl Fn(Point, Point) -> f64) -> f64 {
+        let mut at = self.home;
+        let mut sum = 0.0;
+        for e in self.list.entries() {
+            sum += d(at, self.point(e));
+            at = self.point(e ^ 1);
+        }
+        sum
+    }
     /// Where the pen is before it moves to `s` (the previous stroke's exit, or home).
     fn before(&self, s: u32) -> Point {
         self.list.prev(s).map_or(self.home, |p| self.exit_point(p))
@@ -82,9 +97,30 @@ fn neighbours(ends: &[[Point; 2]]) -> Vec<[u32; K]> {
     out
 }
 
+/// How hard [`improve_with`] works.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Search {
+    /// Budget of the local search, in examinations per stroke (0: keep the start order).
+    pub passes: usize,
+    /// Kicks of the iterated local search, per 100 strokes (0: local search only).
+    pub effort: usize,
+    /// Seed of the kicks' random choices (the same seed gives the same tour).
+    pub seed: u64,
+}
+
+/// Kicks per 100 strokes by default: the iterated local search's first kicks gain the most, and
+/// this many keep 10,000 strokes well under a second.
+pub const DEFAULT_EFFORT: usize = 100;
+
+impl Default for Search {
+    fn default() -> Self {
+        Search { passes: super::sort::DEFAULT_PASSES, effort: DEFAULT_EFFORT, seed: 1 }
+    }
+}
+
 /// Improves the order of `paths` (given in tour order, already oriented) from `home`, minimising
-/// pen-up distance, with a budget of `passes × n` stroke examinations (see the
-/// [module documentation](self)). Returns the improved, re-oriented strokes.
+/// pen-up distance, with a budget of `passes × n` stroke examinations and the default effort (see
+/// the [module documentation](self)). Returns the improved, re-oriented strokes.
 pub fn improve(paths: Vec<Polyline>, home: Point, passes: usize) -> Vec<Polyline> {
     improve_by(paths, home, passes, |l| l)
 }
@@ -92,18 +128,27 @@ pub fn improve(paths: Vec<Polyline>, home: Point, passes: usize) -> Vec<Polyline
 /// [`improve`] minimising `Σ cost(length)` over the pen-up moves instead: any cost that grows with the
 /// length (such as the time of a trapezoidal move, which is what a plotter spends) works, since the
 /// neighbour search relies only on that.
-pub fn improve_by(
-    paths: Vec<Polyline>,
-    home: Point,
-    passes: usize,
-    cost: impl Fn(f64) -> f64,
-) -> Vec<Polyline> {
+pub fn improve_by(paths: Vec<Polyline>, home: Point, passes: usize, cost: impl Fn(f64) -> f64) -> Vec<Polyline> {
+    improve_with(paths, home, &Search { passes, ..Search::default() }, cost)
+}
+
+/// The improvement of [`improve_by`] with every setting given: up to [`EXACT_MAX`] strokes the
+/// order is exact (dynamic programming over the subsets of strokes drawn, each either way round);
+/// above that, the local search of the [module documentation](self) and then, if `search.effort`
+/// is not 0, the iterated local search of [`kick`]. Every move made strictly shortens the travel
+/// (a kick is kept only if, with the repairs after it, the travel is shorter), so the result is
+/// never worse than the order given; the same input and seed give the same result.
+pub fn improve_with(paths: Vec<Polyline>, home: Point, search: &Search, cost: impl Fn(f64) -> f64) -> Vec<Polyline> {
     let n = paths.len();
-    if n < 3 || passes == 0 || paths.iter().any(|p| p.points.is_empty()) {
+    if n == 0 || search.passes == 0 || paths.iter().any(|p| p.points.is_empty()) {
         return paths;
     }
     let ends: Vec<[Point; 2]> = paths.iter().map(|p| [p.points[0], p.points[p.points.len() - 1]]).collect();
     let d = |p: Point, q: Point| cost(p.distance(q));
+    if n <= EXACT_MAX {
+        let order = exact(&ends, home, &d);
+        return super::arrange(paths, order);
+    }
     let mut travel: f64 = ends.iter().scan(home, |at, e| Some(d(std::mem::replace(at, e[1]), e[0]))).sum();
     // Strokes are renumbered along a Hilbert curve through their first points, and every round
     // examines them in that order: the strokes examined one after another, their neighbours and
@@ -123,37 +168,10 @@ pub fn improve_by(
         home,
         span: 1000,
     };
-    let mut queue: VecDeque<u32> = (0..n as u32).collect();
-    let mut queued = vec![true; n];
-    let mut budget = passes.saturating_mul(n);
-    // Queues the given strokes (those next to a changed pen-up move).
-    let wake = |queue: &mut VecDeque<u32>, queued: &mut [bool], strokes: &[Option<u32>]| {
-        for &s in strokes.iter().flatten() {
-            if !queued[s as usize] {
-                queued[s as usize] = true;
-                queue.push_back(s);
-            }
-        }
-    };
+    let mut w = Work { queue: (0..n as u32).collect(), queued: vec![true; n] };
+    let mut budget = search.passes.saturating_mul(n);
     loop {
-        let mut moved = false;
-        let mut round_gain = 0.0;
-        while let Some(s) = queue.pop_front() {
-            queued[s as usize] = false;
-            if budget == 0 {
-                break;
-            }
-            budget -= 1;
-            // 2-opt on the pen-up moves into and out of this stroke, else move it (Or-opt).
-            let found = two_opt(&mut t, s, &nb, &d)
-                .or_else(|| t.list.next(s).and_then(|q| two_opt(&mut t, q, &nb, &d)))
-                .or_else(|| or_opt(&mut t, s, &nb, &d));
-            if let Some((touched, gain)) = found {
-                wake(&mut queue, &mut queued, &touched);
-                moved = true;
-                round_gain += gain;
-            }
-        }
+        let (moved, round_gain) = w.run(&mut t, &nb, &d, &mut budget);
         let converged = t.span >= n && round_gain < CONVERGED * travel;
         travel -= round_gain;
         if (!moved && t.span >= n) || budget == 0 || converged {
@@ -163,10 +181,162 @@ pub fn improve_by(
         // to strokes whose neighbours lie there; a new round over every stroke finds those. Short
         // moves first: each round allows longer ones.
         t.span = t.span.saturating_mul(4).min(n);
-        queued.fill(true);
-        queue.extend(0..n as u32);
+        w.queued.fill(true);
+        w.queue.extend(0..n as u32);
     }
+    w.queue.clear();
+    w.queued.fill(false);
+    t.span = n;
+    let kicks = (n as u128 * search.effort as u128 / 100).min(usize::MAX as u128) as usize;
+    kick(&mut t, &nb, &d, &mut w, kicks, &mut Rng(search.seed));
     super::arrange(paths, t.list.entries().iter().map(|&e| (by_place[(e / 2) as usize] as usize, e % 2 == 1)))
+}
+
+/// Up to this many strokes [`improve_with`] finds the best order exactly: 2ⁿ·2n states of n·2
+/// steps each, 2.4 million steps at 12.
+pub const EXACT_MAX: usize = 12;
+
+/// The order (stroke, reversed) of least travel from `home` through strokes with these ends, by
+/// dynamic programming: the least cost of drawing a set of strokes and leaving by a given endpoint
+/// is the least, over the last stroke's entry, of the set without it plus the move in. Exact, as
+/// every order and direction is a path through these states. `ends.len()` ≤ [`EXACT_MAX`].
+fn exact(ends: &[[Point; 2]], home: Point, d: &impl Fn(Point, Point) -> f64) -> Vec<(usize, bool)> {
+    let n = ends.len();
+    let full = 1usize << n;
+    let m = 2 * n;
+    // cost[set · m + e]: least travel drawing `set`, the pen left at endpoint e (stroke e / 2's
+    // end e % 2; stroke drawn reversed if it left by its start).
+    let mut cost = vec![f64::INFINITY; full * m];
+    let mut from = vec![u8::MAX; full * m];
+    for s in 0..n {
+        for side in 0..2 {
+            cost[(1 << s) * m + 2 * s + 1 - side] = d(home, ends[s][side]);
+        }
+    }
+    for set in 1..full {
+        for e in 0..m {
+            let c = cost[set * m + e];
+            if !c.is_finite() {
+                continue;
+            }
+            let at = ends[e / 2][e % 2];
+            for t in (0..n).filter(|&t| set & (1 << t) == 0) {
+                for side in 0..2 {
+                    let (next, x) = ((set | 1 << t) * m + 2 * t + 1 - side, c + d(at, ends[t][side]));
+                    if x < cost[next] {
+                        cost[next] = x;
+                        from[next] = e as u8;
+                    }
+                }
+            }
+        }
+    }
+    let last = full - 1;
+    let mut e = (0..m).min_by(|&a, &b| cost[last * m + a].total_cmp(&cost[last * m + b])).unwrap_or(0);
+    let mut set = last;
+    let mut order = Vec::with_capacity(n);
+    while set != 0 {
+        order.push((e / 2, e % 2 == 0));
+        let p = from[set * m + e];
+        set &= !(1 << (e / 2));
+        e = p as usize;
+    }
+    order.reverse();
+    order
+}
+
+/// The work queue of the local search (strokes to examine, with their don't-look bits cleared).
+struct Work {
+    queue: VecDeque<u32>,
+    queued: Vec<bool>,
+}
+
+impl Work {
+    /// Queues the given strokes (those next to a changed pen-up move).
+    fn wake(&mut self, strokes: &[Option<u32>]) {
+        for &s in strokes.iter().flatten() {
+            if !self.queued[s as usize] {
+                self.queued[s as usize] = true;
+                self.queue.push_back(s);
+            }
+        }
+    }
+
+    /// Examines queued strokes until the queue is empty or the budget spent: 2-opt on the pen-up
+    /// moves into and out of the stroke, else the best Or-opt move of a segment of one to three
+    /// strokes at it. Returns whether a move was made and the travel gained.
+    fn run(
+        &mut self,
+        t: &mut Tour,
+        nb: &[[u32; K]],
+        d: &impl Fn(Point, Point) -> f64,
+        budget: &mut usize,
+    ) -> (bool, f64) {
+        let (mut moved, mut gain) = (false, 0.0);
+        while let Some(s) = self.queue.pop_front() {
+            self.queued[s as usize] = false;
+            if *budget == 0 {
+                break;
+            }
+            *budget -= 1;
+            #[cfg(debug_assertions)]
+            let before = t.total(d);
+            let found = two_opt(t, s, nb, d)
+                .or_else(|| t.list.next(s).and_then(|q| two_opt(t, q, nb, d)))
+                .or_else(|| or_opt(t, s, nb, d));
+            if let Some((touched, g)) = found {
+                #[cfg(debug_assertions)]
+                debug_assert!((before - t.total(d) - g).abs() < 1e-6 * before.max(1.0), "gain {g} vs {}", before - t.total(d));
+                self.wake(&touched);
+                // The stroke itself may have more to give.
+                self.wake(&[Some(s)]);
+                moved = true;
+                gain += g;
+            }
+        }
+        (moved, gain)
+    }
+}
+
+/// Longest segment a kick moves, in strokes.
+const KICK_SEGMENT: usize = 16;
+
+/// Iterated local search (Lourenço, Martin and Stützle's scheme, as in LKH and the 2-opt + Or-opt
+/// heuristics that use it): `kicks` times, swap two adjacent stretches of the tour of 1 to
+/// [`KICK_SEGMENT`] strokes each at a random place (a local double bridge, which no 2-opt move and
+/// no Or-opt move of up to three strokes takes back in one step), repair with the local search
+/// from the strokes next to the changed moves, and keep the result only if the travel is now
+/// strictly shorter; otherwise every change since the kick is undone from the tour's journal. The
+/// travel therefore never grows.
+fn kick(t: &mut Tour, nb: &[[u32; K]], d: &impl Fn(Point, Point) -> f64, w: &mut Work, kicks: usize, rng: &mut Rng) {
+    let n = t.list.len();
+    if n < 4 {
+        return;
+    }
+    let below = |rng: &mut Rng, k: usize| ((rng.next_f64() * k as f64) as usize).min(k - 1);
+    for _ in 0..kicks {
+        let p = below(rng, n);
+        let (l1, l2) = (1 + below(rng, KICK_SEGMENT), 1 + below(rng, KICK_SEGMENT));
+        if p + l1 + l2 > n {
+            continue;
+        }
+        let (b_lo, b_hi, c_hi) = (t.list.stroke_at(p), t.list.stroke_at(p + l1 - 1), t.list.stroke_at(p + l1 + l2 - 1));
+        let Some(c_lo) = t.list.next(b_hi) else { continue };
+        let before = t.before(b_lo);
+        let after = t.list.next(c_hi);
+        let after_point = after.map(|a| t.entry_point(a));
+        let (eb, xb, ec, xc) = (t.entry_point(b_lo), t.exit_point(b_hi), t.entry_point(c_lo), t.exit_point(c_hi));
+        let old = d(before, eb) + d(xb, ec) + after_point.map_or(0.0, |a| d(xc, a));
+        let new = d(before, ec) + d(xc, eb) + after_point.map_or(0.0, |a| d(xb, a));
+        t.list.record();
+        t.list.move_segment(b_lo, b_hi, Some(c_hi), false);
+        w.wake(&[t.list.prev(c_lo), Some(c_lo), Some(c_hi), Some(b_lo), Some(b_hi), after]);
+        let mut unlimited = usize::MAX;
+        let (_, gain) = w.run(t, nb, d, &mut unlimited);
+        if gain - (new - old) <= EPS {
+            t.list.undo();
+        }
+    }
 }
 
 /// A round at full span that shortens the travel by less than this fraction ends the search: on
@@ -255,57 +425,85 @@ fn two_opt(t: &mut Tour, q: u32, nb: &[[u32; K]], d: &impl Fn(Point, Point) -> f
     None
 }
 
-/// The best Or-opt move of stroke `s` next to one of its ends' neighbours, made.
+/// Longest segment an Or-opt move takes, in strokes.
+const OR_SEGMENT: usize = 3;
+
+/// The best Or-opt move of a segment of one to [`OR_SEGMENT`] strokes that starts or ends at stroke
+/// `s`, put between two strokes either way round (so each stroke's direction is chosen in the
+/// move) next to one of the segment's ends' neighbours, made.
 fn or_opt(t: &mut Tour, s: u32, nb: &[[u32; K]], d: &impl Fn(Point, Point) -> f64) -> Option<Touched> {
-    let k = t.list.position(s) as isize;
-    let (ps, ns) = (t.list.prev(s), t.list.next(s));
-    let prev = ps.map_or(t.home, |p| t.exit_point(p));
-    let next = ns.map(|q| t.entry_point(q));
-    let removed = d(prev, t.entry_point(s)) + next.map_or(0.0, |q| d(t.exit_point(s), q))
-        - next.map_or(0.0, |q| d(prev, q));
-    if removed <= EPS {
-        return None;
+    // (gain, lo, hi, after, turned)
+    let mut best: Option<(f64, u32, u32, Option<u32>, bool)> = None;
+    segment_move(t, s, s, 1, nb, d, &mut best);
+    let (mut fwd, mut back) = (Some(s), Some(s));
+    for len in 2..=OR_SEGMENT {
+        // The segments of `len` strokes starting at s and ending at s.
+        fwd = fwd.and_then(|x| t.list.next(x));
+        back = back.and_then(|x| t.list.prev(x));
+        if let Some(h) = fwd {
+            segment_move(t, s, h, len, nb, d, &mut best);
+        }
+        if let Some(l) = back {
+            segment_move(t, l, s, len, nb, d, &mut best);
+        }
     }
-    // (gain, stroke to insert after, the stroke after that, entry endpoint)
-    let mut best: Option<(f64, Option<u32>, Option<u32>, u32)> = None;
-    for side in 0..2u32 {
-        let e = 2 * s + side;
+    let (gain, lo, hi, after, turned) = best?;
+    let right = match after {
+        Some(a) => t.list.next(a),
+        None => Some(t.list.stroke_at(0)),
+    };
+    let touched = [t.list.prev(lo), t.list.next(hi), after, right, Some(lo), Some(hi)];
+    t.list.move_segment(lo, hi, after, turned);
+    Some((touched, gain))
+}
+
+/// Updates `best` with the best Or-opt move of the segment from stroke `lo` to stroke `hi` (`len`
+/// strokes, `lo` first), if it gains more.
+fn segment_move(
+    t: &Tour,
+    lo: u32,
+    hi: u32,
+    len: usize,
+    nb: &[[u32; K]],
+    d: &impl Fn(Point, Point) -> f64,
+    best: &mut Option<(f64, u32, u32, Option<u32>, bool)>,
+) {
+    let k = t.list.position(lo) as isize;
+    let last = k + len as isize - 1;
+    let prev = t.before(lo);
+    let next = t.list.next(hi).map(|q| t.entry_point(q));
+    let (first_e, last_e) = (t.list.entry(lo), t.list.entry(hi) ^ 1);
+    let (pa, pb) = (t.point(first_e), t.point(last_e));
+    let removed = d(prev, pa) + next.map_or(0.0, |q| d(pb, q)) - next.map_or(0.0, |q| d(prev, q));
+    if removed <= EPS {
+        return;
+    }
+    for e in [first_e, last_e] {
         let pe = t.point(e);
-        // The stroke's other end.
-        let po = t.point(e ^ 1);
         for c in closer_than(&t.points, &nb[e as usize], pe, removed, d) {
             let (m, c_is_entry) = t.list.locate(c);
             let cs = c / 2;
-            // Insert so that the stroke touches c with its endpoint e: before c's stroke if c is
-            // its entry, else after it.
-            let (at, after, right) = if c_is_entry {
-                (m as isize - 1, t.list.prev(cs), Some(cs))
-            } else {
-                (m as isize, Some(cs), t.list.next(cs))
-            };
-            if at == k || at == k - 1 || (at - k).unsigned_abs() > t.span {
+            let at = if c_is_entry { m as isize - 1 } else { m as isize };
+            if (k - 1..=last).contains(&at) || (m as isize >= k && m as isize <= last) {
                 continue;
             }
+            if (at - k).unsigned_abs() > t.span {
+                continue;
+            }
+            let (after, right) = if c_is_entry { (t.list.prev(cs), Some(cs)) } else { (Some(cs), t.list.next(cs)) };
             let left = after.map_or(t.home, |a| t.exit_point(a));
             let right_point = right.map(|r| t.entry_point(r));
-            let (entry, exit) = if c_is_entry { (po, pe) } else { (pe, po) };
-            let added = d(left, entry) + right_point.map_or(0.0, |q| d(exit, q))
-                - right_point.map_or(0.0, |q| d(left, q));
-            let gain = removed - added;
-            if gain > EPS && best.is_none_or(|b| gain > b.0) {
-                best = Some((gain, after, right, if c_is_entry { e ^ 1 } else { e }));
+            let base = right_point.map_or(0.0, |q| d(left, q));
+            for turned in [false, true] {
+                let (entry, exit) = if turned { (pb, pa) } else { (pa, pb) };
+                let added = d(left, entry) + right_point.map_or(0.0, |q| d(exit, q)) - base;
+                let gain = removed - added;
+                if gain > EPS && best.is_none_or(|b| gain > b.0) {
+                    *best = Some((gain, lo, hi, after, turned));
+                }
             }
         }
     }
-    let (gain, after, right, entry) = best?;
-    let touched = match after {
-        Some(a) if t.list.position(a) as isize > k => {
-            [ps, ns, ns.and_then(|q| t.list.next(q)), after, Some(s), right]
-        }
-        _ => [ps.and_then(|p| t.list.prev(p)), ps, ns, after, Some(s), right],
-    };
-    t.list.relocate(s, after, entry);
-    Some((touched, gain))
 }
 
 /// Pen-up travel of strokes in order, from `home` (the move from home included).
