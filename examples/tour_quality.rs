@@ -66,7 +66,11 @@ fn main() {
             if d.layers.len() == 1 {
                 let t = Instant::now();
                 let b = tour::lower_bound(&d.layers[0].paths, Point::ZERO, best);
-                row += &format!(" | bound {b:.1} ({:.1} s) best/bound {:.4}", t.elapsed().as_secs_f64(), best / b);
+                row += &format!(
+                    " | bound {b:.1} ({:.1} s) best/bound {:.4}",
+                    t.elapsed().as_secs_f64(),
+                    best / b
+                );
             } else {
                 row += &format!(" | {} layers: no bound", d.layers.len());
             }

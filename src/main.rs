@@ -114,6 +114,12 @@ enum Command {
         /// Also estimate the drawing's box-counting dimension.
         #[arg(long)]
         dimension: bool,
+        /// Also write the optimised drawing's strokes (all layers as one set) as a TSPLIB problem (EUC_2D in µm, each stroke a fixed edge, node 1 the pen's home; the tour a solver finds returns home) to FILE, for checking the order with a solver such as LKH.
+        #[arg(long, value_name = "FILE")]
+        tsplib: Option<String>,
+        /// Also compute the Held–Karp 1-tree lower bound on the pen-up travel of any order of the strokes (one layer only; O(n²), meant for checking) and print it with the travel's ratio to it.
+        #[arg(long)]
+        tour_bound: bool,
         /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
         #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
         tolerance: Option<f64>,
@@ -297,6 +303,12 @@ struct OpsArgs {
     /// Improvement budget of the sort, in examinations per stroke (2-opt and Or-opt rounds stop early once a round gains under 0.1 %; default 30); 0 keeps the greedy order.
     #[arg(long, value_name = "N")]
     passes: Option<usize>,
+    /// Work of the sort's iterated local search after 2-opt and Or-opt, in kicks per 100 strokes (each kick swaps two short stretches of the order at random, repairs, and is kept only if the pen-up travel got shorter; kicks count at most 10,000 strokes); 0 stops after the local search; default 100.
+    #[arg(long, value_name = "N")]
+    effort: Option<usize>,
+    /// Seed of the kicks' random choices (default 1): the same input, effort and seed give the same order.
+    #[arg(long, value_name = "N")]
+    seed: Option<u64>,
     /// Simplify strokes (Douglas–Peucker) within this many mm.
     #[arg(long, value_name = "MM", value_parser = positive)]
     simplify: Option<f64>,
@@ -318,6 +330,12 @@ impl OpsArgs {
         o.ops.reloop = !self.no_reloop;
         if let Some(p) = self.passes {
             o.ops.passes = p;
+        }
+        if let Some(e) = self.effort {
+            o.ops.effort = e;
+        }
+        if let Some(s) = self.seed {
+            o.ops.seed = s;
         }
         if let Some(t) = self.simplify {
             if !(t.is_finite() && t > 0.0) {
@@ -598,7 +616,18 @@ fn run(cli: Cli) -> Result<()> {
             let (bytes, _) = job::emit(&drawing, &output, &opts, travel, dpi)?;
             penplot::output::write_atomic(&output, &bytes)
         }
-        Command::Stats { input, dev, json, no_optimize, dimension, tolerance, ops, svg } => {
+        Command::Stats {
+            input,
+            dev,
+            json,
+            no_optimize,
+            dimension,
+            tsplib,
+            tour_bound,
+            tolerance,
+            ops,
+            svg,
+        } => {
             let mut opts = options(dev, tolerance, no_optimize);
             ops.apply(&mut opts)?;
             svg.apply(&mut opts)?;
@@ -613,6 +642,30 @@ fn run(cli: Cli) -> Result<()> {
             if dimension {
                 s.box_dimension = penplot::ops::dimension::box_counting_dimension(&loaded.drawing);
             }
+            let strokes: Vec<penplot::geom::Polyline> = loaded.drawing.paths().cloned().collect();
+            if let Some(file) = &tsplib {
+                let name = std::path::Path::new(&input).file_stem().map(|s| s.to_string_lossy().into_owned());
+                let text = penplot::ops::tour::tsplib(
+                    &strokes,
+                    penplot::geom::Point::ZERO,
+                    name.as_deref().unwrap_or(""),
+                );
+                penplot::output::write_atomic(file, text.as_bytes())?;
+            }
+            let bound = if tour_bound {
+                if loaded.drawing.layers.len() > 1 {
+                    return Err(Error::usage(format!(
+                        "--tour-bound: {input} has {} layers; the bound is for one layer's strokes",
+                        loaded.drawing.layers.len()
+                    )));
+                }
+                let home = penplot::geom::Point::ZERO;
+                let closed =
+                    s.pen_up_mm + strokes.last().and_then(|p| p.end()).map_or(0.0, |e| e.distance(home));
+                Some((penplot::ops::tour::lower_bound(&strokes, home, s.pen_up_mm), closed))
+            } else {
+                None
+            };
             if json {
                 out!("{}", serde_json::to_string(&s).map_err(|e| Error::input(e.to_string()))?);
             } else {
@@ -635,6 +688,13 @@ fn run(cli: Cli) -> Result<()> {
                 }
                 if let Some(d) = s.box_dimension {
                     out!("dimension    {d:.4}  (box counting, whole drawing)");
+                }
+                if let Some((b, closed)) = bound {
+                    out!(
+                        "tour bound   {b:.3} mm  (Held–Karp 1-tree; pen up is {:.4}× it)",
+                        s.pen_up_mm / b.max(1e-12)
+                    );
+                    out!("closed tour  {closed:.3} mm  (pen up and the move back home, to compare with a TSPLIB solver)");
                 }
             }
             Ok(())

@@ -26,7 +26,8 @@ use crate::geom::{Point, Polyline};
 /// `upper` is the travel of a known order (it sets the subgradient steps; any finite value gives a
 /// valid bound). O(n²) time for the final exact tree: meant for checking, not for every plot.
 pub fn lower_bound(paths: &[Polyline], home: Point, upper: f64) -> f64 {
-    let ends: Vec<[Point; 2]> = paths.iter().filter_map(|p| Some([*p.points.first()?, *p.points.last()?])).collect();
+    let ends: Vec<[Point; 2]> =
+        paths.iter().filter_map(|p| Some([*p.points.first()?, *p.points.last()?])).collect();
     let n = ends.len();
     if n == 0 {
         return 0.0;
@@ -170,4 +171,42 @@ fn exact_tree(pts: &[Point], pi: &[f64]) -> f64 {
     }
     add_fixed(pi, &mut deg);
     raw + pi.iter().zip(&deg).map(|(p, &g)| p * (g - 2) as f64).sum::<f64>()
+}
+
+/// The strokes as a TSPLIB problem for an independent solver such as LKH: `TYPE : TSP`,
+/// `EDGE_WEIGHT_TYPE : EUC_2D` in whole micrometres (so a solver's rounding of each edge to an
+/// integer costs at most 0.5 µm), node 1 the pen's home and nodes 2k + 2, 2k + 3 the two ends of
+/// stroke k, with each stroke in `FIXED_EDGES_SECTION` (the solver must draw it; either way round).
+/// TSPLIB's `EUC_2D` has no node at distance 0 from all others, so the pen's return is not left
+/// out as in penplot: a solver's tour is closed, and compares with penplot's travel plus the move
+/// from its last stroke back home.
+pub fn tsplib(paths: &[Polyline], home: Point, name: &str) -> String {
+    use std::fmt::Write;
+    let ends: Vec<[Point; 2]> =
+        paths.iter().filter_map(|p| Some([*p.points.first()?, *p.points.last()?])).collect();
+    let um = |v: f64| (v * 1000.0).round() as i64;
+    let mut s = String::new();
+    let name: String = name.chars().filter(|c| !c.is_whitespace() && *c != ':').collect();
+    let _ = writeln!(s, "NAME : {}", if name.is_empty() { "penplot" } else { &name });
+    let _ = writeln!(
+        s,
+        "COMMENT : penplot strokes; node 1 is the pen's home, nodes 2k+2 and 2k+3 stroke k's ends; micrometres"
+    );
+    let _ = writeln!(s, "TYPE : TSP");
+    let _ = writeln!(s, "DIMENSION : {}", 2 * ends.len() + 1);
+    let _ = writeln!(s, "EDGE_WEIGHT_TYPE : EUC_2D");
+    let _ = writeln!(s, "NODE_COORD_SECTION");
+    let _ = writeln!(s, "1 {} {}", um(home.x), um(home.y));
+    for (k, e) in ends.iter().enumerate() {
+        for (side, p) in e.iter().enumerate() {
+            let _ = writeln!(s, "{} {} {}", 2 * k + 2 + side, um(p.x), um(p.y));
+        }
+    }
+    let _ = writeln!(s, "FIXED_EDGES_SECTION");
+    for k in 0..ends.len() {
+        let _ = writeln!(s, "{} {}", 2 * k + 2, 2 * k + 3);
+    }
+    let _ = writeln!(s, "-1");
+    let _ = writeln!(s, "EOF");
+    s
 }

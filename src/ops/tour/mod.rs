@@ -29,11 +29,11 @@
 mod block_list;
 mod bound;
 
-pub use bound::lower_bound;
+pub use bound::{lower_bound, tsplib};
 
 use crate::geom::{spatial_order, Point, PointGrid, Polyline};
-use block_list::BlockList;
 use crate::rng::Rng;
+use block_list::BlockList;
 use rayon::prelude::*;
 use std::collections::VecDeque;
 
@@ -102,7 +102,8 @@ fn neighbours(ends: &[[Point; 2]]) -> Vec<[u32; K]> {
 pub struct Search {
     /// Budget of the local search, in examinations per stroke (0: keep the start order).
     pub passes: usize,
-    /// Kicks of the iterated local search, per 100 strokes (0: local search only).
+    /// Kicks of the iterated local search, per 100 strokes (0: local search only), counting at most
+    /// [`KICKED_STROKES`] strokes.
     pub effort: usize,
     /// Seed of the kicks' random choices (the same seed gives the same tour).
     pub seed: u64,
@@ -128,7 +129,12 @@ pub fn improve(paths: Vec<Polyline>, home: Point, passes: usize) -> Vec<Polyline
 /// [`improve`] minimising `Σ cost(length)` over the pen-up moves instead: any cost that grows with the
 /// length (such as the time of a trapezoidal move, which is what a plotter spends) works, since the
 /// neighbour search relies only on that.
-pub fn improve_by(paths: Vec<Polyline>, home: Point, passes: usize, cost: impl Fn(f64) -> f64) -> Vec<Polyline> {
+pub fn improve_by(
+    paths: Vec<Polyline>,
+    home: Point,
+    passes: usize,
+    cost: impl Fn(f64) -> f64,
+) -> Vec<Polyline> {
     improve_with(paths, home, &Search { passes, ..Search::default() }, cost)
 }
 
@@ -138,7 +144,12 @@ pub fn improve_by(paths: Vec<Polyline>, home: Point, passes: usize, cost: impl F
 /// is not 0, the iterated local search of [`kick`]. Every move made strictly shortens the travel
 /// (a kick is kept only if, with the repairs after it, the travel is shorter), so the result is
 /// never worse than the order given; the same input and seed give the same result.
-pub fn improve_with(paths: Vec<Polyline>, home: Point, search: &Search, cost: impl Fn(f64) -> f64) -> Vec<Polyline> {
+pub fn improve_with(
+    paths: Vec<Polyline>,
+    home: Point,
+    search: &Search,
+    cost: impl Fn(f64) -> f64,
+) -> Vec<Polyline> {
     let n = paths.len();
     if n == 0 || search.passes == 0 || paths.iter().any(|p| p.points.is_empty()) {
         return paths;
@@ -187,7 +198,8 @@ pub fn improve_with(paths: Vec<Polyline>, home: Point, search: &Search, cost: im
     w.queue.clear();
     w.queued.fill(false);
     t.span = n;
-    let kicks = (n as u128 * search.effort as u128 / 100).min(usize::MAX as u128) as usize;
+    let kicks =
+        (n.min(KICKED_STROKES) as u128 * search.effort as u128 / 100).min(usize::MAX as u128) as usize;
     kick(&mut t, &nb, &d, &mut w, kicks, &mut Rng(search.seed));
     super::arrange(paths, t.list.entries().iter().map(|&e| (by_place[(e / 2) as usize] as usize, e % 2 == 1)))
 }
@@ -286,7 +298,11 @@ impl Work {
                 .or_else(|| or_opt(t, s, nb, d));
             if let Some((touched, g)) = found {
                 #[cfg(debug_assertions)]
-                debug_assert!((before - t.total(d) - g).abs() < 1e-6 * before.max(1.0), "gain {g} vs {}", before - t.total(d));
+                debug_assert!(
+                    (before - t.total(d) - g).abs() < 1e-6 * before.max(1.0),
+                    "gain {g} vs {}",
+                    before - t.total(d)
+                );
                 self.wake(&touched);
                 // The stroke itself may have more to give.
                 self.wake(&[Some(s)]);
@@ -298,6 +314,11 @@ impl Work {
     }
 }
 
+/// Strokes that count for the number of kicks: past this many, a kick's moves cost O(√n) each on
+/// the two-level list (and miss the cache more), so the kicks stop growing with the drawing to
+/// keep the whole search near n log n; on such drawings the effort buys less.
+pub const KICKED_STROKES: usize = 10_000;
+
 /// Longest segment a kick moves, in strokes.
 const KICK_SEGMENT: usize = 16;
 
@@ -308,7 +329,14 @@ const KICK_SEGMENT: usize = 16;
 /// from the strokes next to the changed moves, and keep the result only if the travel is now
 /// strictly shorter; otherwise every change since the kick is undone from the tour's journal. The
 /// travel therefore never grows.
-fn kick(t: &mut Tour, nb: &[[u32; K]], d: &impl Fn(Point, Point) -> f64, w: &mut Work, kicks: usize, rng: &mut Rng) {
+fn kick(
+    t: &mut Tour,
+    nb: &[[u32; K]],
+    d: &impl Fn(Point, Point) -> f64,
+    w: &mut Work,
+    kicks: usize,
+    rng: &mut Rng,
+) {
     let n = t.list.len();
     if n < 4 {
         return;
@@ -320,12 +348,14 @@ fn kick(t: &mut Tour, nb: &[[u32; K]], d: &impl Fn(Point, Point) -> f64, w: &mut
         if p + l1 + l2 > n {
             continue;
         }
-        let (b_lo, b_hi, c_hi) = (t.list.stroke_at(p), t.list.stroke_at(p + l1 - 1), t.list.stroke_at(p + l1 + l2 - 1));
+        let (b_lo, b_hi, c_hi) =
+            (t.list.stroke_at(p), t.list.stroke_at(p + l1 - 1), t.list.stroke_at(p + l1 + l2 - 1));
         let Some(c_lo) = t.list.next(b_hi) else { continue };
         let before = t.before(b_lo);
         let after = t.list.next(c_hi);
         let after_point = after.map(|a| t.entry_point(a));
-        let (eb, xb, ec, xc) = (t.entry_point(b_lo), t.exit_point(b_hi), t.entry_point(c_lo), t.exit_point(c_hi));
+        let (eb, xb, ec, xc) =
+            (t.entry_point(b_lo), t.exit_point(b_hi), t.entry_point(c_lo), t.exit_point(c_hi));
         let old = d(before, eb) + d(xb, ec) + after_point.map_or(0.0, |a| d(xc, a));
         let new = d(before, ec) + d(xc, eb) + after_point.map_or(0.0, |a| d(xb, a));
         t.list.record();
@@ -490,7 +520,8 @@ fn segment_move(
             if (at - k).unsigned_abs() > t.span {
                 continue;
             }
-            let (after, right) = if c_is_entry { (t.list.prev(cs), Some(cs)) } else { (Some(cs), t.list.next(cs)) };
+            let (after, right) =
+                if c_is_entry { (t.list.prev(cs), Some(cs)) } else { (Some(cs), t.list.next(cs)) };
             let left = after.map_or(t.home, |a| t.exit_point(a));
             let right_point = right.map(|r| t.entry_point(r));
             let base = right_point.map_or(0.0, |q| d(left, q));
