@@ -8,7 +8,7 @@
 #[path = "../benches/common/random_lines.rs"]
 mod random_lines;
 
-use penplot::geom::{Drawing, Point};
+use penplot::geom::Drawing;
 use penplot::ops::{sort, tour, Optimize, Stats};
 use std::time::Instant;
 
@@ -65,7 +65,7 @@ fn main() {
         if bound {
             if d.layers.len() == 1 {
                 let t = Instant::now();
-                let b = tour::lower_bound(&d.layers[0].paths, Point::ZERO, best);
+                let b = tour::lower_bound(&d.layers[0].paths, None, best);
                 row += &format!(
                     " | bound {b:.1} ({:.1} s) best/bound {:.4}",
                     t.elapsed().as_secs_f64(),

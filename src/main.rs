@@ -117,7 +117,7 @@ enum Command {
         /// Also write the optimised drawing's strokes (all layers as one set) as a TSPLIB problem (EUC_2D in µm, each stroke a fixed edge, node 1 the pen's home; the tour a solver finds returns home) to FILE, for checking the order with a solver such as LKH.
         #[arg(long, value_name = "FILE")]
         tsplib: Option<String>,
-        /// Also compute the Held–Karp 1-tree lower bound on the pen-up travel of any order of the strokes (one layer only; O(n²), meant for checking) and print it with the travel's ratio to it.
+        /// Also compute the Held–Karp 1-tree lower bound on the pen-up travel between strokes of any order of them (one layer only; O(n²) time, meant for checking) and print it with the travel's ratio to it.
         #[arg(long)]
         tour_bound: bool,
         /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
@@ -659,10 +659,13 @@ fn run(cli: Cli) -> Result<()> {
                         loaded.drawing.layers.len()
                     )));
                 }
+                // The bound is for the travel between strokes, as `pen up` counts it; the closed
+                // tour adds the moves from home and back, as a TSPLIB solver's tour has them.
                 let home = penplot::geom::Point::ZERO;
-                let closed =
-                    s.pen_up_mm + strokes.last().and_then(|p| p.end()).map_or(0.0, |e| e.distance(home));
-                Some((penplot::ops::tour::lower_bound(&strokes, home, s.pen_up_mm), closed))
+                let closed = s.pen_up_mm
+                    + strokes.first().and_then(|p| p.start()).map_or(0.0, |e| e.distance(home))
+                    + strokes.last().and_then(|p| p.end()).map_or(0.0, |e| e.distance(home));
+                Some((penplot::ops::tour::lower_bound(&strokes, None, s.pen_up_mm), closed))
             } else {
                 None
             };
@@ -694,7 +697,7 @@ fn run(cli: Cli) -> Result<()> {
                         "tour bound   {b:.3} mm  (Held–Karp 1-tree; pen up is {:.4}× it)",
                         s.pen_up_mm / b.max(1e-12)
                     );
-                    out!("closed tour  {closed:.3} mm  (pen up and the move back home, to compare with a TSPLIB solver)");
+                    out!("closed tour  {closed:.3} mm  (pen up with the moves from home and back, to compare with a TSPLIB solver's tour)");
                 }
             }
             Ok(())

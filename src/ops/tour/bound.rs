@@ -22,10 +22,14 @@ use super::{neighbours, K};
 use crate::geom::{Point, Polyline};
 
 /// The Held–Karp 1-tree lower bound on the pen-up travel of any order of `paths` (each drawn
-/// either way round) from `home`, the pen not returning (see the [module documentation](self)).
+/// either way round) from `home`, the pen not returning (see the [module documentation](self));
+/// with `home` `None`, of the travel between the strokes only, from wherever the first one starts
+/// (as `stats` counts it: the home node is then at distance 0 from every end).
 /// `upper` is the travel of a known order (it sets the subgradient steps; any finite value gives a
 /// valid bound). O(n²) time for the final exact tree: meant for checking, not for every plot.
-pub fn lower_bound(paths: &[Polyline], home: Point, upper: f64) -> f64 {
+pub fn lower_bound(paths: &[Polyline], home: Option<Point>, upper: f64) -> f64 {
+    let free = home.is_none();
+    let home = home.unwrap_or(Point::ZERO);
     let ends: Vec<[Point; 2]> =
         paths.iter().filter_map(|p| Some([*p.points.first()?, *p.points.last()?])).collect();
     let n = ends.len();
@@ -43,9 +47,14 @@ pub fn lower_bound(paths: &[Polyline], home: Point, upper: f64) -> f64 {
             edges.push((e as u32 + 1, c + 1, pts[e + 1].distance(pts[c as usize + 1])));
         }
     }
-    let mut by_home: Vec<(f64, u32)> = (1..m as u32).map(|i| (home.distance(pts[i as usize]), i)).collect();
-    by_home.sort_by(|a, b| a.0.total_cmp(&b.0));
-    edges.extend(by_home.iter().take(2 * K).map(|&(l, i)| (0, i, l)));
+    if free {
+        edges.extend((1..m as u32).map(|i| (0, i, 0.0)));
+    } else {
+        let mut by_home: Vec<(f64, u32)> =
+            (1..m as u32).map(|i| (home.distance(pts[i as usize]), i)).collect();
+        by_home.sort_by(|a, b| a.0.total_cmp(&b.0));
+        edges.extend(by_home.iter().take(2 * K).map(|&(l, i)| (0, i, l)));
+    }
     let upper = if upper.is_finite() { upper } else { edges.iter().map(|e| e.2).sum() };
     let mut pi = vec![0.0f64; m];
     let (mut best, mut best_pi) = (f64::NEG_INFINITY, pi.clone());
@@ -75,7 +84,7 @@ pub fn lower_bound(paths: &[Polyline], home: Point, upper: f64) -> f64 {
             *p += t * (g - 2) as f64;
         }
     }
-    exact_tree(&pts, &best_pi).max(0.0)
+    exact_tree(&pts, &best_pi, free).max(0.0)
 }
 
 /// Degrees and w(π) of the 1-tree parts shared by both trees: the fixed stroke edges (raw cost 0)
@@ -128,12 +137,13 @@ fn sparse_tree(edges: &[(u32, u32, f64)], order: &mut [usize], pi: &[f64], n: us
 
 /// w(π) of the least 1-tree on the complete graph: Prim's algorithm over home and the strokes as
 /// contracted nodes (a stroke joins the tree by whichever of its ends is cheaper), O(n²).
-fn exact_tree(pts: &[Point], pi: &[f64]) -> f64 {
+fn exact_tree(pts: &[Point], pi: &[f64], free: bool) -> f64 {
     let m = pts.len();
     let n = (m - 1) / 2;
     // Nodes of contracted node c: home for 0, ends 2c−1 and 2c for a stroke c ≥ 1.
     let nodes = |c: usize| if c == 0 { 0..1 } else { 2 * c - 1..2 * c + 1 };
-    let cost = |i: usize, j: usize| pts[i].distance(pts[j]) + pi[i] + pi[j];
+    let length = |i: usize, j: usize| if free && (i == 0 || j == 0) { 0.0 } else { pts[i].distance(pts[j]) };
+    let cost = |i: usize, j: usize| length(i, j) + pi[i] + pi[j];
     let mut key = vec![(f64::INFINITY, 0usize, 0usize); n + 1];
     let mut done = vec![false; n + 1];
     let mut deg = vec![0i64; m];
@@ -166,7 +176,7 @@ fn exact_tree(pts: &[Point], pi: &[f64]) -> f64 {
         done[c] = true;
         deg[i] += 1;
         deg[j] += 1;
-        raw += pts[i].distance(pts[j]);
+        raw += length(i, j);
         cur = c;
     }
     add_fixed(pi, &mut deg);
