@@ -303,7 +303,7 @@ struct OpsArgs {
     /// Improvement budget of the sort, in examinations per stroke (2-opt and Or-opt rounds stop early once a round gains under 0.1 %; default 30); 0 keeps the greedy order.
     #[arg(long, value_name = "N")]
     passes: Option<usize>,
-    /// Work of the sort's iterated local search after 2-opt and Or-opt, in kicks per 100 strokes (each kick swaps two short stretches of the order at random, repairs, and is kept only if the pen-up travel got shorter; kicks count at most 10,000 strokes); 0 stops after the local search; default 100.
+    /// Work of the sort's iterated local search after 2-opt and Or-opt, in kicks per 100 strokes (each kick swaps two short stretches of the order at random, repairs, and is kept only if the pen-up travel got shorter; kicks count at least 2,000 and at most 10,000 strokes); 0 stops after the local search; default 100.
     #[arg(long, value_name = "N")]
     effort: Option<usize>,
     /// Seed of the kicks' random choices (default 1): the same input, effort and seed give the same order.

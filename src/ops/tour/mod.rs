@@ -102,8 +102,8 @@ fn neighbours(ends: &[[Point; 2]]) -> Vec<[u32; K]> {
 pub struct Search {
     /// Budget of the local search, in examinations per stroke (0: keep the start order).
     pub passes: usize,
-    /// Kicks of the iterated local search, per 100 strokes (0: local search only), counting at most
-    /// [`KICKED_STROKES`] strokes.
+    /// Kicks of the iterated local search, per 100 strokes (0: local search only), counting at
+    /// least [`KICKED_STROKES_MIN`] and at most [`KICKED_STROKES`] strokes.
     pub effort: usize,
     /// Seed of the kicks' random choices (the same seed gives the same tour).
     pub seed: u64,
@@ -198,8 +198,8 @@ pub fn improve_with(
     w.queue.clear();
     w.queued.fill(false);
     t.span = n;
-    let kicks =
-        (n.min(KICKED_STROKES) as u128 * search.effort as u128 / 100).min(usize::MAX as u128) as usize;
+    let counted = n.clamp(KICKED_STROKES_MIN, KICKED_STROKES);
+    let kicks = (counted as u128 * search.effort as u128 / 100).min(usize::MAX as u128) as usize;
     kick(&mut t, &nb, &d, &mut w, kicks, &mut Rng(search.seed));
     super::arrange(paths, t.list.entries().iter().map(|&e| (by_place[(e / 2) as usize] as usize, e % 2 == 1)))
 }
@@ -319,6 +319,10 @@ impl Work {
 /// the two-level list (and miss the cache more), so the kicks stop growing with the drawing to
 /// keep the whole search near n log n; on such drawings the effort buys less.
 pub const KICKED_STROKES: usize = 10_000;
+
+/// Strokes that count at least for the number of kicks: a small drawing's kicks are cheap (about
+/// 15 µs each), and a few hundred strokes need a few thousand of them to settle.
+pub const KICKED_STROKES_MIN: usize = 2_000;
 
 /// Longest segment a kick moves, in strokes.
 const KICK_SEGMENT: usize = 16;
