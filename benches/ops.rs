@@ -1,6 +1,7 @@
 //! Toolpath optimisation cost against size (issue #6): `cargo bench --bench ops`.
 //! Random straight lines 1–10 mm long on A4 (as the corpus's random_lines_10k), 10k → 100k → 1M
-//! strokes, through the default merge + sort (greedy, 2-opt, Or-opt) + reloop.
+//! strokes, through the default merge + sort (greedy, 2-opt, Or-opt, kicks) + reloop; and the tour
+//! alone at 10k strokes, with and without the kicks.
 
 #[path = "common/random_lines.rs"]
 mod random_lines;
@@ -26,5 +27,26 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The tour alone (issue #22): greedy start, then 2-opt + Or-opt, then the default effort of kicks
+/// or none, on 10k random lines.
+fn tour(c: &mut Criterion) {
+    use penplot::geom::Point;
+    use penplot::ops::sort::sort_greedy;
+    use penplot::ops::tour::{improve_with, Search};
+    let mut g = c.benchmark_group("tour_random_lines_10k");
+    g.sample_size(10);
+    let paths: Vec<_> = random_lines(10_000, 1).paths().cloned().collect();
+    let greedy = sort_greedy(paths, Point::ZERO);
+    for (name, effort) in [("local_search", 0), ("default_effort", penplot::ops::tour::DEFAULT_EFFORT)] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let s = Search { effort, ..Search::default() };
+                improve_with(greedy.clone(), Point::ZERO, &s, |l| l).len()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, tour);
 criterion_main!(benches);
