@@ -61,7 +61,9 @@ pub fn lower_bound(paths: &[Polyline], home: Option<Point>, upper: f64) -> f64 {
     let mut step = 2.0;
     let mut since = 0;
     let mut order: Vec<usize> = (0..edges.len()).collect();
-    let rounds = 300;
+    // Polyak steps t = λ·(upper − w)/|g|², λ from 2, halved after `period` rounds without a better
+    // bound (Held and Karp's rule).
+    let (rounds, period) = (1000, 30);
     for _ in 0..rounds {
         let (w, deg) = sparse_tree(&edges, &mut order, &pi, n);
         if w > best + 1e-9 {
@@ -70,7 +72,7 @@ pub fn lower_bound(paths: &[Polyline], home: Option<Point>, upper: f64) -> f64 {
             since = 0;
         } else {
             since += 1;
-            if since >= 10 {
+            if since >= period {
                 step /= 2.0;
                 since = 0;
             }

@@ -1,11 +1,19 @@
 //! Improving a stroke order: 2-opt and Or-opt moves on the pen-up tour, driven by neighbour lists
-//! and a work queue.
+//! and a work queue, then an iterated local search.
 //!
 //! The strokes are an open tour starting at the pen's home: stroke `k` is entered at `a_k` and left at
-//! `b_k`, and the pen-up travel is `Σ |b_{k−1} a_k|`. A *2-opt* move reverses a block of strokes (their
-//! order and each one's direction); only its two boundary moves change. An *Or-opt* move takes one
-//! stroke out and puts it, either way round, between two others. Candidate moves come from each
-//! endpoint's nearest endpoints (a [`PointGrid`] finds them, in parallel).
+//! `b_k`, and the pen-up travel is `Σ |b_{k−1} a_k|`. As a travelling-salesman tour each stroke is a
+//! forced edge between its two ends, and reversing it is free, so every move below chooses the
+//! strokes' directions as it goes. A *2-opt* move reverses a block of strokes (their order and each
+//! one's direction); only its two boundary moves change. An *Or-opt* move takes a segment of one to
+//! three consecutive strokes out and puts it back, either way round, between two others (the
+//! "or-3opt" segment insertion, a 3-opt move). Candidate moves come from each endpoint's nearest
+//! endpoints (a [`PointGrid`] finds them, in parallel).
+//!
+//! After the local search stops, the *kicks* of [`improve_with`]'s effort (iterated local search:
+//! a local double bridge, repair, keep only if shorter, else undo) escape the local optimum: on the
+//! corpus the default effort leaves 2–3 % more travel than this machine's best tours, the local
+//! search alone 4–10 % (BENCHMARKS.md). Up to [`EXACT_MAX`] strokes the order is exact instead.
 //!
 //! Which strokes to look at comes from a work queue with Bentley's "don't-look bits": in a round
 //! every stroke is examined once, and a stroke next to a move that was made is examined again, so
@@ -23,8 +31,11 @@
 //! the rounds needed grow slowly with the drawing when every round is run to the end (13, 15, 18,
 //! 19 and 19 examinations a stroke at 10k, 30k, 100k, 300k and 1M strokes), and the stop rule holds
 //! them at 7, 9, 9, 9 and 10 for 0.1 % more travel, so the search grows about as n√n in moves and n
-//! in examinations, close to n log n at these sizes.
-//! Every move strictly shortens the travel, so the result is never worse than the greedy start.
+//! in examinations, close to n log n at these sizes. The kicks are O(√n) each (their moves on the
+//! two-level list) and count at most [`KICKED_STROKES`] strokes, so they add O(√n) per stroke up
+//! to 10,000 strokes and a fixed number of kicks past that.
+//! Every move strictly shortens the travel and a kick is kept only if the travel is then shorter, so
+//! the result is never worse than the greedy start.
 
 mod block_list;
 mod bound;
@@ -233,8 +244,8 @@ fn exact(ends: &[[Point; 2]], home: Point, d: &impl Fn(Point, Point) -> f64) -> 
             }
             let at = ends[e / 2][e % 2];
             for t in (0..n).filter(|&t| set & (1 << t) == 0) {
-                for side in 0..2 {
-                    let (next, x) = ((set | 1 << t) * m + 2 * t + 1 - side, c + d(at, ends[t][side]));
+                for (side, &p) in ends[t].iter().enumerate() {
+                    let (next, x) = ((set | 1 << t) * m + 2 * t + 1 - side, c + d(at, p));
                     if x < cost[next] {
                         cost[next] = x;
                         from[next] = e as u8;
