@@ -12,8 +12,9 @@
 //!
 //! After the local search stops, the *kicks* of [`improve_with`]'s effort (iterated local search:
 //! a local double bridge, repair, keep only if shorter, else undo) escape the local optimum: on the
-//! corpus the default effort leaves 2–3 % more travel than this machine's best tours, the local
-//! search alone 4–10 % (BENCHMARKS.md). Up to [`EXACT_MAX`] strokes the order is exact instead.
+//! corpus the default effort leaves at most 3.4 % more travel than the best tours found here by
+//! long runs, the local search alone 6–19 % (BENCHMARKS.md). Up to [`EXACT_MAX`] strokes the order
+//! is exact instead.
 //!
 //! Which strokes to look at comes from a work queue with Bentley's "don't-look bits": in a round
 //! every stroke is examined once, and a stroke next to a move that was made is examined again, so
