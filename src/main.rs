@@ -118,7 +118,7 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         tsplib: Option<String>,
         /// Also compute the Held–Karp 1-tree lower bound on the pen-up travel between strokes of any order of them (one layer only; O(n²) time, meant for checking) and print it with the travel's ratio to it.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "json")]
         tour_bound: bool,
         /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
         #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
