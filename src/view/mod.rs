@@ -130,7 +130,12 @@ impl Viewer {
     /// Loads the drawing once, so that a bad input is refused before the page is offered.
     pub fn check(&self) -> Result<()> {
         let mut st = lock(&self.state);
+        let version = version_of(&st.input);
         let json = load_json(&mut st, &Query::default())?;
+        // The page's first request asks for just this: served from the cache, not loaded again.
+        if let Some(v) = version {
+            st.cache = Some((Query::default().key(), v, json.clone()));
+        }
         st.last_good = Some(json);
         Ok(())
     }
