@@ -22,7 +22,7 @@ use super::{neighbours, K};
 use crate::geom::{Point, Polyline};
 
 /// The Held–Karp 1-tree lower bound on the pen-up travel of any order of `paths` (each drawn
-/// either way round) from `home`, the pen not returning (see the [module documentation](self));
+/// either way round) from `home`, the pen not returning (see the module documentation);
 /// with `home` `None`, of the travel between the strokes only, from wherever the first one starts
 /// (as `stats` counts it: the home node is then at distance 0 from every end).
 /// `upper` is the travel of a known order (it sets the subgradient steps; any finite value gives a

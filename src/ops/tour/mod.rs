@@ -153,7 +153,7 @@ pub fn improve_by(
 /// The improvement of [`improve_by`] with every setting given: up to [`EXACT_MAX`] strokes the
 /// order is exact (dynamic programming over the subsets of strokes drawn, each either way round);
 /// above that, the local search of the [module documentation](self) and then, if `search.effort`
-/// is not 0, the iterated local search of [`kick`]. Every move made strictly shortens the travel
+/// is not 0, the iterated local search of `kick`. Every move made strictly shortens the travel
 /// (a kick is kept only if, with the repairs after it, the travel is shorter), so the result is
 /// never worse than the order given; the same input and seed give the same result.
 pub fn improve_with(
