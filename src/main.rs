@@ -957,6 +957,16 @@ struct PlotArgs {
     /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
     #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
     tolerance: Option<f64>,
+    /// Follow the plot in the browser (the `view` page, live): what the plotter has drawn, the
+    /// time left, and Pause / Resume / Stop (a stop is the same safe stop as Ctrl-C).
+    #[arg(long)]
+    view: bool,
+    /// With --view: where to listen (a loopback address and port).
+    #[arg(long, default_value = "127.0.0.1:7878", value_name = "ADDR", requires = "view")]
+    listen: String,
+    /// With --view: do not open the page in the browser; only print its address.
+    #[arg(long, requires = "view")]
+    no_open: bool,
     #[command(flatten)]
     svg: SvgArgs,
 }
@@ -965,13 +975,21 @@ struct PlotArgs {
 /// notes printed above it, and Ctrl-C.
 struct Terminal {
     bar: indicatif::ProgressBar,
+    /// The page following the plot (`--view`): its Pause and Stop, and where the plot is.
+    live: Option<std::sync::Arc<penplot::view::Live>>,
 }
 
 impl penplot::session::Observer for Terminal {
     fn cancelled(&self) -> bool {
-        CANCEL.load(std::sync::atomic::Ordering::SeqCst)
+        CANCEL.load(std::sync::atomic::Ordering::SeqCst) || self.live.as_ref().is_some_and(|l| l.stopped())
+    }
+    fn hold(&self) -> bool {
+        self.live.as_ref().is_some_and(|l| l.paused())
     }
     fn progress(&mut self, p: &penplot::session::Progress) {
+        if let Some(l) = &self.live {
+            l.update(p);
+        }
         self.bar.set_length(p.total as u64);
         self.bar.set_position(p.sent as u64);
         self.bar.set_message(format!(
@@ -1037,6 +1055,24 @@ fn plot(a: PlotArgs) -> Result<()> {
     let flow = a.flow.as_deref().map(penplot::device::Flow::parse).transpose()?;
     let (drawing, w) = job::load(&a.input, &opts)?;
     warn(&w);
+    // The page following the plot: the same input and options, so the same strokes in the same order.
+    let live = if a.view {
+        let viewer = penplot::view::Viewer::bind(&a.listen, &a.input, opts.clone())?;
+        viewer.check()?;
+        if let Some(n) = viewer.note() {
+            eprintln!("penplot: {n}");
+        }
+        let url = viewer.url();
+        out!("{url}");
+        if !a.no_open {
+            open_browser(&url);
+        }
+        let live = viewer.live();
+        std::thread::spawn(move || viewer.serve());
+        Some(live)
+    } else {
+        None
+    };
     let target = match (a.port, a.simulate) {
         (Some(path), _) => Target::Port(path),
         (None, Some(sheet)) => Target::Simulator { sheet, speed: a.speed },
@@ -1048,7 +1084,7 @@ fn plot(a: PlotArgs) -> Result<()> {
         indicatif::ProgressStyle::with_template("{bar:40} {bytes}/{total_bytes}  {elapsed} elapsed, {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let mut term = Terminal { bar };
+    let mut term = Terminal { bar, live: live.clone() };
     let name = profile.name.clone();
     let sheet = match &target {
         Target::Simulator { sheet, .. } => Some(sheet.clone()),
@@ -1068,6 +1104,12 @@ fn plot(a: PlotArgs) -> Result<()> {
     };
     let result = penplot::session::plot(req, &mut term);
     term.bar.finish_and_clear();
+    if let Some(l) = &live {
+        match &result {
+            Ok(_) => l.end("the plot is done"),
+            Err(e) => l.end(&format!("the plot stopped: {e}")),
+        }
+    }
     let done = result?;
     if let (Some(out), Some(n)) = (sheet, done.sheet_strokes) {
         eprintln!("penplot: {out}: the simulated {name} has plotted {n} strokes on its sheet");

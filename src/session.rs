@@ -73,6 +73,9 @@ pub struct Progress {
     pub strokes: usize,
     /// Seconds left, estimated ([`crate::ops::eta::TimeLeft`]).
     pub time_left_s: f64,
+    /// Strokes the device has begun to draw: by what an HP-GL plotter took off its buffer, else
+    /// by what was sent less a full buffer (at most [`Progress::stroke`]).
+    pub drawn: usize,
 }
 
 /// What a session tells the program running it, and asks it.
@@ -86,6 +89,11 @@ pub trait Observer {
     fn progress(&mut self, _progress: &Progress) {}
     /// Something the user should know now (a resume, a warning).
     fn note(&mut self, _message: &str) {}
+    /// Whether the plot should hold for now (a pause): no more is sent while it does (Grbl is
+    /// also feed-held), and it goes on once this is false again.
+    fn hold(&self) -> bool {
+        false
+    }
     /// The plot has paused for a pen change (pen up, carriage parked): return once `pen` is
     /// loaded, or `false` to stop there. By default it goes on at once.
     fn pen_change(&mut self, _pen: u32) -> bool {
@@ -419,9 +427,14 @@ impl SessionMonitor<'_> {
         let (sent, total) = (self.sent, self.total);
         self.eta.total_bytes = total;
         let time_left_s = self.eta.left_plotted(sent, self.plotted, self.began.elapsed().as_secs_f64());
-        let k = self.ends.partition_point(|e| e.0 < sent).min(self.ends.len().saturating_sub(1));
-        let stroke = self.ends.get(k).map_or(0, |e| e.1);
-        self.obs.progress(&Progress { sent, total, stroke, strokes: self.strokes, time_left_s });
+        let strokes_by = |bytes: usize| {
+            let k = self.ends.partition_point(|e| e.0 < bytes).min(self.ends.len().saturating_sub(1));
+            self.ends.get(k).map_or(0, |e| e.1)
+        };
+        let stroke = strokes_by(sent);
+        let drawn_bytes = self.plotted.unwrap_or(sent.saturating_sub(self.eta.buffered)).min(sent);
+        let drawn = if drawn_bytes == 0 { 0 } else { strokes_by(drawn_bytes).min(stroke) };
+        self.obs.progress(&Progress { sent, total, stroke, strokes: self.strokes, time_left_s, drawn });
     }
 
     fn save(&mut self) {
@@ -436,6 +449,9 @@ impl SessionMonitor<'_> {
 impl Monitor for SessionMonitor<'_> {
     fn cancelled(&self) -> bool {
         self.obs.cancelled()
+    }
+    fn hold(&self) -> bool {
+        self.obs.hold()
     }
     fn progress(&mut self, sent: usize, total: usize) {
         (self.sent, self.total) = (sent, total);

@@ -383,3 +383,103 @@ fn random_lines_10k_opens_quickly() {
     assert_eq!(json(&body)["stats"]["paths"], s["paths"]);
     println!("random_lines_10k.svg: the viewer started and served the drawing in {secs:.2} s");
 }
+
+/// `penplot plot … --simulate … --view`: the page's live state follows the simulated plot to its
+/// end, the strokes drawn never going back.
+#[test]
+fn plot_view_follows_a_simulated_plot_to_the_end() {
+    let tmp = tempfile::tempdir().unwrap();
+    let demo = root().join("examples/demo.toml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args([
+            "plot",
+            demo.to_str().unwrap(),
+            "--device",
+            "hp7475a",
+            "--simulate",
+            "out.svg",
+            "--speed",
+            "20",
+        ])
+        .args(["--view", "--no-open", "--listen", "127.0.0.1:0"])
+        .current_dir(tmp.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut url = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut url).unwrap();
+    let url = url.trim().to_string();
+    assert!(url.starts_with("http://127.0.0.1:"), "{url}");
+    let strokes = json(&get(&url, "/drawing.json").1)["stats"]["paths"].as_u64().unwrap();
+    let (mut seen, mut after, mut ended) = (Vec::new(), 0u64, None);
+    // Each answer comes once more is drawn, or at the end; the server goes with the process.
+    while ended.is_none() {
+        let host = url.trim_start_matches("http://").trim_end_matches('/');
+        let Ok(mut s) = TcpStream::connect(host) else { break };
+        if write!(s, "GET /live?after={after} HTTP/1.1\r\nHost: {host}\r\n\r\n").is_err() {
+            break;
+        }
+        let mut text = String::new();
+        if s.read_to_string(&mut text).is_err() || !text.contains("\r\n\r\n") {
+            break;
+        }
+        let l = json(text.split_once("\r\n\r\n").unwrap().1);
+        after = l["drawn"].as_u64().unwrap();
+        seen.push(after);
+        assert_eq!(l["strokes"].as_u64(), Some(strokes), "{l}");
+        ended = l["ended"].as_str().map(str::to_string);
+    }
+    let status = child.wait().unwrap();
+    assert!(status.success());
+    assert!(seen.windows(2).all(|w| w[0] <= w[1]), "never back: {seen:?}");
+    assert!(seen.len() >= 3, "followed along: {seen:?}");
+    // To the end: every stroke drawn (the stream waits until the plotter's buffer is empty).
+    assert_eq!(seen.last().copied(), Some(strokes), "{seen:?}");
+    if let Some(e) = &ended {
+        assert!(e.contains("done"), "{e}");
+    }
+}
+
+/// In a browser: a plot followed live is paused from the page (the plotter holds, the page shows
+/// what is drawn so far: some of the drawing, not all), then stopped from it — the same safe stop
+/// as Ctrl-C: exit 130, the checkpoint kept.
+#[test]
+fn in_a_browser_plot_view_shows_the_plot_so_far_and_pause_and_stop_act() {
+    let chrome = chromium_or_skip!();
+    let tmp = tempfile::tempdir().unwrap();
+    let demo = root().join("examples/demo.toml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args(["plot", demo.to_str().unwrap(), "--device", "hp7475a", "--simulate", "out.svg"])
+        .args(["--view", "--no-open", "--listen", "127.0.0.1:0", "--checkpoint", "demo.checkpoint"])
+        .current_dir(tmp.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut url = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut url).unwrap();
+    let url = url.trim().to_string();
+    let l = json(&get(&url, "/live?after=3").1);
+    assert!(l["drawn"].as_u64().unwrap() > 3 && l["ended"].is_null(), "{l}");
+    let post = |what: &str| {
+        let host = url.trim_start_matches("http://").trim_end_matches('/');
+        let mut s = TcpStream::connect(host).unwrap();
+        write!(s, "POST /control?do={what} HTTP/1.1\r\nHost: {host}\r\nContent-Length: 0\r\n\r\n").unwrap();
+        let mut text = String::new();
+        s.read_to_string(&mut text).unwrap();
+        json(text.split_once("\r\n\r\n").unwrap().1)
+    };
+    assert_eq!(post("pause")["paused"], true);
+    let shot = screenshot(&chrome, &format!("{url}?embed=1&travel=0"), &tmp.path().join("live.png"));
+    let (n_live, _) = ink(&shot, |_| true);
+    let v = view(&[demo.to_str().unwrap(), "--device", "hp7475a"], &root());
+    let whole = screenshot(&chrome, &format!("{}?embed=1&travel=0", v.url), &tmp.path().join("whole.png"));
+    let (n_whole, _) = ink(&whole, |_| true);
+    assert!(n_live > 100 && n_live < n_whole, "the plot so far: {n_live} ink pixels of {n_whole}");
+    assert_eq!(post("stop")["stopping"], true);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(tmp.path().join("demo.checkpoint").is_file(), "the checkpoint is kept");
+    println!("live view paused with {n_live} of {n_whole} ink pixels drawn; stopped from the page: exit 130");
+}

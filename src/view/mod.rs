@@ -20,6 +20,11 @@
 //!   a frame of the whole drawing (the median of five); `GET /report/wait` answers with that report
 //!   once there is one (at most a minute), so a test or a benchmark can wait on the browser.
 //!
+//! While a plot runs with `penplot plot … --view`, the same page follows it: `GET /live` says
+//! where the plot is ([`Live`]: the strokes the device has begun, the time left, paused or not,
+//! how it ended; `?after=N` answers once more than N strokes are drawn or the plot has ended) and `POST /control?do=pause|resume|stop` acts through the plot session — a stop is
+//! the same safe stop as Ctrl-C. A browser that closes changes nothing: the plot goes on.
+//!
 //! The library never prints: [`Viewer::bind`] says in [`Viewer::note`] when the asked-for port
 //! was taken and another chosen, and `main.rs` prints the URL.
 
@@ -44,6 +49,87 @@ pub struct Viewer {
     note: Option<String>,
     state: Arc<Mutex<State>>,
     report: Arc<(Mutex<Option<String>>, std::sync::Condvar)>,
+    live: Arc<Live>,
+}
+
+/// A plot the page follows, shared between the plot session (through its observer) and the page.
+#[derive(Debug, Default)]
+pub struct Live {
+    state: Mutex<LiveState>,
+    changed: std::sync::Condvar,
+    pause: std::sync::atomic::AtomicBool,
+    stop: std::sync::atomic::AtomicBool,
+}
+
+#[derive(Clone, Debug, Default)]
+struct LiveState {
+    active: bool,
+    drawn: usize,
+    stroke: usize,
+    strokes: usize,
+    sent: usize,
+    total: usize,
+    time_left_s: f64,
+    ended: Option<String>,
+}
+
+impl Live {
+    /// Where the plot is now ([`crate::session::Progress`]).
+    pub fn update(&self, p: &crate::session::Progress) {
+        let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        *st = LiveState {
+            active: true,
+            drawn: p.drawn,
+            stroke: p.stroke,
+            strokes: p.strokes,
+            sent: p.sent,
+            total: p.total,
+            time_left_s: p.time_left_s,
+            ended: None,
+        };
+        self.changed.notify_all();
+    }
+
+    /// The plot has ended, as `how` says (done, stopped, the error).
+    pub fn end(&self, how: &str) {
+        let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        st.active = true;
+        st.ended = Some(how.to_string());
+        self.changed.notify_all();
+    }
+
+    /// Waits (at most `limit`) until more than `after` strokes are drawn or the plot has ended.
+    fn wait_past(&self, after: usize, limit: std::time::Duration) {
+        let st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        let _ = self.changed.wait_timeout_while(st, limit, |s| s.drawn <= after && s.ended.is_none());
+    }
+
+    /// Whether the page asked to pause (until it asks to resume).
+    pub fn paused(&self) -> bool {
+        self.pause.load(std::sync::atomic::Ordering::SeqCst)
+    }
+
+    /// Whether the page asked to stop.
+    pub fn stopped(&self) -> bool {
+        self.stop.load(std::sync::atomic::Ordering::SeqCst)
+    }
+
+    fn json(&self) -> String {
+        let st = self.state.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        serde_json::json!({
+            "active": st.active,
+            "drawn": st.drawn,
+            "stroke": st.stroke,
+            "strokes": st.strokes,
+            "sent": st.sent,
+            "total": st.total,
+            "time_left_s": if st.time_left_s.is_finite() { st.time_left_s } else { 0.0 },
+            "paused": self.paused(),
+            "stopping": self.stopped(),
+            "ended": st.ended,
+        })
+        .to_string()
+    }
 }
 
 /// What the connections share: the input, the command line's options, the last good drawing.
@@ -114,12 +200,17 @@ impl Viewer {
         let addr = listener.local_addr().map_err(|e| Error::usage(format!("--listen {listen}: {e}")))?;
         let state = State { input: input.to_string(), opts, cache: None, last_good: None };
         let report = Arc::new((Mutex::new(None), std::sync::Condvar::new()));
-        Ok(Viewer { listener, addr, note, state: Arc::new(Mutex::new(state)), report })
+        Ok(Viewer { listener, addr, note, state: Arc::new(Mutex::new(state)), report, live: Arc::default() })
     }
 
     /// The page's address.
     pub fn url(&self) -> String {
         format!("http://{}/", self.addr)
+    }
+
+    /// The live state a plot session updates and the page's controls set.
+    pub fn live(&self) -> Arc<Live> {
+        Arc::clone(&self.live)
     }
 
     /// Something the user should know about the binding (a taken port), if any.
@@ -147,7 +238,8 @@ impl Viewer {
             let Ok(conn) = conn else { continue };
             let state = Arc::clone(&self.state);
             let report = Arc::clone(&self.report);
-            std::thread::spawn(move || handle(conn, &state, &report));
+            let live = Arc::clone(&self.live);
+            std::thread::spawn(move || handle(conn, &state, &report, &live));
         }
         Err(Error::device("the viewer's listener closed".to_string()))
     }
@@ -229,7 +321,12 @@ fn load_json(st: &mut State, q: &Query) -> Result<String> {
     drawing_json(&drawing, &st.input, &opts, &warnings)
 }
 
-fn handle(mut conn: TcpStream, state: &Mutex<State>, report: &(Mutex<Option<String>>, std::sync::Condvar)) {
+fn handle(
+    mut conn: TcpStream,
+    state: &Mutex<State>,
+    report: &(Mutex<Option<String>>, std::sync::Condvar),
+    live: &Live,
+) {
     let _ = conn.set_read_timeout(Some(std::time::Duration::from_secs(10)));
     let Ok(req) = http::read_request(&mut conn) else {
         let _ = http::respond(&mut conn, 400, "text/plain", b"bad request\n");
@@ -263,6 +360,34 @@ fn handle(mut conn: TcpStream, state: &Mutex<State>, report: &(Mutex<Option<Stri
             let body = drawing_for(state, query);
             http::respond(&mut conn, 200, "application/json", body.as_bytes())
         }
+        ("GET", "/live") => {
+            // `?after=N`: answer once more than N strokes are drawn or the plot ends (a long poll).
+            let after = http::query_pairs(query)
+                .into_iter()
+                .find(|(k, _)| k == "after")
+                .and_then(|(_, v)| v.parse().ok());
+            if let Some(n) = after {
+                live.wait_past(n, std::time::Duration::from_secs(30));
+            }
+            http::respond(&mut conn, 200, "application/json", live.json().as_bytes())
+        }
+        ("POST", "/control") => {
+            use std::sync::atomic::Ordering::SeqCst;
+            let what = http::query_pairs(query).into_iter().find(|(k, _)| k == "do").map(|(_, v)| v);
+            match what.as_deref() {
+                Some("pause") => live.pause.store(true, SeqCst),
+                Some("resume") => live.pause.store(false, SeqCst),
+                Some("stop") => {
+                    live.stop.store(true, SeqCst);
+                    live.pause.store(false, SeqCst);
+                }
+                _ => {
+                    let _ = http::respond(&mut conn, 400, "text/plain", b"do=pause|resume|stop\n");
+                    return;
+                }
+            }
+            http::respond(&mut conn, 200, "application/json", live.json().as_bytes())
+        }
         ("GET", "/report") => {
             let fields: Vec<String> = http::query_pairs(query)
                 .into_iter()
@@ -287,7 +412,7 @@ fn handle(mut conn: TcpStream, state: &Mutex<State>, report: &(Mutex<Option<Stri
             http::respond(&mut conn, 200, "application/json", body.as_bytes())
         }
         ("GET", _) => http::respond(&mut conn, 404, "text/plain", b"not found\n"),
-        _ => http::respond(&mut conn, 405, "text/plain", b"only GET\n"),
+        _ => http::respond(&mut conn, 405, "text/plain", b"GET, or POST /control\n"),
     };
 }
 
