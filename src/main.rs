@@ -1109,6 +1109,8 @@ fn plot(a: PlotArgs) -> Result<()> {
             Ok(_) => l.end("the plot is done"),
             Err(e) => l.end(&format!("the plot stopped: {e}")),
         }
+        // A page following the plot is told how it ended before the server goes.
+        l.wait_told(std::time::Duration::from_secs(5));
     }
     let done = result?;
     if let (Some(out), Some(n)) = (sheet, done.sheet_strokes) {

@@ -483,3 +483,43 @@ fn in_a_browser_plot_view_shows_the_plot_so_far_and_pause_and_stop_act() {
     assert!(tmp.path().join("demo.checkpoint").is_file(), "the checkpoint is kept");
     println!("live view paused with {n_live} of {n_whole} ink pixels drawn; stopped from the page: exit 130");
 }
+
+/// In a browser: the page opened on a plot in progress follows it to the end — once the plot is
+/// done its screenshot shows the whole drawing, as `penplot view` of the same input does.
+#[test]
+fn in_a_browser_plot_view_follows_a_simulated_plot_to_the_end() {
+    let chrome = chromium_or_skip!();
+    let tmp = tempfile::tempdir().unwrap();
+    let demo = root().join("examples/demo.toml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args([
+            "plot",
+            demo.to_str().unwrap(),
+            "--device",
+            "hp7475a",
+            "--simulate",
+            "out.svg",
+            "--speed",
+            "2",
+        ])
+        .args(["--view", "--no-open", "--listen", "127.0.0.1:0"])
+        .current_dir(tmp.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut url = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut url).unwrap();
+    let url = url.trim().to_string();
+    // The page long-polls while the plot runs, which holds the browser's virtual time: the
+    // screenshot comes once the page has seen the end (the server stays until it has).
+    let end = screenshot(&chrome, &format!("{url}?embed=1&travel=0"), &tmp.path().join("end.png"));
+    assert!(child.wait().unwrap().success());
+    let v = view(&[demo.to_str().unwrap(), "--device", "hp7475a"], &root());
+    let whole = screenshot(&chrome, &format!("{}?embed=1&travel=0", v.url), &tmp.path().join("whole.png"));
+    let (n_end, _) = ink(&end, |_| true);
+    let (n_whole, _) = ink(&whole, |_| true);
+    let share = n_end as f64 / n_whole as f64;
+    assert!((0.97..1.03).contains(&share), "at the end the page shows {n_end} ink pixels of {n_whole}");
+    println!("live view at the end of the plot: {share:.3} of the whole drawing's ink");
+}

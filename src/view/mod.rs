@@ -22,7 +22,8 @@
 //!
 //! While a plot runs with `penplot plot … --view`, the same page follows it: `GET /live` says
 //! where the plot is ([`Live`]: the strokes the device has begun, the time left, paused or not,
-//! how it ended; `?after=N` answers once more than N strokes are drawn or the plot has ended) and `POST /control?do=pause|resume|stop` acts through the plot session — a stop is
+//! how it ended; `?after=N&paused=0|1` answers once more than N strokes are drawn, the plot has
+//! ended or the pause has changed — a long poll, so a page follows without polling on a clock) and `POST /control?do=pause|resume|stop` acts through the plot session — a stop is
 //! the same safe stop as Ctrl-C. A browser that closes changes nothing: the plot goes on.
 //!
 //! The library never prints: [`Viewer::bind`] says in [`Viewer::note`] when the asked-for port
@@ -59,6 +60,8 @@ pub struct Live {
     changed: std::sync::Condvar,
     pause: std::sync::atomic::AtomicBool,
     stop: std::sync::atomic::AtomicBool,
+    /// A page has asked where the plot is (it is being followed).
+    followed: std::sync::atomic::AtomicBool,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -71,6 +74,8 @@ struct LiveState {
     total: usize,
     time_left_s: f64,
     ended: Option<String>,
+    /// A page has been told how the plot ended.
+    told_end: bool,
 }
 
 impl Live {
@@ -86,6 +91,7 @@ impl Live {
             total: p.total,
             time_left_s: p.time_left_s,
             ended: None,
+            told_end: false,
         };
         self.changed.notify_all();
     }
@@ -98,10 +104,23 @@ impl Live {
         self.changed.notify_all();
     }
 
-    /// Waits (at most `limit`) until more than `after` strokes are drawn or the plot has ended.
-    fn wait_past(&self, after: usize, limit: std::time::Duration) {
+    /// After [`Live::end`]: if a page has been following the plot, waits (at most `limit`) until it
+    /// has been told how it ended, so that it shows the end rather than a vanished server.
+    pub fn wait_told(&self, limit: std::time::Duration) {
+        if !self.followed.load(std::sync::atomic::Ordering::SeqCst) {
+            return;
+        }
         let st = self.state.lock().unwrap_or_else(|e| e.into_inner());
-        let _ = self.changed.wait_timeout_while(st, limit, |s| s.drawn <= after && s.ended.is_none());
+        let _ = self.changed.wait_timeout_while(st, limit, |s| !s.told_end);
+    }
+
+    /// Waits (at most `limit`) until more than `after` strokes are drawn, the plot has ended, or
+    /// the pause is no longer `paused`.
+    fn wait_past(&self, after: usize, paused: bool, limit: std::time::Duration) {
+        let st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        let _ = self.changed.wait_timeout_while(st, limit, |s| {
+            s.drawn <= after && s.ended.is_none() && self.paused() == paused
+        });
     }
 
     /// Whether the page asked to pause (until it asks to resume).
@@ -115,7 +134,15 @@ impl Live {
     }
 
     fn json(&self) -> String {
-        let st = self.state.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        self.followed.store(true, std::sync::atomic::Ordering::SeqCst);
+        let st = {
+            let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+            if st.ended.is_some() && !st.told_end {
+                st.told_end = true;
+                self.changed.notify_all();
+            }
+            st.clone()
+        };
         serde_json::json!({
             "active": st.active,
             "drawn": st.drawn,
@@ -361,19 +388,20 @@ fn handle(
             http::respond(&mut conn, 200, "application/json", body.as_bytes())
         }
         ("GET", "/live") => {
-            // `?after=N`: answer once more than N strokes are drawn or the plot ends (a long poll).
-            let after = http::query_pairs(query)
-                .into_iter()
-                .find(|(k, _)| k == "after")
-                .and_then(|(_, v)| v.parse().ok());
+            // `?after=N&paused=0|1`: answer once more than N strokes are drawn, the plot ends or
+            // the pause changes (a long poll).
+            let q = http::query_pairs(query);
+            let after = q.iter().find(|(k, _)| k == "after").and_then(|(_, v)| v.parse().ok());
+            let paused = q.iter().any(|(k, v)| k == "paused" && v == "1");
             if let Some(n) = after {
-                live.wait_past(n, std::time::Duration::from_secs(30));
+                live.wait_past(n, paused, std::time::Duration::from_secs(30));
             }
             http::respond(&mut conn, 200, "application/json", live.json().as_bytes())
         }
         ("POST", "/control") => {
             use std::sync::atomic::Ordering::SeqCst;
             let what = http::query_pairs(query).into_iter().find(|(k, _)| k == "do").map(|(_, v)| v);
+            let guard = live.state.lock().unwrap_or_else(|e| e.into_inner());
             match what.as_deref() {
                 Some("pause") => live.pause.store(true, SeqCst),
                 Some("resume") => live.pause.store(false, SeqCst),
@@ -382,10 +410,13 @@ fn handle(
                     live.pause.store(false, SeqCst);
                 }
                 _ => {
+                    drop(guard);
                     let _ = http::respond(&mut conn, 400, "text/plain", b"do=pause|resume|stop\n");
                     return;
                 }
             }
+            live.changed.notify_all();
+            drop(guard);
             http::respond(&mut conn, 200, "application/json", live.json().as_bytes())
         }
         ("GET", "/report") => {
