@@ -1109,7 +1109,7 @@ fn plot(a: PlotArgs) -> Result<()> {
             Ok(_) => l.end("the plot is done"),
             Err(e) => l.end(&format!("the plot stopped: {e}")),
         }
-        // A page following the plot is told how it ended before the server goes.
+        // A page following the plot (or opening late) is told how it ended before the server goes.
         l.wait_told(std::time::Duration::from_secs(5));
     }
     let done = result?;

@@ -1007,6 +1007,26 @@ fn a_line_the_firmware_refuses_stops_the_plot_naming_it() {
     println!("refused line: exit 3, `{}`; with the profile fixed: {blocks} strokes drawn", lines[0]);
 }
 
+/// Plots the demo on `fw`, resets the firmware (Ctrl-X on its line) a fifth of the way, and checks
+/// the plot stopped as a device stop with its checkpoint (`checkpoint`, in `work`) kept. Returns the
+/// plot's arguments (to resume with) and what it said.
+fn reset_in_mid_demo(fw: &mut Firmware, work: &Path, checkpoint: &str) -> (Vec<String>, String) {
+    let demo = root().join("examples/demo.toml");
+    let args: Vec<String> =
+        ["plot", demo.to_str().unwrap(), "--device", "grbl-servo", "--checkpoint", checkpoint]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let child = fw.penplot(&refs, work);
+    fw.wait_log("a fifth of the demo", |l| l.blocks() >= 90);
+    fw.tty.write_all(&[0x18]).unwrap();
+    let (code, err) = finish(child);
+    assert_eq!(code, 3, "a reset is a device stop: {err}");
+    assert!(work.join(checkpoint).is_file(), "a checkpoint was left: {err}");
+    (args, err)
+}
+
 /// The firmware reset in mid-plot (Ctrl-X on its line, as a reset button or a power dip does):
 /// penplot notices (`ALARM:3`, a reset in motion, or the banner), says so in one line and keeps
 /// its checkpoint; `--resume` finds
@@ -1021,12 +1041,7 @@ fn a_firmware_reset_mid_plot_is_found_and_the_plot_resumes() {
     let demo = root().join("examples/demo.toml");
     let demo = demo.to_str().unwrap();
     let gcode = gcode_of(demo, "grbl-servo", work.path());
-    let args = ["plot", demo, "--device", "grbl-servo", "--checkpoint", "reset.checkpoint"];
-    let child = fw.penplot(&args, work.path());
-    fw.wait_log("a fifth of the demo", |l| l.blocks() >= 90);
-    fw.tty.write_all(&[0x18]).unwrap();
-    let (code, err) = finish(child);
-    assert_eq!(code, 3, "a reset is a device stop: {err}");
+    let (args, err) = reset_in_mid_demo(&mut fw, work.path(), "reset.checkpoint");
     let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
     assert_eq!(lines.len(), 1, "one line: {err}");
     // Grbl reset in motion says `ALARM:3` before its banner: either is the reset found.
@@ -1034,9 +1049,8 @@ fn a_firmware_reset_mid_plot_is_found_and_the_plot_resumes() {
         (lines[0].contains("restarted") || lines[0].contains("ALARM:3")) && lines[0].contains("--resume"),
         "{err}"
     );
-    assert!(work.path().join("reset.checkpoint").is_file(), "a checkpoint was left");
     let blocks_before = Log::parse(&fw.exec_log()).blocks();
-    let mut resume = args.to_vec();
+    let mut resume: Vec<&str> = args.iter().map(String::as_str).collect();
     resume.push("--resume");
     let (code, err) = finish(fw.penplot(&resume, work.path()));
     assert_eq!(code, 0, "--resume: {err}");
@@ -1058,20 +1072,12 @@ fn a_resume_after_a_reset_homes_a_machine_with_homing() {
     let _one = serial();
     let mut fw = Firmware::start(build, &[]);
     let work = tempfile::tempdir().unwrap();
-    let demo = root().join("examples/demo.toml");
-    let demo = demo.to_str().unwrap();
-    let args = ["plot", demo, "--device", "grbl-servo", "--checkpoint", "homing.checkpoint"];
-    let child = fw.penplot(&args, work.path());
-    fw.wait_log("a fifth of the demo", |l| l.blocks() >= 90);
-    fw.tty.write_all(&[0x18]).unwrap();
-    let (code, err) = finish(child);
-    assert_eq!(code, 3, "a reset is a device stop: {err}");
-    assert!(work.path().join("homing.checkpoint").is_file(), "a checkpoint was left: {err}");
+    let (args, _) = reset_in_mid_demo(&mut fw, work.path(), "homing.checkpoint");
     // Homing on, as on a machine with switches (Grbl takes settings in Alarm).
     fw.tty.write_all(b"$22=1\n").unwrap();
     fw.expect_line(|l| l == "ok", "$22=1");
     let drawn_before = Log::parse(&fw.exec_log()).segments().iter().filter(|s| s.2).count();
-    let mut resume = args.to_vec();
+    let mut resume: Vec<&str> = args.iter().map(String::as_str).collect();
     resume.push("--resume");
     let (code, err) = finish(fw.penplot(&resume, work.path()));
     assert_eq!(code, 3, "homing failed: {err}");
@@ -1096,14 +1102,7 @@ fn a_soft_limit_stops_the_plot_naming_the_line() {
     let _one = serial();
     let mut fw = Firmware::start_with(build, &[], Some(250));
     let work = tempfile::tempdir().unwrap();
-    let demo = root().join("examples/demo.toml");
-    let demo = demo.to_str().unwrap();
-    let args = ["plot", demo, "--device", "grbl-servo", "--checkpoint", "soft.checkpoint"];
-    let child = fw.penplot(&args, work.path());
-    fw.wait_log("a fifth of the demo", |l| l.blocks() >= 90);
-    fw.tty.write_all(&[0x18]).unwrap();
-    let (code, err) = finish(child);
-    assert_eq!(code, 3, "a reset is a device stop: {err}");
+    let (args, _) = reset_in_mid_demo(&mut fw, work.path(), "soft.checkpoint");
     // Homing seeks slowly ($25, mm/min): the switch is 3 s of firmware time away, the end of the
     // search quarter of an hour. The cycle's main loop sees the switch by polling; starved by the
     // host (the harness's PATCH 5), at the default 500 mm/min it could miss the whole search
@@ -1112,7 +1111,7 @@ fn a_soft_limit_stops_the_plot_naming_the_line() {
         fw.tty.write_all(format!("{s}\n").as_bytes()).unwrap();
         fw.expect_line(|l| l == "ok", s);
     }
-    let mut resume = args.to_vec();
+    let mut resume: Vec<&str> = args.iter().map(String::as_str).collect();
     resume.push("--resume");
     let (code, err) = finish(fw.penplot(&resume, work.path()));
     assert_eq!(code, 3, "a soft limit is a device stop: {err}");

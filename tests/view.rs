@@ -226,14 +226,13 @@ fn screenshot(chrome: &Path, url: &str, out: &Path) -> tiny_skia::Pixmap {
     tiny_skia::Pixmap::load_png(out).unwrap()
 }
 
-/// Pixels whose darkest channel is below 200 (ink on white) matching `keep`: their count and box.
-fn ink(p: &tiny_skia::Pixmap, keep: impl Fn([u8; 3]) -> bool) -> (usize, [f64; 4]) {
+/// The pixels whose colour `keep` takes: their count and box.
+fn pixels(p: &tiny_skia::Pixmap, keep: impl Fn([u8; 3]) -> bool) -> (usize, [f64; 4]) {
     let (mut n, mut b) = (0, [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY]);
     for y in 0..p.height() {
         for x in 0..p.width() {
             let c = p.pixel(x, y).unwrap().demultiply();
-            let rgb = [c.red(), c.green(), c.blue()];
-            if rgb.iter().min().copied().unwrap_or(255) < 200 && keep(rgb) {
+            if keep([c.red(), c.green(), c.blue()]) {
                 n += 1;
                 b = [
                     b[0].min(x as f64),
@@ -245,6 +244,11 @@ fn ink(p: &tiny_skia::Pixmap, keep: impl Fn([u8; 3]) -> bool) -> (usize, [f64; 4
         }
     }
     (n, b)
+}
+
+/// Ink (the darkest channel below 200, on white) that `keep` takes: its count and box.
+fn ink(p: &tiny_skia::Pixmap, keep: impl Fn([u8; 3]) -> bool) -> (usize, [f64; 4]) {
+    pixels(p, |c| c.iter().min().copied().unwrap_or(255) < 200 && keep(c))
 }
 
 #[test]
@@ -260,24 +264,7 @@ fn in_a_browser_the_drawing_lands_where_the_preview_puts_it_and_layers_and_the_s
     let shot = screenshot(&chrome, &format!("{}?embed=1&travel=0", v.url), &tmp.path().join("all.png"));
     // The sheet is the white on the grey: its box in pixels is the page, pw × ph mm.
     let sheet = ink(&shot, |_| true).1;
-    let (_, white) = {
-        let (mut n, mut b) = (0usize, [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY]);
-        for y in 0..shot.height() {
-            for x in 0..shot.width() {
-                let c = shot.pixel(x, y).unwrap().demultiply();
-                if c.red() == 255 && c.green() == 255 && c.blue() == 255 {
-                    n += 1;
-                    b = [
-                        b[0].min(x as f64),
-                        b[1].min(y as f64),
-                        b[2].max(x as f64 + 1.0),
-                        b[3].max(y as f64 + 1.0),
-                    ];
-                }
-            }
-        }
-        (n, b)
-    };
+    let (_, white) = pixels(&shot, |c| c == [255, 255, 255]);
     let s = (white[2] - white[0]) / pw;
     assert!(((white[3] - white[1]) / ph - s).abs() < 0.02 * s, "the sheet keeps its proportions: {white:?}");
     assert!(sheet[0] >= white[0] && sheet[2] <= white[2], "the ink is on the sheet");
@@ -384,33 +371,32 @@ fn random_lines_10k_opens_quickly() {
     println!("random_lines_10k.svg: the viewer started and served the drawing in {secs:.2} s");
 }
 
-/// `penplot plot … --simulate … --view`: the page's live state follows the simulated plot to its
-/// end, the strokes drawn never going back.
-#[test]
-fn plot_view_follows_a_simulated_plot_to_the_end() {
-    let tmp = tempfile::tempdir().unwrap();
+/// Starts `penplot plot examples/demo.toml --device hp7475a --simulate out.svg ARGS --view` in
+/// `cwd` and waits for the page's address it prints.
+fn plot_view(args: &[&str], cwd: &Path) -> (Child, String) {
     let demo = root().join("examples/demo.toml");
     let mut child = Command::new(env!("CARGO_BIN_EXE_penplot"))
-        .args([
-            "plot",
-            demo.to_str().unwrap(),
-            "--device",
-            "hp7475a",
-            "--simulate",
-            "out.svg",
-            "--speed",
-            "20",
-        ])
+        .args(["plot", demo.to_str().unwrap(), "--device", "hp7475a", "--simulate", "out.svg"])
+        .args(args)
         .args(["--view", "--no-open", "--listen", "127.0.0.1:0"])
-        .current_dir(tmp.path())
+        .current_dir(cwd)
         .stdout(Stdio::piped())
-        .stderr(Stdio::null())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     let mut url = String::new();
     BufReader::new(child.stdout.take().unwrap()).read_line(&mut url).unwrap();
     let url = url.trim().to_string();
     assert!(url.starts_with("http://127.0.0.1:"), "{url}");
+    (child, url)
+}
+
+/// `penplot plot … --simulate … --view`: the page's live state follows the simulated plot to its
+/// end, the strokes drawn never going back.
+#[test]
+fn plot_view_follows_a_simulated_plot_to_the_end() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (mut child, url) = plot_view(&["--speed", "20"], tmp.path());
     let strokes = json(&get(&url, "/drawing.json").1)["stats"]["paths"].as_u64().unwrap();
     let (mut seen, mut after, mut ended) = (Vec::new(), 0u64, None);
     // Each answer comes once more is drawn, or at the end; the server goes with the process.
@@ -449,17 +435,7 @@ fn in_a_browser_plot_view_shows_the_plot_so_far_and_pause_and_stop_act() {
     let chrome = chromium_or_skip!();
     let tmp = tempfile::tempdir().unwrap();
     let demo = root().join("examples/demo.toml");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_penplot"))
-        .args(["plot", demo.to_str().unwrap(), "--device", "hp7475a", "--simulate", "out.svg"])
-        .args(["--view", "--no-open", "--listen", "127.0.0.1:0", "--checkpoint", "demo.checkpoint"])
-        .current_dir(tmp.path())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut url = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut url).unwrap();
-    let url = url.trim().to_string();
+    let (child, url) = plot_view(&["--checkpoint", "demo.checkpoint"], tmp.path());
     let l = json(&get(&url, "/live?after=3").1);
     assert!(l["drawn"].as_u64().unwrap() > 3 && l["ended"].is_null(), "{l}");
     let post = |what: &str| {
@@ -484,35 +460,24 @@ fn in_a_browser_plot_view_shows_the_plot_so_far_and_pause_and_stop_act() {
     println!("live view paused with {n_live} of {n_whole} ink pixels drawn; stopped from the page: exit 130");
 }
 
-/// In a browser: the page opened on a plot in progress follows it to the end — once the plot is
-/// done its screenshot shows the whole drawing, as `penplot view` of the same input does.
+/// In a browser: the page of a plot that has just ended shows the whole drawing, as `penplot view`
+/// of the same input does (the server stays until a page has been told how the plot ended).
 #[test]
 fn in_a_browser_plot_view_follows_a_simulated_plot_to_the_end() {
     let chrome = chromium_or_skip!();
     let tmp = tempfile::tempdir().unwrap();
     let demo = root().join("examples/demo.toml");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_penplot"))
-        .args([
-            "plot",
-            demo.to_str().unwrap(),
-            "--device",
-            "hp7475a",
-            "--simulate",
-            "out.svg",
-            "--speed",
-            "2",
-        ])
-        .args(["--view", "--no-open", "--listen", "127.0.0.1:0"])
-        .current_dir(tmp.path())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut url = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut url).unwrap();
-    let url = url.trim().to_string();
-    // The page long-polls while the plot runs, which holds the browser's virtual time: the
-    // screenshot comes once the page has seen the end (the server stays until it has).
+    let (mut child, url) = plot_view(&["--speed", "20"], tmp.path());
+    // To the end of the plot (the test's own long polls do not count as the page's), then the
+    // page, which the server waits for before it goes: it shows how the plot ended.
+    let mut after = 0;
+    loop {
+        let l = json(&get(&url, &format!("/live?after={after}")).1);
+        if l["ended"].is_string() {
+            break;
+        }
+        after = l["drawn"].as_u64().unwrap();
+    }
     let end = screenshot(&chrome, &format!("{url}?embed=1&travel=0"), &tmp.path().join("end.png"));
     assert!(child.wait().unwrap().success());
     let v = view(&[demo.to_str().unwrap(), "--device", "hp7475a"], &root());

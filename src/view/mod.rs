@@ -60,8 +60,6 @@ pub struct Live {
     changed: std::sync::Condvar,
     pause: std::sync::atomic::AtomicBool,
     stop: std::sync::atomic::AtomicBool,
-    /// A page has asked where the plot is (it is being followed).
-    followed: std::sync::atomic::AtomicBool,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -104,12 +102,10 @@ impl Live {
         self.changed.notify_all();
     }
 
-    /// After [`Live::end`]: if a page has been following the plot, waits (at most `limit`) until it
-    /// has been told how it ended, so that it shows the end rather than a vanished server.
+    /// After [`Live::end`]: waits (at most `limit`) until a page has been told how the plot
+    /// ended, so that a page following it — or opening late — shows the end rather than a
+    /// vanished server.
     pub fn wait_told(&self, limit: std::time::Duration) {
-        if !self.followed.load(std::sync::atomic::Ordering::SeqCst) {
-            return;
-        }
         let st = self.state.lock().unwrap_or_else(|e| e.into_inner());
         let _ = self.changed.wait_timeout_while(st, limit, |s| !s.told_end);
     }
@@ -133,11 +129,11 @@ impl Live {
         self.stop.load(std::sync::atomic::Ordering::SeqCst)
     }
 
-    fn json(&self) -> String {
-        self.followed.store(true, std::sync::atomic::Ordering::SeqCst);
+    /// The state as JSON; `page`: for the page (which then counts as told of an end).
+    fn json(&self, page: bool) -> String {
         let st = {
             let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
-            if st.ended.is_some() && !st.told_end {
+            if page && st.ended.is_some() && !st.told_end {
                 st.told_end = true;
                 self.changed.notify_all();
             }
@@ -396,7 +392,8 @@ fn handle(
             if let Some(n) = after {
                 live.wait_past(n, paused, std::time::Duration::from_secs(30));
             }
-            http::respond(&mut conn, 200, "application/json", live.json().as_bytes())
+            let page = q.iter().any(|(k, v)| k == "page" && v == "1");
+            http::respond(&mut conn, 200, "application/json", live.json(page).as_bytes())
         }
         ("POST", "/control") => {
             use std::sync::atomic::Ordering::SeqCst;
@@ -417,7 +414,7 @@ fn handle(
             }
             live.changed.notify_all();
             drop(guard);
-            http::respond(&mut conn, 200, "application/json", live.json().as_bytes())
+            http::respond(&mut conn, 200, "application/json", live.json(false).as_bytes())
         }
         ("GET", "/report") => {
             let fields: Vec<String> = http::query_pairs(query)
