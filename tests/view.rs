@@ -428,8 +428,9 @@ fn plot_view_follows_a_simulated_plot_to_the_end() {
 }
 
 /// In a browser: a plot followed live is paused from the page (the plotter holds, the page shows
-/// what is drawn so far: some of the drawing, not all), then stopped from it — the same safe stop
-/// as Ctrl-C: exit 130, the checkpoint kept.
+/// what is drawn so far: some of the drawing, not all); with the browser closed it is resumed and
+/// goes on; then it is stopped from the page — the same safe stop as Ctrl-C: exit 130, the
+/// checkpoint kept.
 #[test]
 fn in_a_browser_plot_view_shows_the_plot_so_far_and_pause_and_stop_act() {
     let chrome = chromium_or_skip!();
@@ -453,6 +454,9 @@ fn in_a_browser_plot_view_shows_the_plot_so_far_and_pause_and_stop_act() {
     let whole = screenshot(&chrome, &format!("{}?embed=1&travel=0", v.url), &tmp.path().join("whole.png"));
     let (n_whole, _) = ink(&whole, |_| true);
     assert!(n_live > 100 && n_live < n_whole, "the plot so far: {n_live} ink pixels of {n_whole}");
+    // The browser has closed (its screenshot taken): resumed, the plot goes on — more is drawn.
+    let drawn = post("resume")["drawn"].as_u64().unwrap();
+    assert!(json(&get(&url, &format!("/live?after={drawn}")).1)["drawn"].as_u64().unwrap() > drawn);
     assert_eq!(post("stop")["stopping"], true);
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
