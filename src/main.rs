@@ -622,6 +622,22 @@ macro_rules! out {
     }};
 }
 
+/// Binds the viewer of `input` at `listen`, loads the drawing once (a bad input is refused here),
+/// says if the port moved, prints the page's address and opens it unless `no_open`.
+fn start_viewer(listen: &str, input: &str, opts: Options, no_open: bool) -> Result<penplot::view::Viewer> {
+    let viewer = penplot::view::Viewer::bind(listen, input, opts)?;
+    viewer.check()?;
+    if let Some(n) = viewer.note() {
+        eprintln!("penplot: {n}");
+    }
+    let url = viewer.url();
+    out!("{url}");
+    if !no_open {
+        open_browser(&url);
+    }
+    Ok(viewer)
+}
+
 fn warn(warnings: &[String]) {
     for w in warnings {
         eprintln!("penplot: warning: {w}");
@@ -766,17 +782,8 @@ fn run(cli: Cli) -> Result<()> {
             svg.apply(&mut opts)?;
             opts.fit = fit;
             opts.margin = margin;
-            let viewer = penplot::view::Viewer::bind(&listen, &input, opts)?;
-            viewer.check()?;
-            if let Some(n) = viewer.note() {
-                eprintln!("penplot: {n}");
-            }
-            let url = viewer.url();
-            out!("{url}");
-            if !no_open {
-                open_browser(&url);
-            }
-            eprintln!("penplot: viewing {input} at {url} (Ctrl-C to stop)");
+            let viewer = start_viewer(&listen, &input, opts, no_open)?;
+            eprintln!("penplot: viewing {input} at {} (Ctrl-C to stop)", viewer.url());
             viewer.serve()
         }
         Command::Simulate { dev, pty, render, idle, speed } => {
@@ -1057,16 +1064,7 @@ fn plot(a: PlotArgs) -> Result<()> {
     warn(&w);
     // The page following the plot: the same input and options, so the same strokes in the same order.
     let live = if a.view {
-        let viewer = penplot::view::Viewer::bind(&a.listen, &a.input, opts.clone())?;
-        viewer.check()?;
-        if let Some(n) = viewer.note() {
-            eprintln!("penplot: {n}");
-        }
-        let url = viewer.url();
-        out!("{url}");
-        if !a.no_open {
-            open_browser(&url);
-        }
+        let viewer = start_viewer(&a.listen, &a.input, opts.clone(), a.no_open)?;
         let live = viewer.live();
         std::thread::spawn(move || viewer.serve());
         Some(live)

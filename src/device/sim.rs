@@ -387,6 +387,8 @@ impl Simulator {
         // came in) — not when the loop next looks.
         let motors = cfg.motors.is_some();
         let mut wire: VecDeque<u8> = VecDeque::new();
+        // What came off the wire in this turn of the loop.
+        let mut arrived_now: Vec<u8> = Vec::new();
         let mut wire_credit = 0.0f64;
         let mut wire_last = Instant::now();
         let mut arrived: VecDeque<Instant> = VecDeque::new();
@@ -422,7 +424,7 @@ impl Simulator {
             };
             let mut replies: Vec<u8> = Vec::new();
             let mut unplug = false;
-            let incoming: Vec<u8> = if motors {
+            let incoming: &[u8] = if motors {
                 wire.extend(&inbuf[..n]);
                 let now = Instant::now();
                 wire_credit += now.duration_since(wire_last).as_secs_f64() * cfg.rate;
@@ -432,11 +434,13 @@ impl Simulator {
                 if wire.is_empty() {
                     wire_credit = wire_credit.min(1.0);
                 }
-                wire.drain(..k).collect()
+                arrived_now.clear();
+                arrived_now.extend(wire.drain(..k));
+                &arrived_now
             } else {
-                inbuf[..n].to_vec()
+                &inbuf[..n]
             };
-            for &b in &incoming {
+            for &b in incoming {
                 rep.received += 1;
                 let at = rep.received;
                 if silent || f.silent_at.is_some_and(|s| at >= s) {

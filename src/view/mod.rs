@@ -243,15 +243,8 @@ impl Viewer {
 
     /// Loads the drawing once, so that a bad input is refused before the page is offered.
     pub fn check(&self) -> Result<()> {
-        let mut st = lock(&self.state);
-        let version = version_of(&st.input);
-        let json = load_json(&mut st, &Query::default())?;
-        // The page's first request asks for just this: served from the cache, not loaded again.
-        if let Some(v) = version {
-            st.cache = Some((Query::default().key(), v, json.clone()));
-        }
-        st.last_good = Some(json);
-        Ok(())
+        // Cached: the page's first request asks for just this, and is not loaded again.
+        lock(&self.state).drawing(&Query::default()).map(|_| ())
     }
 
     /// Serves until the process ends, one thread per connection. Returns only if the listener
@@ -452,21 +445,28 @@ fn drawing_for(state: &Mutex<State>, query: &str) -> String {
         Ok(q) => q,
         Err(e) => return with_error(st.last_good.as_deref(), &e),
     };
-    let version = version_of(&st.input);
-    if let (Some((key, v, json)), Some(now)) = (&st.cache, version) {
-        if *key == q.key() && *v == now {
-            return json.clone();
-        }
-    }
-    match load_json(&mut st, &q) {
-        Ok(json) => {
-            if let Some(v) = version {
-                st.cache = Some((q.key(), v, json.clone()));
-            }
-            st.last_good = Some(json.clone());
-            json
-        }
+    match st.drawing(&q) {
+        Ok(json) => json,
         Err(e) => with_error(st.last_good.as_deref(), &e.message),
+    }
+}
+
+impl State {
+    /// The drawing for `q` as JSON: from the cache while the input and the query are unchanged,
+    /// else loaded (and cached, and kept as the last good one).
+    fn drawing(&mut self, q: &Query) -> Result<String> {
+        let version = version_of(&self.input);
+        if let (Some((key, v, json)), Some(now)) = (&self.cache, version) {
+            if *key == q.key() && *v == now {
+                return Ok(json.clone());
+            }
+        }
+        let json = load_json(self, q)?;
+        if let Some(v) = version {
+            self.cache = Some((q.key(), v, json.clone()));
+        }
+        self.last_good = Some(json.clone());
+        Ok(json)
     }
 }
 
