@@ -125,9 +125,24 @@ pub fn load(path: &str, opts: &Options) -> Result<(Drawing, Vec<String>)> {
     load_full(path, opts).map(|l| (l.drawing, l.warnings))
 }
 
+/// Refuses `--text native` for a device that does not speak HP-GL (labels are drawn by an HP
+/// plotter's own font; without a device, a preview draws that font).
+fn check_text_mode(opts: &Options) -> Result<()> {
+    if opts.text == crate::input::svg::TextMode::Native {
+        if let Some(p) = device(opts)?.filter(|p| !matches!(p.language, Language::Hpgl | Language::Hpgl2)) {
+            return Err(Error::usage(format!(
+                "--text native: labels are drawn by an HP-GL plotter's own font, and `{}` does not speak HP-GL: use --text stroke",
+                p.name
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// [`load`], with the scene's similarity dimensions.
 pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
     let kind = input_kind(path)?;
+    check_text_mode(opts)?;
     let bytes = read_input(path)?;
     let mut warnings = Vec::new();
     let mut dimensions = Vec::new();
@@ -141,7 +156,7 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
                 svg_occlude: opts.occlude,
             };
             let mut scene = Scene::parse_with(&text, path, &scene_opts)?;
-            scene.svg_text = opts.text;
+            scene.set_text_mode(opts.text);
             warnings.extend(scene.warnings.iter().cloned());
             dimensions =
                 scene.items.iter().filter_map(|i| i.dimension.map(|d| (i.label.clone(), d))).collect();
@@ -278,6 +293,15 @@ fn writer_warnings(clipped: usize, _dropped: usize, paper: &str, profile: &Profi
     w
 }
 
+/// What to say of labels an HP-GL writer drew as strokes ([`output::HpglReport::labels_as_strokes`]).
+fn label_warning(as_strokes: usize, paper: &str) -> Option<String> {
+    (as_strokes > 0).then(|| {
+        format!(
+            "{as_strokes} label(s) reach beyond the {paper} paper's plottable area (or would be drawn mirrored): drawn as strokes of the plotter's font and clipped, not sent as labels"
+        )
+    })
+}
+
 /// A G-code plot on a page: through the device's mapping when one is given, else flipped (machine y
 /// up, page y down) on a page that fits it with a 10 mm margin.
 fn gcode_drawing(
@@ -350,14 +374,15 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
         Language::Hpgl2 => {
             let base = if opts.pe_base32 { output::PeBase::B32 } else { output::PeBase::B64 };
             let (bytes, r) = output::pe::write_hpgl2_report(drawing, &map, base, profile.resolution());
-            Ok((bytes, writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile)))
+            let mut w = writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile);
+            w.extend(label_warning(r.labels_as_strokes, &paper.name));
+            Ok((bytes, w))
         }
         Language::Hpgl => {
             let (text, r) = output::write_hpgl(drawing, &profile, &map);
-            Ok((
-                text.into_bytes(),
-                writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile),
-            ))
+            let mut w = writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile);
+            w.extend(label_warning(r.labels_as_strokes, &paper.name));
+            Ok((text.into_bytes(), w))
         }
     }
 }
@@ -497,19 +522,30 @@ pub const LABEL_MARGIN_MM: f64 = 10.0;
 /// ```
 pub fn label(text: &str, style: &crate::text::TextStyle, opts: &Options) -> Result<(Drawing, Vec<String>)> {
     use crate::geom::{PageSize, Point, Rect};
+    check_text_mode(opts)?;
     let mut st = *style;
     st.anchor = crate::text::Anchor::Top;
-    let set = crate::text::layout(text, Point::ZERO, &st)?;
-    let ink = set.strokes.iter().fold(Rect::EMPTY, |r, s| r.union(&s.bounds()));
+    let mut drawing = Drawing::new(PageSize::new(1.0, 1.0));
+    let warnings = if opts.text == crate::input::svg::TextMode::Native {
+        // The plotter's own font: the page holds the labels' cells (their ink is the plotter's).
+        let set = crate::text::native::layout_native(text, Point::ZERO, &st)?;
+        for s in set.strokes {
+            drawing.add(1, s);
+        }
+        drawing.layer_mut(1).labels.extend(set.labels);
+        set.warnings
+    } else {
+        let set = crate::text::layout(text, Point::ZERO, &st)?;
+        for s in set.strokes {
+            drawing.add(1, s);
+        }
+        set.warnings
+    };
+    let ink = drawing.bounds();
     let ink = if ink.is_empty() { Rect::from_corners(Point::ZERO, Point::splat(st.size)) } else { ink };
     let m = LABEL_MARGIN_MM;
-    let page = PageSize::new(ink.width() + 2.0 * m, ink.height() + 2.0 * m);
-    let mut drawing = Drawing::new(page);
-    let shift = Point::splat(m) - ink.min;
-    for mut s in set.strokes {
-        s.points.iter_mut().for_each(|p| *p += shift);
-        drawing.add(1, s);
-    }
+    drawing.page = PageSize::new(ink.width() + 2.0 * m, ink.height() + 2.0 * m);
+    drawing.transform(&crate::geom::Affine::from_translation(Point::splat(m) - ink.min));
     drawing
         .check_range(crate::scene::COORDINATE_LIMIT)
         .map_err(|e| Error::input(format!("the label: {e}")))?;
@@ -520,5 +556,5 @@ pub fn label(text: &str, style: &crate::text::TextStyle, opts: &Options) -> Resu
         }
         ops::optimize(&mut drawing, &o);
     }
-    Ok((drawing, set.warnings))
+    Ok((drawing, warnings))
 }

@@ -423,16 +423,19 @@ struct TextArgs {
     /// Keep the strokes in reading order.
     #[arg(long)]
     no_optimize: bool,
+    /// stroke (set in --font) or native (HP-GL labels in the plotter's own font; a preview
+    /// shows that font).
+    #[arg(long = "text", default_value = "stroke", value_name = "MODE")]
+    mode: String,
 }
 
 /// `--text`: how SVG text is drawn.
 fn text_mode(s: &str) -> Result<penplot::input::svg::TextMode> {
     match penplot::input::svg::TextMode::parse(s) {
         Some(m) => Ok(m),
-        None if s == "native" => {
-            Err(Error::usage("--text native (HP-GL LB labels) is not in this version: use stroke or outline"))
-        }
-        None => Err(Error::usage(format!("--text {s}: use stroke (single-stroke fonts) or outline"))),
+        None => Err(Error::usage(format!(
+            "--text {s}: use stroke (single-stroke fonts), outline or native (an HP-GL plotter's own font)"
+        ))),
     }
 }
 
@@ -444,9 +447,6 @@ struct RenderFormatArgs {
     /// HP-GL/2: encode PE in base 32 (7-bit safe) instead of base 64.
     #[arg(long)]
     pe_base32: bool,
-    /// Text of [[svg]] items: stroke (single-stroke fonts) or outline (system fonts' outlines).
-    #[arg(long, default_value = "stroke", value_name = "MODE")]
-    text: String,
     #[command(flatten)]
     svg: SvgArgs,
 }
@@ -455,12 +455,11 @@ impl RenderFormatArgs {
     fn apply(&self, o: &mut Options) -> Result<()> {
         o.arcs = self.arcs;
         o.pe_base32 = self.pe_base32;
-        o.text = text_mode(&self.text)?;
         self.svg.apply(o)
     }
 }
 
-/// How SVG input is painted (issue #18): dashes, and occlusion by fills.
+/// How SVG input is painted (issue #18): dashes, occlusion by fills; and how text is drawn.
 #[derive(clap::Args)]
 struct SvgArgs {
     /// SVG dashed strokes: `pattern` (default, the dashes as a browser draws them) or `solid`.
@@ -470,10 +469,15 @@ struct SvgArgs {
     /// every `[[svg]]` item that does not say `occlude = false`).
     #[arg(long)]
     occlude: bool,
+    /// Text: stroke (single-stroke fonts), outline (system fonts' outlines, SVG text only) or
+    /// native ([[text]] items as HP-GL labels, drawn by the plotter's own font).
+    #[arg(long, default_value = "stroke", value_name = "MODE")]
+    text: String,
 }
 
 impl SvgArgs {
     fn apply(&self, o: &mut Options) -> Result<()> {
+        o.text = text_mode(&self.text)?;
         o.dashes = match self.dashes.as_str() {
             "pattern" => penplot::input::DashMode::Pattern,
             "solid" => penplot::input::DashMode::Solid,
@@ -513,9 +517,6 @@ struct FormatArgs {
     /// Fill rule for hatching: evenodd or nonzero.
     #[arg(long, default_value = "evenodd", value_name = "RULE")]
     fill_rule: String,
-    /// SVG text: stroke (set in single-stroke fonts) or outline (system fonts' outlines).
-    #[arg(long, default_value = "stroke", value_name = "MODE")]
-    text: String,
     #[command(flatten)]
     svg: SvgArgs,
 }
@@ -531,7 +532,6 @@ impl FormatArgs {
         o.tolerance = self.tolerance;
         o.arcs = self.arcs;
         o.pe_base32 = self.pe_base32;
-        o.text = text_mode(&self.text)?;
         self.svg.apply(o)?;
         let rule = match self.fill_rule.as_str() {
             "evenodd" | "even-odd" => penplot::ops::hatch::FillRule::EvenOdd,
@@ -874,6 +874,12 @@ fn text(a: TextArgs) -> Result<()> {
         a.text.clone()
     };
     let mut opts = options(a.dev, None, a.no_optimize);
+    opts.text = match text_mode(&a.mode)? {
+        penplot::input::svg::TextMode::Outline => {
+            return Err(Error::usage("--text outline is for SVG text: use stroke or native"))
+        }
+        m => m,
+    };
     let out = if a.output == "-" { "-.svg" } else { a.output.as_str() };
     opts.resolve_device_for(penplot::output::Format::from_path(out)?);
     let (drawing, w) = job::label(&label, &style, &opts)?;

@@ -517,11 +517,20 @@ fn convert_text_flag() {
     assert_eq!(polylines(&std::fs::read_to_string(dir.path().join("a.svg")).unwrap()).len(), 3);
     let o = run(&["convert", p.to_str().unwrap(), "-o", "b.svg", "--text", "outline"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
+    // native: a preview draws the plotter's font (no device needed), a G-code device refuses it.
+    let o = run(&["convert", p.to_str().unwrap(), "-o", "c.svg", "--text", "native"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(polylines(&std::fs::read_to_string(dir.path().join("c.svg")).unwrap()).len(), 3);
     let e = one_line_error(
-        &run(&["convert", p.to_str().unwrap(), "-o", "c.svg", "--text", "native"], dir.path()),
+        &run(&["convert", p.to_str().unwrap(), "-o", "c.gcode", "--text", "native"], dir.path()),
         2,
     );
-    assert!(e.contains("native"), "{e}");
+    assert!(e.contains("native") && e.contains("grbl-servo"), "{e}");
+    let e = one_line_error(
+        &run(&["convert", p.to_str().unwrap(), "-o", "d.svg", "--text", "bold"], dir.path()),
+        2,
+    );
+    assert!(e.contains("stroke") && e.contains("native"), "{e}");
 }
 
 #[test]

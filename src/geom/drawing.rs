@@ -1,4 +1,4 @@
-use super::{Affine, PageSize, Polyline, Rect};
+use super::{Affine, Label, PageSize, Polyline, Rect};
 
 /// The strokes drawn with one pen, in plot order.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -9,12 +9,14 @@ pub struct Layer {
     pub name: Option<String>,
     /// The strokes, in plot order.
     pub paths: Vec<Polyline>,
+    /// Text the plotter draws in its own font (`--text native`), after the strokes.
+    pub labels: Vec<Label>,
 }
 
 impl Layer {
     /// An empty layer for `pen`.
     pub fn new(pen: u32) -> Layer {
-        Layer { pen, name: None, paths: Vec::new() }
+        Layer { pen, name: None, paths: Vec::new(), labels: Vec::new() }
     }
 
     /// The label shown for the layer.
@@ -64,6 +66,11 @@ impl Drawing {
         self.layers.iter().flat_map(|l| l.paths.iter())
     }
 
+    /// Number of labels the plotter draws itself.
+    pub fn label_count(&self) -> usize {
+        self.layers.iter().map(|l| l.labels.len()).sum()
+    }
+
     /// Number of strokes.
     pub fn path_count(&self) -> usize {
         self.layers.iter().map(|l| l.paths.len()).sum()
@@ -101,29 +108,44 @@ impl Drawing {
                     ));
                 }
             }
+            for (k, label) in layer.labels.iter().enumerate() {
+                if let Some(q) = label.corners().into_iter().find(|q| !(ok(q.x) && ok(q.y))) {
+                    return Err(format!(
+                        "label {} of pen {} reaches ({}, {}) mm, beyond ±{limit} mm",
+                        k + 1,
+                        layer.pen,
+                        q.x,
+                        q.y
+                    ));
+                }
+            }
         }
         Ok(())
     }
 
-    /// Bounds of all vertices (empty for an empty drawing).
+    /// Bounds of all vertices and labels' cells (empty for an empty drawing).
     pub fn bounds(&self) -> Rect {
-        self.paths().fold(Rect::EMPTY, |r, p| r.union(&p.bounds()))
+        let strokes = self.paths().fold(Rect::EMPTY, |r, p| r.union(&p.bounds()));
+        self.layers.iter().flat_map(|l| &l.labels).fold(strokes, |r, l| r.union(&l.bounds()))
     }
 
-    /// Applies an affine transform to every stroke.
+    /// Applies an affine transform to every stroke and label.
     pub fn transform(&mut self, t: &Affine) {
         for l in &mut self.layers {
             for p in &mut l.paths {
                 p.transform(t);
             }
+            for label in &mut l.labels {
+                label.transform(t);
+            }
         }
     }
 
-    /// Drops empty layers.
+    /// Drops strokes of fewer than two points, and layers with nothing left to draw.
     pub fn prune(&mut self) {
         for l in &mut self.layers {
             l.paths.retain(|p| p.points.len() >= 2);
         }
-        self.layers.retain(|l| !l.paths.is_empty());
+        self.layers.retain(|l| !l.paths.is_empty() || !l.labels.is_empty());
     }
 }

@@ -3,6 +3,7 @@
 
 mod drawing;
 mod grid;
+mod label;
 mod page;
 mod polyline;
 mod rect;
@@ -10,6 +11,7 @@ mod transform;
 
 pub use drawing::{Drawing, Layer};
 pub use grid::{cell_lists, spatial_order, CellSpan, PointGrid};
+pub use label::{Label, LABEL_WIDTH_PER_CAP};
 pub use page::{PageSize, PAPER_NAMES};
 pub use polyline::Polyline;
 pub use rect::Rect;

@@ -44,14 +44,18 @@ pub enum TextMode {
     Stroke,
     /// The outlines of a system font, as a browser fills them (drawn as contours).
     Outline,
+    /// Labels the plotter draws in its own font (HP-GL `LB`) where the output is HP-GL; drawn as
+    /// that font's strokes elsewhere ([`crate::text::native`]).
+    Native,
 }
 
 impl TextMode {
-    /// Parses `stroke` or `outline`.
+    /// Parses `stroke`, `outline` or `native`.
     pub fn parse(s: &str) -> Option<TextMode> {
         match s {
             "stroke" => Some(TextMode::Stroke),
             "outline" => Some(TextMode::Outline),
+            "native" => Some(TextMode::Native),
             _ => None,
         }
     }
@@ -154,7 +158,7 @@ pub fn read_svg(
     if text.contains("<text") || text.contains(":text") {
         match opts.text {
             TextMode::Outline => load_fonts(&mut uopt),
-            TextMode::Stroke => stand_in_font(&mut uopt),
+            TextMode::Stroke | TextMode::Native => stand_in_font(&mut uopt),
         }
     }
     let tree = usvg::Tree::from_str(&text, &uopt).map_err(|e| Error::input(format!("{name}: {e}")))?;
@@ -236,6 +240,7 @@ pub fn read_svg(
     let mut view = page.rect();
     view.min -= Point::splat(1e-4);
     view.max += Point::splat(1e-4);
+    crate::text::native::outside_to_strokes(&mut drawing, &view);
     let cut = clip_drawing(&mut drawing, &view);
     if cut > 0 {
         report.warnings.push(format!("{name}: {cut} segment(s) outside the SVG's viewport were clipped"));
@@ -498,7 +503,7 @@ impl Walk<'_> {
             match node {
                 usvg::Node::Group(child) => self.group(child, pen, t, out),
                 usvg::Node::Path(p) => self.path(p, pen, t, out),
-                usvg::Node::Text(text) if self.opts.text == TextMode::Stroke => {
+                usvg::Node::Text(text) if self.opts.text != TextMode::Outline => {
                     self.stroke_text(text, pen, t, out)
                 }
                 usvg::Node::Text(text) => {
@@ -518,24 +523,41 @@ impl Walk<'_> {
     /// Sets a text element in single-stroke faces, each stroke on the pen of its layer (or of
     /// its colour), clipped by the clip in force and, with `--occlude`, hidden by the fills painted
     /// above it, as the paths around it are.
+    ///
+    /// With `--text native`, text outside any clip and not occluded becomes labels for the
+    /// plotter's own font where it can (see [`text::TextSetter::set`]); a clip or an occluding
+    /// fill cuts letters, which a label cannot follow.
     fn stroke_text(&mut self, text: &usvg::Text, pen: u32, t: usvg::Transform, out: &mut Drawing) {
         let mut strokes = Vec::new();
-        self.text.set(text, t, self.opts.tolerance, &mut strokes);
+        let mut labels = Vec::new();
+        let native = self.opts.text == TextMode::Native && self.painting.clip.is_none() && !self.opts.occlude;
+        self.text.set(text, t, self.opts.tolerance, &mut strokes, native.then_some(&mut labels));
         let mut lines = Vec::with_capacity(strokes.len());
         for (colour, s) in strokes {
-            let pen = match self.opts.layers {
-                LayerMode::Color => {
-                    let next = self.colors.len() as u32 + 1;
-                    *self.colors.entry(colour.unwrap_or((0, 0, 0))).or_insert(next)
-                }
-                LayerMode::Single => 1,
-                LayerMode::Inkscape => pen,
-            };
+            let pen = self.text_pen(colour, pen);
             if s.is_finite() {
                 lines.push((pen, s));
             }
         }
         self.paint_lines(lines, out);
+        for (colour, label) in labels {
+            let pen = self.text_pen(colour, pen);
+            if label.is_finite() {
+                out.layer_mut(pen).labels.push(label);
+            }
+        }
+    }
+
+    /// The pen of text of `colour` in a group on `pen`, by the layer mode.
+    fn text_pen(&mut self, colour: Option<text::Rgb>, pen: u32) -> u32 {
+        match self.opts.layers {
+            LayerMode::Color => {
+                let next = self.colors.len() as u32 + 1;
+                *self.colors.entry(colour.unwrap_or((0, 0, 0))).or_insert(next)
+            }
+            LayerMode::Single => 1,
+            LayerMode::Inkscape => pen,
+        }
     }
 
     /// Flattens a curve, but only where it can reach the viewport: a piece whose control points all

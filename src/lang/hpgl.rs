@@ -148,8 +148,9 @@ impl Default for PlotterState {
     }
 }
 
-/// Plotter units per centimetre (the HP unit of 0.025 mm).
-const CM: f64 = 400.0;
+/// Plotter units per centimetre (the HP unit of 0.025 mm), by which `SI` sizes become units.
+pub const UNITS_PER_CM: f64 = 400.0;
+const CM: f64 = UNITS_PER_CM;
 
 /// The relative character size of `SR;`: 0.75 % of P2 − P1's width by 1.5 % of its height.
 const DEFAULT_RELATIVE_SIZE: Point = Point::new(0.75, 1.5);

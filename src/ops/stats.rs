@@ -57,6 +57,7 @@ impl Stats {
     /// assert!((s.pen_down_mm - 60.0).abs() < 1e-12);
     /// ```
     pub fn of(drawing: &Drawing) -> Stats {
+        let drawing = &*crate::text::native::lower(drawing);
         let mut pen_up = 0.0;
         let mut last: Option<(Point, u32)> = None;
         let mut changes = 0;
@@ -139,6 +140,7 @@ pub fn move_time_xy(d: Point, v: f64, a: f64, speed: &Speed) -> f64 {
 /// has no look-ahead) within the per-axis limits, a lift and a drop per stroke, and the pen-change time
 /// per change of pen.
 pub fn plot_time(drawing: &Drawing, speed: &Speed) -> f64 {
+    let drawing = &*crate::text::native::lower(drawing);
     let mut t = 0.0;
     let mut pos = Point::ZERO;
     let mut pen: Option<u32> = None;

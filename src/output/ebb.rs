@@ -42,6 +42,7 @@ pub fn setup(profile: &Profile) -> Vec<String> {
 /// lie within the paper's range (the machine's travel): a drawing that does not is refused (an
 /// input error naming how far it reaches), since the carriage would hit its frame.
 pub fn write_ebb(drawing: &Drawing, profile: &Profile, paper: &Paper, map: &PlotterMap) -> Result<EbbJob> {
+    let drawing = &*crate::text::native::lower(drawing);
     let limits = EbbLimits::of(profile)
         .ok_or_else(|| Error::usage(format!("device `{}` is not an EBB device", profile.name)))?;
     let (xr, yr) = (paper.x_range, paper.y_range);

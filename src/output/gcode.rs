@@ -39,6 +39,7 @@ pub fn write_gcode_report(
     map: &PlotterMap,
     arcs: bool,
 ) -> (String, GcodeReport) {
+    let drawing = &*crate::text::native::lower(drawing);
     let dialect = profile.gcode.clone().unwrap_or_else(|| GcodeDialect {
         pen_up: vec!["M5".into()],
         pen_down: vec!["M3 S30".into()],

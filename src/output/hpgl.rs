@@ -1,10 +1,11 @@
 //! The HP-GL writer: plotter units, relative coordinates with the rounding carried, pen selection and
 //! velocity from the profile.
 
-use crate::geom::{Drawing, Point};
+use crate::geom::{Drawing, Layer, Point, Polyline};
 use crate::ops::clip::clip_drawing;
 use crate::profile::PlotterMap;
 use crate::profile::Profile;
+use crate::text::native::{label_strokes, PlotterLabel};
 use std::fmt::Write;
 
 /// What the writer produced besides the bytes.
@@ -17,6 +18,57 @@ pub struct HpglReport {
     /// Strokes not plotted because their whole extent is below the device's resolution
     /// ([`Profile::resolution`]): each would have cost a pen lift for a dot.
     pub dropped_strokes: usize,
+    /// Labels written as `LB` for the plotter's own font.
+    pub labels: usize,
+    /// Labels drawn as strokes instead: they reach beyond the hard-clip area, or the map would
+    /// mirror them.
+    pub labels_as_strokes: usize,
+}
+
+/// The labels of `layer` as an HP-GL writer sends them: those a plotter can draw whole inside its
+/// hard-clip area (every corner of their cells, [`crate::geom::Label::corners`], maps within
+/// `map`'s ranges) as [`PlotterLabel`]s with their points rounded to whole units, and the rest as
+/// the strokes the plotter's font gives them, for the writer to clip and draw like any stroke.
+/// The layer keeps its labels; nothing outside the hard-clip area is ever sent.
+pub(crate) fn split_labels(layer: &Layer, map: &PlotterMap) -> (Vec<PlotterLabel>, Vec<Polyline>) {
+    let (xr, yr) = map.ranges();
+    let inside = |q: Point| {
+        q.is_finite()
+            && q.x >= xr[0] as f64
+            && q.x <= xr[1] as f64
+            && q.y >= yr[0] as f64
+            && q.y <= yr[1] as f64
+    };
+    let (mut native, mut strokes) = (Vec::new(), Vec::new());
+    for label in &layer.labels {
+        let fits = label.corners().iter().all(|&c| inside(map.to_device(c)));
+        match PlotterLabel::new(label, |p| map.to_device(p)).filter(|_| fits) {
+            Some(mut pl) => {
+                pl.at = pl.at.round();
+                native.push(pl);
+            }
+            None => strokes.extend(label_strokes(label)),
+        }
+    }
+    (native, strokes)
+}
+
+/// The labels of `d` to send, by pen, with how many became strokes instead: those are added to
+/// their layers' strokes (see [`split_labels`]). The layers keep their labels, so that clipping
+/// keeps a layer of labels only; the writer sends what this returns.
+pub(crate) fn take_labels(
+    d: &mut Drawing,
+    map: &PlotterMap,
+) -> (std::collections::BTreeMap<u32, Vec<PlotterLabel>>, usize) {
+    let mut by_pen = std::collections::BTreeMap::new();
+    let mut as_strokes = 0;
+    for layer in &mut d.layers {
+        let (native, strokes) = split_labels(layer, map);
+        as_strokes += layer.labels.len() - native.len();
+        layer.paths.extend(strokes);
+        by_pen.insert(layer.pen, native);
+    }
+    (by_pen, as_strokes)
 }
 
 /// Whether a stroke, as device points in whole plotter units of `unit_mm`, lies below the device's
@@ -49,6 +101,7 @@ pub(crate) fn below_resolution(points: &[(i64, i64)], unit_mm: f64, resolution_m
 /// resolution ([`Profile::resolution`]) are left out and counted.
 pub fn write_hpgl(drawing: &Drawing, profile: &Profile, map: &PlotterMap) -> (String, HpglReport) {
     let mut d = drawing.clone();
+    let (labels, labels_as_strokes) = take_labels(&mut d, map);
     let clipped = clip_drawing(&mut d, &map.clip_rect());
     let mut out = String::with_capacity(d.segment_count() * 10 + 64);
     out.push_str("IN;");
@@ -70,7 +123,12 @@ pub fn write_hpgl(drawing: &Drawing, profile: &Profile, map: &PlotterMap) -> (St
     let mut points = 0;
     let mut dropped = 0;
     let resolution = profile.resolution();
+    // Relative coordinates follow the first move (`PR`); a label needs an absolute one.
+    let mut relative = false;
+    let mut setup = String::new();
+    let mut written_labels = 0;
     for layer in &d.layers {
+        let labels = labels.get(&layer.pen).map_or(&[][..], |v| v.as_slice());
         let _ = write!(out, "SP{};", layer.pen);
         for path in &layer.paths {
             if path.points.is_empty() {
@@ -84,7 +142,11 @@ pub fn write_hpgl(drawing: &Drawing, profile: &Profile, map: &PlotterMap) -> (St
             let start = pts[0];
             match pos {
                 None => {
+                    if relative {
+                        out.push_str("PA;");
+                    }
                     let _ = write!(out, "PU{},{};PR;", start.0, start.1);
+                    relative = true;
                 }
                 Some(p) => {
                     if p != start {
@@ -106,9 +168,35 @@ pub fn write_hpgl(drawing: &Drawing, profile: &Profile, map: &PlotterMap) -> (St
             points += path.points.len();
             pos = Some(cur);
         }
+        // The layer's labels, drawn by the plotter's font from their own points (absolute); the
+        // pen ends where the plotter's font left it, so the next move is absolute again.
+        for l in labels {
+            if relative {
+                out.push_str("PA;");
+                relative = false;
+            }
+            let _ = write!(out, "PU{},{};", l.at.x, l.at.y);
+            let s = l.setup();
+            if s != setup {
+                out.push_str(&s);
+                setup = s;
+            }
+            out.push_str(&l.lb());
+            pos = None;
+            written_labels += 1;
+        }
     }
     out.push_str("PU;SP0;");
-    (out, HpglReport { clipped_segments: clipped, points, dropped_strokes: dropped })
+    (
+        out,
+        HpglReport {
+            clipped_segments: clipped,
+            points,
+            dropped_strokes: dropped,
+            labels: written_labels,
+            labels_as_strokes,
+        },
+    )
 }
 
 /// A number without a trailing `.0`.

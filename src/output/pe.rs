@@ -19,6 +19,10 @@ pub struct PeReport {
     pub clipped_segments: usize,
     /// Strokes not plotted because their whole extent is below the device's resolution.
     pub dropped_strokes: usize,
+    /// Labels written as `LB` for the plotter's own font.
+    pub labels: usize,
+    /// Labels drawn as strokes instead (beyond the hard-clip area, or mirrored).
+    pub labels_as_strokes: usize,
 }
 
 /// Writes `drawing` as HP-GL/2 with `PE` coordinates: `IN;`, then one `PE` per layer (its pen selected
@@ -40,6 +44,7 @@ pub fn write_hpgl2_report(
     resolution_mm: f64,
 ) -> (Vec<u8>, PeReport) {
     let mut d = drawing.clone();
+    let (labels, labels_as_strokes) = super::hpgl::take_labels(&mut d, map);
     let clipped = clip_drawing(&mut d, &map.clip_rect());
     let mut out = Vec::with_capacity(d.segment_count() * 4 + 64);
     out.extend_from_slice(b"IN;");
@@ -51,7 +56,9 @@ pub fn write_hpgl2_report(
     let mut pos = (0i64, 0i64);
     let mut first = true;
     let mut dropped = 0;
+    let (mut setup, mut written_labels) = (String::new(), 0);
     for layer in &d.layers {
+        let labels = labels.get(&layer.pen).map_or(&[][..], |v| v.as_slice());
         out.extend_from_slice(format!("SP{};PE", layer.pen).as_bytes());
         if base == PeBase::B32 {
             out.push(b'7');
@@ -85,9 +92,29 @@ pub fn write_hpgl2_report(
             }
         }
         out.push(b';');
+        // The layer's labels from their own (absolute) points; the next `PE` starts absolute.
+        for l in labels {
+            out.extend_from_slice(format!("PU{},{};", l.at.x, l.at.y).as_bytes());
+            let s = l.setup();
+            if s != setup {
+                out.extend_from_slice(s.as_bytes());
+                setup = s;
+            }
+            out.extend_from_slice(l.lb().as_bytes());
+            first = true;
+            written_labels += 1;
+        }
     }
     out.extend_from_slice(b"PU;SP0;");
-    (out, PeReport { clipped_segments: clipped, dropped_strokes: dropped })
+    (
+        out,
+        PeReport {
+            clipped_segments: clipped,
+            dropped_strokes: dropped,
+            labels: written_labels,
+            labels_as_strokes,
+        },
+    )
 }
 
 #[cfg(test)]

@@ -12,6 +12,7 @@ pub const MAX_PIXELS: u64 = 100_000_000;
 
 /// Renders `drawing` at `dpi` on a white page; with `travel`, pen-up moves in grey.
 pub fn write_png(drawing: &Drawing, dpi: f64, travel: bool) -> Result<Vec<u8>> {
+    let drawing = &*crate::text::native::lower(drawing);
     if !(dpi.is_finite() && dpi > 0.0) {
         return Err(Error::usage(format!("--dpi {dpi}: give a positive number")));
     }

@@ -29,6 +29,7 @@ pub(crate) fn num(out: &mut String, v: f64) {
 /// The SVG document of `drawing`; with `travel`, pen-up moves between consecutive strokes (layer
 /// changes included) in a group `id="travel"`.
 pub fn write_svg(drawing: &Drawing, travel: bool) -> String {
+    let drawing = &*crate::text::native::lower(drawing);
     let (w, h) = (drawing.page.width, drawing.page.height);
     let mut out = String::with_capacity(drawing.segment_count() * 18 + 512);
     out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -84,6 +85,7 @@ pub fn write_svg(drawing: &Drawing, travel: bool) -> String {
 
 /// The pen-up moves between consecutive strokes in plot order.
 pub fn travel_moves(drawing: &Drawing) -> Vec<(Point, Point)> {
+    let drawing = &*crate::text::native::lower(drawing);
     let mut moves = Vec::new();
     let mut last: Option<Point> = None;
     for path in drawing.paths() {

@@ -67,7 +67,8 @@ pub struct Scene {
     /// Warnings found while reading, each naming its item and line (text with glyphs the font
     /// lacks, for example).
     pub warnings: Vec<String>,
-    /// How the text of `[[svg]]` items is drawn when rendered (`--text`).
+    /// How text is drawn when rendered (`--text`): that of `[[svg]]` items, and labels for
+    /// `[[text]]` items with `native` (set it with [`Scene::set_text_mode`]).
     pub svg_text: crate::input::svg::TextMode,
 }
 
@@ -237,6 +238,22 @@ impl Scene {
         Ok(Scene { page, margin, tolerance, items, warnings, svg_text: Default::default() })
     }
 
+    /// Sets how text is drawn (`--text`); for labels (`native`), adds the warnings of the text
+    /// items that cannot all be labels, each naming its item.
+    pub fn set_text_mode(&mut self, mode: crate::input::svg::TextMode) {
+        self.svg_text = mode;
+        if mode != crate::input::svg::TextMode::Native {
+            return;
+        }
+        for item in &self.items {
+            if let Geometry::Text(text) = &item.geometry {
+                if let Ok(set) = text.labels(self.tolerance) {
+                    self.warnings.extend(set.warnings.into_iter().map(|w| format!("{}: {w}", item.label)));
+                }
+            }
+        }
+    }
+
     /// Reads and parses a scene file.
     pub fn load(path: &str) -> Result<Scene> {
         let bytes =
@@ -282,6 +299,15 @@ impl Scene {
                     for (pen, s) in svg.strokes(tol, item.pen, self.svg_text)? {
                         drawing.add(pen, s);
                     }
+                }
+                Geometry::Text(text) if self.svg_text == crate::input::svg::TextMode::Native => {
+                    let set = text
+                        .labels(tol)
+                        .map_err(|e| Error::input(format!("{}: {}", item.label, e.message)))?;
+                    for s in set.strokes {
+                        drawing.add(item.pen, s);
+                    }
+                    drawing.layer_mut(item.pen).labels.extend(set.labels);
                 }
                 Geometry::Text(text) => {
                     for s in text

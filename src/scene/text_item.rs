@@ -190,6 +190,40 @@ impl TextItem {
         Ok((strokes, laid.warnings))
     }
 
+    /// The text as labels the plotter draws in its own font (`--text native`), and the strokes
+    /// of what cannot be labels: the lines outside the plotter's character set
+    /// ([`crate::text::native::unlabelable`]), or all of it along a path (a plotter's labels run
+    /// straight). The warnings say which, without the item's name.
+    pub fn labels(&self, tolerance: f64) -> Result<crate::text::native::NativeText> {
+        if self.path.is_some() {
+            let strokes = self.strokes(tolerance)?;
+            return Ok(crate::text::native::NativeText {
+                labels: Vec::new(),
+                strokes,
+                warnings: vec![
+                    "text along a path is drawn as strokes, not labels: a plotter's labels run straight"
+                        .into(),
+                ],
+            });
+        }
+        let mut set = crate::text::native::layout_native(&self.text, self.at, &self.style)?;
+        if let Some(t) = &self.transform {
+            for s in &mut set.strokes {
+                s.transform(t);
+            }
+            for l in &mut set.labels {
+                l.transform(t);
+            }
+        }
+        let far = |q: &Point| !q.is_finite() || q.abs().max_element() > COORDINATE_LIMIT;
+        if set.labels.iter().any(|l| l.corners().iter().any(far)) {
+            return Err(Error::input(format!(
+                "the set text reaches beyond ±{COORDINATE_LIMIT} mm: give a smaller size or a nearer point"
+            )));
+        }
+        Ok(set)
+    }
+
     /// The strokes on the page at `tolerance` (the one the scene was read at reuses the layout).
     pub fn strokes(&self, tolerance: f64) -> Result<Vec<Polyline>> {
         if self.path.is_none() || tolerance == self.tolerance {

@@ -321,9 +321,7 @@ struct Cell<'a> {
 fn lines<'a>(text: &str, style: &TextStyle, setter: &mut Setter<'a>) -> Vec<(Vec<Cell<'a>>, f64)> {
     let size = style.size;
     let mut out = Vec::new();
-    for line in
-        text.split('\n').flat_map(|l| l.strip_suffix('\r').unwrap_or(l).split(['\r', '\u{2028}', '\u{2029}']))
-    {
+    for line in split_lines(text) {
         let mut cells = Vec::new();
         let mut x = 0.0;
         let mut last_spacing = 0.0;
@@ -349,8 +347,13 @@ fn lines<'a>(text: &str, style: &TextStyle, setter: &mut Setter<'a>) -> Vec<(Vec
     out
 }
 
+/// The lines of `text`: broken at `\n`, `\r\n`, `\r`, U+2028 and U+2029.
+pub(crate) fn split_lines(text: &str) -> impl Iterator<Item = &str> {
+    text.split('\n').flat_map(|l| l.strip_suffix('\r').unwrap_or(l).split(['\r', '\u{2028}', '\u{2029}']))
+}
+
 /// The baseline of line `k` below the text's point (mm, y down), for `n` lines, after the anchor.
-fn baseline(style: &TextStyle, k: usize, n: usize) -> f64 {
+pub(crate) fn baseline(style: &TextStyle, k: usize, n: usize) -> f64 {
     let pitch = style.line_spacing * style.size;
     let last = (n.saturating_sub(1)) as f64 * pitch;
     let shift = match style.anchor {

@@ -20,6 +20,7 @@ mod compose;
 mod face;
 pub mod jhf;
 mod layout;
+pub mod native;
 mod specimen;
 
 pub use face::{faces, Coverage, Face, Glyph, Script, ASCII_RECORDS, DESCENDER, UNITS_PER_CAP, X_HEIGHT};

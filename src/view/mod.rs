@@ -498,6 +498,7 @@ pub fn json_string(s: &str) -> String {
 /// # Ok::<(), penplot::Error>(())
 /// ```
 pub fn drawing_json(drawing: &Drawing, input: &str, opts: &Options, warnings: &[String]) -> Result<String> {
+    let drawing = &*crate::text::native::lower(drawing);
     use serde_json::{json, Value};
     use std::fmt::Write as _;
     let device = crate::job::device(opts)?;

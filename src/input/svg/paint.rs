@@ -28,7 +28,7 @@ pub const DOT_MM: f64 = 0.01;
 pub(super) struct Painting {
     /// The clip of the group being walked: the intersection of every clip path, viewport and mask
     /// above it (`None`: nothing clips it).
-    clip: Option<Region>,
+    pub(super) clip: Option<Region>,
     /// Whether every group above is fully opaque, unmasked and unfiltered (only then do its
     /// fills hide what lies under them).
     translucent: bool,
@@ -49,7 +49,7 @@ pub(super) struct Painting {
 
 /// What [`Walk::enter_group`] changed, for [`Walk::leave_group`] to restore.
 pub(super) struct Saved {
-    clip: Option<Region>,
+    pub(super) clip: Option<Region>,
     translucent: bool,
 }
 

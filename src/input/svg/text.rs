@@ -11,7 +11,7 @@
 
 use super::PX_PER_MM;
 use crate::curve::{Bezier, Flattener, Segment};
-use crate::geom::{Affine, Point, Polyline};
+use crate::geom::{Affine, Label, Point, Polyline};
 use crate::text::{cell_map, push_glyph, Face, Glyph, PathMeasure, Setter, Slot};
 use std::collections::BTreeMap;
 
@@ -195,6 +195,47 @@ fn baseline_offset(span: &usvg::TextSpan, em: f64) -> f64 {
     y
 }
 
+/// A chunk as one label of the plotter's font (`--text native`), in its user space, its point
+/// relative to the chunk's position (add that, then map to the page) — where the chunk is one
+/// line a label draws as SVG places it: straight (not on a path), one span (one size, face,
+/// slant, colour; visible; no decoration or baseline shift; no word spacing), no per-character
+/// `dx`/`dy`/`rotate` after the first character, and printable ASCII. `text-anchor` becomes the
+/// label's origin (LO 1, 4, 7: the plotter aligns by its own font's length); letter spacing
+/// becomes `ES`. `None` otherwise: the chunk is set in a stroke face as with `--text stroke`.
+fn chunk_label(
+    chunk: &usvg::TextChunk,
+    cells: &[Cell],
+    (dx, dy, rot, chars): (&[f32], &[f32], &[f32], std::ops::Range<usize>),
+) -> Option<(Option<Rgb>, Label)> {
+    let [span] = chunk.spans() else { return None };
+    let text = chunk.text();
+    let c0 = cells.first()?;
+    let moved = |v: &[f32], i: usize| v.get(i).is_some_and(|d| *d != 0.0);
+    let plain = span.is_visible()
+        && c0.visible
+        && cells.len() == text.chars().count()
+        && span.word_spacing() == 0.0
+        && span.baseline_shift().is_empty()
+        && !moved(rot, chars.start)
+        && chars.clone().skip(1).all(|i| !moved(dx, i) && !moved(dy, i) && !moved(rot, i))
+        && crate::text::native::unlabelable(text).is_none()
+        && {
+            let d = span.decoration();
+            d.underline().is_none() && d.overline().is_none() && d.line_through().is_none()
+        };
+    if !plain {
+        return None;
+    }
+    let origin = match chunk.anchor() {
+        usvg::TextAnchor::Start => 1,
+        usvg::TextAnchor::Middle => 4,
+        usvg::TextAnchor::End => 7,
+    };
+    let mut label = Label::new(text, Point::new(c0.x, c0.y), c0.size, 0.0, c0.slant, origin);
+    label.extra = span.letter_spacing() as f64 / label.along.length();
+    Some((c0.color, label))
+}
+
 /// The usvg transform as an affine map to page millimetres.
 fn page_map(t: usvg::Transform) -> Affine {
     let s = 1.0 / PX_PER_MM;
@@ -215,13 +256,16 @@ impl TextSetter {
 
     /// Sets one text element whose user space maps to the page by `t` (the composed group
     /// transforms), appending its strokes with their colours to `out`; text on a path is
-    /// flattened within `tolerance` mm.
+    /// flattened within `tolerance` mm. With `labels` (`--text native`), each chunk that a
+    /// plotter's label can draw as SVG places it — straight, in one span, without per-character
+    /// moves, in printable ASCII — goes there instead, as a label.
     pub fn set(
         &mut self,
         text: &usvg::Text,
         t: usvg::Transform,
         tolerance: f64,
         out: &mut Vec<(Option<Rgb>, Polyline)>,
+        mut labels: Option<&mut Vec<(Option<Rgb>, Label)>>,
     ) {
         if text.writing_mode() == usvg::WritingMode::TopToBottom {
             self.vertical += 1;
@@ -231,6 +275,7 @@ impl TextSetter {
         let mut index = 0usize;
         let mut last = Point::ZERO;
         for chunk in text.chunks() {
+            let first = index;
             let mut cells = Vec::new();
             let (mut x, mut y) = (0.0, 0.0);
             let mut trailing = 0.0;
@@ -295,6 +340,18 @@ impl TextSetter {
                         chunk.x().map_or(last.x, |v| v as f64),
                         chunk.y().map_or(last.y, |v| v as f64),
                     );
+                    let per_char = (dx, dy, rot, first..index);
+                    if let Some(l) = labels.as_deref_mut().and_then(|_| chunk_label(chunk, &cells, per_char))
+                    {
+                        let (colour, mut label) = l;
+                        label.at += origin;
+                        label.transform(&page);
+                        if let Some(v) = labels.as_deref_mut() {
+                            v.push((colour, label));
+                        }
+                        last = origin + Point::new(shift + x, y);
+                        continue;
+                    }
                     for cell in &cells {
                         let Some(g) = cell.glyph.filter(|_| cell.visible) else { continue };
                         let at = origin + Point::new(shift + cell.x, cell.y);

@@ -1,0 +1,379 @@
+//! `--text native` (issue #19): `[[text]]` items and `penplot text` written as HP-GL labels, which
+//! the plotter draws in its own font. Checked against hp2xx (an independent HP-GL interpreter with
+//! its own font and label origins), against the label geometry of the HP manuals, and for the one
+//! model of the font that the preview, the reader and the simulated plotter share.
+
+use penplot::geom::Point;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn run(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_penplot")).args(args).current_dir(dir).output().expect("run penplot")
+}
+
+fn ok(o: &Output) -> String {
+    let e = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{e}");
+    e
+}
+
+fn one_line_error(o: &Output, code: i32) -> String {
+    let e = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(code), "{e}");
+    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    e
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const EMPTY: [f64; 4] = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+
+fn grow(b: [f64; 4], p: Point) -> [f64; 4] {
+    [b[0].min(p.x), b[1].min(p.y), b[2].max(p.x), b[3].max(p.y)]
+}
+
+/// A frame (180 × 100 mm, from (20, 20) on the page) and three labels: centred on the middle of
+/// its capitals, left on its baseline, and turned to read upward, right-aligned.
+const SCENE: &str = r#"
+[page]
+size = [297, 210]
+
+[[curve]]
+type = "polyline"
+points = [[20, 20], [200, 20], [200, 120], [20, 120], [20, 20]]
+
+[[text]]
+text = "HHH"
+at = [100, 50]
+size = 6
+align = "center"
+anchor = "middle"
+
+[[text]]
+text = "HELL"
+at = [30, 100]
+size = 4
+
+[[text]]
+text = "HUH"
+at = [180, 90]
+size = 5
+rotate = -90
+align = "right"
+"#;
+
+/// Where the manual puts each label's capitals (H, E, L, U span their character width): a label
+/// of `n` characters is `(1.5 n − 0.5)` widths long (cells of 1.5 widths, less the last's space),
+/// its capitals one cap height tall on the baseline; LO 4 centres it on the point, LO 7 ends it
+/// there. Returned in a frame with the drawing frame's lower-left corner at the origin, plotter
+/// axes (y up), at `s` units a millimetre — all from the scene's own numbers, not from penplot.
+fn expected(s: f64) -> Vec<[f64; 4]> {
+    let dev = |x: f64, y: f64| Point::new((x - 20.0) * s, (120.0 - y) * s);
+    let mut v = Vec::new();
+    // "HHH", 6 mm, centred, the middle of its capitals on (100, 50).
+    let (h, w) = (6.0 * s, 6.0 * s * 19.0 / 27.0);
+    let p = dev(100.0, 50.0);
+    let l = 4.0 * w;
+    v.push([p.x - l / 2.0, p.y - h / 2.0, p.x + l / 2.0, p.y + h / 2.0]);
+    // "HELL", 4 mm, from (30, 100) on its baseline.
+    let (h, w) = (4.0 * s, 4.0 * s * 19.0 / 27.0);
+    let p = dev(30.0, 100.0);
+    v.push([p.x, p.y, p.x + 5.5 * w, p.y + h]);
+    // "HUH", 5 mm, turned to read upward (its capitals' tops to the left), ending at (180, 90).
+    let (h, w) = (5.0 * s, 5.0 * s * 19.0 / 27.0);
+    let p = dev(180.0, 90.0);
+    v.push([p.x - h, p.y - 4.0 * w, p.x, p.y]);
+    v
+}
+
+/// The strokes of HP-GL bytes, plotter units.
+fn strokes(data: &[u8]) -> Vec<Vec<Point>> {
+    penplot::input::parse_hpgl(data).strokes.into_iter().map(|(_, s)| s).collect()
+}
+
+/// The ink box of `strokes` within `b` grown by `slack`.
+fn ink_near(strokes: &[Vec<Point>], b: [f64; 4], slack: f64, shift: Point) -> [f64; 4] {
+    let mut r = EMPTY;
+    for s in strokes {
+        for &p in s {
+            let q = p + shift;
+            if q.x >= b[0] - slack && q.x <= b[2] + slack && q.y >= b[1] - slack && q.y <= b[3] + slack {
+                r = grow(r, q);
+            }
+        }
+    }
+    r
+}
+
+fn worst(a: [f64; 4], b: [f64; 4]) -> f64 {
+    (0..4).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max)
+}
+
+/// The scene written with `--text native`: one `LB` a label, with the size, direction and origin
+/// that put it where the manual says — as hp2xx draws the file (within a hundredth of a cap
+/// height; skipped where hp2xx is not installed), and as penplot's own reader does (within a
+/// fifth of a character width: its stand-in font's glyphs are not HP's).
+#[test]
+fn native_labels_land_where_hp2xx_and_the_manual_put_them() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "s.toml", SCENE);
+    ok(&run(&["convert", "s.toml", "-o", "s.hpgl", "--text", "native", "--no-optimize"], dir.path()));
+    let data = std::fs::read(dir.path().join("s.hpgl")).unwrap();
+    let text = String::from_utf8_lossy(&data).into_owned();
+    assert_eq!(text.matches("LB").count(), 3, "{text}");
+    for (label, lo) in [("LBHHH\u{3}", "LO4"), ("LBHELL\u{3}", "LO1"), ("LBHUH\u{3}", "LO7")] {
+        let at = text.find(label).unwrap_or_else(|| panic!("{label:?} in {text}"));
+        assert!(text[..at].rfind(lo).is_some(), "{lo} before {label:?}: {text}");
+    }
+    assert!(text.contains("DI0,1;"), "the upward label runs up the plotter's y axis: {text}");
+
+    // penplot's own reading: the frame's corner at the origin, its scale from its width.
+    let ours = strokes(&data);
+    // The frame: the stroke of the widest extent.
+    let boxes: Vec<[f64; 4]> = ours.iter().map(|s| s.iter().fold(EMPTY, |b, &p| grow(b, p))).collect();
+    let f = *boxes.iter().max_by(|a, b| (a[2] - a[0]).total_cmp(&(b[2] - b[0]))).unwrap();
+    let s = (f[2] - f[0]) / 180.0;
+    assert!(((f[3] - f[1]) / 100.0 - s).abs() < 0.01, "a uniform scale: {f:?}");
+    let shift = Point::new(-f[0], -f[1]);
+    for (k, e) in expected(s).into_iter().enumerate() {
+        let w = 4.0 * s * 19.0 / 27.0;
+        let got = ink_near(&ours, e, w, shift);
+        assert!(worst(got, e) < 0.2 * w, "label {k}: penplot {got:?}, the manual {e:?}");
+    }
+
+    let on_path = std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("hp2xx").is_file()));
+    if !on_path {
+        println!("skipped the hp2xx half: hp2xx is not installed (Debian: apt-get install hp2xx)");
+        return;
+    }
+    let out = dir.path().join("h.hpgl");
+    let run = Command::new("hp2xx")
+        .args(["-q", "-t", "-N", "-m", "hpgl", "-f"])
+        .arg(&out)
+        .arg(dir.path().join("s.hpgl"))
+        .output()
+        .unwrap();
+    let theirs = strokes(&std::fs::read(&out).unwrap_or_else(|_| panic!("hp2xx: {run:?}")));
+    // hp2xx puts the ink's lower-left corner (the frame's) at the origin.
+    let all = theirs.iter().flatten().fold(EMPTY, |b, &p| grow(b, p));
+    assert!(worst(all, [0.0, 0.0, f[2] - f[0], f[3] - f[1]]) < 1.0, "hp2xx's frame {all:?}");
+    for (k, e) in expected(s).into_iter().enumerate() {
+        let h = 4.0 * s;
+        let got = ink_near(&theirs, e, h, Point::ZERO);
+        assert!(worst(got, e) < 0.01 * h + 1.0, "label {k}: hp2xx {got:?}, the manual {e:?}");
+    }
+}
+
+/// The bounding box of an SVG's polylines, and their length.
+fn svg_ink(svg: &str) -> ([f64; 4], f64) {
+    let (mut b, mut length) = (EMPTY, 0.0);
+    for part in svg.split("points=\"").skip(1) {
+        let pts = part.split('"').next().unwrap();
+        let mut last: Option<Point> = None;
+        for pair in pts.split_whitespace() {
+            let mut it = pair.split(',').map(|v| v.parse::<f64>().unwrap());
+            let p = Point::new(it.next().unwrap(), it.next().unwrap());
+            b = grow(b, p);
+            length += last.map_or(0.0, |q| q.distance(p));
+            last = Some(p);
+        }
+    }
+    (b, length)
+}
+
+/// One model of the plotter's font serves all: the preview of the labels (without the frame), and
+/// the simulated plotter's drawing of the HP-GL it was sent, have the same ink — its box within a
+/// plotter unit or two, its length within 1 % — and the labels are sent as `LB`, a few bytes,
+/// rather than as strokes.
+#[test]
+fn the_preview_and_the_simulated_plotter_draw_the_same_labels() {
+    let dir = tempfile::tempdir().unwrap();
+    let labels_only = format!("[page]\nsize = [297, 210]\n{}", &SCENE[SCENE.find("[[text]]").unwrap()..]);
+    write(dir.path(), "s.toml", &labels_only);
+    let native = ["--text", "native", "--device", "hp7475a"];
+    let mut a = vec!["preview", "s.toml", "-o", "p.svg"];
+    a.extend(native);
+    ok(&run(&a, dir.path()));
+    let mut a = vec!["plot", "s.toml", "--simulate", "sim.svg", "--speed", "50"];
+    a.extend(native);
+    ok(&run(&a, dir.path()));
+    let (p, pl) = svg_ink(&std::fs::read_to_string(dir.path().join("p.svg")).unwrap());
+    let (sim, sl) = svg_ink(&std::fs::read_to_string(dir.path().join("sim.svg")).unwrap());
+    assert!(p[0].is_finite() && worst(p, sim) < 0.05, "preview {p:?}, simulated plotter {sim:?}");
+    assert!(
+        pl > 100.0 && (pl - sl).abs() < 0.01 * pl,
+        "ink length: preview {pl} mm, simulated plotter {sl} mm"
+    );
+    // The same scene as strokes is far longer than as labels.
+    let mut a = vec!["convert", "s.toml", "-o", "n.hpgl"];
+    a.extend(native);
+    ok(&run(&a, dir.path()));
+    ok(&run(&["convert", "s.toml", "-o", "k.hpgl", "--device", "hp7475a"], dir.path()));
+    let (n, k) = (
+        std::fs::metadata(dir.path().join("n.hpgl")).unwrap().len(),
+        std::fs::metadata(dir.path().join("k.hpgl")).unwrap().len(),
+    );
+    assert!(2 * n < k, "labels {n} bytes, strokes {k} bytes");
+}
+
+/// What cannot be a label is drawn as strokes, with a line saying so: a label reaching beyond the
+/// paper's plottable area (nothing is ever sent outside it), and a line outside the plotter's
+/// character set; the other lines stay labels.
+#[test]
+fn what_cannot_be_a_label_is_drawn_as_strokes_and_said() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "s.toml",
+        r#"
+[page]
+size = "a4"
+
+[[text]]
+text = "OFF THE EDGE OF THE PAPER"
+at = [150, 100]
+size = 8
+
+[[text]]
+text = "Café\nPLAIN"
+at = [20, 200]
+size = 5
+"#,
+    );
+    let o =
+        run(&["convert", "s.toml", "-o", "s.hpgl", "--text", "native", "--device", "hp7475a"], dir.path());
+    let e = ok(&o);
+    assert!(e.contains("1 label(s) reach beyond"), "{e}");
+    assert!(e.contains("line 1 is drawn in hershey-sans, not as a label: 'é'"), "{e}");
+    let data = std::fs::read(dir.path().join("s.hpgl")).unwrap();
+    let text = String::from_utf8_lossy(&data);
+    assert_eq!(text.matches("LB").count(), 1, "{text}");
+    assert!(text.contains("LBPLAIN\u{3}"), "{text}");
+    // Every point within the A4 paper's hard-clip ranges of the 7475A.
+    let profile = penplot::profile::Profile::find("hp7475a").unwrap();
+    let paper = profile.paper(Some("a4")).unwrap();
+    let (xr, yr) = (paper.x_range, paper.y_range);
+    let pts: Vec<Point> = strokes(&data).into_iter().flatten().collect();
+    assert!(pts.len() > 50, "the edge label is drawn as strokes");
+    for p in pts {
+        assert!(
+            p.x >= xr[0] as f64 && p.x <= xr[1] as f64 && p.y >= yr[0] as f64 && p.y <= yr[1] as f64,
+            "{p:?} outside {xr:?} × {yr:?}"
+        );
+    }
+}
+
+/// Labels need an HP-GL plotter: a G-code device is refused before any work, in one line, and
+/// `penplot text` takes `native` (an HP-GL/2 device gets `LB` too) but not `outline`.
+#[test]
+fn native_text_needs_an_hpgl_device_and_penplot_text_takes_it() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "s.toml", SCENE);
+    let e = one_line_error(
+        &run(
+            &["convert", "s.toml", "-o", "s.gcode", "--text", "native", "--device", "grbl-servo"],
+            dir.path(),
+        ),
+        2,
+    );
+    assert!(e.contains("grbl-servo") && e.contains("--text stroke"), "{e}");
+    assert!(!dir.path().join("s.gcode").exists());
+    one_line_error(&run(&["text", "Hi", "-o", "t.svg", "--text", "outline"], dir.path()), 2);
+    one_line_error(&run(&["text", "Hi", "-o", "t.svg", "--text", "bold"], dir.path()), 2);
+    ok(&run(&["text", "LABEL", "-o", "t.hpgl", "--text", "native", "--size", "7"], dir.path()));
+    let t = std::fs::read_to_string(dir.path().join("t.hpgl")).unwrap();
+    // 7 mm capitals: SI of 7 mm in the 7475A's units (0.02488 mm) at HP's 400 units a
+    // centimetre, 19/27 of it wide (HP's proportion).
+    let si = t.split("SI").nth(1).and_then(|r| r.split(';').next()).unwrap();
+    let v: Vec<f64> = si.split(',').map(|x| x.parse().unwrap()).collect();
+    let h = 7.0 / 0.02488 / 400.0;
+    assert!((v[1] - h).abs() < 1e-4 && (v[0] - h * 19.0 / 27.0).abs() < 1e-4, "{t}");
+    assert!(t.contains("LBLABEL\u{3}"), "{t}");
+    ok(&run(&["text", "LABEL", "-o", "d.hpgl", "--text", "native", "--device", "draftmaster"], dir.path()));
+    let d = std::fs::read(dir.path().join("d.hpgl")).unwrap();
+    assert!(d.windows(8).any(|w| w == b"LBLABEL\x03"), "{}", String::from_utf8_lossy(&d));
+}
+
+/// A plot resumed from any unit of a job with labels draws the rest as the whole job draws it: the
+/// resume preamble replays the label set-up (`SI`, `DI`, `SL`, `LO`, `ES`) in force, so a label
+/// resumed after its set-up keeps its size, direction and origin.
+#[test]
+fn a_resumed_job_draws_its_labels_as_the_whole_job_does() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "s.toml", SCENE);
+    ok(&run(&["convert", "s.toml", "-o", "s.hpgl", "--text", "native", "--no-optimize"], dir.path()));
+    let data = std::fs::read(dir.path().join("s.hpgl")).unwrap();
+    let job = penplot::device::PlotJob::hpgl(&data, 512);
+    let whole = strokes(&job.units.concat());
+    let mut checked = 0;
+    for k in 1..job.units.len() {
+        // The strokes the units from k on draw, in the whole job: those after the ones before k.
+        let before = strokes(&job.units[..k].concat()).len();
+        let (units, _) = job.from_unit(k);
+        let resumed = strokes(&units.concat());
+        assert_eq!(resumed.as_slice(), &whole[before.min(whole.len())..], "resumed from unit {k}");
+        checked += usize::from(job.units[k].starts_with(b"LB"));
+    }
+    assert_eq!(checked, 3, "every label resumed from its own LB");
+}
+
+/// SVG `<text>` with `--text native`: a chunk in one style becomes a label with `text-anchor` as
+/// its origin (`middle` → LO 4) and the SVG transform as its direction; a chunk of two `tspan`
+/// colours, and text beyond the viewport, are drawn as strokes (clipped). hp2xx draws the centred
+/// label centred on its point, its capitals 0.7 em tall on the baseline.
+#[test]
+fn svg_text_becomes_labels_where_a_label_draws_it_as_svg_places_it() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "t.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="200mm" height="100mm" viewBox="0 0 200 100">
+  <rect x="10" y="10" width="180" height="80" fill="none" stroke="black"/>
+  <text x="100" y="50" font-size="10" text-anchor="middle" font-family="sans-serif">CENTRED</text>
+  <text x="20" y="80" font-size="6" fill="red">Left <tspan fill="blue">two</tspan></text>
+  <text x="180" y="30" font-size="8" text-anchor="end" transform="rotate(-10 180 30)">TILT</text>
+  <text x="195" y="95" font-size="8">EDGE</text>
+</svg>"#,
+    );
+    ok(&run(&["convert", "t.svg", "-o", "t.hpgl", "--text", "native", "--device", "hp7475a"], dir.path()));
+    let data = std::fs::read(dir.path().join("t.hpgl")).unwrap();
+    let text = String::from_utf8_lossy(&data).into_owned();
+    assert_eq!(text.matches("LB").count(), 2, "{text}");
+    assert!(text.contains("LO4;ES0;LBCENTRED\u{3}"), "{text}");
+    // rotate(-10) on the page (y down) turns the baseline 10° up on the plotter (y up).
+    assert!(text.contains("DI0.984808,0.173648;") && text.contains("LO7;ES0;LBTILT\u{3}"), "{text}");
+    assert!(!text.contains("LBLeft") && !text.contains("LBEDGE"), "{text}");
+
+    let on_path = std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("hp2xx").is_file()));
+    if !on_path {
+        println!("skipped the hp2xx half: hp2xx is not installed (Debian: apt-get install hp2xx)");
+        return;
+    }
+    let out = dir.path().join("h.hpgl");
+    Command::new("hp2xx")
+        .args(["-q", "-t", "-N", "-m", "hpgl", "-f"])
+        .arg(&out)
+        .arg(dir.path().join("t.hpgl"))
+        .output()
+        .unwrap();
+    let theirs = strokes(&std::fs::read(&out).unwrap());
+    // The frame (180 × 80 mm, the stroke of the tallest extent) sets the scale and the origin
+    // (hp2xx moved all the ink, EDGE's strokes below the frame too, to the origin).
+    let boxes: Vec<[f64; 4]> = theirs.iter().map(|s| s.iter().fold(EMPTY, |b, &p| grow(b, p))).collect();
+    let f = *boxes.iter().max_by(|a, b| (a[3] - a[1]).total_cmp(&(b[3] - b[1]))).unwrap();
+    let s = (f[3] - f[1]) / 80.0;
+    let shift = Point::new(-f[0], -f[1]);
+    // 10 mm text: 7 mm capitals, a label of 7 characters 10 widths long, centred on x = 100.
+    let (h, w) = (7.0 * s, 7.0 * s * 19.0 / 27.0);
+    let (cx, base) = (90.0 * s, 40.0 * s);
+    let e = [cx - 5.0 * w, base, cx + 5.0 * w, base + h];
+    let got = ink_near(&theirs, e, 0.5 * w, shift);
+    assert!(worst(got, e) < 0.02 * h + 1.0, "CENTRED: hp2xx {got:?}, the manual {e:?}");
+}
