@@ -592,6 +592,23 @@ fn start_near(a: (i64, i64), b: (i64, i64)) -> bool {
     (a.0 - b.0).abs() <= 1000 && (a.1 - b.1).abs() <= 1000
 }
 
+/// How far a pen-up travel that moved `moved` steps fell short of the `planned` ones, as a
+/// vector (`moved − planned`), where it ran along the planned way and stopped at least half-way
+/// and no further than planned — the harness's stepper losing steps (PATCH 5), not a travel
+/// elsewhere (`None`: the comparison then stands as it is).
+fn travel_loss(moved: (i64, i64), planned: (i64, i64)) -> Option<(i64, i64)> {
+    let (d, v) = (planned.0 as f64, planned.1 as f64);
+    let len2 = d * d + v * v;
+    if len2 < 1.0 || moved == planned {
+        return None;
+    }
+    let (w, z) = (moved.0 as f64, moved.1 as f64);
+    let s = (w * d + z * v) / len2;
+    let off = (w * v - z * d).abs() / len2.sqrt();
+    ((0.5..=1.0 + 1e-9).contains(&s) && off <= 2.0 + 0.01 * len2.sqrt())
+        .then_some((moved.0 - planned.0, moved.1 - planned.1))
+}
+
 /// Whether `x` is a piece of `e` from its start (a block cut short by a hold), compared by shape:
 /// its steps run along `e`'s direction, no further than `e`.
 fn part_of(x: ((i64, i64), (i64, i64)), e: ((i64, i64), (i64, i64))) -> bool {
@@ -616,9 +633,25 @@ fn part_of(x: ((i64, i64), (i64, i64)), e: ((i64, i64), (i64, i64))) -> bool {
 /// order is told by the count and the starts, not by a chord's vector alone.) A reset ends the
 /// drift — Grbl then plans from the position of its motors — so a block at the segment's own steps
 /// is the segment too.
+///
+/// A pen-up travel can lose steps too (seen: 1,199 of a 19,000-step travel), which moves the next
+/// segment's start beyond [`start_near`]. The harness's own step count of the travel says how
+/// many: where the travel ran along the way from the last segment's end to this one's start,
+/// stopping short ([`travel_loss`]), its shortfall is carried as drift — no wider tolerance.
 fn check_drawn(log: &Log, gcode: &str, max_repeats: usize) -> (usize, usize) {
     let want = drawn_segments(gcode);
-    let got: Vec<_> = log.segments().into_iter().filter(|s| s.2 && s.0 != s.1).collect();
+    // The pen-down blocks, each with the steps the pen-up blocks before it moved in all.
+    let mut got = Vec::new();
+    let mut travels = Vec::new();
+    let mut travel = (0i64, 0i64);
+    for s in log.segments() {
+        if s.2 && s.0 != s.1 {
+            got.push(s);
+            travels.push(std::mem::take(&mut travel));
+        } else if !s.2 {
+            travel = (travel.0 + s.1 .0 - s.0 .0, travel.1 + s.1 .1 - s.0 .1);
+        }
+    }
     let (mut j, mut repeats) = (0usize, 0usize);
     let mut drift = (0i64, 0i64);
     // Under load the harness's stepper thread has also been seen to step one axis the wrong way
@@ -644,6 +677,17 @@ fn check_drawn(log: &Log, gcode: &str, max_repeats: usize) -> (usize, usize) {
             // The segment at its own steps: a reset (the hold-and-reset of a stop, or one in
             // motion) makes Grbl plan from where its motors are, which ends the drift.
             drift = (raw.1 .0 - want[j].1 .0, raw.1 .1 - want[j].1 .1);
+            j += 1;
+        } else if j > 0
+            && j < want.len()
+            && travel_loss(travels[k], (want[j].0 .0 - want[j - 1].1 .0, want[j].0 .1 - want[j - 1].1 .1))
+                .is_some_and(|e| {
+                    ends_near(((x.0 .0 - e.0, x.0 .1 - e.1), (x.1 .0 - e.0, x.1 .1 - e.1)), want[j])
+                })
+        {
+            // The travel before the segment stopped short, and the segment was drawn from
+            // there: the drift is again where the block ended against where the segment ends.
+            drift = (drift.0 + x.1 .0 - want[j].1 .0, drift.1 + x.1 .1 - want[j].1 .1);
             j += 1;
         } else if j < want.len() && part_of(x, want[j]) {
             // A block that ended short: cut by a hold (the resume draws it again whole), or —
@@ -1124,4 +1168,31 @@ fn a_soft_limit_stops_the_plot_naming_the_line() {
     let log = Log::parse(&fw.exec_log());
     assert!(log.states().contains(&4), "homed: {:?}", log.states());
     println!("soft limit: exit 3, `{}`", lines[0]);
+}
+
+/// The check of what the firmware drew follows a pen-up travel that lost steps by the harness's
+/// own count of it, and still refuses a travel that went elsewhere (no firmware needed).
+#[test]
+fn the_check_follows_a_travel_that_lost_steps_and_refuses_one_that_went_elsewhere() {
+    // Two strokes, 80 mm apart: a 19,000-step pen-up travel between them.
+    let gcode = "G0 X0 Y0\nM3 S30\nG1 X10 Y0\nM5\nG0 X86 Y0\nM3 S30\nG1 X96 Y0\nM5\n";
+    let log = |travel_end: (i64, i64)| {
+        let b = |t: f64, at: (i64, i64), pwm: i64| Event::Block { t, at, pwm };
+        let d = (travel_end.0 - 21500, travel_end.1);
+        Log {
+            events: vec![
+                b(0.0, (0, 0), 1000),
+                b(1.0, (2500, 0), 0),
+                // The second stroke starts where the travel ended, and is drawn whole from there.
+                b(2.0, travel_end, 1000),
+                Event::State { t: 3.0, state: 0, at: (24000 + d.0, d.1) },
+            ],
+        }
+    };
+    // Exactly as planned; 1,199 steps short along the way (beyond start_near's 1,000).
+    assert_eq!(check_drawn(&log((21500, 0)), gcode, 0).0, 2);
+    assert_eq!(check_drawn(&log((20301, 0)), gcode, 0).0, 2);
+    // A travel that ran off its way (1,500 steps across it) is not a loss of steps.
+    let off = std::panic::catch_unwind(|| check_drawn(&log((20301, 1500)), gcode, 0));
+    assert!(off.is_err(), "a travel elsewhere must not pass as lost steps");
 }

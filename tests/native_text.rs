@@ -55,39 +55,41 @@ align = "center"
 anchor = "middle"
 
 [[text]]
-text = "HELL"
+text = "HHHH"
 at = [30, 100]
 size = 4
 
 [[text]]
-text = "HUH"
+text = "HHH"
 at = [180, 90]
 size = 5
 rotate = -90
 align = "right"
 "#;
 
-/// Where the manual puts each label's capitals (H, E, L, U span their character width): a label
-/// of `n` characters is `(1.5 n − 0.5)` widths long (cells of 1.5 widths, less the last's space),
-/// its capitals one cap height tall on the baseline; LO 4 centres it on the point, LO 7 ends it
-/// there. Returned in a frame with the drawing frame's lower-left corner at the origin, plotter
-/// axes (y up), at `s` units a millimetre — all from the scene's own numbers, not from penplot.
+/// Where the manual puts each label's capitals: a label of `n` characters is `(1.5 n − 0.5)`
+/// character widths long (cells of 1.5 widths, less the last's space), an H fills its width, its
+/// capitals one cap height tall on the baseline; LO 4 centres it on the point, LO 7 ends it there.
+/// penplot makes a label as long as the line set in its face: in hershey-sans an H advances 22
+/// units to a cap height of 21 (the JHF data). Returned in a frame with the drawing frame's
+/// lower-left corner at the origin, plotter axes (y up), at `s` units a millimetre — all from the
+/// scene's own numbers, not from penplot.
 fn expected(s: f64) -> Vec<[f64; 4]> {
     let dev = |x: f64, y: f64| Point::new((x - 20.0) * s, (120.0 - y) * s);
+    let length = |n: f64, cap: f64| n * 22.0 / 21.0 * cap * s;
     let mut v = Vec::new();
     // "HHH", 6 mm, centred, the middle of its capitals on (100, 50).
-    let (h, w) = (6.0 * s, 6.0 * s * 19.0 / 27.0);
+    let (h, l) = (6.0 * s, length(3.0, 6.0));
     let p = dev(100.0, 50.0);
-    let l = 4.0 * w;
     v.push([p.x - l / 2.0, p.y - h / 2.0, p.x + l / 2.0, p.y + h / 2.0]);
-    // "HELL", 4 mm, from (30, 100) on its baseline.
-    let (h, w) = (4.0 * s, 4.0 * s * 19.0 / 27.0);
+    // "HHHH", 4 mm, from (30, 100) on its baseline.
+    let (h, l) = (4.0 * s, length(4.0, 4.0));
     let p = dev(30.0, 100.0);
-    v.push([p.x, p.y, p.x + 5.5 * w, p.y + h]);
-    // "HUH", 5 mm, turned to read upward (its capitals' tops to the left), ending at (180, 90).
-    let (h, w) = (5.0 * s, 5.0 * s * 19.0 / 27.0);
+    v.push([p.x, p.y, p.x + l, p.y + h]);
+    // "HHH", 5 mm, turned to read upward (its capitals' tops to the left), ending at (180, 90).
+    let (h, l) = (5.0 * s, length(3.0, 5.0));
     let p = dev(180.0, 90.0);
-    v.push([p.x - h, p.y - 4.0 * w, p.x, p.y]);
+    v.push([p.x - h, p.y - l, p.x, p.y]);
     v
 }
 
@@ -126,9 +128,12 @@ fn native_labels_land_where_hp2xx_and_the_manual_put_them() {
     let data = std::fs::read(dir.path().join("s.hpgl")).unwrap();
     let text = String::from_utf8_lossy(&data).into_owned();
     assert_eq!(text.matches("LB").count(), 3, "{text}");
-    for (label, lo) in [("LBHHH\u{3}", "LO4"), ("LBHELL\u{3}", "LO1"), ("LBHUH\u{3}", "LO7")] {
-        let at = text.find(label).unwrap_or_else(|| panic!("{label:?} in {text}"));
-        assert!(text[..at].rfind(lo).is_some(), "{lo} before {label:?}: {text}");
+    // In file order, each label with its origin just before it.
+    let mut from = 0;
+    for (label, lo) in [("LBHHH\u{3}", "LO4"), ("LBHHHH\u{3}", "LO1"), ("LBHHH\u{3}", "LO7")] {
+        let at = from + text[from..].find(label).unwrap_or_else(|| panic!("{label:?} in {text}"));
+        assert!(text[from..at].contains(lo), "{lo} before {label:?}: {text}");
+        from = at + label.len();
     }
     assert!(text.contains("DI0,1;"), "the upward label runs up the plotter's y axis: {text}");
 
@@ -141,7 +146,7 @@ fn native_labels_land_where_hp2xx_and_the_manual_put_them() {
     assert!(((f[3] - f[1]) / 100.0 - s).abs() < 0.01, "a uniform scale: {f:?}");
     let shift = Point::new(-f[0], -f[1]);
     for (k, e) in expected(s).into_iter().enumerate() {
-        let w = 4.0 * s * 19.0 / 27.0;
+        let w = 4.0 * s * 22.0 / 21.0 / 1.5;
         let got = ink_near(&ours, e, w, shift);
         assert!(worst(got, e) < 0.2 * w, "label {k}: penplot {got:?}, the manual {e:?}");
     }
@@ -286,15 +291,16 @@ fn native_text_needs_an_hpgl_device_and_penplot_text_takes_it() {
     assert!(!dir.path().join("s.gcode").exists());
     one_line_error(&run(&["text", "Hi", "-o", "t.svg", "--text", "outline"], dir.path()), 2);
     one_line_error(&run(&["text", "Hi", "-o", "t.svg", "--text", "bold"], dir.path()), 2);
-    ok(&run(&["text", "LABEL", "-o", "t.hpgl", "--text", "native", "--size", "7"], dir.path()));
-    let t = std::fs::read_to_string(dir.path().join("t.hpgl")).unwrap();
     // 7 mm capitals: SI of 7 mm in the 7475A's units (0.02488 mm) at HP's 400 units a
-    // centimetre, 19/27 of it wide (HP's proportion).
+    // centimetre; as wide as makes the label as long as "HHHHH" set in hershey-sans (an H
+    // advances 22/21 of the cap height), over 7 widths (5 cells of 1.5, less half a width).
+    ok(&run(&["text", "HHHHH", "-o", "t.hpgl", "--text", "native", "--size", "7"], dir.path()));
+    let t = std::fs::read_to_string(dir.path().join("t.hpgl")).unwrap();
     let si = t.split("SI").nth(1).and_then(|r| r.split(';').next()).unwrap();
     let v: Vec<f64> = si.split(',').map(|x| x.parse().unwrap()).collect();
     let h = 7.0 / 0.02488 / 400.0;
-    assert!((v[1] - h).abs() < 1e-4 && (v[0] - h * 19.0 / 27.0).abs() < 1e-4, "{t}");
-    assert!(t.contains("LBLABEL\u{3}"), "{t}");
+    assert!((v[1] - h).abs() < 1e-4 && (v[0] - h * 5.0 * 22.0 / 21.0 / 7.0).abs() < 1e-4, "{t}");
+    assert!(t.contains("LBHHHHH\u{3}"), "{t}");
     ok(&run(&["text", "LABEL", "-o", "d.hpgl", "--text", "native", "--device", "draftmaster"], dir.path()));
     let d = std::fs::read(dir.path().join("d.hpgl")).unwrap();
     assert!(d.windows(8).any(|w| w == b"LBLABEL\x03"), "{}", String::from_utf8_lossy(&d));
@@ -326,7 +332,8 @@ fn a_resumed_job_draws_its_labels_as_the_whole_job_does() {
 /// SVG `<text>` with `--text native`: a chunk in one style becomes a label with `text-anchor` as
 /// its origin (`middle` → LO 4) and the SVG transform as its direction; a chunk of two `tspan`
 /// colours, and text beyond the viewport, are drawn as strokes (clipped). hp2xx draws the centred
-/// label centred on its point, its capitals 0.7 em tall on the baseline.
+/// label centred on its point, its capitals 0.7 em tall on the baseline, as long as the chunk set
+/// in hershey-sans.
 #[test]
 fn svg_text_becomes_labels_where_a_label_draws_it_as_svg_places_it() {
     let dir = tempfile::tempdir().unwrap();
@@ -335,7 +342,7 @@ fn svg_text_becomes_labels_where_a_label_draws_it_as_svg_places_it() {
         "t.svg",
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="200mm" height="100mm" viewBox="0 0 200 100">
   <rect x="10" y="10" width="180" height="80" fill="none" stroke="black"/>
-  <text x="100" y="50" font-size="10" text-anchor="middle" font-family="sans-serif">CENTRED</text>
+  <text x="100" y="50" font-size="10" text-anchor="middle" font-family="sans-serif">HHHHHHH</text>
   <text x="20" y="80" font-size="6" fill="red">Left <tspan fill="blue">two</tspan></text>
   <text x="180" y="30" font-size="8" text-anchor="end" transform="rotate(-10 180 30)">TILT</text>
   <text x="195" y="95" font-size="8">EDGE</text>
@@ -345,7 +352,7 @@ fn svg_text_becomes_labels_where_a_label_draws_it_as_svg_places_it() {
     let data = std::fs::read(dir.path().join("t.hpgl")).unwrap();
     let text = String::from_utf8_lossy(&data).into_owned();
     assert_eq!(text.matches("LB").count(), 2, "{text}");
-    assert!(text.contains("LO4;ES0;LBCENTRED\u{3}"), "{text}");
+    assert!(text.contains("LO4;ES0;LBHHHHHHH\u{3}"), "{text}");
     // rotate(-10) on the page (y down) turns the baseline 10° up on the plotter (y up).
     assert!(text.contains("DI0.984808,0.173648;") && text.contains("LO7;ES0;LBTILT\u{3}"), "{text}");
     assert!(!text.contains("LBLeft") && !text.contains("LBEDGE"), "{text}");
@@ -370,10 +377,12 @@ fn svg_text_becomes_labels_where_a_label_draws_it_as_svg_places_it() {
     let f = *boxes.iter().max_by(|a, b| (a[3] - a[1]).total_cmp(&(b[3] - b[1]))).unwrap();
     let s = (f[3] - f[1]) / 80.0;
     let shift = Point::new(-f[0], -f[1]);
-    // 10 mm text: 7 mm capitals, a label of 7 characters 10 widths long, centred on x = 100.
-    let (h, w) = (7.0 * s, 7.0 * s * 19.0 / 27.0);
+    // 10 mm text: 7 mm capitals, a label as long as seven H of hershey-sans (22/21 of the cap
+    // height each), centred on x = 100.
+    let (h, l) = (7.0 * s, 7.0 * 22.0 / 21.0 * 7.0 * s);
     let (cx, base) = (90.0 * s, 40.0 * s);
-    let e = [cx - 5.0 * w, base, cx + 5.0 * w, base + h];
+    let e = [cx - l / 2.0, base, cx + l / 2.0, base + h];
+    let w = l / 10.0;
     let got = ink_near(&theirs, e, 0.5 * w, shift);
     assert!(worst(got, e) < 0.02 * h + 1.0, "CENTRED: hp2xx {got:?}, the manual {e:?}");
 }

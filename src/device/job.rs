@@ -378,6 +378,21 @@ mod tests {
         assert_eq!(a.strokes.last(), b.strokes.last());
     }
 
+    /// A resume inside a rotated plot (`RO`) draws where the whole job does: the rotation (and the
+    /// plot size it turns within) is in force before the preamble moves to the position.
+    #[test]
+    fn hpgl_preamble_keeps_the_rotation_of_the_plot() {
+        let data = b"IN;PS10000,7000;RO90;SP1;PA100,100;PD200,100;PU;PA500,500;PD600,500;PU;";
+        let job = PlotJob::hpgl(data, 512);
+        let whole = crate::input::parse_hpgl(data).strokes;
+        for k in 1..job.units.len() {
+            let (units, _) = job.from_unit(k);
+            let resumed = crate::input::parse_hpgl(&units.concat()).strokes;
+            let before = crate::input::parse_hpgl(&job.units[..k].concat()).strokes.len();
+            assert_eq!(resumed, whole[before.min(whole.len())..], "resumed from unit {k}");
+        }
+    }
+
     #[test]
     fn gcode_preamble_restores_position_pen_and_feed() {
         let d = GcodeDialect {

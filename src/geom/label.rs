@@ -54,6 +54,24 @@ impl Label {
         }
     }
 
+    /// The label with its character width set so that its line is `length` mm long — `n` cells
+    /// of 1.5 widths, less the last one's half width, plus its extra space — kept within 0.5 and
+    /// 1 cap height (HP's own is 0.7), so that a label takes about the room of the same line set
+    /// in a stroke face. Its extra space (`ES`, in widths) is kept in mm.
+    pub fn with_length(mut self, length: f64) -> Label {
+        let n = self.text.chars().count() as f64;
+        let cap = self.cap_height();
+        let w = self.along.length();
+        if n == 0.0 || w == 0.0 || !(length.is_finite() && length > 0.0) {
+            return self;
+        }
+        let spacing = self.extra * w * (n - 1.0);
+        let target = ((length - spacing) / (1.5 * n - 0.5)).clamp(0.5 * cap, cap);
+        self.along *= target / w;
+        self.extra *= w / target;
+        self
+    }
+
     /// Maps the label by `t`: its point as a point, its vectors by the linear part.
     pub fn transform(&mut self, t: &Affine) {
         self.at = t.transform_point2(self.at);

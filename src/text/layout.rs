@@ -316,6 +316,15 @@ struct Cell<'a> {
     advance: f64,
 }
 
+/// The advance width of each line of `text` in `style` without its letter spacing, mm (the
+/// lines of [`split_lines`]).
+pub(crate) fn line_widths(text: &str, style: &TextStyle) -> Vec<f64> {
+    let mut plain = *style;
+    plain.letter_spacing = 0.0;
+    let mut setter = Setter::new(style.face);
+    lines(text, &plain, &mut setter).into_iter().map(|(_, w)| w).collect()
+}
+
 /// Splits text into lines (at `\n`, `\r\n`, `\r`, U+2028 and U+2029) and each line into cells;
 /// returns the lines with their advance widths (the last character's letter spacing not counted).
 fn lines<'a>(text: &str, style: &TextStyle, setter: &mut Setter<'a>) -> Vec<(Vec<Cell<'a>>, f64)> {

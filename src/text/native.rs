@@ -58,7 +58,8 @@ pub struct NativeText {
 
 /// Sets `text` at `at` as [`layout`] would — the same lines, baselines, rotation and slant — but
 /// each line as a label in the plotter's font: at the line's point on its baseline (its start,
-/// centre or end by `style.align`), with capitals `style.size` tall and HP's proportions, and its
+/// centre or end by `style.align`), with capitals `style.size` tall, as long as the line set in
+/// `style.face` ([`Label::with_length`]: a layout made for the face keeps its room), and its
 /// letter spacing as `ES`. The plotter aligns each line by its own font's length, which is why the
 /// label keeps the alignment rather than a start computed here. A line that cannot be a label
 /// ([`unlabelable`]) is set in `style.face` at the same place, with a warning.
@@ -81,6 +82,7 @@ pub fn layout_native(text: &str, at: Point, style: &TextStyle) -> Result<NativeT
         return Err(crate::Error::input(format!("text position ({}, {}) is not finite", at.x, at.y)));
     }
     let lines: Vec<&str> = super::layout::split_lines(text).collect();
+    let widths = super::layout::line_widths(text, style);
     let n = lines.len();
     let turn = Affine::from_angle(style.rotate_deg.to_radians());
     let origin = match style.align {
@@ -98,7 +100,9 @@ pub fn layout_native(text: &str, at: Point, style: &TextStyle) -> Result<NativeT
             None => {
                 let mut l = Label::new(line, point, style.size, style.rotate_deg, style.slant_deg, origin);
                 l.extra = style.letter_spacing / l.along.length();
-                out.labels.push(l);
+                let length = widths.get(k).copied().unwrap_or(0.0)
+                    + style.letter_spacing * (line.chars().count() as f64 - 1.0);
+                out.labels.push(l.with_length(length));
             }
             Some(why) => {
                 let mut one = *style;

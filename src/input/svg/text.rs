@@ -201,10 +201,12 @@ fn baseline_offset(span: &usvg::TextSpan, em: f64) -> f64 {
 /// slant, colour; visible; no decoration or baseline shift; no word spacing), no per-character
 /// `dx`/`dy`/`rotate` after the first character, and printable ASCII. `text-anchor` becomes the
 /// label's origin (LO 1, 4, 7: the plotter aligns by its own font's length); letter spacing
-/// becomes `ES`. `None` otherwise: the chunk is set in a stroke face as with `--text stroke`.
+/// becomes `ES`; the label is as long as the chunk set in its stroke face, `width`
+/// ([`Label::with_length`]). `None` otherwise: the chunk is set in a stroke face as with `--text stroke`.
 fn chunk_label(
     chunk: &usvg::TextChunk,
     cells: &[Cell],
+    width: f64,
     (dx, dy, rot, chars): (&[f32], &[f32], &[f32], std::ops::Range<usize>),
 ) -> Option<(Option<Rgb>, Label)> {
     let [span] = chunk.spans() else { return None };
@@ -233,7 +235,7 @@ fn chunk_label(
     };
     let mut label = Label::new(text, Point::new(c0.x, c0.y), c0.size, 0.0, c0.slant, origin);
     label.extra = span.letter_spacing() as f64 / label.along.length();
-    Some((c0.color, label))
+    Some((c0.color, label.with_length(width)))
 }
 
 /// The usvg transform as an affine map to page millimetres.
@@ -341,7 +343,7 @@ impl TextSetter {
                         chunk.y().map_or(last.y, |v| v as f64),
                     );
                     let per_char = (dx, dy, rot, first..index);
-                    if let Some(l) = labels.as_deref_mut().and_then(|_| chunk_label(chunk, &cells, per_char))
+                    if let Some(l) = labels.as_deref_mut().and_then(|_| chunk_label(chunk, &cells, width, per_char))
                     {
                         let (colour, mut label) = l;
                         label.at += origin;
