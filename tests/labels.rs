@@ -3,6 +3,7 @@
 //! tall, in cells 1.5 `w` across and 2 `h` high; `DI` turns the label, `LO` places it about the
 //! pen, `SL` slants it, `CP` moves the pen by cells and lines, `ES` adds space.
 
+use penplot::geom::Point;
 use penplot::input::parse_hpgl;
 
 /// The bounding box `[x0, y0, x1, y1]` of every stroke.
@@ -71,7 +72,6 @@ fn lo_places_each_line_of_a_label_by_its_own_length_and_a_buffered_one_as_a_bloc
 
 #[test]
 fn relative_sizes_follow_p1_and_p2_and_in_restores_the_plotters_own() {
-    use penplot::geom::Point;
     use penplot::lang::hpgl::Interpreter;
     let size = |hp: &mut Interpreter, data: &[u8]| {
         hp.run(data, &mut |_| {});
@@ -117,14 +117,45 @@ fn cp_moves_by_cells_and_lines_and_lines_break_labels() {
     assert_eq!(start(b"IN;SP1;SI0.5,1;PA1000,1000;CP2,0;PD;PR10,0;"), (1600.0, 1000.0));
     // One line down: 2 × 400.
     assert_eq!(start(b"IN;SP1;SI0.5,1;PA1000,1000;CP0,-1;PD;PR10,0;"), (1000.0, 200.0));
-    // ES1,0: a whole extra cell width between characters (cells of 2.5 w).
-    assert_eq!(start(b"IN;SP1;SI0.5,1;ES1,0;PA1000,1000;CP1,0;PD;PR10,0;"), (1500.0, 1000.0));
+    // ES1,0: a whole extra space between characters (cells of 2 × 1.5 w).
+    assert_eq!(start(b"IN;SP1;SI0.5,1;ES1,0;PA1000,1000;CP1,0;PD;PR10,0;"), (1600.0, 1000.0));
     // CR LF in a label: the second line starts under the first, 2 h lower.
     let b = bounds(b"IN;SP1;SI0.5,1;PA1000,1000;LBHH\r\nH\x03");
     assert!(close(b, [1000.0, 200.0, 1500.0, 1400.0]), "{b:?}");
     // DT: another terminator; the label ends there and the rest is HP-GL again.
     let b = bounds(b"IN;SP1;SI0.5,1;DT#;PA1000,1000;LBH#PU;");
     assert!(close(b, [1000.0, 1000.0, 1200.0, 1400.0]), "{b:?}");
+}
+
+/// Where the pen is after `data`.
+fn pen_after(data: &[u8]) -> Point {
+    let mut hp = penplot::lang::hpgl::Interpreter::new();
+    hp.run(data, &mut |_| {});
+    hp.state().pos
+}
+
+#[test]
+fn es_adds_whole_spaces_and_lines() {
+    // SI 0.5,1: w = 200, h = 400; a space (cell) 1.5 w = 300 across, a line 2 h = 800.
+    // ES 1,0 adds one space: CP 1,0 moves 600. ES 0,1 adds a line: CP 0,-1 moves 1600.
+    assert_eq!(pen_after(b"IN;SI0.5,1;ES1,0;PA1000,5000;CP1,0;"), Point::new(1600.0, 5000.0));
+    assert_eq!(pen_after(b"IN;SI0.5,1;ES0,1;PA1000,5000;CP0,-1;"), Point::new(1000.0, 3400.0));
+    // Half a space less (the least the HP-GL/2 reference advises): 150 a character.
+    assert_eq!(pen_after(b"IN;SI0.5,1;ES-.5,-.5;PA1000,5000;LBHH\x03"), Point::new(1300.0, 5000.0));
+}
+
+#[test]
+fn a_label_centred_or_right_of_the_pen_leaves_it_where_it_was() {
+    // HP-GL/2 Reference, LO: labels left of the pen (LO 1–3, 11–13) concatenate, the pen
+    // after the last cell on the line it stood on (two cells of 300 for "HH"); any other
+    // origin puts the pen back where it was before LB.
+    let at = |lo: u32| pen_after(format!("IN;SI0.5,1;LO{lo};PA1000,5000;LBHH\x03").as_bytes());
+    for lo in [1, 2, 3, 11, 12, 13] {
+        assert_eq!(at(lo), Point::new(1600.0, 5000.0), "LO{lo}");
+    }
+    for lo in [4, 5, 6, 7, 8, 9, 14, 15, 16, 17, 18, 19] {
+        assert_eq!(at(lo), Point::new(1000.0, 5000.0), "LO{lo}");
+    }
 }
 
 #[test]
@@ -143,22 +174,28 @@ fn hostile_labels_are_bounded() {
 }
 
 /// A box `[x0, y0, x1, y1]` grown to hold `p`.
-fn grow(b: [f64; 4], p: penplot::geom::Point) -> [f64; 4] {
+fn grow(b: [f64; 4], p: Point) -> [f64; 4] {
     [b[0].min(p.x), b[1].min(p.y), b[2].max(p.x), b[3].max(p.y)]
 }
 
 const EMPTY: [f64; 4] = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
 
-/// Each label of `data` as penplot draws it — its ink's box and its character cell (1.5 × the
-/// width, 2 × the height of `SI`/`SR`, plotter units) — and the box of all the ink. penplot is set
-/// up as the plotter hp2xx assumes: P1 and P2 at (0, 0) and (33600, 47520), A0 media
-/// (`P1X_default`… in hp2xx's `hpgl.c`), which relative sizes (`SR`) are measured on.
-fn labels_of(data: &[u8]) -> (Vec<([f64; 4], f64)>, [f64; 4]) {
-    use penplot::geom::Point;
+/// A drawing as penplot makes it, in plotter units: each label's ink box with its character cell
+/// (1.5 × the width or 2 × the height of `SI`/`SR`, the larger), the pen-down moves outside labels,
+/// and the box of all the ink.
+struct Drawing {
+    labels: Vec<([f64; 4], f64)>,
+    others: Vec<(Point, Point)>,
+    all: [f64; 4],
+}
+
+/// `data` as penplot draws it, set up as the plotter hp2xx assumes: P1 and P2 at (0, 0) and
+/// (33600, 47520), A0 media (`P1X_default`… in hp2xx's `hpgl.c`), which relative sizes (`SR`) are
+/// measured on.
+fn drawing_of(data: &[u8]) -> Drawing {
     use penplot::lang::hpgl::{Event, Interpreter};
     let mut hp = Interpreter::with_scaling_points(Point::ZERO, Point::new(33600.0, 47520.0));
-    let mut labels: Vec<([f64; 4], f64)> = Vec::new();
-    let mut all = EMPTY;
+    let mut d = Drawing { labels: Vec::new(), others: Vec::new(), all: EMPTY };
     for &b in data {
         let cell = hp.state().char_size;
         let cell = (1.5 * cell.x.abs()).max(2.0 * cell.y.abs());
@@ -166,42 +203,167 @@ fn labels_of(data: &[u8]) -> (Vec<([f64; 4], f64)>, [f64; 4]) {
         hp.feed(b, &mut |e| match e {
             Event::Label(_) => {
                 in_label = true;
-                labels.push((EMPTY, cell));
+                d.labels.push((EMPTY, cell));
             }
             Event::Move { from, to, down: true } => {
-                all = grow(grow(all, from), to);
-                if in_label {
-                    if let Some(l) = labels.last_mut() {
-                        l.0 = grow(grow(l.0, from), to);
-                    }
+                d.all = grow(grow(d.all, from), to);
+                match d.labels.last_mut() {
+                    Some(l) if in_label => l.0 = grow(grow(l.0, from), to),
+                    _ => d.others.push((from, to)),
                 }
             }
             _ => {}
         });
     }
-    labels.retain(|l| l.0[0].is_finite());
-    (labels, all)
+    d.labels.retain(|l| l.0[0].is_finite());
+    d
+}
+
+/// How far around a label, in its cells, hp2xx's ink is looked for: far enough that a label a
+/// cell or two off is measured as off rather than missing.
+const REACH: f64 = 3.0;
+
+/// The distance from `p` to the box `b`, 0 inside it.
+fn to_box(p: Point, b: [f64; 4]) -> f64 {
+    let dx = (b[0] - p.x).max(p.x - b[2]).max(0.0);
+    let dy = (b[1] - p.y).max(p.y - b[3]).max(0.0);
+    dx.hypot(dy)
+}
+
+/// The distance from `p` to the segment from `a` to `b`.
+fn to_segment(p: Point, (a, b): (Point, Point)) -> f64 {
+    let d = b - a;
+    let len2 = d.x * d.x + d.y * d.y;
+    let t = if len2 > 0.0 { (((p - a).x * d.x + (p - a).y * d.y) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    p.distance(a + d * t)
+}
+
+/// hp2xx's ink, each point given to the penplot label it is nearest to, within [`REACH`] of its
+/// cells — unless it lies on penplot's ink outside labels (within 5 % of a cell: hp2xx's copy of
+/// the same frame, axis or hatch line): the box of the points each label got. A neighbouring
+/// label's ink or a line through a label so counts for neither, and a label drawn a cell off
+/// shows as a cell off (penplot's label boxes moved 1.1 cells fail all 20 corpus files but, moved
+/// right, `charsize.hp`, whose label abuts its frame).
+fn their_boxes(ours: &Drawing, theirs: &[Point]) -> Vec<[f64; 4]> {
+    let mut boxes = vec![EMPTY; ours.labels.len()];
+    for &q in theirs {
+        let nearest = ours
+            .labels
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (to_box(q, l.0), i))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        let Some((d, i)) = nearest else { continue };
+        let cell = ours.labels[i].1;
+        if d > REACH * cell || ours.others.iter().any(|&s| to_segment(q, s) < d.min(0.05 * cell)) {
+            continue;
+        }
+        boxes[i] = grow(boxes[i], q);
+    }
+    boxes
 }
 
 /// Corpus files whose labels penplot does not yet draw within a cell of hp2xx's, and why (the test
 /// fails if one of them comes within a cell, so that the list only shrinks).
-const NOT_YET: &[(&str, &str)] = &[
-    // hp2xx leaves out the ink at negative plotter coordinates, even with `-N` (of the frame's
-    // 11,440 × 7,700 units it draws 5,830 × 9,570), so the two drawings cannot be aligned on their
-    // corners; its label is as long as penplot's (about 4,100 units).
-    ("286x192.5_lh.hpg", "hp2xx cuts the frame at negative coordinates: no common corner to align on"),
-    ("286x192.5_qh.hpg", "hp2xx cuts the frame at negative coordinates: no common corner to align on"),
-    ("286x192.5_qh2.hpg", "hp2xx cuts the frame (larger than its PS) at negative coordinates"),
-    // hp2xx's size after IN is its own, 0.5 % × 0.75 % of P2 − P1 and rescaled by every IP
-    // (`init_text_par`), not HP's 0.19 × 0.27 cm: after this file's IP its lines are 150 units
-    // apart against 216, and the lines of labels drift apart.
-    ("cp.hp", "hp2xx's own default character size (0.5 % × 0.75 % of P2 − P1): lines 150 units apart, not 216"),
-    ("dv.hpg", "vertical labels (DV 1) are stacked as hp2xx stacks them (0.8 cells), but its line feeds between stacked labels differ, which moves the rest of the file"),
-];
+const NOT_YET: &[(&str, &str)] = &[];
+
+/// A window wider than any drawing (±10⁷ units, 250 m): what `IW` without parameters is given as.
+const NO_WINDOW: &[u8] = b"IW-10000000,-10000000,10000000,10000000;";
+
+/// `data` as both interpreters are given it. Where hp2xx departs from HP in state a file leaves to
+/// the plotter, that state is stated explicitly, as an HP plotter has it — nothing changes for
+/// penplot, which follows HP, and hp2xx is set up as the plotter:
+///
+/// - The character size. HP's at power-on and after `IN` and `DF` is absolute, 0.19 × 0.27 cm,
+///   and `IP` leaves an absolute size alone (only `SR`'s follows P1 and P2). hp2xx's is its own,
+///   0.5 % × 0.75 % of P2 − P1 (`init_text_par` in `chardraw.c`), and its `IP` rescales every
+///   size, `SI`'s too (`case IP` in `hpgl.c`): `cp.hp`'s lines came out 150 units apart, not 216,
+///   and `dv.hpg`'s stacked labels 713 apart, not 216. So the absolute size in force is stated
+///   with an `SI` at the start and after every `IN`, `DF` and `IP`.
+/// - The window. `IW` without parameters gives an HP plotter its hard-clip limits, and penplot
+///   leaves those to the device; hp2xx clips to P1–P2 instead, swapped for `RO 90` (`case IW`),
+///   which cut away the `286x192.5_*` frames drawn past P1–P2 (not negative coordinates as such)
+///   and so moved the corner the two drawings are aligned on. Both get [`NO_WINDOW`].
+/// - The carriage-return point. A `CP` that moves lines moves it to the pen's line (HP-GL/2
+///   Reference, "Commands updating Carriage Return point"; penplot moves it to the pen); hp2xx's
+///   `CP` leaves it, so `cp.hp`'s "WITH A NEAT" and "MARGIN" came out a line high. A `PA;` (or
+///   `PR;`) after such a `CP` moves hp2xx's there, and is nothing to penplot.
+///
+/// And where penplot departs from HP in what the comparison is not about: it has one character
+/// set, ASCII, for every `CS`/`CA` (a gap of its own); hp2xx draws `char7.hp`'s set 7 with the
+/// Roman extensions' glyphs, whose other extents at `SR 1,3` moved the corner by 1.8 cells of the
+/// small labels. Labels are compared for where they land, so hp2xx gets set 0 too.
+fn set_up_alike(data: &[u8]) -> Vec<u8> {
+    use penplot::lang::hpgl::{Event, Interpreter, PlotterState};
+    let size = |st: &PlotterState| match st.relative_size {
+        None => format!("SI{},{};", st.char_size.x / 400.0, st.char_size.y / 400.0).into_bytes(),
+        Some(_) => Vec::new(),
+    };
+    let mut hp = Interpreter::with_scaling_points(Point::ZERO, Point::new(33600.0, 47520.0));
+    let mut out = size(hp.state());
+    let mut from = 0;
+    let mut ended: Vec<([u8; 2], usize, usize)> = Vec::new();
+    for (i, &b) in data.iter().enumerate() {
+        let mut on = |e: Event<'_>| {
+            if let Event::End { mnemonic, start, end } = e {
+                ended.push((mnemonic, start, end));
+            }
+        };
+        hp.feed(b, &mut on);
+        if i + 1 == data.len() {
+            hp.finish(&mut on);
+        }
+        // The state after an instruction is the interpreter's now: the byte that ended it has at
+        // most begun the next one's mnemonic.
+        for (mn, start, end) in ended.drain(..) {
+            let (replace, add): (Option<Vec<u8>>, Vec<u8>) = match &mn {
+                b"IW" if hp.state().window.is_none() => (Some(NO_WINDOW.to_vec()), Vec::new()),
+                b"CS" | b"CA" => (Some([&mn[..], b"0;"].concat()), Vec::new()),
+                b"CP" if numbers(&data[start + 2..end]).get(1).is_some_and(|&l| l != 0.0) => {
+                    (None, if hp.state().absolute { b"PA;".to_vec() } else { b"PR;".to_vec() })
+                }
+                b"IN" | b"DF" | b"IP" => (None, size(hp.state())),
+                _ => continue,
+            };
+            match replace {
+                Some(r) => {
+                    out.extend_from_slice(&data[from..start]);
+                    out.extend(r);
+                }
+                None => out.extend_from_slice(&data[from..end]),
+            }
+            out.extend(add);
+            from = end;
+        }
+    }
+    out.extend_from_slice(&data[from..]);
+    out
+}
+
+/// The numbers of an instruction's parameters (separated by commas, spaces or signs).
+fn numbers(params: &[u8]) -> Vec<f64> {
+    let mut nums = Vec::new();
+    let mut num = String::new();
+    for &b in params.iter().chain(b";") {
+        if b.is_ascii_digit() || b == b'.' {
+            num.push(b as char);
+            continue;
+        }
+        if !num.is_empty() {
+            nums.push(num.parse().unwrap_or(0.0));
+            num.clear();
+        }
+        if b == b'-' || b == b'+' {
+            num.push(b as char);
+        }
+    }
+    nums
+}
 
 /// hp2xx, an independent HP-GL interpreter with its own stroke font, draws the labels of every
-/// corpus file that has them; at true size (`-t`, plotter units) its vector output, moved to the
-/// same place as penplot's ink (it puts the drawing's corner at the origin), has each label's ink
+/// corpus file that has them; at true size (`-t`, plotter units) its vector output of the file set
+/// up alike for both ([`set_up_alike`]), moved by one shift for the whole file to where penplot's
+/// ink is (it puts the drawing's corner at the origin), has each label's ink ([`their_boxes`])
 /// within one character cell of penplot's on every side — on the first page (hp2xx draws only
 /// that), in every file but those [`NOT_YET`] lists. Skipped, with a line, where hp2xx is not
 /// installed (`.ci/run` installs it from the distribution).
@@ -224,10 +386,11 @@ fn labels_land_where_hp2xx_draws_them_within_a_cell() {
     let (mut compared, mut labelled) = (0usize, 0usize);
     let mut far: Vec<String> = Vec::new();
     for path in files {
-        let data = std::fs::read(&path).unwrap();
-        if !data.windows(2).any(|w| w.eq_ignore_ascii_case(b"LB")) {
+        let raw = std::fs::read(&path).unwrap();
+        if !raw.windows(2).any(|w| w.eq_ignore_ascii_case(b"LB")) {
             continue;
         }
+        let data = set_up_alike(&raw);
         // hp2xx draws the first page only: compare up to the first `PG`.
         let page_end = (0..data.len().saturating_sub(1))
             .find(|&i| {
@@ -235,10 +398,12 @@ fn labels_land_where_hp2xx_draws_them_within_a_cell() {
                     && (i == 0 || matches!(data[i - 1], b';' | b'\n' | b'\r' | b' '))
             })
             .unwrap_or(data.len());
-        let (labels, ours) = labels_of(&data[..page_end]);
-        if labels.is_empty() {
+        let ours = drawing_of(&data[..page_end]);
+        if ours.labels.is_empty() {
             continue;
         }
+        let input = tmp.path().join("in.hpgl");
+        std::fs::write(&input, &data).unwrap();
         let out = tmp.path().join("out.hpgl");
         let _ = std::fs::remove_file(&out);
         let run = std::process::Command::new("hp2xx")
@@ -246,7 +411,7 @@ fn labels_land_where_hp2xx_draws_them_within_a_cell() {
             // device clips it, and so move the corner both drawings are aligned on).
             .args(["-q", "-t", "-N", "-m", "hpgl", "-f"])
             .arg(&out)
-            .arg(&path)
+            .arg(&input)
             .output()
             .unwrap();
         let Ok(theirs) = std::fs::read(&out) else {
@@ -257,29 +422,16 @@ fn labels_land_where_hp2xx_draws_them_within_a_cell() {
             );
             continue;
         };
-        let strokes = parse_hpgl(&theirs).strokes;
-        let mut their_all = EMPTY;
-        for (_, s) in &strokes {
-            for &p in s {
-                their_all = grow(their_all, p);
-            }
-        }
-        let shift = penplot::geom::Point::new(ours[0] - their_all[0], ours[1] - their_all[1]);
+        let theirs: Vec<Point> = parse_hpgl(&theirs).strokes.into_iter().flat_map(|(_, s)| s).collect();
+        // One alignment for the whole file: hp2xx's ink moved so its corner is penplot's.
+        let their_all = theirs.iter().fold(EMPTY, |b, &p| grow(b, p));
+        let shift = Point::new(ours.all[0] - their_all[0], ours.all[1] - their_all[1]);
+        let theirs: Vec<Point> = theirs.into_iter().map(|p| p + shift).collect();
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        let (mut worst, mut missing) = (0.0f64, false);
-        for (b, cell) in &labels {
-            // hp2xx's ink inside the label's box grown by a cell.
-            let mut h = EMPTY;
-            for (_, s) in &strokes {
-                for &p in s {
-                    let q = p + shift;
-                    if q.x >= b[0] - cell && q.x <= b[2] + cell && q.y >= b[1] - cell && q.y <= b[3] + cell {
-                        h = grow(h, q);
-                    }
-                }
-            }
+        let (mut worst, mut missing) = (0.0f64, 0usize);
+        for ((b, cell), h) in ours.labels.iter().zip(their_boxes(&ours, &theirs)) {
             if !h[0].is_finite() {
-                missing = true; // hp2xx drew nothing where this label is
+                missing += 1; // hp2xx drew nothing near this label
                 continue;
             }
             let off = (0..4).map(|i| (h[i] - b[i]).abs() / cell).fold(0.0, f64::max);
@@ -287,10 +439,13 @@ fn labels_land_where_hp2xx_draws_them_within_a_cell() {
             compared += 1;
         }
         labelled += 1;
-        println!("{name}: {} labels, the farthest side {worst:.2} cells from hp2xx's", labels.len());
+        println!("{name}: {} labels, the farthest side {worst:.2} cells from hp2xx's", ours.labels.len());
+        if missing > 0 {
+            println!("  {missing} labels with no ink of hp2xx's within {REACH} cells");
+        }
         let known = NOT_YET.iter().find(|k| k.0 == name);
-        match (worst > 1.0 || missing, known) {
-            (true, None) => far.push(format!("{name} ({worst:.2} cells)")),
+        match (worst > 1.0 || missing > 0, known) {
+            (true, None) => far.push(format!("{name} ({worst:.2} cells, {missing} missing)")),
             (false, Some(_)) => far.push(format!("{name} is now within a cell: take it off NOT_YET")),
             (true, Some(k)) => println!("  not yet: {}", k.1),
             (false, None) => {}

@@ -162,11 +162,12 @@ fn relative_char_size(r: Point, (p1, p2): (Point, Point)) -> Point {
 
 impl PlotterState {
     /// A character cell: 1.5 character widths across, 2 cap heights up (7475A manual, "Character
-    /// plot cell"), with the extra space of `ES`.
+    /// plot cell"), with the extra space of `ES` — whole spaces and lines, the units `CP` counts in
+    /// (HP-GL/2 Reference, ES: "one extra space", "two extra lines").
     pub fn cell(&self) -> Point {
         Point::new(
-            self.char_size.x * (1.5 + self.extra_space.x),
-            self.char_size.y * (2.0 + self.extra_space.y),
+            self.char_size.x * 1.5 * (1.0 + self.extra_space.x),
+            self.char_size.y * 2.0 * (1.0 + self.extra_space.y),
         )
     }
 
@@ -677,7 +678,10 @@ impl Interpreter {
     /// the first width), the cells along the label direction from the label origin, slanted by
     /// `SL`; CR returns to the line's start, LF goes down a line, BS back a cell. The stroke font is
     /// penplot's single-stroke sans ([`crate::text`]), the Hershey face closest to HP's. The pen
-    /// ends after the last cell, as after `CP`, and is up or down as it was.
+    /// ends after the last cell, as after `CP`, where a next label continues the text — unless the
+    /// origin centres or right-justifies the label (`LO` 4–9, 14–19), which the next would not
+    /// continue: then it goes back to where it was before the label (HP-GL/2 Reference, LO). It is
+    /// up or down as it was.
     ///
     /// The label origin (`LO`) places each line of a label given directly (`LB`) by that line's
     /// own length — the plotter justifies a line at a time, as it receives it; a buffered label
@@ -690,6 +694,7 @@ impl Interpreter {
         let (ux, uy) = (st.label_direction, Point::new(-st.label_direction.y, st.label_direction.x));
         let slant = st.slant;
         let vertical = st.vertical;
+        let start = st.pos;
         // A line's extent for the origin: its cells (a backspace takes one back) less the trailing
         // half width; a line ends at a carriage return.
         let cells_of = |line: &[u8]| {
@@ -780,8 +785,10 @@ impl Interpreter {
                 }
             }
         }
-        // The pen ends where the next label would begin, offset back by the origin's shift.
-        let end = at - ux * shift_x - uy * shift_y - away;
+        // The pen ends where the next label would begin, offset back by the origin's shift; a
+        // label centred or right of the pen does not concatenate (stacked ones are laid out as
+        // hp2xx lays them, downward from the pen, and always continue).
+        let end = if vertical || k / 3 == 0 { at - ux * shift_x - uy * shift_y - away } else { start };
         self.set_down(false, sink);
         self.move_to(end, sink);
         self.set_down(down, sink);
