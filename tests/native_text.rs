@@ -386,3 +386,38 @@ fn svg_text_becomes_labels_where_a_label_draws_it_as_svg_places_it() {
     let got = ink_near(&theirs, e, 0.5 * w, shift);
     assert!(worst(got, e) < 0.02 * h + 1.0, "CENTRED: hp2xx {got:?}, the manual {e:?}");
 }
+
+/// Letter spacing becomes `ES` (in character spaces, as HP-GL/2 counts it): the plotter's label
+/// is as long as the spaced line set in its face — five H of hershey-sans (22/21 of the 7 mm cap
+/// height each) and four gaps of 2 mm — as hp2xx and penplot's reader both draw it.
+#[test]
+fn letter_spacing_is_extra_space_and_keeps_the_line_long_as_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = ["text", "HHHHH", "-o", "t.hpgl", "--text", "native", "--size", "7", "--letter-spacing", "2"];
+    ok(&run(&args, dir.path()));
+    let data = std::fs::read(dir.path().join("t.hpgl")).unwrap();
+    assert!(String::from_utf8_lossy(&data).contains(";ES0."), "{}", String::from_utf8_lossy(&data));
+    // The 7475A's unit, 0.02488 mm.
+    let want = (5.0 * 22.0 / 21.0 * 7.0 + 4.0 * 2.0) / 0.02488;
+    let width = |strokes: &[Vec<Point>]| {
+        let b = strokes.iter().flatten().fold(EMPTY, |b, &p| grow(b, p));
+        b[2] - b[0]
+    };
+    let ours = width(&strokes(&data));
+    assert!((ours - want).abs() < 2.0, "penplot's reader: {ours} units, the set line {want}");
+    let on_path = std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("hp2xx").is_file()));
+    if !on_path {
+        println!("skipped the hp2xx half: hp2xx is not installed");
+        return;
+    }
+    let out = dir.path().join("h.hpgl");
+    Command::new("hp2xx")
+        .args(["-q", "-t", "-N", "-m", "hpgl", "-f"])
+        .arg(&out)
+        .arg(dir.path().join("t.hpgl"))
+        .output()
+        .unwrap();
+    let theirs = width(&strokes(&std::fs::read(&out).unwrap()));
+    assert!((theirs - want).abs() < 2.0, "hp2xx: {theirs} units, the set line {want}");
+}

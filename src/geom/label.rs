@@ -30,7 +30,8 @@ pub struct Label {
     /// baseline, the middle and the top of the capitals; 4–6 the same at the centre of the line;
     /// 7–9 at its right end.
     pub origin: u8,
-    /// Extra space between characters, in character widths (HP-GL `ES`; may be negative).
+    /// Extra space between characters, in character spaces — cells of 1.5 widths (HP-GL `ES`;
+    /// may be negative). [`Label::set_letter_spacing`] sets it in mm.
     pub extra: f64,
 }
 
@@ -65,11 +66,17 @@ impl Label {
         if n == 0.0 || w == 0.0 || !(length.is_finite() && length > 0.0) {
             return self;
         }
-        let spacing = self.extra * w * (n - 1.0);
+        let spacing = self.extra * 1.5 * w * (n - 1.0);
         let target = ((length - spacing) / (1.5 * n - 0.5)).clamp(0.5 * cap, cap);
         self.along *= target / w;
         self.extra *= w / target;
         self
+    }
+
+    /// Sets the extra space between characters to `mm` (as `ES`, in character spaces).
+    pub fn set_letter_spacing(&mut self, mm: f64) {
+        let w = self.along.length();
+        self.extra = if w > 0.0 { mm / (1.5 * w) } else { 0.0 };
     }
 
     /// Maps the label by `t`: its point as a point, its vectors by the linear part.
@@ -99,7 +106,7 @@ impl Label {
     /// by the origin. Every stroke of the label lies inside, whatever the plotter's font.
     pub fn corners(&self) -> [Point; 4] {
         let n = self.text.chars().count() as f64;
-        let pitch = 1.5 + self.extra;
+        let pitch = 1.5 * (1.0 + self.extra);
         let length = (n * pitch - (pitch - 1.0)).max(0.0);
         let k = self.origin.clamp(1, 9) - 1;
         let x0 = [0.0, -0.5, -1.0][(k / 3) as usize] * length;

@@ -99,7 +99,7 @@ pub fn layout_native(text: &str, at: Point, style: &TextStyle) -> Result<NativeT
         match unlabelable(line) {
             None => {
                 let mut l = Label::new(line, point, style.size, style.rotate_deg, style.slant_deg, origin);
-                l.extra = style.letter_spacing / l.along.length();
+                l.set_letter_spacing(style.letter_spacing);
                 let length = widths.get(k).copied().unwrap_or(0.0)
                     + style.letter_spacing * (line.chars().count() as f64 - 1.0);
                 out.labels.push(l.with_length(length));
@@ -135,7 +135,7 @@ pub struct PlotterLabel {
     pub slant: f64,
     /// `LO`, 1–9.
     pub origin: u8,
-    /// `ES`, in character widths.
+    /// `ES`, in character spaces.
     pub extra: f64,
     /// The text (printable ASCII).
     pub text: String,

@@ -234,7 +234,7 @@ fn chunk_label(
         usvg::TextAnchor::End => 7,
     };
     let mut label = Label::new(text, Point::new(c0.x, c0.y), c0.size, 0.0, c0.slant, origin);
-    label.extra = span.letter_spacing() as f64 / label.along.length();
+    label.set_letter_spacing(span.letter_spacing() as f64);
     Some((c0.color, label.with_length(width)))
 }
 
@@ -343,7 +343,8 @@ impl TextSetter {
                         chunk.y().map_or(last.y, |v| v as f64),
                     );
                     let per_char = (dx, dy, rot, first..index);
-                    if let Some(l) = labels.as_deref_mut().and_then(|_| chunk_label(chunk, &cells, width, per_char))
+                    if let Some(l) =
+                        labels.as_deref_mut().and_then(|_| chunk_label(chunk, &cells, width, per_char))
                     {
                         let (colour, mut label) = l;
                         label.at += origin;
