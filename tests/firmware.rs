@@ -1144,20 +1144,31 @@ fn a_resume_after_a_reset_homes_a_machine_with_homing() {
 fn a_soft_limit_stops_the_plot_naming_the_line() {
     let build = firmware_or_skip!();
     let _one = serial();
-    let mut fw = Firmware::start_with(build, &[], Some(250));
-    let work = tempfile::tempdir().unwrap();
-    let (args, _) = reset_in_mid_demo(&mut fw, work.path(), "soft.checkpoint");
     // Homing seeks slowly ($25, mm/min): the switch is 3 s of firmware time away, the end of the
     // search quarter of an hour. The cycle's main loop sees the switch by polling; starved by the
     // host (the harness's PATCH 5), at the default 500 mm/min it could miss the whole search
-    // (ALARM:9, once in CI).
-    for s in ["$22=1", "$20=1", "$25=20"] {
-        fw.tty.write_all(format!("{s}\n").as_bytes()).unwrap();
-        fw.expect_line(|l| l == "ok", s);
-    }
-    let mut resume: Vec<&str> = args.iter().map(String::as_str).collect();
-    resume.push("--resume");
-    let (code, err) = finish(fw.penplot(&resume, work.path()));
+    // (ALARM:9, once in CI). A homing the harness fails that way is its own flake, not the
+    // behaviour under test: the scenario runs once more on a fresh firmware, and the soft limit
+    // is asserted on a run whose homing succeeded.
+    let mut attempt = 0;
+    let (fw, work, code, err) = loop {
+        attempt += 1;
+        let mut fw = Firmware::start_with(build, &[], Some(250));
+        let work = tempfile::tempdir().unwrap();
+        let (args, _) = reset_in_mid_demo(&mut fw, work.path(), "soft.checkpoint");
+        for s in ["$22=1", "$20=1", "$25=20"] {
+            fw.tty.write_all(format!("{s}\n").as_bytes()).unwrap();
+            fw.expect_line(|l| l == "ok", s);
+        }
+        let mut resume: Vec<&str> = args.iter().map(String::as_str).collect();
+        resume.push("--resume");
+        let (code, err) = finish(fw.penplot(&resume, work.path()));
+        if attempt == 1 && err.contains("homing ($H) failed") {
+            println!("the harness's homing failed ({}): once more", err.trim());
+            continue;
+        }
+        break (fw, work, code, err);
+    };
     assert_eq!(code, 3, "a soft limit is a device stop: {err}");
     let lines: Vec<&str> = err.lines().filter(|l| l.contains("error")).collect();
     assert_eq!(lines.len(), 1, "one line: {err}");

@@ -189,7 +189,7 @@ fn dialect_of(pen_up: &[String], pen_down: &[String]) -> GcodeDialect {
 /// a pen, never as themselves.
 const HPGL_MOTION: &[&[u8; 2]] = &[
     b"PA", b"PR", b"PU", b"PD", b"PE", b"CI", b"AA", b"AR", b"AT", b"RT", b"EA", b"ER", b"RA", b"RR", b"EP",
-    b"FP", b"EW", b"WG", b"LB", b"CP", b"BZ", b"BR", b"PM", b"SP", b"IN", b"DF",
+    b"FP", b"EW", b"WG", b"LB", b"CP", b"BZ", b"BR", b"PM", b"SP", b"IN", b"DF", b"XT", b"YT",
 ];
 
 /// The EBB preamble before unit `k` (whose units are `done`): the set-up commands (`EM`, `SC`),

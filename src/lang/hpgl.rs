@@ -120,6 +120,9 @@ pub struct PlotterState {
     pub rotation: u16,
     /// The plot's length and width, plotter units (`PS`; the rotation turns about it).
     pub plot_size: Option<Point>,
+    /// Tick lengths (`TL`), per cent of P2 − P1 across the axis ticked: the positive part and
+    /// the negative part (0.5 and 0.5 after `IN`).
+    pub tick: Point,
 }
 
 impl Default for PlotterState {
@@ -144,6 +147,7 @@ impl Default for PlotterState {
             rotation: 0,
             plot_size: None,
             label_start: Point::ZERO,
+            tick: Point::new(0.5, 0.5),
         }
     }
 }
@@ -209,9 +213,9 @@ impl PlotterState {
 /// configuration…): carried out silently.
 const IGNORED: &[&[u8; 2]] = &[
     b"FS", b"LT", b"PT", b"FT", b"CS", b"CA", b"SS", b"SA", b"PW", b"WU", b"NP", b"BP", b"AS", b"CT", b"CV",
-    b"MC", b"PC", b"PG", b"QL", b"TL", b"UL", b"LA", b"TR", b"SM", b"AF", b"AH", b"CC", b"CM", b"DC", b"DP",
-    b"DL", b"DS", b"DV", b"GC", b"GM", b"IM", b"KY", b"NR", b"SG", b"TB", b"EC", b"FR", b"MG", b"MT", b"RF",
-    b"SV", b"CF", b"LM", b"PP", b"SB", b"FN", b"BF", b"WD",
+    b"MC", b"PC", b"PG", b"QL", b"UL", b"LA", b"TR", b"SM", b"AF", b"AH", b"CC", b"CM", b"DC", b"DP", b"DL",
+    b"DS", b"DV", b"GC", b"GM", b"IM", b"KY", b"NR", b"SG", b"TB", b"EC", b"FR", b"MG", b"MT", b"RF", b"SV",
+    b"CF", b"LM", b"PP", b"SB", b"FN", b"BF", b"WD",
 ];
 
 /// Output instructions: the plotter answers them.
@@ -1083,6 +1087,30 @@ impl Interpreter {
                     }
                 }
             }
+            b"TL" => {
+                let ok = |v: f64| v.is_finite() && v.abs() <= 100.0;
+                st.tick = match nums[..] {
+                    [] => Point::new(0.5, 0.5),
+                    [tp] if ok(tp) => Point::new(tp, 0.0),
+                    [tp, tn, ..] if ok(tp) && ok(tn) => Point::new(tp, tn),
+                    _ => st.tick,
+                };
+            }
+            b"XT" | b"YT" => {
+                // A tick through the pen: up and down the paper for `XT` (a tick on an x axis),
+                // across it for `YT`, its parts `TL` per cent of P2 − P1 that way; the pen comes
+                // back and is up or down as it was.
+                let d = st.p1p2.1 - st.p1p2.0;
+                let (along, size) = if &mn == b"XT" { (Point::Y, d.y.abs()) } else { (Point::X, d.x.abs()) };
+                let (pos, down) = (st.pos, st.down);
+                let (plus, minus) =
+                    (pos + along * (st.tick.x * size / 100.0), pos - along * (st.tick.y * size / 100.0));
+                self.set_down(true, sink);
+                for p in [plus, minus, pos] {
+                    self.move_to(p, sink);
+                }
+                self.set_down(down, sink);
+            }
             b"PB" => self.print_buffered(sink),
             b"PA" | b"PR" | b"PU" | b"PD" | b"PE" | b"DT" | b"LB" | b"BL" => {}
             m if OUTPUT.contains(&m) => sink(Event::Output(mn)),
@@ -1268,6 +1296,28 @@ mod tests {
             }
         });
         v
+    }
+
+    /// `XT`/`YT` draw a tick through the pen, `TL` per cent of P2 − P1 each way (0.5 % after
+    /// `IN`), and leave the pen where it was, up as it was.
+    #[test]
+    fn ticks_are_tl_per_cent_of_p1_p2_each_way() {
+        let p = |x: f64, y: f64| Point::new(x, y);
+        let m = moves(b"IN;IP0,0,10000,8000;SP1;PA1000,1000;XT;TL2,1;YT;PA3000,3000;");
+        let down: Vec<(Point, Point)> = m.iter().filter(|m| m.2).map(|m| (m.0, m.1)).collect();
+        assert_eq!(
+            down,
+            [
+                (p(1000.0, 1000.0), p(1000.0, 1040.0)),
+                (p(1000.0, 1040.0), p(1000.0, 960.0)),
+                (p(1000.0, 960.0), p(1000.0, 1000.0)),
+                (p(1000.0, 1000.0), p(1200.0, 1000.0)),
+                (p(1200.0, 1000.0), p(900.0, 1000.0)),
+                (p(900.0, 1000.0), p(1000.0, 1000.0)),
+            ]
+        );
+        // The pen is up again: the last move draws nothing.
+        assert_eq!(m.last().map(|m| (m.1, m.2)), Some((p(3000.0, 3000.0), false)));
     }
 
     #[test]
