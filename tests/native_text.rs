@@ -98,6 +98,22 @@ fn strokes(data: &[u8]) -> Vec<Vec<Point>> {
     penplot::input::parse_hpgl(data).strokes.into_iter().map(|(_, s)| s).collect()
 }
 
+/// hp2xx's drawing of `file` at true size (`-t`, plotter units; it moves the ink's lower-left
+/// corner to the origin), or `None` with a line where hp2xx is not installed (`.ci/run` installs
+/// it from the distribution).
+fn hp2xx_strokes(file: &Path) -> Option<Vec<Vec<Point>>> {
+    let on_path = std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("hp2xx").is_file()));
+    if !on_path {
+        println!("skipped the hp2xx half: hp2xx is not installed (Debian: apt-get install hp2xx)");
+        return None;
+    }
+    let out = file.with_extension("hp2xx.hpgl");
+    let run = Command::new("hp2xx").args(["-q", "-t", "-N", "-m", "hpgl", "-f"]).arg(&out).arg(file).output();
+    let bytes = std::fs::read(&out).unwrap_or_else(|e| panic!("hp2xx wrote nothing ({e}): {run:?}"));
+    Some(strokes(&bytes))
+}
+
 /// The ink box of `strokes` within `b` grown by `slack`.
 fn ink_near(strokes: &[Vec<Point>], b: [f64; 4], slack: f64, shift: Point) -> [f64; 4] {
     let mut r = EMPTY;
@@ -151,20 +167,7 @@ fn native_labels_land_where_hp2xx_and_the_manual_put_them() {
         assert!(worst(got, e) < 0.2 * w, "label {k}: penplot {got:?}, the manual {e:?}");
     }
 
-    let on_path = std::env::var_os("PATH")
-        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("hp2xx").is_file()));
-    if !on_path {
-        println!("skipped the hp2xx half: hp2xx is not installed (Debian: apt-get install hp2xx)");
-        return;
-    }
-    let out = dir.path().join("h.hpgl");
-    let run = Command::new("hp2xx")
-        .args(["-q", "-t", "-N", "-m", "hpgl", "-f"])
-        .arg(&out)
-        .arg(dir.path().join("s.hpgl"))
-        .output()
-        .unwrap();
-    let theirs = strokes(&std::fs::read(&out).unwrap_or_else(|_| panic!("hp2xx: {run:?}")));
+    let Some(theirs) = hp2xx_strokes(&dir.path().join("s.hpgl")) else { return };
     // hp2xx puts the ink's lower-left corner (the frame's) at the origin.
     let all = theirs.iter().flatten().fold(EMPTY, |b, &p| grow(b, p));
     assert!(worst(all, [0.0, 0.0, f[2] - f[0], f[3] - f[1]]) < 1.0, "hp2xx's frame {all:?}");
@@ -357,20 +360,7 @@ fn svg_text_becomes_labels_where_a_label_draws_it_as_svg_places_it() {
     assert!(text.contains("DI0.984808,0.173648;") && text.contains("LO7;ES0;LBTILT\u{3}"), "{text}");
     assert!(!text.contains("LBLeft") && !text.contains("LBEDGE"), "{text}");
 
-    let on_path = std::env::var_os("PATH")
-        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("hp2xx").is_file()));
-    if !on_path {
-        println!("skipped the hp2xx half: hp2xx is not installed (Debian: apt-get install hp2xx)");
-        return;
-    }
-    let out = dir.path().join("h.hpgl");
-    Command::new("hp2xx")
-        .args(["-q", "-t", "-N", "-m", "hpgl", "-f"])
-        .arg(&out)
-        .arg(dir.path().join("t.hpgl"))
-        .output()
-        .unwrap();
-    let theirs = strokes(&std::fs::read(&out).unwrap());
+    let Some(theirs) = hp2xx_strokes(&dir.path().join("t.hpgl")) else { return };
     // The frame (180 × 80 mm, the stroke of the tallest extent) sets the scale and the origin
     // (hp2xx moved all the ink, EDGE's strokes below the frame too, to the origin).
     let boxes: Vec<[f64; 4]> = theirs.iter().map(|s| s.iter().fold(EMPTY, |b, &p| grow(b, p))).collect();
@@ -405,19 +395,7 @@ fn letter_spacing_is_extra_space_and_keeps_the_line_long_as_set() {
     };
     let ours = width(&strokes(&data));
     assert!((ours - want).abs() < 2.0, "penplot's reader: {ours} units, the set line {want}");
-    let on_path = std::env::var_os("PATH")
-        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("hp2xx").is_file()));
-    if !on_path {
-        println!("skipped the hp2xx half: hp2xx is not installed");
-        return;
-    }
-    let out = dir.path().join("h.hpgl");
-    Command::new("hp2xx")
-        .args(["-q", "-t", "-N", "-m", "hpgl", "-f"])
-        .arg(&out)
-        .arg(dir.path().join("t.hpgl"))
-        .output()
-        .unwrap();
-    let theirs = width(&strokes(&std::fs::read(&out).unwrap()));
+    let Some(theirs) = hp2xx_strokes(&dir.path().join("t.hpgl")) else { return };
+    let theirs = width(&theirs);
     assert!((theirs - want).abs() < 2.0, "hp2xx: {theirs} units, the set line {want}");
 }

@@ -97,6 +97,9 @@ pub struct PlotterState {
     pub chord_deg: f64,
     /// The label terminator (`DT`).
     pub label_end: u8,
+    /// Whether the terminator is drawn as the label's last character (`DT t,0`; `DT t,1` and
+    /// `DT;`, the default, end the label without it).
+    pub label_end_drawn: bool,
     /// Character width and cap height, plotter units (`SI`, `SR`; 0.19 × 0.27 cm after `IN`).
     pub char_size: Point,
     /// The size `SR` gave, in per cent of P2 − P1 (`None` after `SI` or `IN`): while it holds, a
@@ -137,6 +140,7 @@ impl Default for PlotterState {
             window: None,
             chord_deg: 5.0,
             label_end: 0x03,
+            label_end_drawn: false,
             char_size: Point::new(0.19 * CM, 0.27 * CM),
             relative_size: None,
             label_direction: Point::new(1.0, 0.0),
@@ -593,6 +597,7 @@ impl Interpreter {
             Lex::Terminator => {
                 if b == b';' {
                     self.state.label_end = 0x03;
+                    self.state.label_end_drawn = false;
                     self.end_instruction(at + 1, sink);
                 } else {
                     self.state.label_end = b;
@@ -654,7 +659,11 @@ impl Interpreter {
     /// The text of `LB` is drawn now; that of `BL` is kept for `PB`; that of `WD` goes to the
     /// front panel, not the paper.
     fn label(&mut self, sink: &mut impl FnMut(Event<'_>)) {
-        let text = std::mem::take(&mut self.text);
+        let mut text = std::mem::take(&mut self.text);
+        let end = self.state.label_end;
+        if self.state.label_end_drawn && end >= 32 && text.len() < MAX_LABEL {
+            text.push(end);
+        }
         match &self.mn {
             b"LB" => {
                 sink(Event::Label(&text));
@@ -1112,7 +1121,9 @@ impl Interpreter {
                 self.set_down(down, sink);
             }
             b"PB" => self.print_buffered(sink),
-            b"PA" | b"PR" | b"PU" | b"PD" | b"PE" | b"DT" | b"LB" | b"BL" => {}
+            // `DT t,mode`: the terminator was taken as it came; mode 0 draws it too.
+            b"DT" => st.label_end_drawn = nums.first() == Some(&0.0),
+            b"PA" | b"PR" | b"PU" | b"PD" | b"PE" | b"LB" | b"BL" => {}
             m if OUTPUT.contains(&m) => sink(Event::Output(mn)),
             m if IGNORED.contains(&m) => {}
             m => sink(Event::Unsupported(std::str::from_utf8(m).unwrap_or("??"))),
@@ -1296,6 +1307,31 @@ mod tests {
             }
         });
         v
+    }
+
+    /// `DT t,0` draws the terminator as the label's last character; `DT t,1`, `DT t` and `DT;`
+    /// end the label without it (HP-GL/2 Reference, DT).
+    #[test]
+    fn dt_mode_zero_draws_the_terminator() {
+        let labels = |data: &[u8]| {
+            let mut v: Vec<String> = Vec::new();
+            Interpreter::new().run(data, &mut |e| {
+                if let Event::Label(t) = e {
+                    v.push(String::from_utf8_lossy(t).into_owned());
+                }
+            });
+            v
+        };
+        assert_eq!(
+            labels(b"IN;SP1;DT#,0;LBAB#DT#,1;LBCD#DT#;LBEF#DT;LBGH\x03DT#,0;DT;LBIJ\x03"),
+            ["AB#", "CD", "EF", "GH", "IJ"]
+        );
+        let width = |data: &[u8]| {
+            let b = moves(data).iter().filter(|m| m.2).fold(f64::NEG_INFINITY, |x, m| x.max(m.1.x));
+            b
+        };
+        // The drawn `#` takes a cell of its own: 1.5 widths of 0.19 cm further.
+        assert!(width(b"IN;SP1;DT#,0;LBAB#") - width(b"IN;SP1;DT#,1;LBAB#") > 100.0);
     }
 
     /// `XT`/`YT` draw a tick through the pen, `TL` per cent of P2 − P1 each way (0.5 % after
