@@ -67,9 +67,10 @@ pub struct Progress {
     pub sent: usize,
     /// Bytes in this stream.
     pub total: usize,
-    /// The stroke being drawn (strokes begun by what was sent).
+    /// The stroke being drawn (strokes of the whole job begun by what was sent; a resumed plot
+    /// counts those before its resume point too).
     pub stroke: usize,
-    /// Strokes in this stream.
+    /// Strokes in the whole job.
     pub strokes: usize,
     /// Seconds left, estimated ([`crate::ops::eta::TimeLeft`]).
     pub time_left_s: f64,
@@ -210,15 +211,7 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         0
     };
     let (units, preamble) = job.from_unit(start);
-    let mut at = 0usize;
-    let ends: Vec<(usize, usize)> = units
-        .iter()
-        .zip(job.strokes_begun(&units))
-        .map(|(u, begun)| {
-            at += u.len();
-            (at, begun)
-        })
-        .collect();
+    let (ends, before) = stream_ends(&job, &units, preamble, start);
     let mut mon = SessionMonitor {
         obs,
         eta: crate::ops::eta::TimeLeft {
@@ -242,6 +235,7 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         began: Instant::now(),
         strokes: ends.last().map_or(0, |e| e.1),
         ends,
+        before,
         checkpoint: Checkpoint {
             input: input.clone(),
             device: profile.name.clone(),
@@ -401,6 +395,37 @@ fn check_writable(cp_path: &str) -> Result<()> {
     })
 }
 
+/// Where each unit of a stream (`units`, the job from unit `start` after `preamble` units of
+/// resume preamble) ends in bytes, with the strokes of the whole job begun up to it. Counted in
+/// the whole job, so that a resumed plot's progress — and the viewer's page — counts the strokes
+/// drawn before it; the preamble begins none of its own (a stroke it lowers the pen on again was
+/// begun before the resume point).
+/// Also returns the strokes begun before the resume point.
+fn stream_ends(
+    job: &PlotJob,
+    units: &[Vec<u8>],
+    preamble: usize,
+    start: usize,
+) -> (Vec<(usize, usize)>, usize) {
+    let whole = job.strokes_begun(&job.units);
+    let before = start.checked_sub(1).and_then(|k| whole.get(k)).copied().unwrap_or(0);
+    let mut at = 0usize;
+    let ends = units
+        .iter()
+        .enumerate()
+        .map(|(p, u)| {
+            at += u.len();
+            let begun = if p < preamble {
+                before
+            } else {
+                whole.get(start + p - preamble).copied().unwrap_or(before)
+            };
+            (at, begun)
+        })
+        .collect();
+    (ends, before)
+}
+
 /// Turns the streamers' [`Monitor`] calls into the session's [`Observer`] calls, and keeps the
 /// checkpoint (at most every 0.5 s, and when the plot stops).
 struct SessionMonitor<'a> {
@@ -410,6 +435,8 @@ struct SessionMonitor<'a> {
     /// Byte offset where each unit of the stream ends, and the strokes begun up to it.
     ends: Vec<(usize, usize)>,
     strokes: usize,
+    /// Strokes begun before the resume point (drawn before this stream).
+    before: usize,
     checkpoint: Checkpoint,
     path: String,
     saved: Instant,
@@ -433,7 +460,7 @@ impl SessionMonitor<'_> {
         };
         let stroke = strokes_by(sent);
         let drawn_bytes = self.plotted.unwrap_or(sent.saturating_sub(self.eta.buffered)).min(sent);
-        let drawn = if drawn_bytes == 0 { 0 } else { strokes_by(drawn_bytes).min(stroke) };
+        let drawn = if drawn_bytes == 0 { self.before } else { strokes_by(drawn_bytes).min(stroke) };
         self.obs.progress(&Progress { sent, total, stroke, strokes: self.strokes, time_left_s, drawn });
     }
 
@@ -848,5 +875,36 @@ impl<P: std::io::Write> std::io::Write for Watch<'_, P> {
     }
     fn flush(&mut self) -> std::io::Result<()> {
         self.inner.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A plot resumed inside its third stroke counts the whole job's strokes: the preamble (which
+    /// lowers the pen on the third again) begins none, the rest carry on from three to four.
+    #[test]
+    fn a_resumed_stream_counts_the_strokes_of_the_whole_job() {
+        let data = b"IN;SP1;PA0,0;PD100,0;PU;PA0,100;PD100,100;PU;PA0,200;PD50,200;PD100,200;PU;PA0,300;PD100,300;PU;";
+        let job = PlotJob::hpgl(data, 512);
+        let whole = job.strokes_begun(&job.units);
+        assert_eq!(whole.last(), Some(&4));
+        // The unit after the third stroke's first PD: the pen is down there.
+        let k = (1..job.units.len()).find(|&k| whole[k - 1] == 3 && job.units[k].starts_with(b"PD")).unwrap();
+        let (units, preamble) = job.from_unit(k);
+        assert!(preamble > 0);
+        let (ends, before) = stream_ends(&job, &units, preamble, k);
+        assert_eq!(before, 3);
+        let begun: Vec<usize> = ends.iter().map(|e| e.1).collect();
+        assert!(begun[..preamble].iter().all(|&b| b == 3), "{begun:?}");
+        assert_eq!(begun.last(), Some(&4));
+        assert!(begun.windows(2).all(|w| w[0] <= w[1]), "{begun:?}");
+        // The bytes add up to the stream's.
+        assert_eq!(ends.last().map(|e| e.0), Some(units.iter().map(Vec::len).sum()));
+        // From the start, the same as the whole job.
+        let (units, preamble) = job.from_unit(0);
+        let (ends, before) = stream_ends(&job, &units, preamble, 0);
+        assert_eq!((ends.iter().map(|e| e.1).collect::<Vec<_>>(), before), (whole, 0));
     }
 }

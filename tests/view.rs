@@ -492,3 +492,37 @@ fn in_a_browser_plot_view_follows_a_simulated_plot_to_the_end() {
     assert!((0.97..1.03).contains(&share), "at the end the page shows {n_end} ink pixels of {n_whole}");
     println!("live view at the end of the plot: {share:.3} of the whole drawing's ink");
 }
+
+/// A plot stopped from its page and resumed with `--view` counts the strokes of the whole job: the
+/// resumed page reports every stroke of the drawing as its total, starts from those drawn before
+/// the resume (not from none), and ends with all of them drawn.
+#[test]
+fn a_resumed_plot_view_counts_the_strokes_drawn_before_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (child, url) = plot_view(&["--checkpoint", "demo.checkpoint"], tmp.path());
+    let strokes = json(&get(&url, "/drawing.json").1)["stats"]["paths"].as_u64().unwrap();
+    let l = json(&get(&url, "/live?after=3").1);
+    assert!(l["drawn"].as_u64().unwrap() > 3, "{l}");
+    let host = url.trim_start_matches("http://").trim_end_matches('/').to_string();
+    let mut s = TcpStream::connect(&host).unwrap();
+    write!(s, "POST /control?do=stop HTTP/1.1\r\nHost: {host}\r\nContent-Length: 0\r\n\r\n").unwrap();
+    let mut text = String::new();
+    s.read_to_string(&mut text).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    let (mut child, url) =
+        plot_view(&["--checkpoint", "demo.checkpoint", "--resume", "--speed", "20"], tmp.path());
+    let first = json(&get(&url, "/live?after=0").1);
+    assert_eq!(first["strokes"].as_u64(), Some(strokes), "the whole job's strokes: {first}");
+    assert!(first["drawn"].as_u64().unwrap() > 0, "the strokes drawn before the resume: {first}");
+    let mut after = first["drawn"].as_u64().unwrap();
+    loop {
+        let l = json(&get(&url, &format!("/live?after={after}")).1);
+        after = l["drawn"].as_u64().unwrap();
+        if l["ended"].is_string() {
+            break;
+        }
+    }
+    assert_eq!(after, strokes, "every stroke drawn at the end");
+    assert!(child.wait().unwrap().success());
+}
