@@ -349,6 +349,8 @@ impl DeviceControl {
 struct Snapshot {
     down: bool,
     absolute: bool,
+    /// Where the pen stood.
+    pos: Point,
 }
 
 /// Polyline Encoded state within one `PE`.
@@ -426,7 +428,7 @@ impl Interpreter {
             pe: PeState::default(),
             control: DeviceControl::new(),
             committed: 0,
-            snapshot: Snapshot { down: false, absolute: true },
+            snapshot: Snapshot { down: false, absolute: true, pos: Point::ZERO },
             recording: false,
             polygon: Vec::new(),
             moves: 0,
@@ -627,7 +629,8 @@ impl Interpreter {
         self.num.clear();
         self.nums.clear();
         self.pair = None;
-        self.snapshot = Snapshot { down: self.state.down, absolute: self.state.absolute };
+        self.snapshot =
+            Snapshot { down: self.state.down, absolute: self.state.absolute, pos: self.state.pos };
         self.lex = Lex::Params;
         match &mn {
             b"PA" => self.state.absolute = true,
@@ -1128,6 +1131,11 @@ impl Interpreter {
             m if IGNORED.contains(&m) => {}
             m => sink(Event::Unsupported(std::str::from_utf8(m).unwrap_or("??"))),
         }
+        // The carriage-return point, where a CR in a label (or `CP;`) returns, follows every pen
+        // move but a label's and `CP`'s own (HP-GL/2 Reference, LB and CP).
+        if !matches!(&mn, b"LB" | b"CP" | b"PB") && self.state.pos != self.snapshot.pos {
+            self.state.label_start = self.state.pos;
+        }
         self.committed = end;
         sink(Event::End { mnemonic: mn, start: self.start, end });
     }
@@ -1307,6 +1315,20 @@ mod tests {
             }
         });
         v
+    }
+
+    /// A pen move sets the carriage-return point: `CP;` after a move goes a line below the pen,
+    /// not below the last label's start.
+    #[test]
+    fn a_move_sets_the_carriage_return_point() {
+        let m = moves(b"IN;SP1;SI0.5,1;PA1000,1000;LBAB\x03PA3000,3000;CP;PD;PR0,0;");
+        // CP; is a carriage return and a line feed: a cell (2 × 400 units) below the pen.
+        let after_cp = m.iter().rev().find(|m| !m.2).map(|m| m.1).unwrap();
+        assert_eq!(after_cp, Point::new(3000.0, 2200.0));
+        // Within a label a CR returns to the label's start.
+        let m = moves(b"IN;SP1;SI0.5,1;PA1000,1000;LBAB\r\nC\x03");
+        let c = m.iter().filter(|m| m.2).map(|m| m.0.x).fold(f64::INFINITY, f64::min);
+        assert!((950.0..1200.0).contains(&c), "{c}");
     }
 
     /// `DT t,0` draws the terminator as the label's last character; `DT t,1`, `DT t` and `DT;`
