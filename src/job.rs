@@ -391,8 +391,10 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
 /// would fail on the plotter, so it never reaches it. (Dashed hidden lines of a wireframe go on
 /// the item's pen + 1, and an SVG's layers on consecutive pens.)
 pub fn check_pens(drawing: &Drawing, profile: &Profile) -> Result<()> {
-    if let Some(l) =
-        drawing.layers.iter().find(|l| !l.paths.is_empty() && (l.pen == 0 || l.pen > profile.pens))
+    if let Some(l) = drawing
+        .layers
+        .iter()
+        .find(|l| (!l.paths.is_empty() || !l.labels.is_empty()) && (l.pen == 0 || l.pen > profile.pens))
     {
         return Err(Error::input(format!(
             "the drawing uses pen {} but `{}` has pens 1–{}: renumber the items' `pen` (dashed hidden lines use pen + 1), or give a device with more pens",
@@ -541,11 +543,26 @@ pub fn label(text: &str, style: &crate::text::TextStyle, opts: &Options) -> Resu
         }
         set.warnings
     };
-    let ink = drawing.bounds();
+    // The ink as drawn (labels in the plotter's font, not their cells' room).
+    let ink = crate::text::native::lower(&drawing).bounds();
     let ink = if ink.is_empty() { Rect::from_corners(Point::ZERO, Point::splat(st.size)) } else { ink };
     let m = LABEL_MARGIN_MM;
-    drawing.page = PageSize::new(ink.width() + 2.0 * m, ink.height() + 2.0 * m);
-    drawing.transform(&crate::geom::Affine::from_translation(Point::splat(m) - ink.min));
+    let (mut w, mut h) = (ink.width() + 2.0 * m, ink.height() + 2.0 * m);
+    // On a device, the page takes its paper's orientation, widened or heightened about the ink,
+    // so that the label is not turned a quarter onto the paper (as a page of the other
+    // orientation is, to fit).
+    if let Some(p) = device(opts)? {
+        let paper = p.paper(opts.paper.as_deref())?;
+        let landscape = paper.x_range[1] - paper.x_range[0] >= paper.y_range[1] - paper.y_range[0];
+        if landscape && h > w {
+            w = h;
+        } else if !landscape && w > h {
+            h = w;
+        }
+    }
+    drawing.page = PageSize::new(w, h);
+    let corner = Point::new((w - ink.width()) / 2.0, (h - ink.height()) / 2.0);
+    drawing.transform(&crate::geom::Affine::from_translation(corner - ink.min));
     drawing
         .check_range(crate::scene::COORDINATE_LIMIT)
         .map_err(|e| Error::input(format!("the label: {e}")))?;

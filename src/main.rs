@@ -874,11 +874,15 @@ fn text(a: TextArgs) -> Result<()> {
         a.text.clone()
     };
     let mut opts = options(a.dev, None, a.no_optimize);
-    opts.text = match text_mode(&a.mode)? {
-        penplot::input::svg::TextMode::Outline => {
-            return Err(Error::usage("--text outline is for SVG text: use stroke or native"))
+    opts.text = match a.mode.as_str() {
+        "stroke" => penplot::input::svg::TextMode::Stroke,
+        "native" => penplot::input::svg::TextMode::Native,
+        "outline" => return Err(Error::usage("--text outline is for SVG text: use stroke or native")),
+        m => {
+            return Err(Error::usage(format!(
+                "--text {m}: use stroke (set in --font) or native (an HP-GL plotter's own font)"
+            )))
         }
-        m => m,
     };
     let out = if a.output == "-" { "-.svg" } else { a.output.as_str() };
     opts.resolve_device_for(penplot::output::Format::from_path(out)?);

@@ -399,3 +399,112 @@ fn letter_spacing_is_extra_space_and_keeps_the_line_long_as_set() {
     let theirs = width(&theirs);
     assert!((theirs - want).abs() < 2.0, "hp2xx: {theirs} units, the set line {want}");
 }
+
+/// The numbers after `mnemonic` in HP-GL text, each instruction's list.
+fn params(text: &str, mnemonic: &str) -> Vec<Vec<f64>> {
+    text.split(mnemonic)
+        .skip(1)
+        .map(|r| {
+            let end = r.find(|c: char| c.is_ascii_alphabetic() || c == ';').unwrap_or(r.len());
+            r[..end].split(',').filter(|v| !v.is_empty()).map(|v| v.parse().unwrap()).collect()
+        })
+        .collect()
+}
+
+/// Labels are held to what strokes are held to: a pen the device lacks is refused before any
+/// work; at any letter spacing nothing is sent beyond the hard-clip area and `ES` stays a number a
+/// plotter takes, so the file reads back; a short label is not turned a quarter onto the paper.
+#[test]
+fn native_labels_are_checked_as_strokes_are() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "p7.toml",
+        "[page]\nsize = \"a4\"\n[[text]]\ntext = \"abc\"\nat = [100, 100]\npen = 7\n",
+    );
+    let e = one_line_error(
+        &run(&["convert", "p7.toml", "-o", "p7.hpgl", "--text", "native", "--device", "hp7475a"], dir.path()),
+        1,
+    );
+    assert!(e.contains("pen 7"), "{e}");
+    assert!(!dir.path().join("p7.hpgl").exists());
+
+    let profile = penplot::profile::Profile::find("hp7475a").unwrap();
+    let paper = profile.paper(Some("a4")).unwrap();
+    let (xr, yr) = (paper.x_range, paper.y_range);
+    for spacing in ["-1e30", "-1e5", "-100", "-3", "0", "3", "100", "1e5"] {
+        let scene = format!(
+            "[page]\nsize = \"a4\"\n[[text]]\ntext = \"spacing\"\nat = [100, 100]\nsize = 5\nletter_spacing = {spacing}\n"
+        );
+        write(dir.path(), "s.toml", &scene);
+        let o = run(
+            &["convert", "s.toml", "-o", "s.hpgl", "--text", "native", "--device", "hp7475a"],
+            dir.path(),
+        );
+        if !o.status.success() {
+            one_line_error(&o, 1);
+            continue;
+        }
+        let data = std::fs::read(dir.path().join("s.hpgl")).unwrap();
+        let text = String::from_utf8_lossy(&data).into_owned();
+        assert!(params(&text, "ES").iter().flatten().all(|v| v.abs() <= 100.0), "{spacing}: {text}");
+        for p in strokes(&data).into_iter().flatten() {
+            let inside =
+                p.x >= xr[0] as f64 && p.x <= xr[1] as f64 && p.y >= yr[0] as f64 && p.y <= yr[1] as f64;
+            assert!(inside, "letter spacing {spacing}: {p:?} beyond the hard clip");
+        }
+        ok(&run(&["preview", "s.hpgl", "-o", "back.svg"], dir.path()));
+    }
+
+    for device in ["hp7475a", "draftmaster", "hp7550a"] {
+        for t in ["Hi", "a", "W", "ab\ncd", "long enough to be wide"] {
+            let args = ["text", t, "-o", "t.hpgl", "--text", "native", "--device", device];
+            ok(&run(&args, dir.path()));
+            let text =
+                String::from_utf8_lossy(&std::fs::read(dir.path().join("t.hpgl")).unwrap()).into_owned();
+            let stroke_dir = params(&text, "DI");
+            assert!(
+                !stroke_dir.is_empty() && stroke_dir.iter().all(|d| d == &[1.0, 0.0]),
+                "{device} {t:?}: {text}"
+            );
+        }
+    }
+}
+
+/// SVG text that cannot be a label is drawn as strokes and said, with why, in one line.
+#[test]
+fn svg_text_drawn_as_strokes_says_why() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "w.svg",
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="200mm" height="100mm" viewBox="0 0 200 100">
+  <defs><path id="p" d="M20,90 Q100,60 180,90"/><clipPath id="c"><rect x="0" y="0" width="50" height="50"/></clipPath></defs>
+  <text x="20" y="20" font-size="8">Café crème</text>
+  <text x="20" y="40" font-size="8">A <tspan font-weight="bold">bold</tspan> word</text>
+  <text font-size="6"><textPath href="#p">along the path</textPath></text>
+  <text x="20" y="60" font-size="5" clip-path="url(#c)">clipped</text>
+  <text x="100" y="50" font-size="8" text-anchor="middle">PLAIN</text>
+</svg>"##,
+    );
+    let e = ok(&run(&["convert", "w.svg", "-o", "w.hpgl", "--text", "native"], dir.path()));
+    let line =
+        e.lines().find(|l| l.contains("drawn as strokes, not as labels")).unwrap_or_else(|| panic!("{e}"));
+    assert!(line.starts_with("penplot: warning: w.svg: text: 4 text chunk(s)"), "{line}");
+    for why in ["printable ASCII", "tspans", "textPath", "clipped"] {
+        assert!(line.contains(why), "{why} in {line}");
+    }
+    let text = String::from_utf8_lossy(&std::fs::read(dir.path().join("w.hpgl")).unwrap()).into_owned();
+    assert_eq!(text.matches("LB").count(), 1, "{text}");
+}
+
+/// Control characters in a label are skipped, as in stroke text, with one warning, and the rest
+/// is still a label.
+#[test]
+fn control_characters_are_skipped_and_the_rest_is_a_label() {
+    let dir = tempfile::tempdir().unwrap();
+    let e = ok(&run(&["text", "a\u{1}b\u{7}c\u{7f}d", "-o", "c.hpgl", "--text", "native"], dir.path()));
+    assert!(e.contains("3 control character(s) skipped") && !e.contains("not as a label"), "{e}");
+    let text = String::from_utf8_lossy(&std::fs::read(dir.path().join("c.hpgl")).unwrap()).into_owned();
+    assert!(text.contains("LBabcd\u{3}"), "{text}");
+}

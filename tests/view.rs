@@ -526,3 +526,23 @@ fn a_resumed_plot_view_counts_the_strokes_drawn_before_it() {
     assert_eq!(after, strokes, "every stroke drawn at the end");
     assert!(child.wait().unwrap().success());
 }
+
+/// With `--text native` the page draws labels in the plotter's font, and its totals are those of
+/// what is sent: the bytes of the HP-GL with `LB`, as `convert` writes them.
+#[test]
+fn the_view_of_native_labels_counts_the_bytes_sent() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = root().join("examples/text.toml");
+    let args = [text.to_str().unwrap(), "--text", "native", "--device", "hp7475a"];
+    let v = view(&args, tmp.path());
+    let d = json(&get(&v.url, "/drawing.json").1);
+    let o = Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args(["convert", text.to_str().unwrap(), "-o", "t.hpgl", "--text", "native", "--device", "hp7475a"])
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sent = std::fs::metadata(tmp.path().join("t.hpgl")).unwrap().len();
+    assert_eq!(d["stats"]["bytes"].as_u64(), Some(sent), "{}", d["stats"]);
+    assert!(d["layers"][0]["paths"].as_array().is_some_and(|p| !p.is_empty()), "labels drawn on the page");
+}

@@ -107,12 +107,15 @@ impl Label {
     pub fn corners(&self) -> [Point; 4] {
         let n = self.text.chars().count() as f64;
         let pitch = 1.5 * (1.0 + self.extra);
-        let length = (n * pitch - (pitch - 1.0)).max(0.0);
+        // The last character's cell starts (n − 1) pitches along — behind the first where the
+        // extra space is negative enough — and each character is one width wide.
+        let last = (n - 1.0).max(0.0) * pitch;
+        let (lo, hi) = (last.min(0.0), last.max(0.0) + 1.0);
         let k = self.origin.clamp(1, 9) - 1;
-        let x0 = [0.0, -0.5, -1.0][(k / 3) as usize] * length;
+        let shift = [0.0, -0.5, -1.0][(k / 3) as usize] * (last + 1.0).max(0.0);
         let y0 = [0.0, -0.5, -1.0][(k % 3) as usize];
-        let p = |x: f64, y: f64| self.at + self.along * x + self.up * y;
-        [p(x0, y0 - 0.5), p(x0 + length, y0 - 0.5), p(x0 + length, y0 + 1.0), p(x0, y0 + 1.0)]
+        let p = |x: f64, y: f64| self.at + self.along * (x + shift) + self.up * y;
+        [p(lo, y0 - 0.5), p(hi, y0 - 0.5), p(hi, y0 + 1.0), p(lo, y0 + 1.0)]
     }
 
     /// The bounding box of [`Label::corners`].

@@ -531,6 +531,10 @@ impl Walk<'_> {
         let mut strokes = Vec::new();
         let mut labels = Vec::new();
         let native = self.opts.text == TextMode::Native && self.painting.clip.is_none() && !self.opts.occlude;
+        if self.opts.text == TextMode::Native && !native {
+            *self.text.not_labels.entry("clipped or under --occlude (a label cannot be cut)").or_default() +=
+                1;
+        }
         self.text.set(text, t, self.opts.tolerance, &mut strokes, native.then_some(&mut labels));
         let mut lines = Vec::with_capacity(strokes.len());
         for (colour, s) in strokes {

@@ -91,7 +91,13 @@ pub fn layout_native(text: &str, at: Point, style: &TextStyle) -> Result<NativeT
         Align::Right => 7,
     };
     let mut out = NativeText::default();
+    let mut controls = 0usize;
     for (k, line) in lines.iter().enumerate() {
+        // Control characters are skipped, as the stroke layout skips them (a tab stays: it
+        // advances to a stop, which a label cannot).
+        let kept: String = line.chars().filter(|c| !c.is_control() || *c == '\t').collect();
+        controls += line.chars().count() - kept.chars().count();
+        let line = kept.as_str();
         if line.is_empty() {
             continue;
         }
@@ -118,6 +124,10 @@ pub fn layout_native(text: &str, at: Point, style: &TextStyle) -> Result<NativeT
             }
         }
     }
+    if controls > 0 {
+        out.warnings.push(format!("{controls} control character(s) skipped"));
+    }
+    out.warnings.dedup();
     Ok(out)
 }
 
@@ -150,8 +160,9 @@ impl PlotterLabel {
     /// is in HP's nominal [`UNITS_PER_CM`], which every HP-GL interpreter (penplot's reader and
     /// simulated plotter, hp2xx) turns back into the same units: a label keeps its size in the
     /// units of the strokes around it, also on a profile whose unit is measured a little off
-    /// 0.025 mm (the 7475A's 0.02488 mm, 0.5 %). `None` where a plotter cannot draw it so: the map mirrors it (a label is never drawn
-    /// backwards), it is degenerate or sheared beyond 80°, or its text cannot be a label.
+    /// 0.025 mm (the 7475A's 0.02488 mm, 0.5 %). `None` where a plotter cannot draw it so: the map
+    /// mirrors it (a label is never drawn backwards), it is degenerate, sheared beyond 80°, larger
+    /// than 10⁸ units or spaced more than 100 characters, or its text cannot be a label.
     ///
     /// Why the parameters are exact: a plotter draws the glyph point (x, y) — character widths
     /// along, cap heights up — at `at + x·w·d + y·h·(n + s·d)`, with `d` the direction and `n` it
@@ -175,7 +186,9 @@ impl PlotterLabel {
             return None;
         }
         let slant = up.dot(d) / h;
-        if slant.abs() > MAX_SLANT_TAN {
+        // Sizes a plotter takes (the interpreter's own bound, a 250 m character), and extra space
+        // of at most a hundred characters either way.
+        if slant.abs() > MAX_SLANT_TAN || w.max(h) > 1e8 || label.extra.abs() > 100.0 {
             return None;
         }
         Some(PlotterLabel {

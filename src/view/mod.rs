@@ -498,6 +498,8 @@ pub fn json_string(s: &str) -> String {
 /// # Ok::<(), penplot::Error>(())
 /// ```
 pub fn drawing_json(drawing: &Drawing, input: &str, opts: &Options, warnings: &[String]) -> Result<String> {
+    // The totals of what is sent (labels as `LB`); the page draws labels as the plotter's font.
+    let sent = drawing;
     let drawing = &*crate::text::native::lower(drawing);
     use serde_json::{json, Value};
     use std::fmt::Write as _;
@@ -510,7 +512,7 @@ pub fn drawing_json(drawing: &Drawing, input: &str, opts: &Options, warnings: &[
         }
         None => Value::Null,
     };
-    let total = crate::job::stats(drawing, opts)?;
+    let total = crate::job::stats(sent, opts)?;
     let mut layers = String::new();
     let mut prev: Option<crate::geom::Point> = None;
     for (i, layer) in drawing.layers.iter().enumerate() {

@@ -31,6 +31,8 @@ pub struct TextSetter {
     setters: BTreeMap<&'static str, Setter<'static>>,
     off_path: usize,
     vertical: usize,
+    /// With `--text native`: the chunks drawn as strokes instead of labels, by why.
+    pub(crate) not_labels: BTreeMap<&'static str, usize>,
 }
 
 /// One character of a chunk, placed along the chunk's line (user units from its start).
@@ -202,31 +204,34 @@ fn baseline_offset(span: &usvg::TextSpan, em: f64) -> f64 {
 /// `dx`/`dy`/`rotate` after the first character, and printable ASCII. `text-anchor` becomes the
 /// label's origin (LO 1, 4, 7: the plotter aligns by its own font's length); letter spacing
 /// becomes `ES`; the label is as long as the chunk set in its stroke face, `width`
-/// ([`Label::with_length`]). `None` otherwise: the chunk is set in a stroke face as with `--text stroke`.
+/// ([`Label::with_length`]). Otherwise why not: the chunk is set in a stroke face as with
+/// `--text stroke`.
 fn chunk_label(
     chunk: &usvg::TextChunk,
     cells: &[Cell],
     width: f64,
     (dx, dy, rot, chars): (&[f32], &[f32], &[f32], std::ops::Range<usize>),
-) -> Option<(Option<Rgb>, Label)> {
-    let [span] = chunk.spans() else { return None };
+) -> Result<(Option<Rgb>, Label), &'static str> {
+    let [span] = chunk.spans() else { return Err("in more than one style (tspans)") };
     let text = chunk.text();
-    let c0 = cells.first()?;
+    let c0 = cells.first().ok_or("with no characters")?;
     let moved = |v: &[f32], i: usize| v.get(i).is_some_and(|d| *d != 0.0);
-    let plain = span.is_visible()
-        && c0.visible
-        && cells.len() == text.chars().count()
-        && span.word_spacing() == 0.0
-        && span.baseline_shift().is_empty()
-        && !moved(rot, chars.start)
-        && chars.clone().skip(1).all(|i| !moved(dx, i) && !moved(dy, i) && !moved(rot, i))
-        && crate::text::native::unlabelable(text).is_none()
-        && {
-            let d = span.decoration();
-            d.underline().is_none() && d.overline().is_none() && d.line_through().is_none()
-        };
-    if !plain {
-        return None;
+    if !(span.is_visible() && c0.visible && cells.len() == text.chars().count()) {
+        return Err("partly hidden or with characters skipped");
+    }
+    if span.word_spacing() != 0.0 || !span.baseline_shift().is_empty() {
+        return Err("with word spacing or a baseline shift");
+    }
+    if moved(rot, chars.start) || chars.clone().skip(1).any(|i| moved(dx, i) || moved(dy, i) || moved(rot, i))
+    {
+        return Err("with per-character dx, dy or rotate");
+    }
+    if crate::text::native::unlabelable(text).is_some() {
+        return Err("beyond printable ASCII or longer than 100 characters");
+    }
+    let d = span.decoration();
+    if d.underline().is_some() || d.overline().is_some() || d.line_through().is_some() {
+        return Err("decorated (underline, overline, line-through)");
     }
     let origin = match chunk.anchor() {
         usvg::TextAnchor::Start => 1,
@@ -235,7 +240,7 @@ fn chunk_label(
     };
     let mut label = Label::new(text, Point::new(c0.x, c0.y), c0.size, 0.0, c0.slant, origin);
     label.set_letter_spacing(span.letter_spacing() as f64);
-    Some((c0.color, label.with_length(width)))
+    Ok((c0.color, label.with_length(width)))
 }
 
 /// The usvg transform as an affine map to page millimetres.
@@ -343,9 +348,16 @@ impl TextSetter {
                         chunk.y().map_or(last.y, |v| v as f64),
                     );
                     let per_char = (dx, dy, rot, first..index);
-                    if let Some(l) =
-                        labels.as_deref_mut().and_then(|_| chunk_label(chunk, &cells, width, per_char))
-                    {
+                    let as_label =
+                        match labels.as_deref_mut().map(|_| chunk_label(chunk, &cells, width, per_char)) {
+                            Some(Err(why)) => {
+                                *self.not_labels.entry(why).or_default() += 1;
+                                None
+                            }
+                            Some(Ok(l)) => Some(l),
+                            None => None,
+                        };
+                    if let Some(l) = as_label {
                         let (colour, mut label) = l;
                         label.at += origin;
                         label.transform(&page);
@@ -395,6 +407,9 @@ impl TextSetter {
                     last = origin + Point::new(shift + x, y);
                 }
                 usvg::TextFlow::Path(tp) => {
+                    if labels.is_some() {
+                        *self.not_labels.entry("on a textPath (a label runs straight)").or_default() += 1;
+                    }
                     let pts = flatten_path(tp.path(), &page, tolerance);
                     let Ok(m) = PathMeasure::new(&pts) else { continue };
                     let (a, b, c, d) = (
@@ -440,6 +455,14 @@ impl TextSetter {
             w.push(format!(
                 "{name}: text: {} text element(s) with vertical writing-mode set horizontally",
                 self.vertical
+            ));
+        }
+        if !self.not_labels.is_empty() {
+            let n: usize = self.not_labels.values().sum();
+            let why: Vec<String> = self.not_labels.iter().map(|(r, k)| format!("{r} ({k})")).collect();
+            w.push(format!(
+                "{name}: text: {n} text chunk(s) drawn as strokes, not as labels: {}",
+                why.join(", ")
             ));
         }
         w
