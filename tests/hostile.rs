@@ -306,3 +306,21 @@ fn hostile_inputs_end_cleanly_within_limits() {
     assert!(std::fs::read(d.join("plain.svg")).unwrap().starts_with(b"<svg"));
     assert_outputs_finite(d);
 }
+
+/// An output in a folder that does not exist: one line naming the folder (not a temporary file's
+/// name), exit 1, nothing written.
+#[test]
+fn an_output_in_a_missing_folder_names_the_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("missing/x.svg");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args(["text", "x", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    assert!(e.contains("missing does not exist") && !e.contains("missing/.tmp"), "{e}");
+    assert!(!dir.path().join("missing").exists());
+}

@@ -102,8 +102,14 @@ pub fn write_atomic(path: &str, bytes: &[u8]) -> Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut tmp =
-        tempfile::NamedTempFile::new_in(dir).map_err(|e| Error::io(&dir.display().to_string(), &e))?;
+    // The temporary file's own name is no business of the user's: the message names the folder.
+    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound if !dir.is_dir() => Error::input(format!(
+            "{path}: the folder {} does not exist (create it, or write elsewhere)",
+            dir.display()
+        )),
+        kind => Error::io(&dir.display().to_string(), &std::io::Error::from(kind)),
+    })?;
     let _partial = Partial::register(tmp.path());
     tmp.write_all(bytes).and_then(|_| tmp.flush()).map_err(|e| Error::io(path, &e))?;
     // Temporary files are private (0600); the output gets the usual mode, or the mode of the file
