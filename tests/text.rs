@@ -583,3 +583,28 @@ fn layout_along_a_path_respects_its_offset() {
     let b = bounds(&t.strokes.iter().map(|p| p.points.clone()).collect::<Vec<_>>());
     assert!(close(b.min.x, 54.0, 1e-9), "{b:?}");
 }
+
+/// `font-weight` and `font-style` choose among a family's faces whatever names the family: a
+/// common font (`Times`, an alias of hershey-serif), a face's own name, or none (the default,
+/// hershey-sans). Bold and italic serif are faces of their own (other strokes); sans italic is
+/// the same strokes slanted.
+#[test]
+fn weight_and_style_choose_the_family_faces_whatever_names_it() {
+    let count = |attrs: &str| -> (usize, usize) {
+        let (s, _) = read(&page(&format!(r#"<text x="5" y="60" font-size="20" {attrs}>Hamburg</text>"#)));
+        (s.len(), s.iter().map(|p| p.len()).sum())
+    };
+    for family in [r#"font-family="Times""#, r#"font-family="hershey-serif""#] {
+        let regular = count(family);
+        assert_ne!(count(&format!(r#"{family} font-weight="bold""#)), regular, "{family} bold");
+        assert_ne!(count(&format!(r#"{family} font-style="italic""#)), regular, "{family} italic");
+    }
+    assert_ne!(count(r#"font-weight="bold""#), count(""), "the default family's bold");
+    let slanted = |attrs: &str| {
+        let (s, _) = read(&page(&format!(r#"<text x="5" y="60" font-size="20" {attrs}>H</text>"#)));
+        // The left stem of the H: its top to the right of its foot when slanted.
+        let stem = &s[0];
+        stem[0].x - stem[stem.len() - 1].x
+    };
+    assert!(slanted("").abs() < 1e-6 && slanted(r#"font-style="italic""#).abs() > 0.5);
+}

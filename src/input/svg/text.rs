@@ -69,7 +69,15 @@ fn face(name: &str) -> &'static Face {
 /// Symbol font's keys). `None` for names that say nothing.
 fn named_family(name: &str) -> Option<Family> {
     if let Some(f) = Face::by_name(name) {
-        return Some(Family::Exact(f));
+        // A family's regular face (by its name or an alias: `hershey-sans`, `Times`) is the
+        // family, so that `font-weight` and `font-style` choose among its variants as CSS does.
+        return Some(match f.name {
+            "hershey-sans" => Family::Sans,
+            "hershey-serif" => Family::Serif,
+            "hershey-script" => Family::Script,
+            "hershey-gothic" => Family::Gothic,
+            _ => Family::Exact(f),
+        });
     }
     let n = name.to_lowercase();
     let any = |words: &[&str]| words.iter().any(|w| n.contains(w));
