@@ -170,7 +170,12 @@ fn hostile_labels_are_bounded() {
         let p = parse_hpgl(&data);
         assert!(p.strokes.iter().all(|(_, s)| s.iter().all(|q| q.is_finite())));
         assert!(p.strokes.len() <= 2 * 65_536);
+        // A label cut at its 65,536 bytes is said, once; one of exactly that length is not cut.
+        let cut = p.unsupported.get("LB text beyond 65,536 bytes").copied();
+        assert_eq!(cut, (data.len() > 1 << 16).then_some(1), "{:?}", p.unsupported);
     }
+    let exact = [b"IN;SP1;PA0,0;LB".to_vec(), vec![b'X'; 1 << 16], b"\x03".to_vec()].concat();
+    assert!(parse_hpgl(&exact).unsupported.is_empty());
 }
 
 /// A box `[x0, y0, x1, y1]` grown to hold `p`.

@@ -392,6 +392,8 @@ pub struct Interpreter {
     nums: Vec<f64>,
     pair: Option<f64>,
     text: Vec<u8>,
+    /// Whether the label being read has run past [`MAX_LABEL`].
+    text_cut: bool,
     pe: PeState,
     control: DeviceControl,
     committed: usize,
@@ -425,6 +427,7 @@ impl Interpreter {
             nums: Vec::new(),
             pair: None,
             text: Vec::new(),
+            text_cut: false,
             pe: PeState::default(),
             control: DeviceControl::new(),
             committed: 0,
@@ -594,6 +597,10 @@ impl Interpreter {
                     self.end_instruction(at + 1, sink);
                 } else if self.text.len() < MAX_LABEL {
                     self.text.push(b);
+                } else if !self.text_cut {
+                    // Said once a label: the rest of its text is not drawn.
+                    self.text_cut = true;
+                    sink(Event::Unsupported("LB text beyond 65,536 bytes"));
                 }
             }
             Lex::Terminator => {
@@ -645,6 +652,7 @@ impl Interpreter {
             m if TEXT.contains(&m) => {
                 self.lex = Lex::Text;
                 self.text.clear();
+                self.text_cut = false;
             }
             _ => {}
         }
