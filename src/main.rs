@@ -31,13 +31,13 @@ enum Command {
         #[command(flatten)]
         dev: DeviceArgs,
         /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
-        #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
+        #[arg(long, value_name = "MM", value_parser = tolerance_mm, allow_negative_numbers = true)]
         tolerance: Option<f64>,
         /// Keep the items in file order and direction (no stroke sorting).
         #[arg(long)]
         no_optimize: bool,
         /// PNG resolution in dots per inch.
-        #[arg(long, default_value_t = 150.0, value_name = "N", value_parser = dpi)]
+        #[arg(long, default_value_t = 150.0, value_name = "N", value_parser = dpi, allow_negative_numbers = true)]
         dpi: f64,
         #[command(flatten)]
         fmt: RenderFormatArgs,
@@ -64,7 +64,7 @@ enum Command {
         #[arg(long)]
         fit: bool,
         /// Margin for --fit, mm.
-        #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative)]
+        #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative, allow_negative_numbers = true)]
         margin: f64,
         /// Parallel conversions (default: one per core).
         #[arg(long, short = 'j', value_name = "N")]
@@ -88,10 +88,10 @@ enum Command {
         #[arg(long)]
         travel: bool,
         /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
-        #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
+        #[arg(long, value_name = "MM", value_parser = tolerance_mm, allow_negative_numbers = true)]
         tolerance: Option<f64>,
         /// PNG resolution in dots per inch.
-        #[arg(long, default_value_t = 150.0, value_name = "N", value_parser = dpi)]
+        #[arg(long, default_value_t = 150.0, value_name = "N", value_parser = dpi, allow_negative_numbers = true)]
         dpi: f64,
         #[command(flatten)]
         dev: DeviceArgs,
@@ -121,7 +121,7 @@ enum Command {
         #[arg(long, conflicts_with = "json")]
         tour_bound: bool,
         /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
-        #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
+        #[arg(long, value_name = "MM", value_parser = tolerance_mm, allow_negative_numbers = true)]
         tolerance: Option<f64>,
         #[command(flatten)]
         ops: OpsArgs,
@@ -143,10 +143,10 @@ enum Command {
         #[arg(long, value_name = "OUT.svg")]
         render: String,
         /// Seconds without data, after the first byte, that end the session.
-        #[arg(long, default_value_t = 5.0, value_name = "S", value_parser = idle_seconds)]
+        #[arg(long, default_value_t = 5.0, value_name = "S", value_parser = idle_seconds, allow_negative_numbers = true)]
         idle: f64,
         /// Speed-up over the real byte rate.
-        #[arg(long, default_value_t = 1.0, value_name = "X", value_parser = speed_up)]
+        #[arg(long, default_value_t = 1.0, value_name = "X", value_parser = speed_up, allow_negative_numbers = true)]
         speed: f64,
     },
     /// Look at a drawing in the browser before plotting: zoom, pan, layers, pen-up moves, the plot
@@ -158,7 +158,7 @@ enum Command {
         #[command(flatten)]
         dev: DeviceArgs,
         /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
-        #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
+        #[arg(long, value_name = "MM", value_parser = tolerance_mm, allow_negative_numbers = true)]
         tolerance: Option<f64>,
         /// Keep strokes in input order and direction.
         #[arg(long)]
@@ -167,7 +167,7 @@ enum Command {
         #[arg(long)]
         fit: bool,
         /// Margin for --fit, mm.
-        #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative)]
+        #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative, allow_negative_numbers = true)]
         margin: f64,
         /// Where to listen: a loopback address and port (a taken port moves to the next free one).
         #[arg(long, default_value = "127.0.0.1:7878", value_name = "ADDR")]
@@ -235,7 +235,7 @@ enum Command {
         #[arg(long)]
         fit: bool,
         /// Margin for --fit, mm.
-        #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative)]
+        #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative, allow_negative_numbers = true)]
         margin: f64,
     },
     /// The device's state (EBB: version, motors, pen, step counters).
@@ -269,6 +269,15 @@ fn in_range(s: &str, lo: f64, hi: f64, what: &str) -> std::result::Result<f64, S
         Ok(v)
     } else {
         Err(format!("{v} is out of range: give {what} from {lo} to {hi}"))
+    }
+}
+
+/// A cap height: above 0 and at most [`penplot::text::MAX_SIZE_MM`], as scene text.
+fn cap_height(s: &str) -> std::result::Result<f64, String> {
+    let max = penplot::text::MAX_SIZE_MM;
+    match number(s)? {
+        v if v > 0.0 && v <= max => Ok(v),
+        v => Err(format!("{v} mm: give a cap height above 0 and up to {max} mm")),
     }
 }
 
@@ -341,7 +350,7 @@ struct OpsArgs {
     #[arg(long, value_name = "N")]
     seed: Option<u64>,
     /// Simplify strokes (Douglas–Peucker) within this many mm.
-    #[arg(long, value_name = "MM", value_parser = positive)]
+    #[arg(long, value_name = "MM", value_parser = positive, allow_negative_numbers = true)]
     simplify: Option<f64>,
     /// Draw overlapping collinear segments only once.
     #[arg(long)]
@@ -397,14 +406,14 @@ struct TextArgs {
     /// Font: a name from `penplot fonts` (or an alias such as sans, serif, script, gothic).
     #[arg(long, default_value = "hershey-sans", value_name = "F")]
     font: String,
-    /// Cap height, mm.
-    #[arg(long, default_value_t = 5.0, value_name = "MM", value_parser = positive)]
+    /// Cap height, mm (above 0, up to a kilometre).
+    #[arg(long, default_value_t = 5.0, value_name = "MM", value_parser = cap_height, allow_negative_numbers = true)]
     size: f64,
     /// Line alignment: left, center or right.
     #[arg(long, default_value = "left", value_name = "A")]
     align: String,
     /// Distance between baselines, in cap heights.
-    #[arg(long, default_value_t = 1.6, value_name = "N", value_parser = finite)]
+    #[arg(long, default_value_t = 1.6, value_name = "N", value_parser = finite, allow_negative_numbers = true)]
     line_spacing: f64,
     /// Slant, degrees (tops to the right).
     #[arg(long, default_value_t = 0.0, value_name = "DEG", value_parser = finite, allow_negative_numbers = true)]
@@ -418,7 +427,7 @@ struct TextArgs {
     #[command(flatten)]
     dev: DeviceArgs,
     /// PNG resolution in dots per inch.
-    #[arg(long, default_value_t = 150.0, value_name = "N", value_parser = dpi)]
+    #[arg(long, default_value_t = 150.0, value_name = "N", value_parser = dpi, allow_negative_numbers = true)]
     dpi: f64,
     /// Keep the strokes in reading order.
     #[arg(long)]
@@ -494,7 +503,7 @@ struct FormatArgs {
     #[arg(long, default_value = "inkscape", value_name = "MODE")]
     layers: String,
     /// Flattening tolerance for SVG and scene curves, mm.
-    #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
+    #[arg(long, value_name = "MM", value_parser = tolerance_mm, allow_negative_numbers = true)]
     tolerance: Option<f64>,
     /// G-code: fit G2/G3 arcs where the device's dialect understands them.
     #[arg(long)]
@@ -506,10 +515,10 @@ struct FormatArgs {
     #[arg(long, default_value = "outline", value_name = "MODE")]
     fill: String,
     /// Hatch line spacing, mm.
-    #[arg(long, default_value_t = 0.5, value_name = "MM", value_parser = hatch_spacing)]
+    #[arg(long, default_value_t = 0.5, value_name = "MM", value_parser = hatch_spacing, allow_negative_numbers = true)]
     hatch_spacing: f64,
     /// Hatch angle, degrees.
-    #[arg(long, default_value_t = 45.0, value_name = "DEG", value_parser = finite)]
+    #[arg(long, default_value_t = 45.0, value_name = "DEG", value_parser = finite, allow_negative_numbers = true)]
     hatch_angle: f64,
     /// Cross-hatch (a second set at +90°).
     #[arg(long)]
@@ -948,10 +957,10 @@ struct PlotArgs {
     #[command(flatten)]
     dev: DeviceArgs,
     /// Baud rate (default: the profile's).
-    #[arg(long, value_name = "N", value_parser = baud)]
+    #[arg(long, value_name = "N", value_parser = baud, allow_negative_numbers = true)]
     baud: Option<u32>,
     /// Simulator speed-up over the real byte rate (1 = as fast as the plotter would take it).
-    #[arg(long, default_value_t = 1.0, value_name = "X", value_parser = speed_up)]
+    #[arg(long, default_value_t = 1.0, value_name = "X", value_parser = speed_up, allow_negative_numbers = true)]
     speed: f64,
     /// Flow control: buffer-query, xonxoff, hardware, enq-ack (HP-GL plotters), grbl, marlin, ebb
     /// (default: the profile's).
@@ -969,10 +978,10 @@ struct PlotArgs {
     #[arg(long)]
     fit: bool,
     /// Margin for --fit, mm.
-    #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative)]
+    #[arg(long, default_value_t = 10.0, value_name = "MM", value_parser = non_negative, allow_negative_numbers = true)]
     margin: f64,
     /// Flattening tolerance in mm on the page, for every item (default: the scene's, else 0.05).
-    #[arg(long, value_name = "MM", value_parser = tolerance_mm)]
+    #[arg(long, value_name = "MM", value_parser = tolerance_mm, allow_negative_numbers = true)]
     tolerance: Option<f64>,
     /// Follow the plot in the browser (the `view` page, live): what the plotter has drawn, the
     /// time left, and Pause / Resume / Stop (a stop is the same safe stop as Ctrl-C).

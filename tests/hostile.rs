@@ -324,3 +324,31 @@ fn an_output_in_a_missing_folder_names_the_folder() {
     assert!(e.contains("missing does not exist") && !e.contains("missing/.tmp"), "{e}");
     assert!(!dir.path().join("missing").exists());
 }
+
+/// A negative number given to a numeric flag (`--size -5`, not only `--size=-5`) reaches the
+/// flag's own check: one line that names the flag and its range, exit 2 — never "unexpected
+/// argument". And where negatives are meaningful (line spacing, angles) they are taken.
+#[test]
+fn negative_numbers_reach_each_flags_own_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_penplot")).args(args).current_dir(dir.path()).output().unwrap()
+    };
+    for args in [
+        &["text", "x", "-o", "a.svg", "--size", "-5"][..],
+        &["render", demo, "-o", "a.svg", "--tolerance", "-1"],
+        &["render", demo, "-o", "a.png", "--dpi", "-150"],
+        &["convert", demo, "-o", "a.svg", "--margin", "-3", "--fit"],
+        &["convert", demo, "-o", "a.svg", "--simplify", "-0.1"],
+        &["convert", demo, "-o", "a.svg", "--hatch-spacing", "-1"],
+    ] {
+        let o = run(args);
+        let e = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert_eq!(e.trim_end().lines().count(), 1, "{args:?}: {e}");
+        assert!(e.contains("invalid value '-") && !e.contains("unexpected argument"), "{args:?}: {e}");
+    }
+    let o = run(&["text", "a\nb", "-o", "b.svg", "--line-spacing", "-2", "--rotate", "-30", "--slant", "-10"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
