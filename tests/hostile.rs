@@ -333,7 +333,11 @@ fn negative_numbers_reach_each_flags_own_check() {
     let dir = tempfile::tempdir().unwrap();
     let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
     let run = |args: &[&str]| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_penplot")).args(args).current_dir(dir.path()).output().unwrap()
+        std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+            .args(args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap()
     };
     for args in [
         &["text", "x", "-o", "a.svg", "--size", "-5"][..],
@@ -349,6 +353,7 @@ fn negative_numbers_reach_each_flags_own_check() {
         assert_eq!(e.trim_end().lines().count(), 1, "{args:?}: {e}");
         assert!(e.contains("invalid value '-") && !e.contains("unexpected argument"), "{args:?}: {e}");
     }
-    let o = run(&["text", "a\nb", "-o", "b.svg", "--line-spacing", "-2", "--rotate", "-30", "--slant", "-10"]);
+    let o =
+        run(&["text", "a\nb", "-o", "b.svg", "--line-spacing", "-2", "--rotate", "-30", "--slant", "-10"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
