@@ -176,6 +176,11 @@ fn hostile_labels_are_bounded() {
     }
     let exact = [b"IN;SP1;PA0,0;LB".to_vec(), vec![b'X'; 1 << 16], b"\x03".to_vec()].concat();
     assert!(parse_hpgl(&exact).unsupported.is_empty());
+    // A size beyond a plotter's reach is said, and the size before it stays.
+    let p = parse_hpgl(b"IN;SP1;SI99999999999,1;SR1,99999999999;PA0,0;LBH\x03");
+    assert_eq!(p.unsupported.get("SI/SR beyond a 250 m character"), Some(&2), "{:?}", p.unsupported);
+    let drawn = |d: &[u8]| parse_hpgl(d).strokes;
+    assert_eq!(drawn(b"IN;SP1;SI99999999999,1;PA0,0;LBH\x03"), drawn(b"IN;SP1;PA0,0;LBH\x03"));
 }
 
 /// A box `[x0, y0, x1, y1]` grown to hold `p`.

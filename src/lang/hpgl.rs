@@ -1043,10 +1043,12 @@ impl Interpreter {
                     [w, h, ..] => Point::new(w, h) * CM,
                     _ => PlotterState::default().char_size,
                 };
-                // Beyond a plotter's reach (a 250 m character) is no size.
+                // Beyond a plotter's reach (a 250 m character) is no size: the one before stays.
                 if size.abs().max_element() <= 1e8 {
                     st.char_size = size;
                     st.relative_size = None;
+                } else {
+                    sink(Event::Unsupported("SI/SR beyond a 250 m character"));
                 }
             }
             b"SR" => {
@@ -1058,6 +1060,8 @@ impl Interpreter {
                 if size.abs().max_element() <= 1e8 {
                     st.char_size = size;
                     st.relative_size = Some(r);
+                } else {
+                    sink(Event::Unsupported("SI/SR beyond a 250 m character"));
                 }
             }
             b"DI" | b"DR" => {
