@@ -371,18 +371,19 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
             "device `{}` speaks EBB commands, planned on the host: plot to it (`penplot plot`)",
             profile.name
         ))),
-        Language::Hpgl2 => {
-            let base = if opts.pe_base32 { output::PeBase::B32 } else { output::PeBase::B64 };
-            let (bytes, r) = output::pe::write_hpgl2_report(drawing, &map, base, profile.resolution());
-            let mut w = writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile);
-            w.extend(label_warning(r.labels_as_strokes, &paper.name));
+        Language::Hpgl | Language::Hpgl2 => {
+            // (bytes, clipped segments, dropped strokes, labels drawn as strokes)
+            let (bytes, clipped, dropped, as_strokes) = if profile.language == Language::Hpgl2 {
+                let base = if opts.pe_base32 { output::PeBase::B32 } else { output::PeBase::B64 };
+                let (bytes, r) = output::pe::write_hpgl2_report(drawing, &map, base, profile.resolution());
+                (bytes, r.clipped_segments, r.dropped_strokes, r.labels_as_strokes)
+            } else {
+                let (text, r) = output::write_hpgl(drawing, &profile, &map);
+                (text.into_bytes(), r.clipped_segments, r.dropped_strokes, r.labels_as_strokes)
+            };
+            let mut w = writer_warnings(clipped, dropped, &paper.name, &profile);
+            w.extend(label_warning(as_strokes, &paper.name));
             Ok((bytes, w))
-        }
-        Language::Hpgl => {
-            let (text, r) = output::write_hpgl(drawing, &profile, &map);
-            let mut w = writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile);
-            w.extend(label_warning(r.labels_as_strokes, &paper.name));
-            Ok((text.into_bytes(), w))
         }
     }
 }
@@ -528,21 +529,19 @@ pub fn label(text: &str, style: &crate::text::TextStyle, opts: &Options) -> Resu
     let mut st = *style;
     st.anchor = crate::text::Anchor::Top;
     let mut drawing = Drawing::new(PageSize::new(1.0, 1.0));
-    let warnings = if opts.text == crate::input::svg::TextMode::Native {
-        // The plotter's own font: the page holds the labels' cells (their ink is the plotter's).
+    let (strokes, labels, warnings) = if opts.text == crate::input::svg::TextMode::Native {
         let set = crate::text::native::layout_native(text, Point::ZERO, &st)?;
-        for s in set.strokes {
-            drawing.add(1, s);
-        }
-        drawing.layer_mut(1).labels.extend(set.labels);
-        set.warnings
+        (set.strokes, set.labels, set.warnings)
     } else {
         let set = crate::text::layout(text, Point::ZERO, &st)?;
-        for s in set.strokes {
-            drawing.add(1, s);
-        }
-        set.warnings
+        (set.strokes, Vec::new(), set.warnings)
     };
+    for s in strokes {
+        drawing.add(1, s);
+    }
+    if !labels.is_empty() {
+        drawing.layer_mut(1).labels.extend(labels);
+    }
     // The ink as drawn (labels in the plotter's font, not their cells' room).
     let ink = crate::text::native::lower(&drawing).bounds();
     let ink = if ink.is_empty() { Rect::from_corners(Point::ZERO, Point::splat(st.size)) } else { ink };

@@ -597,27 +597,30 @@ fn start_near(a: (i64, i64), b: (i64, i64)) -> bool {
 /// and no further than planned — the harness's stepper losing steps (PATCH 5), not a travel
 /// elsewhere (`None`: the comparison then stands as it is).
 fn travel_loss(moved: (i64, i64), planned: (i64, i64)) -> Option<(i64, i64)> {
-    let (d, v) = (planned.0 as f64, planned.1 as f64);
-    let len2 = d * d + v * v;
-    if len2 < 1.0 || moved == planned {
+    if planned == (0, 0) || moved == planned {
         return None;
     }
+    run_along(moved, planned)
+        .filter(|s| (0.5..=1.0 + 1e-9).contains(s))
+        .map(|_| (moved.0 - planned.0, moved.1 - planned.1))
+}
+
+/// How far the steps `moved` run along `planned`, as a fraction of it, where they keep to its
+/// line (within 2 steps and 1 % of its length across it); `None` where they leave it.
+fn run_along(moved: (i64, i64), planned: (i64, i64)) -> Option<f64> {
+    let (d, v) = (planned.0 as f64, planned.1 as f64);
     let (w, z) = (moved.0 as f64, moved.1 as f64);
-    let s = (w * d + z * v) / len2;
-    let off = (w * v - z * d).abs() / len2.sqrt();
-    ((0.5..=1.0 + 1e-9).contains(&s) && off <= 2.0 + 0.01 * len2.sqrt())
-        .then_some((moved.0 - planned.0, moved.1 - planned.1))
+    let len2 = d * d + v * v;
+    let s = (w * d + z * v) / len2.max(1.0);
+    let off = (w * v - z * d).abs() / len2.sqrt().max(1.0);
+    (off <= 2.0 + 0.01 * len2.sqrt()).then_some(s)
 }
 
 /// Whether `x` is a piece of `e` from its start (a block cut short by a hold), compared by shape:
 /// its steps run along `e`'s direction, no further than `e`.
 fn part_of(x: ((i64, i64), (i64, i64)), e: ((i64, i64), (i64, i64))) -> bool {
-    let (d, v) = ((e.1 .0 - e.0 .0) as f64, (e.1 .1 - e.0 .1) as f64);
-    let (w, z) = ((x.1 .0 - x.0 .0) as f64, (x.1 .1 - x.0 .1) as f64);
-    let len2 = d * d + v * v;
-    let s = (w * d + z * v) / len2.max(1.0);
-    let off = (w * v - z * d).abs() / len2.sqrt().max(1.0);
-    start_near(x.0, e.0) && (-0.01..=1.01).contains(&s) && off <= 2.0 + 0.01 * len2.sqrt()
+    let (w, d) = ((x.1 .0 - x.0 .0, x.1 .1 - x.0 .1), (e.1 .0 - e.0 .0, e.1 .1 - e.0 .1));
+    start_near(x.0, e.0) && run_along(w, d).is_some_and(|s| (-0.01..=1.01).contains(&s))
 }
 
 /// Checks the firmware drew every pen-down segment of `gcode`, in order, with repeats (a resume

@@ -58,7 +58,7 @@ impl Label {
     /// The label with its character width set so that its line is `length` mm long — `n` cells
     /// of 1.5 widths, less the last one's half width, plus its extra space — kept within 0.5 and
     /// 1 cap height (HP's own is 0.7), so that a label takes about the room of the same line set
-    /// in a stroke face. Its extra space (`ES`, in widths) is kept in mm.
+    /// in a stroke face. Its extra space (`ES`, in character spaces) is kept in mm.
     pub fn with_length(mut self, length: f64) -> Label {
         let n = self.text.chars().count() as f64;
         let cap = self.cap_height();

@@ -1360,10 +1360,8 @@ mod tests {
             labels(b"IN;SP1;DT#,0;LBAB#DT#,1;LBCD#DT#;LBEF#DT;LBGH\x03DT#,0;DT;LBIJ\x03"),
             ["AB#", "CD", "EF", "GH", "IJ"]
         );
-        let width = |data: &[u8]| {
-            let b = moves(data).iter().filter(|m| m.2).fold(f64::NEG_INFINITY, |x, m| x.max(m.1.x));
-            b
-        };
+        let width =
+            |data: &[u8]| moves(data).iter().filter(|m| m.2).fold(f64::NEG_INFINITY, |x, m| x.max(m.1.x));
         // The drawn `#` takes a cell of its own: 1.5 widths of 0.19 cm further.
         assert!(width(b"IN;SP1;DT#,0;LBAB#") - width(b"IN;SP1;DT#,1;LBAB#") > 100.0);
     }

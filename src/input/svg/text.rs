@@ -356,24 +356,17 @@ impl TextSetter {
                         chunk.y().map_or(last.y, |v| v as f64),
                     );
                     let per_char = (dx, dy, rot, first..index);
-                    let as_label =
-                        match labels.as_deref_mut().map(|_| chunk_label(chunk, &cells, width, per_char)) {
-                            Some(Err(why)) => {
-                                *self.not_labels.entry(why).or_default() += 1;
-                                None
+                    if let Some(v) = labels.as_deref_mut() {
+                        match chunk_label(chunk, &cells, width, per_char) {
+                            Ok((colour, mut label)) => {
+                                label.at += origin;
+                                label.transform(&page);
+                                v.push((colour, label));
+                                last = origin + Point::new(shift + x, y);
+                                continue;
                             }
-                            Some(Ok(l)) => Some(l),
-                            None => None,
-                        };
-                    if let Some(l) = as_label {
-                        let (colour, mut label) = l;
-                        label.at += origin;
-                        label.transform(&page);
-                        if let Some(v) = labels.as_deref_mut() {
-                            v.push((colour, label));
+                            Err(why) => *self.not_labels.entry(why).or_default() += 1,
                         }
-                        last = origin + Point::new(shift + x, y);
-                        continue;
                     }
                     for cell in &cells {
                         let Some(g) = cell.glyph.filter(|_| cell.visible) else { continue };
