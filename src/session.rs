@@ -690,15 +690,7 @@ fn run_device(
             Drawn { bytes: r.executed, overflowed: false, note: Some(note) }
         }
         Flow::Marlin => {
-            let motors = crate::device::MarlinMotors {
-                motors: crate::device::Motors {
-                    unit_mm: profile.unit_mm,
-                    speed: profile.speed.clone(),
-                    speedup,
-                },
-                limits: crate::motion::Limits::of(profile),
-                dialect: profile.gcode.clone(),
-            };
+            let motors = crate::device::MarlinMotors::of(profile, speedup);
             let r = crate::device::MarlinSim {
                 corrupt_every: 0,
                 seed: 0,

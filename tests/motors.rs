@@ -124,11 +124,7 @@ fn marlin_demo(profile: &Profile) {
     let (mut master, mut slave) = TTYPort::pair().expect("a pseudo-terminal");
     master.set_timeout(Duration::from_millis(2)).unwrap();
     slave.set_timeout(Duration::from_millis(20)).unwrap();
-    let motors = MarlinMotors {
-        motors: Motors { unit_mm: profile.unit_mm, speed: profile.speed.clone(), speedup: 500.0 },
-        limits: penplot::motion::Limits::of(profile),
-        dialect: profile.gcode.clone(),
-    };
+    let motors = MarlinMotors::of(profile, 500.0);
     let sim = MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default(), motors: Some(motors) };
     let done = Arc::new(AtomicBool::new(false));
     let d2 = done.clone();

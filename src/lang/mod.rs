@@ -11,4 +11,5 @@ pub mod ebb;
 pub mod gcode;
 pub mod grbl;
 pub mod hpgl;
+pub mod marlin;
 pub mod pe;
