@@ -12,7 +12,7 @@
 //! Pseudo-terminals are a Unix facility: the simulator parts are built on Unix only; plotting to a
 //! serial port works everywhere `serialport` does.
 
-use crate::device::{Checkpoint, Flow, Monitor, PlotJob, ReadWrite, StreamOptions};
+use crate::device::{Checkpoint, Flow, Monitor, PlotJob, ReadWrite};
 use crate::error::{Error, ErrorKind, Result};
 use crate::geom::{Drawing, PageSize, Point, Polyline};
 use crate::job::{self, Options};
@@ -232,7 +232,8 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
                 Vec::new()
             } else {
                 let left = total_s * (1.0 - start as f64 / job.units.len().max(1) as f64) / speed;
-                crate::device::pace::Timeline::new(&units, &crate::device::Pace::of(&profile)).by_byte(left)
+                crate::device::hpgl::pace::Timeline::new(&units, &crate::device::Pace::of(&profile))
+                    .by_byte(left)
             },
         },
         began: Instant::now(),
@@ -341,55 +342,10 @@ fn stream(
     pen_changes: &[(usize, u32)],
     mon: &mut SessionMonitor<'_>,
 ) -> Result<String> {
-    let pen_up = profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
-    match flow {
-        Flow::Grbl => {
-            let o = crate::device::grbl::GrblOptions { pen_up, ..Default::default() };
-            let r = crate::device::grbl::stream_grbl_units(port, units, preamble, start, &o, mon)?;
-            r.notes.iter().for_each(|n| mon.obs.note(&format!("note: {n}")));
-            Ok(format!("{} lines", r.lines))
-        }
-        Flow::Ebb => {
-            let o = crate::device::EbbOptions {
-                limits: crate::motion::ebb::EbbLimits::of(profile),
-                pen_changes: pen_changes.to_vec(),
-                ..Default::default()
-            };
-            let r = crate::device::stream_ebb_units(port, units, preamble, start, &o, mon)?;
-            Ok(format!(
-                "{} commands, {:.1} s of motion ({})",
-                r.commands,
-                r.motion_ms as f64 / 1000.0,
-                r.version
-            ))
-        }
-        Flow::Marlin => {
-            let r = crate::device::marlin::stream_marlin_units(
-                port,
-                units,
-                preamble,
-                start,
-                Duration::from_secs(10),
-                &pen_up,
-                mon,
-            )?;
-            Ok(format!("{} lines", r.lines))
-        }
-        _ => {
-            let so = StreamOptions {
-                flow,
-                reserve: profile.serial.reserve,
-                line_rate,
-                model: Some(model_of(profile)),
-                pace: crate::device::Pace::of(profile),
-                buffer: Some(profile.serial.buffer),
-                ..StreamOptions::default()
-            };
-            let r = crate::device::stream_units(port, units, preamble, start, &so, mon)?;
-            r.warnings.iter().for_each(|w| mon.obs.note(&format!("warning: {w}")));
-            Ok(format!("{} bytes ({} buffer queries, {} pauses)", r.bytes, r.queries, r.pauses))
-        }
-    }
+    let setup = crate::device::StreamSetup { profile, line_rate, pen_changes };
+    let r = crate::device::protocol(flow).stream(port, units, preamble, start, &setup, mon)?;
+    r.notes.iter().for_each(|n| mon.obs.note(n));
+    Ok(r.summary)
 }
 
 /// The checkpoint is what makes an interrupted plot resumable: checked before the pen moves, that
@@ -602,121 +558,23 @@ pub fn drawn_sheet(profile: &Profile, map: &PlotterMap, page: PageSize, drawn: &
     d
 }
 
-/// The model name an HP plotter answers to `OI` for a profile (`hp7475a` → `7475A`).
-pub fn model_of(profile: &Profile) -> String {
-    let n = profile.name.to_ascii_uppercase();
-    n.trim_start_matches("HP").trim_start_matches("ROLAND-").to_string()
-}
+pub use crate::device::hpgl::model_of;
 
-/// What a simulated device took: HP-GL bytes, or the G-code lines it executed (one per line).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Drawn {
-    /// The bytes.
-    pub bytes: Vec<u8>,
-    /// Whether its buffer overflowed (the host broke the flow control).
-    pub overflowed: bool,
-    /// What the device measured, for the user (the simulated EBB: its motion clock, each motor's
-    /// top speed and acceleration, anything over the profile's limits).
-    pub note: Option<String>,
-}
-
-/// Executed G-code lines as the bytes of a sheet.
-fn lines_bytes(lines: &[String]) -> Vec<u8> {
-    lines.iter().flat_map(|l| [l.as_bytes(), b"\n"]).flatten().copied().collect()
-}
-
-/// The simulated EBB's measurements in one line.
-fn ebb_note(r: &crate::device::EbbSimReport, profile: &Profile) -> String {
-    let spm = profile.ebb.as_ref().map_or(1.0, |e| e.steps_per_mm);
-    let over = r.over_speed + r.over_accel + r.over_jump;
-    format!(
-        "the simulated EBB executed {:.3} s of motion ({} moves, {} with the pen down); motors' top speeds {:.1} / {:.1} mm/s, accelerations {:.0} / {:.0} mm/s²{}{}{}",
-        r.executed_ms as f64 / 1000.0,
-        r.moves,
-        r.pen_down_moves,
-        r.max_rate[0] / spm,
-        r.max_rate[1] / spm,
-        r.max_accel[0] / spm,
-        r.max_accel[1] / spm,
-        if over > 0 { format!("; OVER the profile's limits {over} times") } else { String::new() },
-        if r.refused.is_empty() { String::new() } else { format!("; {} commands refused", r.refused.len()) },
-        if r.undrawn_moves == 0 {
-            String::new()
-        } else {
-            format!(
-                "; {} moves ({:.3} s) began before the lowered pen reached the paper: their start is not drawn",
-                r.undrawn_moves,
-                r.undrawn_ms as f64 / 1000.0
-            )
-        }
-    )
-}
+pub use crate::device::Drawn;
 
 /// Runs the simulated device of `profile`'s kind (HP-GL plotter, Grbl, Marlin or EBB controller) on
-/// `port` at `rate` bytes per second until `stop()`. An HP-GL plotter moves its motors at the
-/// profile's speeds, `speedup` times faster on the wall clock, and its sheet is what the steps drew.
+/// `port` at `rate` bytes per second until `stop()`, `speedup` times faster than the machine.
 fn run_device(
     profile: &Profile,
     paper: &str,
     flow: Flow,
     rate: f64,
     speedup: f64,
-    port: &mut (impl std::io::Read + std::io::Write),
+    port: &mut dyn ReadWrite,
     stop: impl Fn() -> bool,
 ) -> Result<Drawn> {
-    Ok(match flow {
-        Flow::Grbl => {
-            // Grbl 1.1h on its own clock, `speedup` times faster than real time.
-            // The line at the session's baud rate (`rate` is its bytes a second, sped up).
-            let baud = (rate * 10.0 / speedup).round().clamp(300.0, 4e6) as u32;
-            let r = crate::device::GrblSim { baud, ..crate::device::GrblSim::of(profile, speedup) }
-                .run(port, stop);
-            let note = format!(
-                "the simulated Grbl 1.1h took {:.3} s on its clock from the first move to rest ({} planner blocks, {} lines executed{}{})",
-                r.job_s,
-                r.blocks,
-                r.executed.len(),
-                if r.errors > 0 { format!(", {} lines refused with error:N", r.errors) } else { String::new() },
-                if r.resets > 0 { format!(", {} resets", r.resets) } else { String::new() }
-            );
-            Drawn { bytes: lines_bytes(&r.executed), overflowed: r.overflowed, note: Some(note) }
-        }
-        Flow::Ebb => {
-            // In real time at `rate` over the profile's byte rate (the `--speed` factor).
-            let speed = rate / (profile.serial.baud as f64 / 10.0);
-            let r = crate::device::EbbSim { pace: Some(speed), ..crate::device::EbbSim::of(profile) }
-                .run(port, stop);
-            let note = ebb_note(&r, profile);
-            Drawn { bytes: r.executed, overflowed: false, note: Some(note) }
-        }
-        Flow::Marlin => {
-            let motors = crate::device::MarlinMotors::of(profile, speedup);
-            let r = crate::device::MarlinSim {
-                corrupt_every: 0,
-                seed: 0,
-                faults: Default::default(),
-                motors: Some(motors),
-            }
-            .run(port, stop);
-            Drawn { bytes: lines_bytes(&r), overflowed: false, note: None }
-        }
-        _ => {
-            let p = profile.paper(Some(paper))?;
-            let mut cfg = crate::device::SimConfig::new(profile.serial.buffer, rate, &model_of(profile));
-            cfg.flow = flow;
-            cfg.hard_clip = [p.x_range[0], p.y_range[0], p.x_range[1], p.y_range[1]];
-            if cfg.model == "7475A" {
-                cfg.scaling_points = crate::device::hp7475a_scaling_points(&p.name);
-            }
-            cfg.motors = Some(crate::device::Motors {
-                unit_mm: profile.unit_mm,
-                speed: profile.speed.clone(),
-                speedup,
-            });
-            let r = crate::device::Simulator::new(cfg).run(port, stop);
-            Drawn { bytes: r.carriage.drawn, overflowed: r.overflowed, note: None }
-        }
-    })
+    let setup = crate::device::SimSetup { profile, paper, rate, speedup };
+    crate::device::protocol(flow).simulate(port, &setup, &stop)
 }
 
 /// A simulated device running on its own thread at the far end of a pseudo-terminal.
@@ -1014,6 +872,8 @@ struct Watch<'a, P> {
     start: Instant,
 }
 
+impl<P: std::io::Read + std::io::Write> ReadWrite for Watch<'_, P> {}
+
 impl<P> Watch<'_, P> {
     fn note(&self, f: impl FnOnce(&mut Hold, u64)) {
         let now = self.start.elapsed().as_millis() as u64;
@@ -1035,7 +895,7 @@ impl<P: std::io::Read> std::io::Read for Watch<'_, P> {
                 Ok(n)
             }
             Ok(n) => Ok(n),
-            Err(e) if crate::device::stream::is_wait(&e) => {
+            Err(e) if crate::device::transport::is_wait(&e) => {
                 self.note(|h, _| h.held());
                 Err(e)
             }

@@ -15,11 +15,11 @@ pub use crate::lang::marlin::numbered;
 pub use sim::{MarlinCarriage, MarlinMotors, MarlinSim, MARLIN_PLANNER};
 
 fn read_line(
-    port: &mut dyn crate::device::stream::ReadWrite,
+    port: &mut dyn crate::device::transport::ReadWrite,
     pending: &mut Vec<u8>,
     deadline: Instant,
 ) -> Result<Option<String>> {
-    crate::device::stream::read_protocol_line(port, pending, deadline, "Marlin")
+    crate::device::transport::read_protocol_line(port, pending, deadline, "Marlin")
 }
 
 /// What a Marlin stream reports.
@@ -46,7 +46,7 @@ pub const MARLIN_QUEUE: usize = 20;
 /// last move is drawn, with keep-alives meanwhile. Every way out of a failed stream sends the quick
 /// stop and the pen lift where the link allows, and the error says so.
 pub fn stream_marlin_units(
-    port: &mut dyn crate::device::stream::ReadWrite,
+    port: &mut dyn crate::device::transport::ReadWrite,
     units: &[Vec<u8>],
     preamble: usize,
     first: usize,
@@ -97,7 +97,7 @@ pub fn stream_marlin_units(
             for (k, cmd) in (next..).zip(pen_up.iter().map(String::as_str).chain(ask)) {
                 sent &= port.write_all(numbered(k, cmd).as_bytes()).is_ok();
             }
-            sent &= crate::device::stream::flush(port).is_ok();
+            sent &= crate::device::transport::flush(port).is_ok();
             if sent && interrupted {
                 // Where it stopped, within the motion of its queue (a firmware without the
                 // emergency parser first finishes what it holds).
@@ -135,7 +135,7 @@ pub fn stream_marlin_units(
 
 /// The position an `M114` reports (`X:10.00 Y:20.00 Z:0.00 E:0.00 Count …`), read until its `ok`.
 fn stopped_at(
-    port: &mut dyn crate::device::stream::ReadWrite,
+    port: &mut dyn crate::device::transport::ReadWrite,
     pending: &mut Vec<u8>,
     deadline: Instant,
 ) -> Option<Point> {
@@ -185,7 +185,7 @@ fn line_at(lines: &[String], last: usize, at: Point) -> Option<usize> {
 
 #[allow(clippy::too_many_arguments)]
 fn stream_lines(
-    port: &mut dyn crate::device::stream::ReadWrite,
+    port: &mut dyn crate::device::transport::ReadWrite,
     lines: &[String],
     job_lines: usize,
     preamble: usize,
@@ -231,7 +231,7 @@ fn stream_lines(
         // Line 0 is `N0 M110 N0*…`: it resets Marlin's counter, checksummed like the rest.
         let msg = numbered(*i, &lines[*i]);
         port.write_all(msg.as_bytes())
-            .and_then(|_| crate::device::stream::flush(port))
+            .and_then(|_| crate::device::transport::flush(port))
             .map_err(|e| Error::device(format!("writing to Marlin failed: {e}")))?;
         let held = ends[*i + 1] - ends[(*i).saturating_sub(MARLIN_QUEUE)];
         let patience = timeout + Duration::from_secs_f64(held);
@@ -329,7 +329,7 @@ fn stream_lines(
 
 /// Streams a whole G-code text to Marlin (no resume), calling `progress(lines done, total)`.
 pub fn stream_marlin(
-    port: &mut dyn crate::device::stream::ReadWrite,
+    port: &mut dyn crate::device::transport::ReadWrite,
     text: &str,
     timeout: Duration,
     progress: impl FnMut(usize, usize),
@@ -348,3 +348,43 @@ pub fn stream_marlin(
 
 /// The most resend requests in a row without a new line confirmed before the stream gives up.
 pub const MAX_RESEND_STREAK: usize = 20;
+
+/// Marlin 2 as a [`crate::device::Protocol`]: [`stream_marlin_units`] and [`MarlinSim`].
+#[derive(Clone, Copy, Debug)]
+pub struct Marlin;
+
+impl crate::device::Protocol for Marlin {
+    fn name(&self) -> &'static str {
+        "Marlin"
+    }
+
+    fn stream(
+        &self,
+        port: &mut dyn crate::device::ReadWrite,
+        units: &[Vec<u8>],
+        preamble: usize,
+        start: usize,
+        setup: &crate::device::StreamSetup<'_>,
+        monitor: &mut dyn crate::device::Monitor,
+    ) -> Result<crate::device::Streamed> {
+        let pen_up = setup.profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
+        let r = stream_marlin_units(port, units, preamble, start, Duration::from_secs(10), &pen_up, monitor)?;
+        Ok(crate::device::Streamed { summary: format!("{} lines", r.lines), notes: Vec::new() })
+    }
+
+    fn simulate(
+        &self,
+        mut port: &mut dyn crate::device::ReadWrite,
+        setup: &crate::device::SimSetup<'_>,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<crate::device::Drawn> {
+        let motors = MarlinMotors::of(setup.profile, setup.speedup);
+        let r = MarlinSim { corrupt_every: 0, seed: 0, faults: Default::default(), motors: Some(motors) }
+            .run(&mut port, stop);
+        Ok(crate::device::Drawn {
+            bytes: crate::device::protocol::lines_bytes(&r),
+            overflowed: false,
+            note: None,
+        })
+    }
+}

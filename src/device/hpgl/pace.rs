@@ -188,7 +188,7 @@ mod tests {
     }
 
     fn units(s: &str) -> Vec<Vec<u8>> {
-        super::super::split_instructions(s.as_bytes(), 512)
+        crate::device::split_instructions(s.as_bytes(), 512)
     }
 
     #[test]

@@ -28,7 +28,7 @@
 //! Its clock runs `speed` times faster than the wall clock; faults ([`Faults`]) are injected by
 //! the bytes received, as for the other simulated devices.
 
-use super::sim::Faults;
+use crate::device::sim::Faults;
 use crate::lang::grbl::{
     self as g, alarm, cond, msg, state, status, Action, Context, Eeprom, GcState, LineReader, ReadLine,
     Settings, Stored, SystemCommand,
@@ -164,7 +164,7 @@ impl GrblSim {
             return m.report();
         }
         loop {
-            let Some(n) = super::sim::read_some(port, &mut inbuf) else {
+            let Some(n) = crate::device::sim::read_some(port, &mut inbuf) else {
                 m.finish();
                 break;
             };
@@ -180,7 +180,7 @@ impl GrblSim {
                     power_done = true;
                     m.advance_to(now);
                     m.out.clear();
-                    if !super::sim::power_off(port, f.off_ms) {
+                    if !crate::device::sim::power_off(port, f.off_ms) {
                         m.finish();
                         return m.report();
                     }

@@ -13,11 +13,13 @@
 //! resumes it, 0x18 resets (discarding buffer and planner; after a hold Grbl keeps its position).
 //! Ctrl-C holds, resets, waits for the banner and lifts the pen.
 
-use super::control::Monitor;
-pub use super::grbl_sim::{GrblSim, GrblSimReport, StateLog};
-use super::stream::ReadWrite;
+use crate::device::control::Monitor;
+pub mod sim;
+
+use crate::device::transport::ReadWrite;
 use crate::error::{Error, ErrorKind, Result};
 use crate::lang::gcode::Event as GcodeEvent;
+pub use sim::{GrblSim, GrblSimReport, StateLog};
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
@@ -55,7 +57,7 @@ pub fn grbl_alarm(code: u32) -> &'static str {
 }
 
 fn read_line(port: &mut dyn ReadWrite, pending: &mut Vec<u8>, deadline: Instant) -> Result<Option<String>> {
-    super::stream::read_protocol_line(port, pending, deadline, "Grbl")
+    crate::device::transport::read_protocol_line(port, pending, deadline, "Grbl")
 }
 
 /// Streaming settings for Grbl.
@@ -231,7 +233,7 @@ impl<'a> Link<'a> {
     fn write(&mut self, bytes: &[u8]) -> Result<()> {
         self.port
             .write_all(bytes)
-            .and_then(|_| super::stream::flush(self.port))
+            .and_then(|_| crate::device::transport::flush(self.port))
             .map_err(|e| Error::device(format!("writing to Grbl failed: {e}")))
     }
 
@@ -436,7 +438,7 @@ impl<'a> Link<'a> {
     }
 }
 
-/// Streams G-code `units` to Grbl (from [`super::PlotJob::from_unit`]: `preamble` of them replay the
+/// Streams G-code `units` to Grbl (from [`crate::device::PlotJob::from_unit`]: `preamble` of them replay the
 /// state, the rest start at job unit `first`).
 ///
 /// Waits for the banner (opening the port resets many boards; one that stays silent gets a soft
@@ -741,7 +743,60 @@ pub fn stream_grbl(
     timeout: Duration,
     progress: impl FnMut(usize, usize),
 ) -> Result<GrblReport> {
-    let job = super::PlotJob::gcode(text, None);
+    let job = crate::device::PlotJob::gcode(text, None);
     let opts = GrblOptions { timeout, ..GrblOptions::default() };
-    stream_grbl_units(port, &job.units, 0, 0, &opts, &mut super::control::OnProgress(progress))
+    stream_grbl_units(port, &job.units, 0, 0, &opts, &mut crate::device::control::OnProgress(progress))
+}
+
+/// Grbl 1.1 as a [`crate::device::Protocol`]: [`stream_grbl_units`] and [`GrblSim`].
+#[derive(Clone, Copy, Debug)]
+pub struct Grbl;
+
+impl crate::device::Protocol for Grbl {
+    fn name(&self) -> &'static str {
+        "Grbl"
+    }
+
+    fn stream(
+        &self,
+        port: &mut dyn ReadWrite,
+        units: &[Vec<u8>],
+        preamble: usize,
+        start: usize,
+        setup: &crate::device::StreamSetup<'_>,
+        monitor: &mut dyn Monitor,
+    ) -> Result<crate::device::Streamed> {
+        let pen_up = setup.profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
+        let o = GrblOptions { pen_up, ..Default::default() };
+        let r = stream_grbl_units(port, units, preamble, start, &o, monitor)?;
+        Ok(crate::device::Streamed {
+            summary: format!("{} lines", r.lines),
+            notes: r.notes.iter().map(|n| format!("note: {n}")).collect(),
+        })
+    }
+
+    fn simulate(
+        &self,
+        mut port: &mut dyn ReadWrite,
+        setup: &crate::device::SimSetup<'_>,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<crate::device::Drawn> {
+        // Grbl 1.1h on its own clock, `speedup` times faster than real time, the line at the
+        // session's baud rate (`rate` is its bytes a second, sped up).
+        let baud = (setup.rate * 10.0 / setup.speedup).round().clamp(300.0, 4e6) as u32;
+        let r = GrblSim { baud, ..GrblSim::of(setup.profile, setup.speedup) }.run(&mut port, stop);
+        let note = format!(
+            "the simulated Grbl 1.1h took {:.3} s on its clock from the first move to rest ({} planner blocks, {} lines executed{}{})",
+            r.job_s,
+            r.blocks,
+            r.executed.len(),
+            if r.errors > 0 { format!(", {} lines refused with error:N", r.errors) } else { String::new() },
+            if r.resets > 0 { format!(", {} resets", r.resets) } else { String::new() }
+        );
+        Ok(crate::device::Drawn {
+            bytes: crate::device::protocol::lines_bytes(&r.executed),
+            overflowed: r.overflowed,
+            note: Some(note),
+        })
+    }
 }

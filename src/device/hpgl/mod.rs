@@ -23,7 +23,7 @@
 //! going through), not from the start of the wait, so a slow plot is not a stall; and a long
 //! instruction is not one either: the limit is [`StreamOptions::stall`] plus the motion the plotter
 //! holds — the instruction it is carrying out and those still in its buffer, estimated from the
-//! job's bytes with the profile's speeds ([`StreamOptions::pace`], see [`super::pace`]). A 2 m `PD`
+//! job's bytes with the profile's speeds ([`StreamOptions::pace`], see [`crate::device::hpgl::pace`]). A 2 m `PD`
 //! keeps the buffer full for seconds without anything wrong. A plotter that stops answering is found
 //! all the same, because `ESC.B` and `ESC.O` are still asked and must be answered within
 //! [`StreamOptions::reply_timeout`] (with hardware flow, where a full plotter takes nothing, not even
@@ -33,13 +33,16 @@
 //! stream early — a cancel (Ctrl-C), a device error, a stall — discards the plotter's buffer
 //! (`ESC.K`), lifts the pen and puts it away (`PU;SP0;`), as far as the link still carries them.
 
-use super::control::Monitor;
-use super::pace::{Pace, Timeline};
+pub mod pace;
+pub mod sim;
+
+use crate::device::control::Monitor;
+use crate::device::transport::{flush, is_wait, ReadWrite};
 use crate::error::{Error, Result};
-use std::io::{Read, Write};
+use pace::{Pace, Timeline};
 use std::time::{Duration, Instant};
 
-pub use crate::profile::Flow;
+use crate::device::Flow;
 
 /// Streaming settings.
 #[derive(Clone, Debug)]
@@ -115,47 +118,6 @@ pub struct StreamReport {
 /// instruction whole, coordinate lists and `PE` data longer than `max` bytes re-issued in parts).
 pub fn split_instructions(data: &[u8], max: usize) -> Vec<Vec<u8>> {
     crate::lang::hpgl::split(data, max)
-}
-
-/// A serial link: reads (with a timeout set) and writes bytes, and can say whether input is waiting,
-/// so a streamer that must keep sending never sits in a read timeout.
-pub trait ReadWrite: Read + Write {
-    /// Bytes waiting to be read, if the link can tell without blocking.
-    fn waiting(&mut self) -> Option<usize> {
-        None
-    }
-}
-
-#[cfg(unix)]
-impl ReadWrite for serialport::TTYPort {
-    fn waiting(&mut self) -> Option<usize> {
-        serialport::SerialPort::bytes_to_read(self).ok().map(|n| n as usize)
-    }
-}
-
-impl ReadWrite for Box<dyn serialport::SerialPort> {
-    fn waiting(&mut self) -> Option<usize> {
-        self.bytes_to_read().ok().map(|n| n as usize)
-    }
-}
-
-/// Flushes (drains) `port`, going on when a signal interrupts the wait.
-pub(crate) fn flush(port: &mut dyn ReadWrite) -> std::io::Result<()> {
-    loop {
-        match port.flush() {
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-            r => return r,
-        }
-    }
-}
-
-/// Whether an I/O error only means "nothing yet": a timeout, a would-block, or a signal (Ctrl-C)
-/// interrupting the call — the caller then looks at its cancel flag and carries on.
-pub(crate) fn is_wait(e: &std::io::Error) -> bool {
-    matches!(
-        e.kind(),
-        std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock | std::io::ErrorKind::Interrupted
-    )
 }
 
 const XON: u8 = 0x11;
@@ -382,7 +344,7 @@ fn stall_error(
     Err(Error::device(why))
 }
 
-/// Streams HP-GL `units` (from [`super::PlotJob::from_unit`]: `preamble` of them replay the state,
+/// Streams HP-GL `units` (from [`crate::device::PlotJob::from_unit`]: `preamble` of them replay the state,
 /// the rest start at job unit `first`) with the flow of `opts`, reporting to `monitor`. See the
 /// [module documentation](self).
 pub fn stream_units(
@@ -812,7 +774,7 @@ pub fn stream_hpgl(
     let size = HpLink::new(port).query(b"\x1b.L", opts.reply_timeout, &mut 0)?;
     let max = opts.max_instruction.min(size.saturating_sub(opts.reserve)).max(16);
     let units = split_instructions(data, max);
-    stream_units(port, &units, 0, 0, opts, &mut super::control::OnProgress(progress))
+    stream_units(port, &units, 0, 0, opts, &mut crate::device::control::OnProgress(progress))
 }
 
 /// Asks the plotter its hard-clip limits (`OH`): `([x_min, x_max], [y_min, y_max])` in plotter
@@ -828,30 +790,76 @@ pub fn query_hard_clip(port: &mut dyn ReadWrite, timeout: Duration) -> Result<([
     Ok(([v[0], v[2]], [v[1], v[3]]))
 }
 
-/// Reads one `\n`-terminated line for a line-based protocol (Grbl, Marlin), keeping any bytes past it
-/// in `pending`; `None` when `deadline` passes first. `who` names the device in errors.
-pub(crate) fn read_protocol_line(
-    port: &mut dyn ReadWrite,
-    pending: &mut Vec<u8>,
-    deadline: Instant,
-    who: &str,
-) -> Result<Option<String>> {
-    let mut b = [0u8; 64];
-    loop {
-        if let Some(i) = pending.iter().position(|&c| c == b'\n') {
-            let line: Vec<u8> = pending.drain(..=i).collect();
-            return Ok(Some(String::from_utf8_lossy(&line).trim().to_string()));
+/// The name a profile's plotter answers `OI` with (`hp7475a` → `7475A`).
+///
+/// ```
+/// let p = penplot::profile::Profile::find("hp7475a").unwrap();
+/// assert_eq!(penplot::device::hpgl::model_of(&p), "7475A");
+/// ```
+pub fn model_of(profile: &crate::profile::Profile) -> String {
+    let n = profile.name.to_ascii_uppercase();
+    n.trim_start_matches("HP").trim_start_matches("ROLAND-").to_string()
+}
+
+/// HP-GL over RS-232 as a [`crate::device::Protocol`], with one of the plotters' flow controls:
+/// [`stream_units`] and [`sim::Simulator`].
+#[derive(Clone, Copy, Debug)]
+pub struct Hpgl {
+    /// The flow control (buffer queries, Xon/Xoff, hardware, ENQ/ACK).
+    pub flow: Flow,
+}
+
+impl crate::device::Protocol for Hpgl {
+    fn name(&self) -> &'static str {
+        "HP-GL"
+    }
+
+    fn stream(
+        &self,
+        port: &mut dyn ReadWrite,
+        units: &[Vec<u8>],
+        preamble: usize,
+        start: usize,
+        setup: &crate::device::StreamSetup<'_>,
+        monitor: &mut dyn Monitor,
+    ) -> Result<crate::device::Streamed> {
+        let profile = setup.profile;
+        let so = StreamOptions {
+            flow: self.flow,
+            reserve: profile.serial.reserve,
+            line_rate: setup.line_rate,
+            model: Some(model_of(profile)),
+            pace: Pace::of(profile),
+            buffer: Some(profile.serial.buffer),
+            ..StreamOptions::default()
+        };
+        let r = stream_units(port, units, preamble, start, &so, monitor)?;
+        Ok(crate::device::Streamed {
+            summary: format!("{} bytes ({} buffer queries, {} pauses)", r.bytes, r.queries, r.pauses),
+            notes: r.warnings.iter().map(|w| format!("warning: {w}")).collect(),
+        })
+    }
+
+    fn simulate(
+        &self,
+        mut port: &mut dyn ReadWrite,
+        setup: &crate::device::SimSetup<'_>,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<crate::device::Drawn> {
+        let profile = setup.profile;
+        let p = profile.paper(Some(setup.paper))?;
+        let mut cfg = sim::SimConfig::new(profile.serial.buffer, setup.rate, &model_of(profile));
+        cfg.flow = self.flow;
+        cfg.hard_clip = [p.x_range[0], p.y_range[0], p.x_range[1], p.y_range[1]];
+        if cfg.model == "7475A" {
+            cfg.scaling_points = sim::hp7475a_scaling_points(&p.name);
         }
-        if Instant::now() >= deadline {
-            return Ok(None);
-        }
-        match port.read(&mut b) {
-            Ok(0) => {
-                return Err(Error::device(format!("the link to {who} was closed (is the cable unplugged?)")))
-            }
-            Ok(n) => pending.extend_from_slice(&b[..n]),
-            Err(e) if is_wait(&e) => {}
-            Err(e) => return Err(Error::device(format!("reading from {who} failed: {e}"))),
-        }
+        cfg.motors = Some(crate::device::Motors {
+            unit_mm: profile.unit_mm,
+            speed: profile.speed.clone(),
+            speedup: setup.speedup,
+        });
+        let r = sim::Simulator::new(cfg).run(&mut port, stop);
+        Ok(crate::device::Drawn { bytes: r.carriage.drawn, overflowed: r.overflowed, note: None })
     }
 }
