@@ -283,7 +283,7 @@ impl Scene {
                     drawing.add(item.pen, pl);
                 }
                 Geometry::Wireframe(w) => {
-                    let (visible, hidden) = w.strokes(tol).map_err(|e| e.context(&item.label))?;
+                    let (visible, hidden) = w.strokes(tol)?;
                     let page_rect = self.page.rect();
                     for (pen, strokes) in [(item.pen, visible), (item.pen + 1, hidden)] {
                         for s in strokes {

@@ -12,6 +12,9 @@ struct WireObject {
     /// A surface of revolution drawn as exact parallels and meridians: profile, meridians, the
     /// object's transform, and the occluding tessellation's chordal slack.
     lathe: Option<(Vec<glam::DVec2>, usize, glam::DMat4, f64)>,
+    /// The surface parameters of each face corner (lathes, patches, the round primitives), for
+    /// hatching along the surface.
+    uv: Option<crate::wire::shade::SurfaceUv>,
 }
 
 fn wire_object(item: &Item) -> Result<WireObject> {
@@ -62,6 +65,12 @@ fn wire_object(item: &Item) -> Result<WireObject> {
     };
     let mut patches: Option<(Vec<crate::wire::patch::Patch>, usize)> = None;
     let mut lathe: Option<(Vec<glam::DVec2>, usize, f64)> = None;
+    let mut uv: Option<crate::wire::shade::SurfaceUv> = None;
+    let mut turned = |profile: Vec<glam::DVec2>, segments: usize, closed: bool| {
+        let (m, u) = pr::lathe_with_uv(&profile, segments, closed);
+        uv = Some(u);
+        m
+    };
     let mut mesh = match model {
         "cube" => pr::cuboid(DVec3::splat(pos("size", 1.0)?)),
         "box" => {
@@ -72,25 +81,40 @@ fn wire_object(item: &Item) -> Result<WireObject> {
             pr::cuboid(s)
         }
         "pyramid" => pr::pyramid(pos("base", 1.0)?, pos("height", 1.0)?),
-        "cylinder" => pr::cylinder(pos("radius", 1.0)?, pos("height", 2.0)?, count("segments", 32.0)?),
-        "cone" => pr::cone(pos("radius", 1.0)?, pos("height", 2.0)?, count("segments", 32.0)?),
-        "sphere" => pr::sphere(pos("radius", 1.0)?, count("segments", 24.0)?, count("rings", 12.0)?),
-        "torus" => {
-            pr::torus(pos("radius", 2.0)?, pos("tube", 0.5)?, count("segments", 32.0)?, count("rings", 16.0)?)
-        }
+        "cylinder" => turned(
+            pr::cylinder_profile(pos("radius", 1.0)?, pos("height", 2.0)?),
+            count("segments", 32.0)?,
+            false,
+        ),
+        "cone" => turned(
+            pr::cone_profile(pos("radius", 1.0)?, pos("height", 2.0)?),
+            count("segments", 32.0)?,
+            false,
+        ),
+        "sphere" => turned(
+            pr::sphere_profile(pos("radius", 1.0)?, count("rings", 12.0)?),
+            count("segments", 24.0)?,
+            false,
+        ),
+        "torus" => turned(
+            pr::torus_profile(pos("radius", 2.0)?, pos("tube", 0.5)?, count("rings", 16.0)?),
+            count("segments", 32.0)?,
+            true,
+        ),
         "ellipsoid" => {
             let r = vec3("radii", DVec3::ONE)?;
-            let mut m = pr::sphere(1.0, count("segments", 24.0)?, count("rings", 12.0)?);
+            let mut m =
+                turned(pr::sphere_profile(1.0, count("rings", 12.0)?), count("segments", 24.0)?, false);
             m.transform(&glam::DMat4::from_scale(r));
             m
         }
-        "superellipsoid" => pr::superellipsoid(
-            vec3("radii", DVec3::ONE)?,
-            pos("e1", 1.0)?,
-            pos("e2", 1.0)?,
-            count("segments", 24.0)?,
-            count("rings", 12.0)?,
-        ),
+        "superellipsoid" => {
+            let (radii, e1, e2) = (vec3("radii", DVec3::ONE)?, pos("e1", 1.0)?, pos("e2", 1.0)?);
+            let (segments, rings) = (count("segments", 24.0)?, count("rings", 12.0)?);
+            // The same faces as the unit sphere it is made from, so the same parameters.
+            let _ = turned(pr::sphere_profile(1.0, rings), segments, false);
+            pr::superellipsoid(radii, e1, e2, segments, rings)
+        }
         "teapot" => {
             let p = crate::wire::patch::read_patches(TEAPOT).map_err(|m| item.key_error("model", m))?;
             patches = Some((p, count("segments", 8.0)?));
@@ -170,7 +194,7 @@ fn wire_object(item: &Item) -> Result<WireObject> {
                 let meridians = count("segments", 32.0)?;
                 if closed {
                     // A closed profile (a torus-like ring) is drawn from its mesh.
-                    pr::lathe(&profile, meridians, true)
+                    turned(profile, meridians, true)
                 } else {
                     // Drawn as exact curves; the mesh, four times finer, only hides.
                     let fine = (meridians * 4).max(64);
@@ -180,7 +204,7 @@ fn wire_object(item: &Item) -> Result<WireObject> {
                         meridians,
                         rmax * (1.0 - (std::f64::consts::PI / fine as f64).cos()) * 8.0,
                     ));
-                    pr::lathe(&profile, fine, false)
+                    turned(profile, fine, false)
                 }
             } else {
                 let out = p
@@ -284,8 +308,9 @@ fn wire_object(item: &Item) -> Result<WireObject> {
                     *c = m.transform_point3(*c);
                 }
             }
-            let (tess, chord) = crate::wire::patch::tessellate(&ps, (steps * 2).min(64));
+            let (tess, chord, tess_uv) = crate::wire::patch::tessellate_uv(&ps, (steps * 2).min(64));
             mesh = tess;
+            uv = Some(tess_uv);
             Some((ps, steps, chord))
         }
         None => {
@@ -297,7 +322,7 @@ fn wire_object(item: &Item) -> Result<WireObject> {
         return Err(item.error("the transformed model is not finite"));
     }
     let lathe = lathe.map(|(p, n, slack)| (p, n, m, slack));
-    Ok(WireObject { mesh, patches, lathe })
+    Ok(WireObject { mesh, patches, lathe, uv })
 }
 
 /// Builds a `[[wireframe]]` item: one object (`model` …) or several (`objects = [{ model … }, …]`)
@@ -418,8 +443,13 @@ pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<SceneItem> {
         "dashed" => Hidden::Dashed,
         other => return Err(item.key_error("hidden", format!("`{other}`: use show, remove or dashed"))),
     };
+    let shade = match item.table("shade")? {
+        Some(t) => Some(parse_shade(&t)?),
+        None => None,
+    };
     let (pen, mut placement) = common(item)?;
     item.finish(&[
+        "shade",
         "model",
         "params",
         "rotate",
@@ -440,7 +470,15 @@ pub fn build_wireframe(item: &mut Item, page: PageSize) -> Result<SceneItem> {
     ])?;
     placement.size = placement.size.or(Some(100.0));
     placement.at = placement.at.or(Some(Point::new(page.width / 2.0, page.height / 2.0)));
-    let wf = Wireframe { objects, projection: proj, multiview: projection == "multiview", hidden, placement };
+    let wf = Wireframe {
+        objects,
+        projection: proj,
+        multiview: projection == "multiview",
+        hidden,
+        placement,
+        shade,
+        label: label.clone(),
+    };
     Ok(SceneItem {
         label,
         pen,
@@ -460,6 +498,10 @@ pub struct Wireframe {
     hidden: crate::wire::Hidden,
     /// With `size` and `at` always set (defaults: 100 mm wide, the page's centre).
     placement: Placement,
+    /// Shading by hatching, and where its table is (for messages).
+    shade: Option<(crate::wire::shade::Shading, String)>,
+    /// The item's name in messages.
+    label: String,
 }
 
 impl std::fmt::Debug for Wireframe {
@@ -469,6 +511,7 @@ impl std::fmt::Debug for Wireframe {
             .field("multiview", &self.multiview)
             .field("hidden", &self.hidden)
             .field("placement", &self.placement)
+            .field("shade", &self.shade)
             .finish()
     }
 }
@@ -481,8 +524,15 @@ impl Wireframe {
     /// The dashes are counted before they are cut: more than [`MAX_DASHES`] is refused.
     pub fn strokes(&self, tolerance: f64) -> Result<(Vec<Polyline>, Vec<Polyline>)> {
         let size_mm = self.placement.size.unwrap_or(100.0);
+        let meshes: Vec<crate::wire::Mesh> = self.objects.iter().map(|o| o.mesh.clone()).collect();
+        let shading = self.shade.as_ref().map(|s| &s.0);
         let view = |p: &crate::wire::Projection| -> crate::wire::Lines {
-            let meshes: Vec<crate::wire::Mesh> = self.objects.iter().map(|o| o.mesh.clone()).collect();
+            if let Some(sh) = shading {
+                // Shaded: the outlines of every mesh (silhouettes, rims, creases); the hatching
+                // stands for the iso-curves.
+                let draw = vec![true; meshes.len()];
+                return crate::wire::hidden_lines_creased(&meshes, &draw, &[], p, self.hidden, sh.crease);
+            }
             let draw: Vec<bool> =
                 self.objects.iter().map(|o| o.patches.is_none() && o.lathe.is_none()).collect();
             // Iso-curves within the page tolerance: the image's width maps to `size` mm.
@@ -505,7 +555,7 @@ impl Wireframe {
                 .collect();
             crate::wire::hidden_lines_with(&meshes, &draw, &curves, p, self.hidden)
         };
-        let lines =
+        let mut lines =
             if self.multiview { crate::wire::projection::multiview(&view) } else { view(&self.projection) };
         // Dashes of 1 mm on the page: the image's width maps to `size` mm.
         let image_width = lines
@@ -520,41 +570,245 @@ impl Wireframe {
             let dashes = total / dash_len / 2.0;
             if dashes.is_nan() || dashes > MAX_DASHES as f64 {
                 return Err(Error::input(format!(
-                    "the hidden lines would be {dashes:.0} dashes of 1 mm, more than the {MAX_DASHES} penplot cuts: \
-                     use hidden = \"remove\", or a smaller size"
+                    "{}: the hidden lines would be {dashes:.0} dashes of 1 mm, more than the {MAX_DASHES} penplot cuts: \
+                     use hidden = \"remove\", or a smaller size",
+                    self.label
                 )));
             }
         }
-        let to_strokes = |segs: &[[glam::DVec2; 2]], dashed: bool| -> Vec<Polyline> {
+        // Hatch pieces meet at face edges to within rounding: join ends that close.
+        let join = 1e-9 * (image_width.1 - image_width.0).abs().max(1e-9);
+        let to_strokes = |segs: &[[glam::DVec2; 2]], dashed: bool, tol: f64| -> Vec<Polyline> {
             let mut v: Vec<Polyline> = segs
                 .iter()
                 .map(|s| Polyline::new(vec![Point::new(s[0].x, -s[0].y), Point::new(s[1].x, -s[1].y)]))
                 .collect();
-            v = crate::ops::merge::merge_strokes(v, 0.0);
+            v = crate::ops::merge::merge_strokes(v, tol);
             if dashed {
                 v = v.iter().flat_map(|p| crate::ops::dash::dash(p, &[dash_len], 0.0)).collect();
             }
             v
         };
-        let mut visible = to_strokes(&lines.visible, false);
-        let mut hidden = to_strokes(&lines.hidden, true);
+        let mut visible = to_strokes(&lines.visible, false, 0.0);
+        let mut hidden = to_strokes(&lines.hidden, true, 0.0);
         // One placement for both (the hidden lines use the visible ones' bounds, or their own if none).
-        let all: Vec<&Polyline> = visible.iter().chain(hidden.iter()).collect();
-        let t = self.placement.affine(
-            || all.iter().fold(Rect::EMPTY, |r, p| r.union(&p.bounds())),
-            |a| {
-                all.iter().fold(Rect::EMPTY, |r, p| {
-                    let mut q = (*p).clone();
-                    q.transform(&a);
-                    r.union(&q.bounds())
-                })
-            },
-        );
+        let placement = |visible: &[Polyline], hidden: &[Polyline]| {
+            let all: Vec<&Polyline> = visible.iter().chain(hidden.iter()).collect();
+            self.placement.affine(
+                || all.iter().fold(Rect::EMPTY, |r, p| r.union(&p.bounds())),
+                |a| {
+                    all.iter().fold(Rect::EMPTY, |r, p| {
+                        let mut q = (*p).clone();
+                        q.transform(&a);
+                        r.union(&q.bounds())
+                    })
+                },
+            )
+        };
+        let t = placement(&visible, &hidden);
+        if let Some((sh, at)) = &self.shade {
+            // Spacing is in mm on the page: the placement's scale turns it into image units.
+            let det = t.matrix2.determinant().abs();
+            let px_per_mm = if det > 0.0 && det.is_finite() { 1.0 / det.sqrt() } else { 1.0 };
+            let uvs: Vec<Option<&crate::wire::shade::SurfaceUv>> =
+                self.objects.iter().map(|o| o.uv.as_ref()).collect();
+            let failed = std::cell::RefCell::new(None::<String>);
+            let shaded = |p: &crate::wire::Projection| -> crate::wire::Lines {
+                let mut l = view(p);
+                match crate::wire::shade::hatch(&meshes, &uvs, p, sh, px_per_mm) {
+                    Ok(h) => l.visible.extend(h.segments),
+                    Err(m) => *failed.borrow_mut() = Some(m),
+                }
+                l
+            };
+            let hatch_lines = if self.multiview {
+                // The views are laid out from what each draws: draw each again with its hatching.
+                let both = crate::wire::projection::multiview(&shaded);
+                std::mem::take(&mut lines.visible);
+                both.visible
+            } else {
+                shaded(&self.projection).visible.split_off(lines.visible.len())
+            };
+            if let Some(m) = failed.into_inner() {
+                return Err(Error::input(format!("{at}: {m}")));
+            }
+            let h = to_strokes(&hatch_lines, false, join);
+            if self.multiview {
+                visible = h;
+            } else {
+                visible.extend(h);
+            }
+        }
         for s in visible.iter_mut().chain(hidden.iter_mut()) {
             s.transform(&t);
         }
         Ok((visible, hidden))
     }
+}
+
+/// Reads a `shade` table (`lights`, `ambient`, `model`, `spacing`, `angles`, `cross`, `follow`, and
+/// `pen_width`, `tones`, `crease`, `max_segments`), each value checked and named when wrong.
+fn parse_shade(t: &Item) -> Result<(crate::wire::shade::Shading, String)> {
+    use crate::wire::shade::{Follow, Light, Model, Shading};
+    use glam::DVec3;
+    let mut s = Shading::default();
+    if let Some(raw) = t.raw("lights") {
+        let arr = raw.get_ref().as_array().ok_or_else(|| {
+            t.key_error("lights", "expected a list of { direction = [x, y, z], intensity = 1.0 }")
+        })?;
+        s.lights.clear();
+        for (k, l) in arr.iter().enumerate() {
+            let tab = l.get_ref().as_table().ok_or_else(|| {
+                t.src().error(
+                    l.span().start,
+                    format!("{}: key `lights`: light {} is not a table", t.label, k + 1),
+                )
+            })?;
+            let li = Item::new(t.src(), tab, format!("{} light {}", t.label, k + 1), l.span().start);
+            let d = match li.numbers("direction")? {
+                Some(v) if v.len() == 3 => DVec3::new(v[0], v[1], v[2]),
+                Some(_) => return Err(li.key_error("direction", "expected [x, y, z]")),
+                None => return Err(li.error("missing key `direction` ([x, y, z] toward the light)")),
+            };
+            let i = li.f64("intensity")?.unwrap_or(1.0);
+            let light = Light::new(d, i).map_err(|m| {
+                li.key_error(if m.starts_with("direction") { "direction" } else { "intensity" }, m)
+            })?;
+            li.finish(&["direction", "intensity"])?;
+            s.lights.push(light);
+        }
+        if s.lights.len() > 64 {
+            return Err(t.key_error("lights", format!("{} lights: give at most 64", s.lights.len())));
+        }
+    }
+    let unit = |k: &str, v: Option<f64>, d: f64| -> Result<f64> {
+        match v {
+            None => Ok(d),
+            Some(x) if (0.0..=1.0).contains(&x) => Ok(x),
+            Some(x) => Err(t.key_error(k, format!("{x}: give a number from 0 to 1"))),
+        }
+    };
+    s.ambient = unit("ambient", t.f64("ambient")?, s.ambient)?;
+    if let Some(m) = t.str("model")? {
+        s.model = match m {
+            "flat" => Model::Flat,
+            "smooth" => Model::Smooth,
+            other => {
+                let hint = super::reader::nearest(other, &["flat", "smooth"])
+                    .map(|n| format!("did you mean `{n}`? "))
+                    .unwrap_or_default();
+                return Err(
+                    t.key_error("model", format!("unknown model `{other}`: {hint}use flat or smooth"))
+                );
+            }
+        };
+    }
+    if let Some(f) = t.str("follow")? {
+        s.follow = match f {
+            "surface" => Follow::Surface,
+            "screen" => Follow::Screen,
+            other => {
+                let hint = super::reader::nearest(other, &["surface", "screen"])
+                    .map(|n| format!("did you mean `{n}`? "))
+                    .unwrap_or_default();
+                return Err(t.key_error("follow", format!("unknown `{other}`: {hint}use surface or screen")));
+            }
+        };
+    }
+    if let Some(w) = t.f64("pen_width")? {
+        if !(w > 0.0 && w <= 10.0) {
+            return Err(
+                t.key_error("pen_width", format!("{w} mm: give a pen width above 0 and at most 10 mm"))
+            );
+        }
+        s.pen_width = w;
+    }
+    if let Some(v) = t.numbers("spacing")? {
+        let ok = v.len() == 2 && v.iter().all(|x| *x > 0.0 && *x <= 1000.0) && v[0] <= v[1];
+        if !ok {
+            return Err(t.key_error(
+                "spacing",
+                format!(
+                    "{v:?}: expected [dark_mm, light_mm], both above 0 and at most 1000 mm, dark ≤ light"
+                ),
+            ));
+        }
+        // The pen's width is the finest spacing drawn.
+        s.spacing = [v[0].max(s.pen_width), v[1].max(s.pen_width)];
+    } else {
+        s.spacing = [s.spacing[0].max(s.pen_width), s.spacing[1].max(s.pen_width)];
+    }
+    match t.raw("angles").map(|v| v.get_ref()) {
+        None => {}
+        Some(DeValue::Array(_)) => {
+            let v = t.numbers("angles")?.unwrap_or_default();
+            if v.is_empty() || v.len() > 3 || v.iter().any(|a| a.abs() > 1e6) {
+                return Err(t.key_error("angles", "expected one to three angles in degrees, [45, -45, 0]"));
+            }
+            s.angles =
+                [v[0], v.get(1).copied().unwrap_or(v[0] + 90.0), v.get(2).copied().unwrap_or(v[0] + 45.0)];
+        }
+        Some(_) => {
+            let a = t.f64("angles")?.unwrap_or(45.0);
+            if a.abs() > 1e6 {
+                return Err(t.key_error("angles", format!("{a}: give an angle in degrees")));
+            }
+            s.angles = [a, a + 90.0, a + 45.0];
+        }
+    }
+    match t.raw("cross").map(|v| v.get_ref()) {
+        None => {}
+        Some(DeValue::Array(_)) => {
+            let v = t.numbers("cross")?.unwrap_or_default();
+            if v.len() != 2 || !v.iter().all(|x| (0.0..=1.0).contains(x)) || v[1] > v[0] {
+                return Err(t.key_error(
+                    "cross",
+                    format!("{v:?}: expected [second, third], intensities from 0 to 1, third ≤ second"),
+                ));
+            }
+            s.cross = [v[0], v[1]];
+        }
+        Some(_) => {
+            let c = unit("cross", t.f64("cross")?, 0.5)?;
+            s.cross = [c, c / 2.0];
+        }
+    }
+    if let Some(n) = t.f64("tones")? {
+        if !(2.0..=64.0).contains(&n) || n.fract() != 0.0 {
+            return Err(t.key_error("tones", format!("{n}: give a whole number of tones from 2 to 64")));
+        }
+        s.tones = n as u32;
+    }
+    if let Some(c) = t.f64("crease")? {
+        if !(0.0..=180.0).contains(&c) {
+            return Err(t.key_error("crease", format!("{c}°: give an angle from 0 to 180 degrees")));
+        }
+        s.crease = c;
+    }
+    if let Some(m) = t.uint("max_segments")? {
+        let most = crate::fractal::MAX_SEGMENTS as u64;
+        if m == 0 || m > most {
+            return Err(t.key_error("max_segments", format!("{m}: give 1 to {most}")));
+        }
+        s.max_segments = m;
+    }
+    t.finish(&[
+        "lights",
+        "ambient",
+        "model",
+        "spacing",
+        "angles",
+        "cross",
+        "follow",
+        "pen_width",
+        "tones",
+        "crease",
+        "max_segments",
+    ])?;
+    // Where the table is, for the budget's message at render time.
+    let at = t.error("").message;
+    let at = at.trim_end_matches(": ").to_string();
+    Ok((s, at))
 }
 
 /// The most dashes a wireframe's hidden lines are cut into (1 mm dashes: 5,000 m of hidden line).

@@ -38,6 +38,8 @@ pub struct Lines {
 struct Tri {
     p: [DVec3; 3],
     verts: [u32; 3],
+    /// The face it comes from, numbered across all the meshes (the first mesh's faces first).
+    face: u32,
     lo: DVec2,
     hi: DVec2,
 }
@@ -75,8 +77,36 @@ pub fn hidden_lines_with(
     proj: &Projection,
     mode: Hidden,
 ) -> Lines {
+    hidden_lines_creased(meshes, draw_edges, curves, proj, mode, 0.0)
+}
+
+/// Whether each face of `mesh` faces the viewer (false for degenerate faces), and its plane.
+fn facing(mesh: &Mesh, proj: &Projection) -> (Vec<Option<(DVec3, f64)>>, Vec<bool>) {
+    let planes: Vec<Option<(DVec3, f64)>> = (0..mesh.faces.len()).map(|f| mesh.face_plane(f)).collect();
+    let front = (0..mesh.faces.len())
+        .map(|f| match planes[f] {
+            Some((n, _)) => proj.faces_viewer(mesh.vertices[mesh.faces[f][0] as usize], n),
+            None => false,
+        })
+        .collect();
+    (planes, front)
+}
+
+/// [`hidden_lines_with`] drawing only the outlines of a surface: silhouettes (one face toward the
+/// viewer, one away), the rims of open surfaces, and creases, edges whose two faces turn by more
+/// than `crease_deg` degrees (`0` draws every edge between faces not in one plane, as
+/// [`hidden_lines_with`] does). On an open surface two neighbouring faces wound against each other
+/// (the seams of patches) are compared after turning one round, so they make neither a crease nor a
+/// silhouette unless the surface really folds there.
+pub fn hidden_lines_creased(
+    meshes: &[Mesh],
+    draw_edges: &[bool],
+    curves: &[Curve3],
+    proj: &Projection,
+    mode: Hidden,
+    crease_deg: f64,
+) -> Lines {
     let mut lines = Lines::default();
-    let mut tris: Vec<Tri> = Vec::new();
     struct EdgeJob {
         a: DVec3,
         b: DVec3,
@@ -86,34 +116,11 @@ pub fn hidden_lines_with(
     }
     let mut jobs: Vec<EdgeJob> = Vec::new();
     let mut base = 0u32;
+    let cos_crease = crease_deg.to_radians().cos();
     for (mi, mesh) in meshes.iter().enumerate() {
         let draw_these = draw_edges.get(mi).copied().unwrap_or(true);
         let closed = mesh.check().boundary_edges == 0;
-        let planes: Vec<Option<(DVec3, f64)>> = (0..mesh.faces.len()).map(|f| mesh.face_plane(f)).collect();
-        let front: Vec<bool> = (0..mesh.faces.len())
-            .map(|f| match planes[f] {
-                Some((n, _)) => proj.faces_viewer(mesh.vertices[mesh.faces[f][0] as usize], n),
-                None => false,
-            })
-            .collect();
-        // Occluders: fan triangles of the faces, clipped to the near plane, in screen space.
-        for (fi, f) in mesh.faces.iter().enumerate() {
-            if planes[fi].is_none() || (closed && !front[fi]) {
-                continue;
-            }
-            let poly: Vec<(DVec3, u32)> = f.iter().map(|&i| (mesh.vertices[i as usize], base + i)).collect();
-            let clipped = clip_near(proj, &poly);
-            for k in 1..clipped.len().saturating_sub(1) {
-                let (a, b, c) = (clipped[0], clipped[k], clipped[k + 1]);
-                let p = [a.0, b.0, c.0];
-                let lo = DVec2::new(p[0].x.min(p[1].x).min(p[2].x), p[0].y.min(p[1].y).min(p[2].y));
-                let hi = DVec2::new(p[0].x.max(p[1].x).max(p[2].x), p[0].y.max(p[1].y).max(p[2].y));
-                let area = (p[1] - p[0]).truncate().perp_dot((p[2] - p[0]).truncate());
-                if area.abs() > 1e-18 {
-                    tris.push(Tri { p, verts: [a.1, b.1, c.1], lo, hi });
-                }
-            }
-        }
+        let (planes, front) = facing(mesh, proj);
         // Drawable edges.
         for e in mesh.edges() {
             let fs: Vec<usize> =
@@ -131,9 +138,19 @@ pub fn hidden_lines_with(
                         }
                         _ => false,
                     };
+                    let outline = match (planes[*f], planes[*g]) {
+                        _ if crease_deg <= 0.0 => true,
+                        (Some((n1, _)), Some((n2, _))) => {
+                            let c = n1.dot(n2);
+                            let (c, g_front) =
+                                if !closed && c < 0.0 { (-c, !front[*g]) } else { (c, front[*g]) };
+                            front[*f] != g_front || c < cos_crease
+                        }
+                        _ => true,
+                    };
                     // Edges between two back faces of a closed surface are culled, unless hidden
                     // lines are drawn (dashed); an open surface can be seen from both sides.
-                    !coplanar && (mode != Hidden::Remove || !closed || front[*f] || front[*g])
+                    !coplanar && outline && (mode != Hidden::Remove || !closed || front[*f] || front[*g])
                 }
             };
             if draw && draw_these {
@@ -153,45 +170,16 @@ pub fn hidden_lines_with(
             jobs.push(EdgeJob { a: w[0], b: w[1], va: u32::MAX, vb: u32::MAX, slack: c.slack.max(0.0) });
         }
     }
-    // Grid over the occluders' image.
-    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
-    for t in &tris {
-        lo = lo.min(t.lo);
-        hi = hi.max(t.hi);
-    }
-    let side = ((tris.len() as f64).sqrt().ceil() as usize).clamp(1, 1024);
-    let size = (hi - lo).max(DVec2::splat(1e-12));
-    let cell = |p: DVec2| -> (usize, usize) {
-        let q = (p - lo) / size * side as f64;
-        ((q.x.max(0.0) as usize).min(side - 1), (q.y.max(0.0) as usize).min(side - 1))
-    };
-    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); side * side];
-    if !tris.is_empty() {
-        for (i, t) in tris.iter().enumerate() {
-            let (x0, y0) = cell(t.lo);
-            let (x1, y1) = cell(t.hi);
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    grid[y * side + x].push(i as u32);
-                }
-            }
-        }
-    }
-    let depth_range = tris
-        .iter()
-        .flat_map(|t| t.p.iter().map(|p| p.z))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| (a.min(z), b.max(z)));
-    let eps = 1e-9 * (depth_range.1 - depth_range.0).abs().max(1e-12) + 1e-12;
-    let mut stamp = vec![u32::MAX; tris.len()];
+    let mut occ = Occluders::new(meshes, proj);
+    let mut visible_iv: Vec<(f64, f64)> = Vec::new();
     let mut hidden_iv: Vec<(f64, f64)> = Vec::new();
-    for (ji, job) in jobs.iter().enumerate() {
+    for job in &jobs {
         let Some((p0, p1)) = clip_segment_near(proj, job.a, job.b) else { continue };
         lines.edges_considered += 1;
-        if mode == Hidden::Show || tris.is_empty() {
+        if mode == Hidden::Show || occ.is_empty() {
             lines.visible.push([p0.truncate(), p1.truncate()]);
             continue;
         }
-        hidden_iv.clear();
         // The curve's slack in depth units: the view distance for parallel views; for perspective
         // ones depth is 1/w, which moves by about δ/w² for δ along the view (w at its nearest).
         let slack_depth = if job.slack > 0.0 {
@@ -204,59 +192,206 @@ pub fn hidden_lines_with(
         } else {
             0.0
         };
-        let (elo, ehi) = (p0.truncate().min(p1.truncate()), p0.truncate().max(p1.truncate()));
-        let (x0, y0) = cell(elo);
-        let (x1, y1) = cell(ehi);
-        for y in y0..=y1 {
-            for x in x0..=x1 {
-                for &ti in &grid[y * side + x] {
-                    if stamp[ti as usize] == ji as u32 {
-                        continue;
+        // An edge is never hidden by a face it bounds.
+        let (va, vb) = (job.va, job.vb);
+        occ.split(
+            p0,
+            p1,
+            slack_depth,
+            |t| t.verts.contains(&va) && t.verts.contains(&vb),
+            &mut visible_iv,
+            &mut hidden_iv,
+        );
+        let at = |t: f64| (p0 + (p1 - p0) * t).truncate();
+        lines.visible.extend(visible_iv.iter().map(|&(a, b)| [at(a), at(b)]));
+        if mode == Hidden::Dashed {
+            lines.hidden.extend(hidden_iv.iter().map(|&(a, b)| [at(a), at(b)]));
+        }
+    }
+    lines
+}
+
+/// The faces that hide, in screen space: every face of an open mesh and the faces of a closed one
+/// that face the viewer, clipped to the near plane and fan-triangulated, found through a uniform
+/// grid over the image so that a segment meets only the triangles near it.
+pub struct Occluders {
+    tris: Vec<Tri>,
+    grid: Vec<Vec<u32>>,
+    lo: DVec2,
+    size: DVec2,
+    side: usize,
+    eps: f64,
+    stamp: Vec<u32>,
+    round: u32,
+    hit: Vec<(f64, f64)>,
+}
+
+impl Occluders {
+    /// The occluders of `meshes` (world coordinates) under `proj`; faces are numbered across the
+    /// meshes in order (the first mesh's faces first), as [`Occluders::split`] names them.
+    pub fn new(meshes: &[Mesh], proj: &Projection) -> Occluders {
+        let mut tris: Vec<Tri> = Vec::new();
+        let mut base = 0u32;
+        let mut face_base = 0u32;
+        for mesh in meshes {
+            let closed = mesh.check().boundary_edges == 0;
+            let (planes, front) = facing(mesh, proj);
+            for (fi, f) in mesh.faces.iter().enumerate() {
+                if planes[fi].is_none() || (closed && !front[fi]) {
+                    continue;
+                }
+                let poly: Vec<(DVec3, u32)> =
+                    f.iter().map(|&i| (mesh.vertices[i as usize], base + i)).collect();
+                let clipped = clip_near(proj, &poly);
+                for k in 1..clipped.len().saturating_sub(1) {
+                    let (a, b, c) = (clipped[0], clipped[k], clipped[k + 1]);
+                    let p = [a.0, b.0, c.0];
+                    let lo = DVec2::new(p[0].x.min(p[1].x).min(p[2].x), p[0].y.min(p[1].y).min(p[2].y));
+                    let hi = DVec2::new(p[0].x.max(p[1].x).max(p[2].x), p[0].y.max(p[1].y).max(p[2].y));
+                    let area = (p[1] - p[0]).truncate().perp_dot((p[2] - p[0]).truncate());
+                    if area.abs() > 1e-18 {
+                        tris.push(Tri { p, verts: [a.1, b.1, c.1], face: face_base + fi as u32, lo, hi });
                     }
-                    stamp[ti as usize] = ji as u32;
-                    let t = &tris[ti as usize];
-                    if t.hi.x < elo.x || t.lo.x > ehi.x || t.hi.y < elo.y || t.lo.y > ehi.y {
-                        continue;
-                    }
-                    // An edge is never hidden by a face it bounds.
-                    if t.verts.contains(&job.va) && t.verts.contains(&job.vb) {
-                        continue;
-                    }
-                    if let Some(iv) = occluded(t, p0, p1, eps + slack_depth) {
-                        hidden_iv.push(iv);
+                }
+            }
+            base += mesh.vertices.len() as u32;
+            face_base += mesh.faces.len() as u32;
+        }
+        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        for t in &tris {
+            lo = lo.min(t.lo);
+            hi = hi.max(t.hi);
+        }
+        let side = ((tris.len() as f64).sqrt().ceil() as usize).clamp(1, 1024);
+        let size = (hi - lo).max(DVec2::splat(1e-12));
+        let mut occ = Occluders {
+            grid: vec![Vec::new(); side * side],
+            lo,
+            size,
+            side,
+            eps: 0.0,
+            stamp: vec![u32::MAX; tris.len()],
+            round: 0,
+            hit: Vec::new(),
+            tris: Vec::new(),
+        };
+        for (i, t) in tris.iter().enumerate() {
+            let (x0, y0) = occ.cell(t.lo);
+            let (x1, y1) = occ.cell(t.hi);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    occ.grid[y * side + x].push(i as u32);
+                }
+            }
+        }
+        let depth_range = tris
+            .iter()
+            .flat_map(|t| t.p.iter().map(|p| p.z))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| (a.min(z), b.max(z)));
+        occ.eps = 1e-9 * (depth_range.1 - depth_range.0).abs().max(1e-12) + 1e-12;
+        occ.tris = tris;
+        occ
+    }
+
+    /// Whether nothing hides anything.
+    pub fn is_empty(&self) -> bool {
+        self.tris.is_empty()
+    }
+
+    /// The depth resolution: depths closer than this count as equal.
+    pub fn eps(&self) -> f64 {
+        self.eps
+    }
+
+    fn cell(&self, p: DVec2) -> (usize, usize) {
+        let q = (p - self.lo) / self.size * self.side as f64;
+        ((q.x.max(0.0) as usize).min(self.side - 1), (q.y.max(0.0) as usize).min(self.side - 1))
+    }
+
+    /// Splits the screen segment `p0 → p1` (`(x, y, depth)`, depth growing toward the viewer) into
+    /// the parameter intervals `t ∈ [0, 1]` that no occluder covers (`visible`) and those that one
+    /// does (`hidden`), sorted; a segment may lie `slack` depth units behind a face without being
+    /// hidden by it. Triangles of the faces for which `skip_face(face)` holds never hide it (a
+    /// hatch line is not hidden by the face it is drawn on).
+    pub fn split_skipping_faces(
+        &mut self,
+        p0: DVec3,
+        p1: DVec3,
+        slack: f64,
+        skip_face: impl Fn(u32) -> bool,
+        visible: &mut Vec<(f64, f64)>,
+        hidden: &mut Vec<(f64, f64)>,
+    ) {
+        self.split(p0, p1, slack, |t| skip_face(t.face), visible, hidden)
+    }
+
+    fn split(
+        &mut self,
+        p0: DVec3,
+        p1: DVec3,
+        slack: f64,
+        skip: impl Fn(&Tri) -> bool,
+        visible: &mut Vec<(f64, f64)>,
+        hidden: &mut Vec<(f64, f64)>,
+    ) {
+        visible.clear();
+        hidden.clear();
+        self.hit.clear();
+        if self.round == u32::MAX - 1 {
+            self.stamp.iter_mut().for_each(|s| *s = u32::MAX);
+            self.round = 0;
+        }
+        self.round += 1;
+        let round = self.round;
+        if !self.tris.is_empty() {
+            let (elo, ehi) = (p0.truncate().min(p1.truncate()), p0.truncate().max(p1.truncate()));
+            let (x0, y0) = self.cell(elo);
+            let (x1, y1) = self.cell(ehi);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    for &ti in &self.grid[y * self.side + x] {
+                        if self.stamp[ti as usize] == round {
+                            continue;
+                        }
+                        self.stamp[ti as usize] = round;
+                        let t = &self.tris[ti as usize];
+                        if t.hi.x < elo.x || t.lo.x > ehi.x || t.hi.y < elo.y || t.lo.y > ehi.y {
+                            continue;
+                        }
+                        if skip(t) {
+                            continue;
+                        }
+                        if let Some(iv) = occluded(t, p0, p1, self.eps + slack) {
+                            self.hit.push(iv);
+                        }
                     }
                 }
             }
         }
-        hidden_iv.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let at = |t: f64| (p0 + (p1 - p0) * t).truncate();
+        self.hit.sort_by(|a, b| a.0.total_cmp(&b.0));
         // Pieces shorter than MIN_PIECE of the edge are rounding slivers at touching faces.
         const MIN_PIECE: f64 = 1e-7;
-        let mut union: Vec<(f64, f64)> = Vec::new();
-        for &(a, b) in hidden_iv.iter() {
+        for &(a, b) in self.hit.iter() {
             if b - a < MIN_PIECE {
                 continue;
             }
-            match union.last_mut() {
+            match hidden.last_mut() {
                 Some(last) if a <= last.1 + MIN_PIECE => last.1 = last.1.max(b),
-                _ => union.push((a, b)),
+                _ => hidden.push((a, b)),
             }
         }
         let mut cursor = 0.0;
-        for &(a, b) in &union {
-            if a > cursor + MIN_PIECE {
-                lines.visible.push([at(cursor), at(a)]);
+        for iv in hidden.iter_mut() {
+            if iv.0 > cursor + MIN_PIECE {
+                visible.push((cursor, iv.0));
             }
-            if mode == Hidden::Dashed {
-                lines.hidden.push([at(a.max(cursor)), at(b)]);
-            }
-            cursor = b;
+            iv.0 = iv.0.max(cursor);
+            cursor = iv.1;
         }
         if cursor < 1.0 - MIN_PIECE {
-            lines.visible.push([at(cursor), at(1.0)]);
+            visible.push((cursor, 1.0));
         }
     }
-    lines
 }
 
 /// The interval of `t ∈ [0, 1]` where `p0 + t(p1 − p0)` is inside triangle `t` (in the image) and
@@ -317,7 +452,7 @@ fn clip_linear(c0: f64, c1: f64, lo: &mut f64, hi: &mut f64) -> bool {
 /// Projects a polygon after clipping it to `w ≥ NEAR_W` in homogeneous space (Sutherland–Hodgman
 /// against one plane); returns screen points `(x, y, depth)` with the vertex ids (new vertices get
 /// `u32::MAX`).
-fn clip_near(proj: &Projection, poly: &[(DVec3, u32)]) -> Vec<(DVec3, u32)> {
+pub(crate) fn clip_near(proj: &Projection, poly: &[(DVec3, u32)]) -> Vec<(DVec3, u32)> {
     let hs: Vec<(glam::DVec4, u32)> = poly.iter().map(|(p, i)| (proj.matrix * p.extend(1.0), *i)).collect();
     let w = |h: &glam::DVec4| if proj.perspective { h.w - NEAR_W } else { 1.0 };
     let mut out: Vec<(glam::DVec4, u32)> = Vec::new();
@@ -344,7 +479,7 @@ fn screen(proj: &Projection, h: glam::DVec4) -> DVec3 {
 }
 
 /// The part of a 3D segment in front of the near plane, in screen coordinates.
-fn clip_segment_near(proj: &Projection, a: DVec3, b: DVec3) -> Option<(DVec3, DVec3)> {
+pub(crate) fn clip_segment_near(proj: &Projection, a: DVec3, b: DVec3) -> Option<(DVec3, DVec3)> {
     let (ha, hb) = (proj.matrix * a.extend(1.0), proj.matrix * b.extend(1.0));
     if !proj.perspective {
         return Some((screen(proj, ha), screen(proj, hb)));

@@ -20,6 +20,12 @@ pub struct Patch {
 }
 
 fn de_casteljau(p: &[DVec3], t: f64) -> DVec3 {
+    // The ends exactly, so that patches sharing a border weld where they meet.
+    match (t, p.first(), p.last()) {
+        (0.0, Some(a), _) => return *a,
+        (1.0, _, Some(b)) => return *b,
+        _ => {}
+    }
     let mut w = p.to_vec();
     for level in (1..w.len()).rev() {
         for i in 0..level {
@@ -86,42 +92,59 @@ pub fn read_patches(text: &str) -> Result<Vec<Patch>, String> {
 /// largest distance found between a cell's true centre and its quad's centre (a measure of how far
 /// the surface can lie from its tessellation).
 pub fn tessellate(patches: &[Patch], steps: usize) -> (Mesh, f64) {
+    let (m, chord, _) = tessellate_uv(patches, steps);
+    (m, chord)
+}
+
+/// [`tessellate`] and each face corner's `(u, v)` on its patch, for hatching along the
+/// parameter lines.
+pub fn tessellate_uv(patches: &[Patch], steps: usize) -> (Mesh, f64, Vec<Vec<glam::DVec2>>) {
+    use glam::DVec2;
     let steps = steps.clamp(1, 64);
     let mut mesh = Mesh::default();
+    let mut uvs: Vec<Vec<DVec2>> = Vec::new();
     let mut map: std::collections::HashMap<(u64, u64, u64), u32> = std::collections::HashMap::new();
     let mut id = |p: DVec3, mesh: &mut Mesh| -> u32 {
-        *map.entry((p.x.to_bits(), p.y.to_bits(), p.z.to_bits())).or_insert_with(|| {
+        // Signed zeros are one point.
+        let key = |x: f64| (x + 0.0).to_bits();
+        *map.entry((key(p.x), key(p.y), key(p.z))).or_insert_with(|| {
             mesh.vertices.push(p);
             (mesh.vertices.len() - 1) as u32
         })
     };
     let mut chord = 0.0f64;
+    let at = |i: usize| i as f64 / steps as f64;
     for p in patches {
-        let g: Vec<Vec<DVec3>> = (0..=steps)
-            .map(|i| (0..=steps).map(|j| p.eval(i as f64 / steps as f64, j as f64 / steps as f64)).collect())
-            .collect();
+        let g: Vec<Vec<DVec3>> =
+            (0..=steps).map(|i| (0..=steps).map(|j| p.eval(at(i), at(j))).collect()).collect();
         for i in 0..steps {
             for j in 0..steps {
                 let c = p.eval((i as f64 + 0.5) / steps as f64, (j as f64 + 0.5) / steps as f64);
                 let q = (g[i][j] + g[i + 1][j] + g[i + 1][j + 1] + g[i][j + 1]) / 4.0;
                 chord = chord.max(c.distance(q));
-                let mut f = vec![
-                    id(g[i][j], &mut mesh),
-                    id(g[i + 1][j], &mut mesh),
-                    id(g[i + 1][j + 1], &mut mesh),
-                    id(g[i][j + 1], &mut mesh),
+                let corners = [
+                    (id(g[i][j], &mut mesh), DVec2::new(at(i), at(j))),
+                    (id(g[i + 1][j], &mut mesh), DVec2::new(at(i + 1), at(j))),
+                    (id(g[i + 1][j + 1], &mut mesh), DVec2::new(at(i + 1), at(j + 1))),
+                    (id(g[i][j + 1], &mut mesh), DVec2::new(at(i), at(j + 1))),
                 ];
-                f.dedup();
-                if f.len() > 1 && f.first() == f.last() {
+                let mut f: Vec<(u32, DVec2)> = Vec::with_capacity(4);
+                for c in corners {
+                    if f.last().map(|l| l.0) != Some(c.0) {
+                        f.push(c);
+                    }
+                }
+                if f.len() > 1 && f.first().map(|c| c.0) == f.last().map(|c| c.0) {
                     f.pop();
                 }
                 if f.len() >= 3 {
-                    mesh.faces.push(f);
+                    mesh.faces.push(f.iter().map(|c| c.0).collect());
+                    uvs.push(f.iter().map(|c| c.1).collect());
                 }
             }
         }
     }
-    (mesh, chord)
+    (mesh, chord, uvs)
 }
 
 /// Iso-curves `u = k/lines` and `v = k/lines` (k = 0 … lines) of every patch, flattened as exact

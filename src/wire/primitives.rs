@@ -45,6 +45,19 @@ pub fn pyramid(base: f64, height: f64) -> Mesh {
 /// steps. Profile points on the axis become single vertices (poles); a closed profile makes a torus-like
 /// surface.
 pub fn lathe(profile: &[DVec2], segments: usize, closed: bool) -> Mesh {
+    lathe_with_uv(profile, segments, closed).0
+}
+
+/// [`lathe`] and the surface parameters of each face corner: `u` the turn about the axis (`0–1`),
+/// `v` the length along the profile (`0–1`), for hatching along the parallels and meridians.
+///
+/// ```
+/// let (m, uv) = penplot::wire::primitives::lathe_with_uv(
+///     &[glam::DVec2::new(1.0, 0.0), glam::DVec2::new(1.0, 1.0)], 8, false);
+/// assert_eq!(uv.len(), m.faces.len());
+/// assert_eq!(uv[0], vec![glam::DVec2::new(0.0, 0.0), glam::DVec2::new(0.125, 0.0), glam::DVec2::new(0.125, 1.0), glam::DVec2::new(0.0, 1.0)]);
+/// ```
+pub fn lathe_with_uv(profile: &[DVec2], segments: usize, closed: bool) -> (Mesh, Vec<Vec<DVec2>>) {
     let segments = segments.max(3);
     let mut v = Vec::new();
     let mut rings: Vec<Vec<u32>> = Vec::new();
@@ -61,64 +74,103 @@ pub fn lathe(profile: &[DVec2], segments: usize, closed: bool) -> Mesh {
             rings.push((0..segments as u32).map(|k| start + k).collect());
         }
     }
-    let mut faces = Vec::new();
+    // Length along the profile (closing back to the start when closed), as 0–1.
     let n = rings.len();
+    let mut along = vec![0.0f64; n + 1];
+    for i in 0..n {
+        let next = if i + 1 < n { profile[i + 1] } else { profile[0] };
+        along[i + 1] = along[i] + if i + 1 < n || closed { profile[i].distance(next) } else { 0.0 };
+    }
+    let total = if closed { along[n] } else { along[n.saturating_sub(1)] };
+    let total = if total > 0.0 { total } else { 1.0 };
+    let mut faces = Vec::new();
+    let mut uvs = Vec::new();
     let pairs = if closed { n } else { n.saturating_sub(1) };
     for i in 0..pairs {
         let (r0, r1) = (&rings[i], &rings[(i + 1) % n]);
+        let (v0, v1) = (along[i] / total, along[i + 1] / total);
         for k in 0..segments {
             let k1 = (k + 1) % segments;
-            let mut f = vec![r0[k], r0[k1], r1[k1], r1[k]];
-            f.dedup();
-            if f.first() == f.last() && f.len() > 1 {
-                f.pop();
+            let (u0, u1) = (k as f64 / segments as f64, (k + 1) as f64 / segments as f64);
+            let corners = [
+                (r0[k], DVec2::new(u0, v0)),
+                (r0[k1], DVec2::new(u1, v0)),
+                (r1[k1], DVec2::new(u1, v1)),
+                (r1[k], DVec2::new(u0, v1)),
+            ];
+            let mut f: Vec<(u32, DVec2)> = Vec::with_capacity(4);
+            for c in corners {
+                match f.last_mut() {
+                    // A pole: one vertex, at the middle of the turn it stands for.
+                    Some(last) if last.0 == c.0 => last.1 = (last.1 + c.1) / 2.0,
+                    _ => f.push(c),
+                }
+            }
+            if f.len() > 1 && f.first().map(|c| c.0) == f.last().map(|c| c.0) {
+                let l = f.pop().map(|c| c.1).unwrap_or_default();
+                f[0].1 = (f[0].1 + l) / 2.0;
             }
             if f.len() >= 3 {
-                faces.push(f);
+                faces.push(f.iter().map(|c| c.0).collect());
+                uvs.push(f.iter().map(|c| c.1).collect());
             }
         }
     }
-    Mesh::new(v, faces)
+    (Mesh::new(v, faces), uvs)
 }
 
 /// A cylinder of `radius` and `height` about z, centred, with `segments` sides and capped ends.
 pub fn cylinder(radius: f64, height: f64, segments: usize) -> Mesh {
+    lathe(&cylinder_profile(radius, height), segments, false)
+}
+
+/// The profile `(r, z)` [`cylinder`] turns: base centre, base rim, top rim, top centre.
+pub fn cylinder_profile(radius: f64, height: f64) -> Vec<DVec2> {
     let h = height / 2.0;
-    lathe(
-        &[DVec2::new(0.0, -h), DVec2::new(radius, -h), DVec2::new(radius, h), DVec2::new(0.0, h)],
-        segments,
-        false,
-    )
+    vec![DVec2::new(0.0, -h), DVec2::new(radius, -h), DVec2::new(radius, h), DVec2::new(0.0, h)]
 }
 
 /// A cone of base `radius` and `height` about z, centred, with a capped base.
 pub fn cone(radius: f64, height: f64, segments: usize) -> Mesh {
+    lathe(&cone_profile(radius, height), segments, false)
+}
+
+/// The profile `(r, z)` [`cone`] turns: base centre, base rim, apex.
+pub fn cone_profile(radius: f64, height: f64) -> Vec<DVec2> {
     let h = height / 2.0;
-    lathe(&[DVec2::new(0.0, -h), DVec2::new(radius, -h), DVec2::new(0.0, h)], segments, false)
+    vec![DVec2::new(0.0, -h), DVec2::new(radius, -h), DVec2::new(0.0, h)]
 }
 
 /// A UV sphere (also an ellipsoid after scaling).
 pub fn sphere(radius: f64, segments: usize, rings: usize) -> Mesh {
+    lathe(&sphere_profile(radius, rings), segments, false)
+}
+
+/// The profile `(r, z)` [`sphere`] turns: a half circle from pole to pole in `rings` steps.
+pub fn sphere_profile(radius: f64, rings: usize) -> Vec<DVec2> {
     let rings = rings.max(2);
-    let profile: Vec<DVec2> = (0..=rings)
+    (0..=rings)
         .map(|i| {
             let a = -PI / 2.0 + PI * i as f64 / rings as f64;
             DVec2::new(if i == 0 || i == rings { 0.0 } else { radius * a.cos() }, radius * a.sin())
         })
-        .collect();
-    lathe(&profile, segments, false)
+        .collect()
 }
 
 /// A torus about z: centre-line `radius`, `tube` radius.
 pub fn torus(radius: f64, tube: f64, segments: usize, rings: usize) -> Mesh {
+    lathe(&torus_profile(radius, tube, rings), segments, true)
+}
+
+/// The closed profile `(r, z)` [`torus`] turns: a circle of `tube` about `(radius, 0)`.
+pub fn torus_profile(radius: f64, tube: f64, rings: usize) -> Vec<DVec2> {
     let rings = rings.max(3);
-    let profile: Vec<DVec2> = (0..rings)
+    (0..rings)
         .map(|i| {
             let a = TAU * i as f64 / rings as f64;
             DVec2::new(radius + tube * a.cos(), tube * a.sin())
         })
-        .collect();
-    lathe(&profile, segments, true)
+        .collect()
 }
 
 /// A superellipsoid with `radii` and exponents `e1` (north–south) and `e2` (east–west).
