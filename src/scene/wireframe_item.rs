@@ -616,7 +616,7 @@ impl Wireframe {
             let shaded = |p: &crate::wire::Projection| -> crate::wire::Lines {
                 let mut l = view(p);
                 match crate::wire::shade::hatch(&meshes, &uvs, p, sh, px_per_mm) {
-                    Ok(h) => l.visible.extend(h.segments),
+                    Ok(h) => l.visible.extend(h.joined()),
                     Err(m) => *failed.borrow_mut() = Some(m),
                 }
                 l

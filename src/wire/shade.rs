@@ -229,12 +229,67 @@ pub struct Hatching {
     /// For each segment, the face it lies on (numbered across the meshes, the first mesh's faces
     /// first).
     pub faces: Vec<u32>,
+    /// For each segment, the screen line it lies on (`None` for surface lines).
+    pub lines: Vec<Option<LineId>>,
     /// Pieces cut before hiding.
     pub pieces: u64,
 }
 
-/// Screen pieces by (layer, spacing bits, line number): their extents along the line, and faces.
-type LinePieces = std::collections::HashMap<(usize, u64, i64), Vec<(f64, f64, u32)>>;
+impl Hatching {
+    /// The segments with the pieces of each screen line joined where they touch (they meet at the
+    /// faces' shared edges), so that a tone running over many faces is drawn as long strokes.
+    pub fn joined(&self) -> Vec<[DVec2; 2]> {
+        let mut out = Vec::new();
+        let mut by_line: std::collections::HashMap<LineId, Vec<[DVec2; 2]>> =
+            std::collections::HashMap::new();
+        for (seg, line) in self.segments.iter().zip(&self.lines) {
+            match line {
+                Some(id) => by_line.entry(*id).or_default().push(*seg),
+                None => out.push(*seg),
+            }
+        }
+        let mut keys: Vec<LineId> = by_line.keys().copied().collect();
+        keys.sort_unstable();
+        for key in keys {
+            let Some(pieces) = by_line.get_mut(&key) else { continue };
+            // Along the line's direction, each piece from its lower end.
+            let dir = pieces.iter().map(|s| s[1] - s[0]).fold(DVec2::ZERO, |a, d| {
+                if d.length_squared() > a.length_squared() {
+                    d
+                } else {
+                    a
+                }
+            });
+            let dir = dir.normalize_or_zero();
+            for s in pieces.iter_mut() {
+                if dir.dot(s[1]) < dir.dot(s[0]) {
+                    s.swap(0, 1);
+                }
+            }
+            pieces.sort_by(|a, b| dir.dot(a[0]).total_cmp(&dir.dot(b[0])));
+            let scale = pieces.iter().map(|s| s[0].abs().max_element()).fold(1.0, f64::max);
+            let join = 1e-9 * scale;
+            let mut cur: Option<[DVec2; 2]> = None;
+            for &p in pieces.iter() {
+                cur = match cur {
+                    Some(c) if dir.dot(p[0]) <= dir.dot(c[1]) + join => {
+                        Some(if dir.dot(p[1]) > dir.dot(c[1]) { [c[0], p[1]] } else { c })
+                    }
+                    Some(c) => {
+                        out.push(c);
+                        Some(p)
+                    }
+                    None => Some(p),
+                };
+            }
+            out.extend(cur);
+        }
+        out
+    }
+}
+
+/// Which screen line a piece lies on: its layer, its spacing (the bits of the `f64`) and its number.
+pub type LineId = (usize, u64, i64);
 
 /// A corner of a hatch polygon: screen point `(x, y, depth)`, intensity and surface parameters.
 #[derive(Clone, Copy, Debug)]
@@ -345,7 +400,6 @@ pub fn hatch(
     let mut visible = Vec::new();
     let mut hidden = Vec::new();
     // Screen pieces by (layer, spacing, line number), for joining along each line.
-    let mut lines: LinePieces = std::collections::HashMap::new();
     let mut face_base = 0u32;
     let angle_dirs: Vec<DVec2> = shading.angles.iter().map(|a| DVec2::from_angle(a.to_radians())).collect();
     let scale = if px_per_mm.is_finite() && px_per_mm > 0.0 { px_per_mm } else { 1.0 };
@@ -446,7 +500,20 @@ pub fn hatch(
                         let (hmin, hmax) = hs
                             .iter()
                             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| (a.min(h), b.max(h)));
-                        let (k0, k1) = ((hmin / step).ceil(), (hmax / step).floor());
+                        let (mut step, mut k0, mut k1) = (step, (hmin / step).ceil(), (hmax / step).floor());
+                        if on_uv {
+                            // Parameters that run unevenly (a patch's degenerate corner) must not
+                            // draw more lines than the region's size at this spacing allows.
+                            let (lo, hi) = region.iter().fold(
+                                (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+                                |(a, b), c| (a.min(c.p.truncate()), b.max(c.p.truncate())),
+                            );
+                            let most = 2.0 + 2.0 * (hi - lo).length() / s_img.max(1e-300);
+                            while k1 - k0 + 1.0 > most && step < 1.0 {
+                                step *= 2.0;
+                                (k0, k1) = ((hmin / step).ceil(), (hmax / step).floor());
+                            }
+                        }
                         if !(k0.is_finite() && k1.is_finite()) || k1 < k0 {
                             continue;
                         }
@@ -468,17 +535,9 @@ pub fn hatch(
                             let at = |t: f64| (a + (b - a) * t).truncate();
                             for &(t0, t1) in &visible {
                                 let (q0, q1) = (at(t0), at(t1));
-                                if grad.is_none() {
-                                    let (s0, s1) = (dir.dot(q0), dir.dot(q1));
-                                    lines.entry((layer.index, s_img.to_bits(), kk)).or_default().push((
-                                        s0.min(s1),
-                                        s0.max(s1),
-                                        gf,
-                                    ));
-                                } else {
-                                    out.segments.push([q0, q1]);
-                                    out.faces.push(gf);
-                                }
+                                out.segments.push([q0, q1]);
+                                out.faces.push(gf);
+                                out.lines.push(grad.is_none().then_some((layer.index, s_img.to_bits(), kk)));
                             }
                         }
                     }
@@ -486,33 +545,6 @@ pub fn hatch(
             }
         }
         face_base += mesh.faces.len() as u32;
-    }
-    // Join the pieces of each screen line: sorted along it, touching pieces become one.
-    let mut keys: Vec<(usize, u64, i64)> = lines.keys().copied().collect();
-    keys.sort_unstable();
-    for key in keys {
-        let Some(pieces) = lines.get_mut(&key) else { continue };
-        let (index, s_bits, kk) = key;
-        let dir = angle_dirs[index];
-        let offset = dir.perp() * (kk as f64 * f64::from_bits(s_bits));
-        pieces.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let join = 1e-9 * pieces.iter().map(|p| p.1.abs()).fold(1.0, f64::max);
-        let mut cur: Option<(f64, f64, u32)> = None;
-        for &p in pieces.iter() {
-            cur = match cur {
-                Some(c) if p.0 <= c.1 + join => Some((c.0, c.1.max(p.1), c.2)),
-                Some(c) => {
-                    out.segments.push([offset + dir * c.0, offset + dir * c.1]);
-                    out.faces.push(c.2);
-                    Some(p)
-                }
-                None => Some(p),
-            };
-        }
-        if let Some(c) = cur {
-            out.segments.push([offset + dir * c.0, offset + dir * c.1]);
-            out.faces.push(c.2);
-        }
     }
     Ok(out)
 }
