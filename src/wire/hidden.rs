@@ -228,7 +228,7 @@ pub struct Occluders {
 
 impl Occluders {
     /// The occluders of `meshes` (world coordinates) under `proj`; faces are numbered across the
-    /// meshes in order (the first mesh's faces first), as [`Occluders::split`] names them.
+    /// meshes in order (the first mesh's faces first), as [`Occluders::split_skipping_faces`] names them.
     pub fn new(meshes: &[Mesh], proj: &Projection) -> Occluders {
         let mut tris: Vec<Tri> = Vec::new();
         let mut base = 0u32;
