@@ -663,16 +663,14 @@ mod tests {
         let layers = s.layers(s.level(0.5));
         assert_eq!(layers.len(), 1);
         assert!(!h.segments.is_empty());
-        for seg in &h.segments {
+        // The square's two triangles each hold part of every line: joined, they are whole.
+        let joined = h.joined();
+        for seg in &joined {
             assert!((seg[0].y - seg[1].y).abs() < 1e-9, "{seg:?}");
             assert!((seg[0].distance(seg[1]) - 1.0).abs() < 1e-9, "{seg:?}");
         }
         let expect = (1.0 / (layers[0].spacing * 0.02)).floor() as usize;
-        assert!(
-            h.segments.len().abs_diff(expect) <= 1,
-            "{} lines, about {expect} expected",
-            h.segments.len()
-        );
+        assert!(joined.len().abs_diff(expect) <= 1, "{} lines, about {expect} expected", joined.len());
     }
 
     #[test]
