@@ -117,11 +117,5 @@ pub fn convert_one(input: &str, out: &str, format: Format, opts: &Options) -> Re
     let (bytes, w) = job::emit_format(&drawing, format, &opts, false, 150.0)?;
     warnings.extend(w);
     crate::output::write_atomic(out, &bytes)?;
-    Ok(name_warnings(input, warnings))
-}
-
-/// Puts the file's name in front of each warning that does not already name it, so every line a
-/// batch prints says which file it is about.
-pub fn name_warnings(input: &str, warnings: Vec<String>) -> Vec<String> {
-    warnings.into_iter().map(|w| if w.contains(input) { w } else { format!("{input}: {w}") }).collect()
+    Ok(job::name_warnings(input, warnings))
 }

@@ -266,7 +266,7 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
         }
         ops::optimize(&mut drawing, &o);
     }
-    let warnings = crate::convert::name_warnings(path, warnings);
+    let warnings = name_warnings(path, warnings);
     Ok(Loaded { drawing, warnings, dimensions })
 }
 
@@ -581,4 +581,10 @@ pub fn label(text: &str, style: &crate::text::TextStyle, opts: &Options) -> Resu
         ops::optimize(&mut drawing, &o);
     }
     Ok((drawing, warnings))
+}
+
+/// Puts the file's name in front of each warning that does not already name it, so every line a
+/// batch prints says which file it is about.
+pub fn name_warnings(input: &str, warnings: Vec<String>) -> Vec<String> {
+    warnings.into_iter().map(|w| if w.contains(input) { w } else { format!("{input}: {w}") }).collect()
 }

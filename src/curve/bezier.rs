@@ -1,7 +1,7 @@
 //! Polynomial Bézier curves of any degree: de Casteljau evaluation and splitting, the hodograph,
 //! degree elevation.
 
-use super::{check_count, check_points, BezierPath, Curve, Segment};
+use super::{check_count, check_points};
 use crate::geom::Point;
 
 /// A polynomial Bézier curve `B(t) = Σ Bᵢⁿ(t)·Pᵢ`, `t ∈ [0, 1]`, of degree `n = points − 1`.
@@ -114,21 +114,6 @@ pub(crate) fn de_casteljau(points: &[Point], t: f64) -> Point {
             }
             w[0]
         }
-    }
-}
-
-impl Curve for Bezier {
-    fn domain(&self) -> (f64, f64) {
-        (0.0, 1.0)
-    }
-    fn eval(&self, t: f64) -> Point {
-        Bezier::eval(self, t)
-    }
-    fn deriv(&self, t: f64) -> Point {
-        Bezier::deriv(self, t)
-    }
-    fn to_bezier(&self) -> BezierPath {
-        BezierPath::new(vec![Segment::Poly(self.clone())])
     }
 }
 

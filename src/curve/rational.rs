@@ -1,6 +1,6 @@
 //! Rational Bézier curves: Bézier form in homogeneous coordinates, which represents conics exactly.
 
-use super::{check_count, check_points, BezierPath, Curve, Segment};
+use super::{check_count, check_points};
 use crate::geom::Point;
 use glam::DVec3;
 
@@ -160,21 +160,6 @@ pub(crate) fn split3(points: &[DVec3], t: f64) -> (Vec<DVec3>, Vec<DVec3>) {
         }
     }
     (left, right)
-}
-
-impl Curve for RationalBezier {
-    fn domain(&self) -> (f64, f64) {
-        (0.0, 1.0)
-    }
-    fn eval(&self, t: f64) -> Point {
-        RationalBezier::eval(self, t)
-    }
-    fn deriv(&self, t: f64) -> Point {
-        RationalBezier::deriv(self, t)
-    }
-    fn to_bezier(&self) -> BezierPath {
-        BezierPath::new(vec![Segment::Rational(self.clone())])
-    }
 }
 
 #[cfg(test)]

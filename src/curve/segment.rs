@@ -1,4 +1,4 @@
-use super::{Bezier, RationalBezier};
+use super::{Bezier, Curve, RationalBezier};
 use crate::geom::Point;
 
 /// One piece of Bézier form: polynomial of any degree, or rational with positive weights.
@@ -76,5 +76,36 @@ impl BezierPath {
         for s in &mut self.segments {
             s.transform(t);
         }
+    }
+}
+
+// Both kinds of segment are curves; their Bézier form is the segment itself.
+impl Curve for Bezier {
+    fn domain(&self) -> (f64, f64) {
+        (0.0, 1.0)
+    }
+    fn eval(&self, t: f64) -> Point {
+        Bezier::eval(self, t)
+    }
+    fn deriv(&self, t: f64) -> Point {
+        Bezier::deriv(self, t)
+    }
+    fn to_bezier(&self) -> BezierPath {
+        BezierPath::new(vec![Segment::Poly(self.clone())])
+    }
+}
+
+impl Curve for RationalBezier {
+    fn domain(&self) -> (f64, f64) {
+        (0.0, 1.0)
+    }
+    fn eval(&self, t: f64) -> Point {
+        RationalBezier::eval(self, t)
+    }
+    fn deriv(&self, t: f64) -> Point {
+        RationalBezier::deriv(self, t)
+    }
+    fn to_bezier(&self) -> BezierPath {
+        BezierPath::new(vec![Segment::Rational(self.clone())])
     }
 }

@@ -38,8 +38,24 @@ pub use job::{Checkpoint, PlotJob};
 pub use marlin::{
     numbered, stream_marlin, MarlinCarriage, MarlinMotors, MarlinReport, MarlinSim, MARLIN_PLANNER,
 };
-pub use protocol::{protocol, Drawn, Protocol, SimSetup, StreamSetup, Streamed};
+pub use protocol::{Drawn, Protocol, SimSetup, StreamSetup, Streamed};
 pub use sim::{Carriage, Faults, Motors};
 pub use transport::ReadWrite;
 
 pub use crate::profile::Flow;
+
+/// The protocol that talks with `flow`.
+///
+/// ```
+/// use penplot::device::{protocol, Flow};
+/// assert_eq!(protocol(Flow::Grbl).name(), "Grbl");
+/// assert_eq!(protocol(Flow::XonXoff).name(), "HP-GL");
+/// ```
+pub fn protocol(flow: Flow) -> Box<dyn Protocol> {
+    match flow {
+        Flow::Grbl => Box::new(crate::device::grbl::Grbl),
+        Flow::Marlin => Box::new(crate::device::marlin::Marlin),
+        Flow::Ebb => Box::new(crate::device::ebb::Ebb),
+        flow => Box::new(crate::device::hpgl::Hpgl { flow }),
+    }
+}

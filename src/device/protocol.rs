@@ -2,7 +2,7 @@
 //! device on the far end of a link. `session` plots and simulates through it without knowing
 //! which protocol it talks.
 
-use crate::device::{Flow, Monitor, ReadWrite};
+use crate::device::{Monitor, ReadWrite};
 use crate::error::Result;
 use crate::profile::Profile;
 
@@ -79,22 +79,6 @@ pub trait Protocol {
         setup: &SimSetup<'_>,
         stop: &dyn Fn() -> bool,
     ) -> Result<Drawn>;
-}
-
-/// The protocol that talks with `flow`.
-///
-/// ```
-/// use penplot::device::{protocol, Flow};
-/// assert_eq!(protocol(Flow::Grbl).name(), "Grbl");
-/// assert_eq!(protocol(Flow::XonXoff).name(), "HP-GL");
-/// ```
-pub fn protocol(flow: Flow) -> Box<dyn Protocol> {
-    match flow {
-        Flow::Grbl => Box::new(crate::device::grbl::Grbl),
-        Flow::Marlin => Box::new(crate::device::marlin::Marlin),
-        Flow::Ebb => Box::new(crate::device::ebb::Ebb),
-        flow => Box::new(crate::device::hpgl::Hpgl { flow }),
-    }
 }
 
 /// Executed lines as the bytes of a sheet.

@@ -19,3 +19,6 @@ pub use transform::{parse_svg_transform, rotate_about, Affine};
 
 /// A point or vector in page millimetres.
 pub type Point = glam::DVec2;
+
+/// Largest coordinate accepted, mm (a kilometre: beyond any plotter, and far from `f64` trouble).
+pub const COORDINATE_LIMIT: f64 = 1e6;

@@ -465,7 +465,7 @@ impl Interpreter {
         };
         // A move to a place no machine has (a number that overflows once converted from inches, or
         // sums past the range) is a bad line, never a point.
-        if !(target.is_finite() && target.abs().max_element() <= crate::scene::COORDINATE_LIMIT) {
+        if !(target.is_finite() && target.abs().max_element() <= crate::geom::COORDINATE_LIMIT) {
             return LineKind::Bad;
         }
         let down = match st.pen {

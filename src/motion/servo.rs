@@ -210,3 +210,22 @@ impl PenServo {
         ]
     }
 }
+
+// The profile's servo table resolved here, where the servo model lives (the profile knows no motion).
+impl EbbSettings {
+    /// The servo model of this table: its kind's ([`ServoModel::of`]) with
+    /// the table's `servo_min`, `servo_max`, `servo_cycle_ms` and `servo_sweep_ms` where given.
+    pub fn servo_model(&self) -> ServoModel {
+        let mut m = ServoModel::of(self.servo);
+        m.min = self.servo_min.unwrap_or(m.min);
+        m.max = self.servo_max.unwrap_or(m.max);
+        m.cycle_ms = self.servo_cycle_ms.unwrap_or(m.cycle_ms);
+        m.sweep_ms = self.servo_sweep_ms.unwrap_or(m.sweep_ms);
+        m
+    }
+
+    /// The pen servo resolved: the `SC` values and `SP` waits ([`PenServo`]).
+    pub fn pen_servo(&self) -> PenServo {
+        PenServo::of(self)
+    }
+}

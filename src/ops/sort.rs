@@ -30,9 +30,7 @@ pub fn sort_drawing(drawing: &mut Drawing) {
     sort_drawing_with(drawing, DEFAULT_PASSES);
 }
 
-/// Improvement budget by default, in examinations per stroke (the search stops earlier once no move
-/// improves).
-pub const DEFAULT_PASSES: usize = 30;
+pub use crate::ops::tour::DEFAULT_PASSES;
 
 /// Greedy nearest-neighbour order: from `start`, repeatedly draws the stroke with the nearest end
 /// (either end; a stroke taken by its far end is reversed; exact ties are broken by a fixed spatial

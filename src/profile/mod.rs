@@ -288,24 +288,6 @@ pub struct EbbSettings {
     pub slice_ms: u32,
 }
 
-impl EbbSettings {
-    /// The servo model of this table: its kind's ([`crate::motion::servo::ServoModel::of`]) with
-    /// the table's `servo_min`, `servo_max`, `servo_cycle_ms` and `servo_sweep_ms` where given.
-    pub fn servo_model(&self) -> crate::motion::servo::ServoModel {
-        let mut m = crate::motion::servo::ServoModel::of(self.servo);
-        m.min = self.servo_min.unwrap_or(m.min);
-        m.max = self.servo_max.unwrap_or(m.max);
-        m.cycle_ms = self.servo_cycle_ms.unwrap_or(m.cycle_ms);
-        m.sweep_ms = self.servo_sweep_ms.unwrap_or(m.sweep_ms);
-        m
-    }
-
-    /// The pen servo resolved: the `SC` values and `SP` waits ([`crate::motion::servo::PenServo`]).
-    pub fn pen_servo(&self) -> crate::motion::servo::PenServo {
-        crate::motion::servo::PenServo::of(self)
-    }
-}
-
 fn default_pen_pos_up() -> f64 {
     60.0
 }

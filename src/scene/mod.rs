@@ -31,8 +31,7 @@ use toml::de::{DeTable, DeValue};
 pub const DEFAULT_TOLERANCE: f64 = 0.05;
 /// The accepted range of tolerances, mm.
 pub const TOLERANCE_RANGE: (f64, f64) = (0.001, 10.0);
-/// Largest coordinate accepted, mm (a kilometre: beyond any plotter, and far from `f64` trouble).
-pub const COORDINATE_LIMIT: f64 = 1e6;
+pub use crate::geom::COORDINATE_LIMIT;
 
 /// The curve types a scene accepts.
 pub const CURVE_TYPES: &[&str] = &[

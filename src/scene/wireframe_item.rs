@@ -556,7 +556,7 @@ impl Wireframe {
             crate::wire::hidden_lines_with(&meshes, &draw, &curves, p, self.hidden)
         };
         let mut lines =
-            if self.multiview { crate::wire::projection::multiview(&view) } else { view(&self.projection) };
+            if self.multiview { crate::wire::hidden::multiview(&view) } else { view(&self.projection) };
         // Dashes of 1 mm on the page: the image's width maps to `size` mm.
         let image_width = lines
             .visible
@@ -623,7 +623,7 @@ impl Wireframe {
             };
             let hatch_lines = if self.multiview {
                 // The views are laid out from what each draws: draw each again with its hatching.
-                let both = crate::wire::projection::multiview(&shaded);
+                let both = crate::wire::hidden::multiview(&shaded);
                 std::mem::take(&mut lines.visible);
                 both.visible
             } else {

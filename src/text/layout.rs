@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 /// The longest text set, in characters: beyond any label a pen would draw, refused before any work.
 pub const MAX_TEXT_CHARS: usize = 1_000_000;
 /// The largest cap height, mm (the page's coordinate limit).
-pub const MAX_SIZE_MM: f64 = crate::scene::COORDINATE_LIMIT;
+pub const MAX_SIZE_MM: f64 = crate::geom::COORDINATE_LIMIT;
 /// The largest slant, degrees either way.
 pub const MAX_SLANT_DEG: f64 = 80.0;
 /// Tab stops are every this many spaces.

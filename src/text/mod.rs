@@ -16,7 +16,6 @@
 //! # Ok::<(), penplot::Error>(())
 //! ```
 
-mod compose;
 mod face;
 pub mod jhf;
 mod layout;

@@ -492,3 +492,35 @@ pub(crate) fn clip_segment_near(proj: &Projection, a: DVec3, b: DVec3) -> Option
         (false, true) => Some((screen(proj, ha + (hb - ha) * (wa / (wa - wb))), screen(proj, hb))),
     }
 }
+
+/// The engineering sheet of third-angle projection: the front view, the top view above it and the
+/// right side view to its right, each with its own hidden-line removal, 10 % of the object's size
+/// apart.
+pub fn multiview(view: &dyn Fn(&Projection) -> crate::wire::Lines) -> crate::wire::Lines {
+    use glam::DVec2;
+    let views = [super::projection::front(), super::projection::top(), super::projection::side()];
+    let results: Vec<crate::wire::Lines> = views.iter().map(view).collect();
+    let bounds = |l: &crate::wire::Lines| {
+        l.visible
+            .iter()
+            .chain(&l.hidden)
+            .flat_map(|s| s.iter())
+            .fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
+                (lo.min(*p), hi.max(*p))
+            })
+    };
+    let (f_lo, f_hi) = bounds(&results[0]);
+    let (t_lo, _) = bounds(&results[1]);
+    let (s_lo, _) = bounds(&results[2]);
+    let gap = 0.1 * (f_hi - f_lo).max_element().max(1e-9);
+    // Top view above the front view (same x), side view right of it (same y).
+    let offsets =
+        [DVec2::ZERO, DVec2::new(0.0, f_hi.y + gap - t_lo.y), DVec2::new(f_hi.x + gap - s_lo.x, 0.0)];
+    let mut out = crate::wire::Lines::default();
+    for (l, o) in results.iter().zip(offsets) {
+        out.visible.extend(l.visible.iter().map(|s| [s[0] + o, s[1] + o]));
+        out.hidden.extend(l.hidden.iter().map(|s| [s[0] + o, s[1] + o]));
+        out.edges_considered += l.edges_considered;
+    }
+    out
+}

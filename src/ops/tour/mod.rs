@@ -41,6 +41,10 @@
 mod block_list;
 mod bound;
 
+/// Improvement budget by default, in examinations per stroke (the search stops earlier once no move
+/// improves).
+pub const DEFAULT_PASSES: usize = 30;
+
 pub use bound::{lower_bound, tsplib};
 
 use crate::geom::{spatial_order, Point, PointGrid, Polyline};
@@ -127,7 +131,7 @@ pub const DEFAULT_EFFORT: usize = 100;
 
 impl Default for Search {
     fn default() -> Self {
-        Search { passes: super::sort::DEFAULT_PASSES, effort: DEFAULT_EFFORT, seed: 1 }
+        Search { passes: DEFAULT_PASSES, effort: DEFAULT_EFFORT, seed: 1 }
     }
 }
 

@@ -8,7 +8,7 @@
 //! of its full stops), and Greek, Cyrillic and a few symbols from sibling faces. What cannot be
 //! built faithfully is substituted by glyphs that read alike (`ß` → `ss`), and the layout warns.
 
-use super::face::{Coverage, Face, Glyph, Script, UNITS_PER_CAP, X_HEIGHT};
+use super::{Coverage, Face, Glyph, Script, UNITS_PER_CAP, X_HEIGHT};
 use crate::geom::Point;
 use std::collections::HashMap;
 

@@ -7,10 +7,10 @@
 //! (y down) in font units, so one unit is 1/21 of the cap height in every face alike, and glyphs
 //! of different faces (a Greek letter borrowed by a Latin face) fit together without rescaling.
 
-use super::compose;
-use super::jhf;
+mod compose;
 use crate::error::{Error, Result};
 use crate::geom::{Point, Rect};
+use crate::text::jhf;
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
@@ -149,7 +149,7 @@ macro_rules! face {
             script: Script::$script,
             file: $file,
             greek: $greek,
-            source: include_str!(concat!("fonts/", $file)),
+            source: include_str!(concat!("../fonts/", $file)),
             data: OnceLock::new(),
         }
     };
