@@ -13,8 +13,17 @@ use std::path::Path;
 /// The device used when HP-GL is written without `--device`.
 pub const DEFAULT_DEVICE: &str = "hp7475a";
 
-/// Options shared by the commands.
-#[derive(Clone, Debug, Default)]
+/// The margin `--fit` keeps by default, mm.
+pub const DEFAULT_MARGIN_MM: f64 = 10.0;
+
+/// Options shared by the commands. The defaults are the command line's: strokes reordered, a
+/// 10 mm margin for `fit`, the default device of the output's language.
+///
+/// ```
+/// let o = penplot::job::Options::default();
+/// assert!(o.optimize && !o.fit && o.margin == penplot::job::DEFAULT_MARGIN_MM);
+/// ```
+#[derive(Clone, Debug)]
 pub struct Options {
     /// `--device`: a profile name or path.
     pub device: Option<String>,
@@ -47,6 +56,28 @@ pub struct Options {
     /// Filled SVG shapes hide what they cover, in paint order (`--occlude`); for a scene, the
     /// default of its `[[svg]]` items.
     pub occlude: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            device: None,
+            paper: None,
+            tolerance: None,
+            optimize: true,
+            layers: Default::default(),
+            fit: false,
+            margin: DEFAULT_MARGIN_MM,
+            arcs: false,
+            pe_base32: false,
+            ops: Default::default(),
+            fill_hatch: None,
+            allow_outside_files: false,
+            text: Default::default(),
+            dashes: Default::default(),
+            occlude: false,
+        }
+    }
 }
 
 impl Options {

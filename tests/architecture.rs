@@ -24,7 +24,8 @@ fn sources() -> Vec<Source> {
     collect(&src, &mut files);
     files
         .into_iter()
-        .filter(|f| f.file_name().is_some_and(|n| n != "main.rs"))
+        // The binary (`main.rs` and its `cli/`) is another crate.
+        .filter(|f| f.file_name().is_some_and(|n| n != "main.rs") && !f.starts_with(src.join("cli")))
         .map(|f| {
             let rel = f.strip_prefix(&src).unwrap();
             let mut module: Module =

@@ -281,20 +281,6 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
     ONE.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// Skips (with one line saying why) where the firmware cannot be built.
-macro_rules! firmware_or_skip {
-    () => {
-        match firmware() {
-            Ok(Ok(dir)) => dir,
-            Ok(Err(why)) => {
-                println!("skipped: {why}");
-                return;
-            }
-            Err(why) => panic!("{why}"),
-        }
-    };
-}
-
 /// A running firmware on a pseudo-terminal: `port` is the end penplot opens.
 struct Firmware {
     child: Child,
@@ -760,7 +746,7 @@ fn scene(dir: &Path, name: &str, strokes: &[Vec<[f64; 2]>]) -> String {
 /// execution log: every pen-down segment drawn in order, no Alarm, the stream never letting the
 /// planner run dry, and the plot-time model within 3 % of the firmware's clock.
 fn plots_in_its_predicted_time(name: &str, input: &str) {
-    let build = firmware_or_skip!();
+    let build = firmware_or_fail();
     let _one = serial();
     let t0 = Instant::now();
     let fw = Firmware::start(build, &[]);
@@ -794,6 +780,7 @@ fn plots_in_its_predicted_time(name: &str, input: &str) {
 }
 
 #[test]
+#[ignore = "needs the Grbl firmware built from ../shared/firmware (run by .ci/run)"]
 fn the_demo_plots_on_the_real_firmware() {
     let demo = root().join("examples/demo.toml");
     plots_in_its_predicted_time("demo", demo.to_str().unwrap());
@@ -801,6 +788,7 @@ fn the_demo_plots_on_the_real_firmware() {
 
 /// Two wireframes, hidden lines removed and dashed: many short strokes and pen lifts.
 #[test]
+#[ignore = "needs the Grbl firmware built from ../shared/firmware (run by .ci/run)"]
 fn a_wireframe_plots_on_the_real_firmware() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("wireframe.toml");
@@ -850,8 +838,9 @@ fn predicted_seconds(gcode: &str) -> f64 {
 /// wall clock here), so the host must answer `ok`s faster than for a real machine: 200 lines a
 /// wall second.
 #[test]
+#[ignore = "needs the Grbl firmware built from ../shared/firmware (run by .ci/run)"]
 fn ten_thousand_lines_run_in_order_in_the_predicted_time() {
-    let build = firmware_or_skip!();
+    let build = firmware_or_fail();
     let _one = serial();
     let fw = Firmware::start(build, &[]);
     let work = tempfile::tempdir().unwrap();
@@ -901,8 +890,9 @@ fn ten_thousand_lines_run_in_order_in_the_predicted_time() {
 }
 
 #[test]
+#[ignore = "needs the Grbl firmware built from ../shared/firmware (run by .ci/run)"]
 fn a_sixty_second_move_is_not_a_dead_link() {
-    let build = firmware_or_skip!();
+    let build = firmware_or_fail();
     let _one = serial();
     let t0 = Instant::now();
     let fw = Firmware::start(build, &[]);
@@ -931,8 +921,9 @@ fn a_sixty_second_move_is_not_a_dead_link() {
 }
 
 #[test]
+#[ignore = "needs the Grbl firmware built from ../shared/firmware (run by .ci/run)"]
 fn ctrl_c_in_a_long_move_leaves_no_alarm_and_resume_finishes() {
-    let build = firmware_or_skip!();
+    let build = firmware_or_fail();
     let _one = serial();
     let t0 = Instant::now();
     // A slow deceleration: 0.5 s from 50 mm/s, where a reset before the hold is over is ALARM:3.
@@ -987,8 +978,9 @@ fn ctrl_c_in_a_long_move_leaves_no_alarm_and_resume_finishes() {
 }
 
 #[test]
+#[ignore = "needs the Grbl firmware built from ../shared/firmware (run by .ci/run)"]
 fn a_firmware_that_dies_mid_plot_is_detected() {
-    let build = firmware_or_skip!();
+    let build = firmware_or_fail();
     let _one = serial();
     let t0 = Instant::now();
     let mut fw = Firmware::start(build, &[]);
@@ -1014,8 +1006,9 @@ fn a_firmware_that_dies_mid_plot_is_detected() {
 /// that names the line and the error, the pen lifted; once the profile is fixed, the plot draws
 /// every stroke once.
 #[test]
+#[ignore = "needs the Grbl firmware built from ../shared/firmware (run by .ci/run)"]
 fn a_line_the_firmware_refuses_stops_the_plot_naming_it() {
-    let build = firmware_or_skip!();
+    let build = firmware_or_fail();
     let _one = serial();
     let fw = Firmware::start(build, &[]);
     let work = tempfile::tempdir().unwrap();
@@ -1080,8 +1073,9 @@ fn reset_in_mid_demo(fw: &mut Firmware, work: &Path, checkpoint: &str) -> (Vec<S
 /// Grbl in Alarm (a reset in motion), unlocks it, and the drawing is finished with every segment
 /// drawn, at most the planner's blocks twice.
 #[test]
+#[ignore = "needs the Grbl firmware built from ../shared/firmware (run by .ci/run)"]
 fn a_firmware_reset_mid_plot_is_found_and_the_plot_resumes() {
-    let build = firmware_or_skip!();
+    let build = firmware_or_fail();
     let _one = serial();
     let mut fw = Firmware::start(build, &[]);
     let work = tempfile::tempdir().unwrap();
@@ -1114,8 +1108,9 @@ fn a_firmware_reset_mid_plot_is_found_and_the_plot_resumes() {
 /// the homing cycle fails (`ALARM:8` or `9`): the resume stops with one line saying so, and nothing more
 /// is drawn.
 #[test]
+#[ignore = "needs the Grbl firmware built from ../shared/firmware (run by .ci/run)"]
 fn a_resume_after_a_reset_homes_a_machine_with_homing() {
-    let build = firmware_or_skip!();
+    let build = firmware_or_fail();
     let _one = serial();
     let mut fw = Firmware::start(build, &[]);
     let work = tempfile::tempdir().unwrap();
@@ -1144,8 +1139,9 @@ fn a_resume_after_a_reset_homes_a_machine_with_homing() {
 /// resume's first move, to positive coordinates, is outside the travel: Grbl raises `ALARM:2` on
 /// that line, and the plot stops with one line naming the alarm and the line, its checkpoint kept.
 #[test]
+#[ignore = "needs the Grbl firmware built from ../shared/firmware (run by .ci/run)"]
 fn a_soft_limit_stops_the_plot_naming_the_line() {
-    let build = firmware_or_skip!();
+    let build = firmware_or_fail();
     let _one = serial();
     // Homing seeks slowly ($25, mm/min): the switch is 3 s of firmware time away, the end of the
     // search quarter of an hour. The cycle's main loop sees the switch by polling; starved by the
