@@ -1,5 +1,5 @@
 //! Plot time of the same drawings on an AxiDraw under three plans (BENCHMARKS.md, "AxiDraw
-//! planner (issue #20)"):
+//! planner"):
 //!
 //! - penplot's planner ([`penplot::motion::ebb`]): per-motor limits, junction deviation,
 //!   look-ahead over each polyline, whole-step/whole-millisecond `SM` slices — the time is the sum
