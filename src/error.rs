@@ -1,5 +1,5 @@
 //! The one error type of the library. Each error is one line for the user: what went wrong, where
-//! (file:line when there is one) and what to do; its [`ErrorKind`] picks the exit code (DESIGN §7).
+//! (file:line when there is one) and what to do; its [`ErrorKind`] picks the exit code (docs/commands.md).
 
 use std::fmt;
 
@@ -70,7 +70,7 @@ impl Error {
         self
     }
 
-    /// The process exit code for this error (DESIGN §7).
+    /// The process exit code for this error (docs/commands.md).
     pub fn exit_code(&self) -> i32 {
         match self.kind {
             ErrorKind::Input => 1,

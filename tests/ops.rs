@@ -72,9 +72,8 @@ fn optimised_corpus_drawings_are_the_same_drawing_with_less_travel() {
 #[test]
 fn no_optimize_keeps_every_path_as_one_polyline_in_order() {
     let input = load("vpype/multi_skull.svg");
-    let d = penplot::job::load(&format!("{DATA}/vpype/multi_skull.svg"), &penplot::job::Options::default())
-        .unwrap()
-        .0;
+    let opts = penplot::job::Options { optimize: false, ..penplot::job::Options::default() };
+    let d = penplot::job::load(&format!("{DATA}/vpype/multi_skull.svg"), &opts).unwrap().0;
     assert_eq!(d, input);
 }
 

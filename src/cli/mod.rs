@@ -644,7 +644,7 @@ struct PlotArgs {
     svg: SvgArgs,
 }
 
-/// Prints clap's help and version as clap does; a usage error as one line (DESIGN §7), exit 2.
+/// Prints clap's help and version as clap does; a usage error as one line (docs/commands.md), exit 2.
 fn usage_error(e: clap::Error) -> ExitCode {
     use clap::error::ErrorKind as K;
     if matches!(e.kind(), K::DisplayHelp | K::DisplayVersion | K::DisplayHelpOnMissingArgumentOrSubcommand) {

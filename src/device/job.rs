@@ -100,8 +100,15 @@ impl PlotJob {
         }
         let k = k.min(self.units.len());
         match &self.language {
-            JobLanguage::Hpgl => hpgl_preamble(&self.units[..k]),
-            JobLanguage::Gcode { pen_up, pen_down } => gcode_preamble(&self.units[..k], pen_up, pen_down),
+            JobLanguage::Hpgl => hpgl::resume_preamble(&self.units[..k].concat()),
+            JobLanguage::Gcode { pen_up, pen_down } => {
+                let before: Vec<String> =
+                    self.units[..k].iter().map(|u| String::from_utf8_lossy(u).into_owned()).collect();
+                gcode::resume_preamble(&before, &GcodeDialect::with_pens(pen_up, pen_down))
+                    .into_iter()
+                    .map(|l| format!("{l}\n").into_bytes())
+                    .collect()
+            }
             JobLanguage::Ebb { limits } => ebb_preamble(&self.units[..k], limits),
         }
     }
@@ -155,7 +162,7 @@ impl PlotJob {
                 }
             }
             JobLanguage::Gcode { pen_up, pen_down } => {
-                let dialect = dialect_of(pen_up, pen_down);
+                let dialect = GcodeDialect::with_pens(pen_up, pen_down);
                 let mut g = gcode::Interpreter::new(Some(&dialect));
                 for u in units {
                     g.line(&String::from_utf8_lossy(u), &mut |e| {
@@ -170,27 +177,6 @@ impl PlotJob {
         out
     }
 }
-
-/// A dialect with only the pen commands, for interpreting a job's lines.
-fn dialect_of(pen_up: &[String], pen_down: &[String]) -> GcodeDialect {
-    GcodeDialect {
-        pen_up: pen_up.to_vec(),
-        pen_down: pen_down.to_vec(),
-        dwell_s: 0.0,
-        dwell_in_ms: false,
-        header: Vec::new(),
-        footer: Vec::new(),
-        arcs: true,
-        decimals: 3,
-    }
-}
-
-/// Instructions that draw, move the pen or select it: what the preamble replays as a position and
-/// a pen, never as themselves.
-const HPGL_MOTION: &[&[u8; 2]] = &[
-    b"PA", b"PR", b"PU", b"PD", b"PE", b"CI", b"AA", b"AR", b"AT", b"RT", b"EA", b"ER", b"RA", b"RR", b"EP",
-    b"FP", b"EW", b"WG", b"LB", b"CP", b"BZ", b"BR", b"PM", b"SP", b"IN", b"DF", b"XT", b"YT",
-];
 
 /// The EBB preamble before unit `k` (whose units are `done`): the set-up commands (`EM`, `SC`),
 /// pen up, a planned pen-up drive from home (where a stopped EBB plot leaves the carriage) to where
@@ -215,99 +201,6 @@ fn ebb_preamble(done: &[Vec<u8>], limits: &crate::motion::ebb::EbbLimits) -> Vec
     }
     out.extend(plan.moves().iter().map(|m| m.command().into_bytes()));
     out
-}
-
-fn hpgl_preamble(before: &[Vec<u8>]) -> Vec<Vec<u8>> {
-    let data = before.concat();
-    let mut setup: Vec<Vec<u8>> = Vec::new();
-    let mut hp = hpgl::Interpreter::new();
-    hp.run(&data, &mut |e| {
-        if let hpgl::Event::End { mnemonic: mn, start, end } = e {
-            if &mn == b"IN" || &mn == b"DF" {
-                setup.clear();
-            } else if !HPGL_MOTION.contains(&&mn) && !mn.starts_with(b"O") {
-                setup.push(data[start..end].to_vec());
-            }
-        }
-    });
-    let st = hp.state();
-    // ESC.K first: it discards whatever the interrupted run left in the buffer and any instruction
-    // cut off in mid-parameters, which the next letter would otherwise complete and carry out.
-    let mut out = vec![b"\x1b.K".to_vec(), b"IN;".to_vec()];
-    if let Some(p) = st.pen {
-        out.push(format!("SP{p};").into_bytes());
-    }
-    // The position in plotter units, before any scaling is set up again.
-    out.push(format!("PA;PU{},{};", trim_num(st.pos.x), trim_num(st.pos.y)).into_bytes());
-    for mut s in setup {
-        // Instructions ended by the next mnemonic get their own terminator here.
-        if !s.ends_with(b";") {
-            s.push(b';');
-        }
-        out.push(s);
-    }
-    if !st.absolute {
-        out.push(b"PR;".to_vec());
-    }
-    if st.down {
-        out.push(b"PD;".to_vec());
-    }
-    out
-}
-
-fn trim_num(v: f64) -> String {
-    if v.fract() == 0.0 && v.abs() < 1e15 {
-        format!("{}", v as i64)
-    } else {
-        format!("{v}")
-    }
-}
-
-fn gcode_preamble(before: &[Vec<u8>], pen_up: &[String], pen_down: &[String]) -> Vec<Vec<u8>> {
-    let dialect = dialect_of(pen_up, pen_down);
-    let mut g = gcode::Interpreter::new(Some(&dialect));
-    let mut down = false;
-    let mut dwell: Option<String> = None;
-    let mut setup: Vec<String> = Vec::new();
-    for u in before {
-        let line = gcode::strip(&String::from_utf8_lossy(u));
-        match g.line(&line, &mut |_| {}) {
-            gcode::LineKind::Pen(d) => down = d,
-            gcode::LineKind::Words { dwell: true, .. } => dwell = Some(line),
-            gcode::LineKind::Words { modal: true, .. } => setup.push(line),
-            _ => {}
-        }
-    }
-    let st = g.state();
-    let k = st.mm_per_unit;
-    let mut out: Vec<String> = setup;
-    out.extend(pen_up.iter().cloned());
-    // The rapid in absolute terms, whatever the job's distance mode, then the mode back.
-    out.push("G90".into());
-    out.push(format!("G0 X{} Y{}", fmt_g(st.pos.x / k), fmt_g(st.pos.y / k)));
-    if !st.absolute {
-        out.push("G91".into());
-    }
-    if down {
-        out.extend(pen_down.iter().cloned());
-        if let Some(d) = dwell {
-            out.push(d);
-        }
-    }
-    if let Some(f) = st.feed {
-        out.push(format!("G1 F{}", fmt_g(f)));
-    }
-    out.into_iter().map(|l| format!("{l}\n").into_bytes()).collect()
-}
-
-fn fmt_g(v: f64) -> String {
-    let s = format!("{v:.4}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.to_string()
-    }
 }
 
 /// How far a plot got: written beside the job while it streams, read by `--resume`.

@@ -54,7 +54,7 @@ pub struct Drawn {
 }
 
 /// A device protocol: its streamer and its simulator. One implementation per folder of
-/// [`crate::device`]; [`protocol`] chooses it from the profile's flow control.
+/// [`crate::device`]; [`crate::device::protocol`] chooses it from the profile's flow control.
 pub trait Protocol {
     /// The protocol's name, for messages (`HP-GL`, `Grbl`, `Marlin`, `EBB`).
     fn name(&self) -> &'static str;

@@ -35,7 +35,7 @@ pub struct Faults {
     /// How long the power stays off, ms.
     pub off_ms: u64,
     /// The plotter hangs after this many bytes, the cable still in: it answers nothing and plots
-    /// nothing more (what arrives is kept in [`SimReport::ignored`]).
+    /// nothing more (what arrives is kept in [`crate::device::SimReport::ignored`]).
     pub silent_at: Option<usize>,
     /// The plotter stops plotting after this many bytes but goes on answering: its buffer never
     /// drains and `ESC.O` reports nothing (no VIEW, no paper lever).

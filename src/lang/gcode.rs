@@ -531,6 +531,63 @@ fn arc_centre(a: Point, b: Point, r: f64, clockwise: bool) -> Option<Point> {
     Some(if left { mid + n * h } else { mid - n * h })
 }
 
+/// The lines to send before the rest of a job whose lines `before` were carried out: the modal
+/// set-up lines in force (units, distance mode…), the pen up, an absolute rapid to where the job
+/// stood and its distance mode back, the pen down (with its dwell) if it was, the feed.
+///
+/// ```
+/// use penplot::lang::gcode::resume_preamble;
+/// let d = penplot::profile::GcodeDialect::with_pens(&["M5".into()], &["M3 S30".into()]);
+/// let before: Vec<String> = ["G21", "G90", "G0 X1 Y2", "M3 S30", "G1 X5 Y2 F3000"].map(String::from).to_vec();
+/// assert_eq!(resume_preamble(&before, &d), ["G21", "G90", "M5", "G90", "G0 X5 Y2", "M3 S30", "G1 F3000"]);
+/// ```
+pub fn resume_preamble(before: &[String], dialect: &GcodeDialect) -> Vec<String> {
+    let (pen_up, pen_down) = (&dialect.pen_up, &dialect.pen_down);
+    let mut g = Interpreter::new(Some(dialect));
+    let mut down = false;
+    let mut dwell: Option<String> = None;
+    let mut setup: Vec<String> = Vec::new();
+    for u in before {
+        let line = strip(u);
+        match g.line(&line, &mut |_| {}) {
+            LineKind::Pen(d) => down = d,
+            LineKind::Words { dwell: true, .. } => dwell = Some(line),
+            LineKind::Words { modal: true, .. } => setup.push(line),
+            _ => {}
+        }
+    }
+    let st = g.state();
+    let k = st.mm_per_unit;
+    let mut out: Vec<String> = setup;
+    out.extend(pen_up.iter().cloned());
+    // The rapid in absolute terms, whatever the job's distance mode, then the mode back.
+    out.push("G90".into());
+    out.push(format!("G0 X{} Y{}", fmt_g(st.pos.x / k), fmt_g(st.pos.y / k)));
+    if !st.absolute {
+        out.push("G91".into());
+    }
+    if down {
+        out.extend(pen_down.iter().cloned());
+        if let Some(d) = dwell {
+            out.push(d);
+        }
+    }
+    if let Some(f) = st.feed {
+        out.push(format!("G1 F{}", fmt_g(f)));
+    }
+    out
+}
+
+fn fmt_g(v: f64) -> String {
+    let s = format!("{v:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

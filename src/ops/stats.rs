@@ -4,7 +4,7 @@ use crate::geom::{Drawing, Point};
 use crate::profile::Speed;
 use serde::Serialize;
 
-/// What `stats --json` prints (DESIGN §7).
+/// What `stats --json` prints (docs/commands.md).
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Stats {
     /// Number of strokes.

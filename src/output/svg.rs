@@ -1,4 +1,4 @@
-//! The SVG preview (DESIGN §7): size in mm with a matching viewBox, one Inkscape layer per pen,
+//! The SVG preview (docs/commands.md): size in mm with a matching viewBox, one Inkscape layer per pen,
 //! strokes in plot order, coordinates to 3 decimals (1 µm), optional pen-up travel.
 
 use crate::geom::{Drawing, Point};

@@ -1,4 +1,4 @@
-//! Device profiles as data (DESIGN §6): plotter language, unit, papers with their hard-clip ranges,
+//! Device profiles as data (docs/devices.md): plotter language, unit, papers with their hard-clip ranges,
 //! speeds, serial settings. Shipped profiles are compiled in from `profiles/`; users add their own in
 //! the platform config directory (`~/.config/penplot/profiles/` on Linux) or pass a path.
 
@@ -163,6 +163,27 @@ pub struct GcodeDialect {
     /// Decimals written per coordinate.
     #[serde(default = "default_decimals")]
     pub decimals: usize,
+}
+
+impl GcodeDialect {
+    /// A dialect with only pen commands (no header, footer or dwell), for reading a job's lines.
+    ///
+    /// ```
+    /// let d = penplot::profile::GcodeDialect::with_pens(&["M5".into()], &["M3 S30".into()]);
+    /// assert_eq!(d.pen_down, ["M3 S30"]);
+    /// ```
+    pub fn with_pens(pen_up: &[String], pen_down: &[String]) -> GcodeDialect {
+        GcodeDialect {
+            pen_up: pen_up.to_vec(),
+            pen_down: pen_down.to_vec(),
+            dwell_s: 0.0,
+            dwell_in_ms: false,
+            header: Vec::new(),
+            footer: Vec::new(),
+            arcs: true,
+            decimals: 3,
+        }
+    }
 }
 
 /// The kind of pen-lift servo of an EBB machine (`[ebb] servo`): the maker's `penlift` option.
@@ -545,7 +566,7 @@ impl Profile {
     /// ```
     /// let p = penplot::profile::Profile::find("hp7475a")?;
     /// assert_eq!(p.pens, 6);
-    /// // The A4 hard-clip range of DESIGN §6, in plotter units of 0.02488 mm.
+    /// // The A4 hard-clip range of docs/devices.md, in plotter units of 0.02488 mm.
     /// assert_eq!(p.paper(Some("A4"))?.x_range, [0, 11040]);
     /// assert!(penplot::profile::Profile::find("no-such-plotter").is_err());
     /// # Ok::<(), penplot::Error>(())

@@ -1,4 +1,4 @@
-//! Scene files (DESIGN §5, a contract): a TOML page of curves, fractals, wireframes, SVG files and
+//! Scene files (docs/scenes.md, a contract): a TOML page of curves, fractals, wireframes, SVG files and
 //! text turned into a [`Drawing`].
 //!
 //! Reading is one mechanism for every item: [`reader::Item`] hands out typed values by key, remembers
@@ -105,7 +105,7 @@ pub enum Geometry {
     Text(std::sync::Arc<text_item::TextItem>),
 }
 
-/// How an item is placed on the page (DESIGN §5): `transform`, then `rotate` about the item's centre,
+/// How an item is placed on the page (docs/scenes.md): `transform`, then `rotate` about the item's centre,
 /// then `size` (uniform scale to that width, about the centre), then `at` (centre moved there).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Placement {

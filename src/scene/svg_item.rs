@@ -1,4 +1,4 @@
-//! `[[svg]]` items: an SVG file drawn into the scene's page (DESIGN §5), placed like every other
+//! `[[svg]]` items: an SVG file drawn into the scene's page (docs/scenes.md), placed like every other
 //! item — `transform`, `rotate`, `size` (the width of the SVG's page, mm), `at` (where the centre of
 //! the SVG's page goes) — or, without them, at its own size with its page's corner at the page's
 //! corner. Its layers go on `pen`, `pen + 1`, … in the order the SVG gives them.

@@ -1,4 +1,4 @@
-//! `[[text]]` items: single-stroke text set at a point or along a curve (DESIGN §7a).
+//! `[[text]]` items: single-stroke text set at a point or along a curve (docs/scenes.md).
 //!
 //! Keys: `text` (required; newlines break lines), `font` (a name from `penplot fonts`, default
 //! `hershey-sans`), `size` (cap height, mm, default 5), `at` (the text's point, required unless

@@ -534,9 +534,8 @@ impl<'c> Run<'c> {
         if matches!(cmd, b'I' | b'H' | b'N' | b'@') {
             self.handshake = true;
         }
-        let text = String::from_utf8_lossy(params);
-        let first = text.split(';').next().and_then(|p| p.trim().parse().ok());
-        match (cmd, first) {
+        let first = crate::lang::hpgl::control_params(params).first().copied().flatten();
+        match (cmd, first.and_then(|t| usize::try_from(t).ok())) {
             (b'I', Some(t)) => self.xoff_threshold = t,
             (b'H', Some(t)) => self.block = t,
             _ => {}

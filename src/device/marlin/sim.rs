@@ -55,7 +55,7 @@ impl MarlinMotors {
 }
 
 /// Lines a simulated Marlin plans ahead (Marlin's `BLOCK_BUFFER_SIZE` on 8-bit boards; its command
-/// queue in front of the planner is not simulated, so fewer than [`crate::device::MARLIN_QUEUE`] are held).
+/// queue in front of the planner is not simulated, so fewer than [`super::MARLIN_QUEUE`] are held).
 pub const MARLIN_PLANNER: usize = 16;
 
 /// What a simulated Marlin did with its motors.

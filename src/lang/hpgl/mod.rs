@@ -15,6 +15,12 @@
 //! Device-control sequences (`ESC . X …`) are taken out of the stream wherever they occur, as the
 //! plotter's interface does before the parser sees the bytes.
 
+mod control;
+mod resume;
+
+pub use control::{control_params, Control, DeviceControl};
+pub use resume::resume_preamble;
+
 use super::pe::{self, PeBase, PeByte, PeNumber};
 use crate::geom::{Point, Rect};
 
@@ -294,9 +300,6 @@ const OUTPUT: &[&[u8; 2]] = &[
 /// Instructions whose parameters are not numbers: text to the label terminator.
 const TEXT: &[&[u8; 2]] = &[b"LB", b"BL", b"WD"];
 
-/// Device-control commands that take parameters, ended by `:`.
-const ESC_WITH_PARAMS: &[u8] = b"@HIMNPST";
-
 /// Where the lexer is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Lex {
@@ -314,98 +317,6 @@ enum Lex {
     Pe,
     /// In malformed data, skipping to the `;`.
     Skip,
-}
-
-/// The device-control sequence in progress.
-#[derive(Clone, Debug, Default)]
-struct Escape {
-    /// Bytes after ESC.
-    seq: Vec<u8>,
-}
-
-/// What [`DeviceControl::feed`] made of a byte.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum Control {
-    /// The byte is not part of a device-control sequence.
-    Pass,
-    /// The byte belongs to a sequence still in progress.
-    Pending,
-    /// A sequence is complete: its command letter (0 for other escapes) and parameters.
-    Complete(u8, Vec<u8>),
-}
-
-/// The device-control layer alone (`ESC . X params :`, `ESC %…`, `ESC E`): what a plotter's serial
-/// interface takes out of the stream before its buffer. The simulated plotter uses it on received
-/// bytes; [`Interpreter`] uses it on the bytes it reads.
-#[derive(Clone, Debug, Default)]
-pub struct DeviceControl {
-    esc: Option<Escape>,
-}
-
-impl DeviceControl {
-    /// A new layer, outside any sequence.
-    pub fn new() -> DeviceControl {
-        DeviceControl::default()
-    }
-
-    /// Whether a sequence is in progress.
-    pub fn active(&self) -> bool {
-        self.esc.is_some()
-    }
-
-    /// Forgets a sequence in progress (a power cycle).
-    pub fn reset(&mut self) {
-        self.esc = None;
-    }
-
-    /// Takes one byte.
-    ///
-    /// ```
-    /// use penplot::lang::hpgl::{Control, DeviceControl};
-    /// let mut dc = DeviceControl::new();
-    /// let got: Vec<Control> = b"\x1b.I81;;17:P".iter().map(|&b| dc.feed(b)).collect();
-    /// assert_eq!(got[9], Control::Complete(b'I', b"81;;17".to_vec()));
-    /// assert_eq!(got[10], Control::Pass);
-    /// ```
-    pub fn feed(&mut self, b: u8) -> Control {
-        let Some(e) = self.esc.as_mut() else {
-            if b == 0x1b {
-                self.esc = Some(Escape::default());
-                return Control::Pending;
-            }
-            return Control::Pass;
-        };
-        e.seq.push(b);
-        let seq = &e.seq;
-        let done = match seq[0] {
-            b'.' if seq.len() == 1 => None,
-            b'.' if seq.len() == 2 && !ESC_WITH_PARAMS.contains(&seq[1].to_ascii_uppercase()) => {
-                Some((seq[1].to_ascii_uppercase(), Vec::new()))
-            }
-            b'.' if seq.len() == 2 => None,
-            b'.' if b == b':' || seq.len() > 40 => {
-                let end = if b == b':' { seq.len() - 1 } else { seq.len() };
-                Some((seq[1].to_ascii_uppercase(), seq[2..end].to_vec()))
-            }
-            b'.' => None,
-            // PCL: `ESC % [-]digits letter`, `ESC E` and other two-byte escapes.
-            b'%' if seq.len() == 1 || b.is_ascii_digit() || b == b'-' => {
-                if seq.len() > 12 {
-                    Some((0, Vec::new()))
-                } else {
-                    None
-                }
-            }
-            _ => Some((0, Vec::new())),
-        };
-        match done {
-            Some((cmd, params)) => {
-                self.esc = None;
-                Control::Complete(cmd, params)
-            }
-            None => Control::Pending,
-        }
-    }
 }
 
 /// The pen-moving parts of an `IN` or `DF`, and what `abort` restores.
