@@ -1,19 +1,15 @@
 //! The real binary, run as a user runs it: the README's commands, the rectangle-and-circle check of
 //! issue #2 through stats, SVG and HP-GL, and bad input.
 
+mod common;
+
+use common::{run, write};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_penplot"))
-}
-
-fn run(args: &[&str], dir: &Path) -> Output {
-    bin().args(args).current_dir(dir).output().expect("run penplot")
 }
 
 fn tmp() -> tempfile::TempDir {
@@ -41,12 +37,6 @@ center = [220, 100]
 radius = 30
 pen = 2
 "#;
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
 
 /// Total length of every `<polyline points="…">` in an SVG, parsed independently of the writer.
 fn svg_length(svg: &str) -> (f64, usize) {

@@ -12,6 +12,9 @@
 //!   end in one-line errors of the right kind, with the pen raised where the link allows;
 //! - Ctrl-C stops with the pen up and the carriage home, and a resume finishes without a gap.
 
+// Pseudo-terminals stand for the serial link: Unix only.
+#![cfg(unix)]
+
 use penplot::device::{
     stream_ebb_units, EbbFaults, EbbOptions, EbbReport, EbbSim, EbbSimReport, Monitor, PlotJob,
 };

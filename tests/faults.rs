@@ -6,6 +6,9 @@
 //! the runs drew — must hold every segment sent, nothing that was not sent, and nothing drawn twice
 //! beyond what a buffer holds.
 
+// Pseudo-terminals stand for the serial link: Unix only.
+#![cfg(unix)]
+
 use penplot::device::grbl::{stream_grbl_units, GrblOptions, GRBL_PLANNER, GRBL_SEGMENTS};
 use penplot::device::marlin::{stream_marlin_units, MARLIN_QUEUE};
 use penplot::device::{

@@ -13,6 +13,9 @@
 //! compiler or make) each test prints one line saying why and passes; where it should build and
 //! does not, the tests fail.
 
+// Pseudo-terminals stand for the serial link: Unix only.
+#![cfg(unix)]
+
 use serialport::{SerialPort, TTYPort};
 use std::io::{Read, Write};
 use std::os::fd::{AsRawFd, FromRawFd, IntoRawFd, OwnedFd};

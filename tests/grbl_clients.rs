@@ -6,6 +6,9 @@
 //! `raw_input`), made to a copy, its protocol untouched. Every stroke of the demo's G-code must be
 //! on the simulator's sheet, as the G-code draws it.
 
+// Pseudo-terminals stand for the serial link: Unix only.
+#![cfg(unix)]
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 

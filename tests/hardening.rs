@@ -2,12 +2,12 @@
 //! the library where the class is a library rule) on inputs written here, and checks the behaviour
 //! with an independent measure (plotter-unit ranges, circle geometry, exact counts, byte identity).
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn run(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_penplot")).args(args).current_dir(dir).output().expect("run penplot")
-}
+use common::{run, write};
+
+use std::path::Path;
+use std::process::Output;
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
@@ -16,10 +16,6 @@ fn stderr(o: &Output) -> String {
 fn json(o: &Output) -> serde_json::Value {
     assert!(o.status.success(), "{}", stderr(o));
     serde_json::from_slice(&o.stdout).expect("stats --json prints JSON")
-}
-
-fn write(dir: &Path, name: &str, text: &str) {
-    std::fs::write(dir.join(name), text).unwrap();
 }
 
 /// An SVG page of `w` × `h` mm with a rectangle on its border.
@@ -34,7 +30,7 @@ fn fit_without_a_device_fits_the_default_plotters_paper() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     // A drawing twice the size of A4: fitted onto the 7475A's A4 paper, nothing may be clipped.
-    write(d, "big.svg", &page_rect_svg(594.0, 420.0));
+    write(d, "big.svg", page_rect_svg(594.0, 420.0));
     let o = run(&["convert", "big.svg", "--fit", "-o", "out.hpgl"], d);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains("clipped"), "{}", stderr(&o));
@@ -115,7 +111,7 @@ fn svg_text_in_generic_families_is_drawn() {
         write(
             d,
             &format!("{name}.svg"),
-            &format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"100mm\" height=\"50mm\" viewBox=\"0 0 100 50\"><text x=\"10\" y=\"30\"{family} font-size=\"10\">Hi</text></svg>"),
+            format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"100mm\" height=\"50mm\" viewBox=\"0 0 100 50\"><text x=\"10\" y=\"30\"{family} font-size=\"10\">Hi</text></svg>"),
         );
         let o = run(&["stats", &format!("{name}.svg"), "--json"], d);
         let v = json(&o);
@@ -128,9 +124,9 @@ fn svg_text_in_generic_families_is_drawn() {
 fn batch_conversion_names_files_and_never_overwrites_an_input() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    write(d, "a.svg", &page_rect_svg(100.0, 100.0));
+    write(d, "a.svg", page_rect_svg(100.0, 100.0));
     // A drawing the default plotter's paper cannot hold: a clip warning, which must name its file.
-    write(d, "b.svg", &page_rect_svg(600.0, 600.0));
+    write(d, "b.svg", page_rect_svg(600.0, 600.0));
     let o = run(&["convert", "a.svg", "b.svg", "-o", "out/"], d);
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
@@ -164,9 +160,9 @@ fn a_pen_the_device_lacks_never_reaches_it() {
             "[page]\nsize = \"a4\"\nlandscape = true\n[[curve]]\ntype = \"circle\"\ncenter = [50, 50]\nradius = 10\npen = {pen}\n[[wireframe]]\nmodel = \"cube\"\nhidden = \"{hidden}\"\nsize = 40\npen = {pen}\n"
         )
     };
-    write(d, "p6.toml", &scene(6, "remove"));
-    write(d, "p7.toml", &scene(7, "remove"));
-    write(d, "p6dashed.toml", &scene(6, "dashed"));
+    write(d, "p6.toml", scene(6, "remove"));
+    write(d, "p7.toml", scene(7, "remove"));
+    write(d, "p6dashed.toml", scene(6, "dashed"));
     let o = run(&["render", "p6.toml", "-o", "p6.hpgl"], d);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(String::from_utf8(std::fs::read(d.join("p6.hpgl")).unwrap()).unwrap().contains("SP6;"));
@@ -203,7 +199,7 @@ fn stats_of_plotter_files_keep_the_drawings_position() {
 fn no_optimize_keeps_file_order_across_kinds_and_svg_items_are_placed() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    write(d, "art.svg", &page_rect_svg(100.0, 50.0));
+    write(d, "art.svg", page_rect_svg(100.0, 50.0));
     write(
         d,
         "order.toml",
@@ -235,7 +231,7 @@ fn no_optimize_keeps_file_order_across_kinds_and_svg_items_are_placed() {
 fn standard_output_and_missing_extensions() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    write(d, "a.svg", &page_rect_svg(100.0, 100.0));
+    write(d, "a.svg", page_rect_svg(100.0, 100.0));
     for cmd in ["preview", "convert"] {
         let o = run(&[cmd, "a.svg", "-o", "-"], d);
         assert!(o.status.success(), "{cmd}: {}", stderr(&o));
@@ -298,7 +294,7 @@ fn scene_files_stay_in_the_scenes_folder_unless_allowed() {
     let tmp = tempfile::tempdir().unwrap();
     let (outer, inner) = (tmp.path(), tmp.path().join("scene"));
     std::fs::create_dir(&inner).unwrap();
-    write(outer, "art.svg", &page_rect_svg(10.0, 10.0));
+    write(outer, "art.svg", page_rect_svg(10.0, 10.0));
     write(&inner, "s.toml", "[page]\nsize = \"a4\"\n[[svg]]\nfile = \"../art.svg\"\n");
     let o = run(&["stats", "s.toml", "--json"], &inner);
     assert_eq!(o.status.code(), Some(1));
@@ -375,7 +371,7 @@ fn time_left_adds_the_line_bound_and_the_pen_bound_parts_of_a_plot() {
 fn plot_fits_onto_the_devices_paper_when_asked() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    write(d, "big.svg", &page_rect_svg(594.0, 420.0));
+    write(d, "big.svg", page_rect_svg(594.0, 420.0));
     let o = run(
         &["plot", "big.svg", "--device", "hp7475a", "--fit", "--simulate", "sheet.svg", "--speed", "50"],
         d,

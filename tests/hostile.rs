@@ -4,6 +4,9 @@
 //! The inputs are generated here, one class of the hardening issue each (budgets before the work,
 //! readers that cannot block, nothing absurd reaching a writer, options and profiles validated).
 
+// Pseudo-terminals stand for the serial link: Unix only.
+#![cfg(unix)]
+
 use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Stdio};

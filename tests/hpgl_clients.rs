@@ -9,6 +9,9 @@
 //! Replies are read until the number of carriage returns expected has come (bounded by a
 //! deadline only so a missing reply fails instead of hanging); nothing waits on a sleep.
 
+// Pseudo-terminals stand for the serial link: Unix only.
+#![cfg(unix)]
+
 mod common;
 
 use penplot::device::{hp7475a_scaling_points, Motors, SimConfig, SimReport, Simulator};

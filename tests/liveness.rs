@@ -4,6 +4,9 @@
 //! answers but takes nothing, is still found (a device error, exit code 3), with the pen lifted and
 //! put away as far as the link allows.
 
+// Pseudo-terminals stand for the serial link: Unix only.
+#![cfg(unix)]
+
 use penplot::device::{
     stream_units, Faults, Flow, Motors, Pace, PlotJob, Recorder, SimConfig, Simulator, StreamOptions,
 };

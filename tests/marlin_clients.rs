@@ -5,6 +5,9 @@
 //! demo's G-code with its own line numbers and checksums (`M110 N-1` first). Every stroke must
 //! be on the simulator's sheet, as the G-code draws it.
 
+// Pseudo-terminals stand for the serial link: Unix only.
+#![cfg(unix)]
+
 mod common;
 
 use common::root;

@@ -3,6 +3,9 @@
 //! and what its steps drew, how long its own clock says it took and how fast each motor stepped
 //! are checked against the job, the plot-time model and the profile.
 
+// Pseudo-terminals stand for the serial link: Unix only.
+#![cfg(unix)]
+
 use penplot::device::{stream_units, Motors, PlotJob, SimConfig, SimReport, Simulator, StreamOptions};
 use penplot::input::parse_hpgl;
 use penplot::profile::Profile;

@@ -3,13 +3,13 @@
 //! its own font and label origins), against the label geometry of the HP manuals, and for the one
 //! model of the font that the preview, the reader and the simulated plotter share.
 
-use penplot::geom::Point;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn run(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_penplot")).args(args).current_dir(dir).output().expect("run penplot")
-}
+use common::{run, write};
+
+use penplot::geom::Point;
+use std::path::Path;
+use std::process::{Command, Output};
 
 fn ok(o: &Output) -> String {
     let e = String::from_utf8_lossy(&o.stderr).into_owned();
@@ -23,12 +23,6 @@ fn one_line_error(o: &Output, code: i32) -> String {
     assert_eq!(e.trim_end().lines().count(), 1, "{e}");
     assert!(!e.contains("panicked"), "{e}");
     e
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
 }
 
 const EMPTY: [f64; 4] = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];

@@ -3,6 +3,9 @@
 //! SIGINT, SIGTERM, SIGHUP, repeated — lifts the pen. Each test is one class, run through the
 //! release binary under a memory cap and a time limit.
 
+// Pseudo-terminals stand for the serial link: Unix only.
+#![cfg(unix)]
+
 mod common;
 
 use common::{root, run_capped, write};

@@ -1,5 +1,8 @@
 //! Streaming HP-GL over a real pseudo-terminal to the simulated plotter.
 
+// Pseudo-terminals stand for the serial link: Unix only.
+#![cfg(unix)]
+
 use penplot::device::{stream_hpgl, SimConfig, Simulator, StreamOptions};
 use penplot::input::parse_hpgl;
 use serialport::{SerialPort, TTYPort};

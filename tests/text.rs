@@ -1,24 +1,20 @@
 //! Single-stroke text (issue #19): the fonts against their raw JHF data, `[[text]]` placement by
 //! hand, SVG `<text>`, the `text` and `fonts` commands on the real binary, and bad input.
 
+mod common;
+
+use common::{run, write};
+
 use penplot::geom::{Point, Rect};
 use penplot::input::svg::TextMode;
 use penplot::input::{read_svg, SvgOptions};
 use penplot::text::{layout, layout_on_path, Align, Anchor, Face, TextStyle};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_penplot"))
-}
-
-fn run(args: &[&str], dir: &Path) -> Output {
-    bin().args(args).current_dir(dir).output().expect("run penplot")
-}
 
 fn run_stdin(args: &[&str], dir: &Path, input: &[u8]) -> Output {
     use std::io::Write;
-    let mut child = bin()
+    let mut child = Command::new(common::bin())
         .args(args)
         .current_dir(dir)
         .stdin(Stdio::piped())
@@ -42,12 +38,6 @@ fn tmp() -> tempfile::TempDir {
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
 }
 
 /// An error is one line on stderr with the exit code expected, and no panic.
@@ -291,7 +281,7 @@ fn bad_text_items_are_one_line_errors_naming_the_key() {
         ("text = \"x\"\nat = [1e9, 1]", &["at"]),
     ];
     for (body, wanted) in cases {
-        let s = write(dir.path(), "bad.toml", &format!("[[text]]\n{body}\n"));
+        let s = write(dir.path(), "bad.toml", format!("[[text]]\n{body}\n"));
         let o = run(&["render", s.to_str().unwrap(), "-o", "out.svg"], dir.path());
         let e = one_line_error(&o, 1);
         assert!(e.contains("bad.toml:"), "{body}: {e}");
@@ -306,7 +296,7 @@ fn bad_text_items_are_one_line_errors_naming_the_key() {
 fn a_ten_megabyte_label_is_refused_in_one_line() {
     let dir = tmp();
     let big = "x".repeat(10 << 20);
-    let s = write(dir.path(), "big.toml", &format!("[[text]]\ntext = \"{big}\"\nat = [1, 1]\n"));
+    let s = write(dir.path(), "big.toml", format!("[[text]]\ntext = \"{big}\"\nat = [1, 1]\n"));
     let o = run(&["render", s.to_str().unwrap(), "-o", "out.svg"], dir.path());
     let e = one_line_error(&o, 1);
     assert!(e.contains("big.toml:2") && e.contains("longer than the 1000000"), "{e}");
@@ -333,13 +323,13 @@ fn svg_text_cut_into_thousands_of_tspans_is_refused_before_layout() {
     let p = write(
         dir.path(),
         "spans.svg",
-        &page(&format!("\n<text x=\"1\" y=\"10\" font-size=\"2\">{body}</text>")),
+        page(&format!("\n<text x=\"1\" y=\"10\" font-size=\"2\">{body}</text>")),
     );
     let e = one_line_error(&run(&["convert", p.to_str().unwrap(), "-o", "out.svg"], dir.path()), 1);
     assert!(e.contains("spans.svg:2") && e.contains("tspans"), "{e}");
     // The same letters as lines of their own (each tspan positioned) are fine.
     let body: String = (0..4000).map(|i| format!("<tspan x=\"1\" y=\"{}\">a</tspan>", i % 90 + 5)).collect();
-    let p = write(dir.path(), "lines.svg", &page(&format!("<text font-size=\"2\">{body}</text>")));
+    let p = write(dir.path(), "lines.svg", page(&format!("<text font-size=\"2\">{body}</text>")));
     let o = run(&["convert", p.to_str().unwrap(), "-o", "out.svg"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
 }
@@ -383,7 +373,7 @@ fn svg_text_through_the_binary_is_centred_too() {
     let p = write(
         dir.path(),
         "t.svg",
-        &page(r#"<text x="100" y="50" font-size="30" text-anchor="middle">HHH</text>"#),
+        page(r#"<text x="100" y="50" font-size="30" text-anchor="middle">HHH</text>"#),
     );
     let o = run(&["stats", p.to_str().unwrap(), "--json"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
@@ -511,7 +501,7 @@ fn text_command_refuses_bad_flags_in_one_line() {
 #[test]
 fn convert_text_flag() {
     let dir = tmp();
-    let p = write(dir.path(), "t.svg", &page(r#"<text x="10" y="50" font-size="30">H</text>"#));
+    let p = write(dir.path(), "t.svg", page(r#"<text x="10" y="50" font-size="30">H</text>"#));
     let o = run(&["convert", p.to_str().unwrap(), "-o", "a.svg", "--text", "stroke"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(polylines(&std::fs::read_to_string(dir.path().join("a.svg")).unwrap()).len(), 3);
@@ -565,10 +555,10 @@ fn fonts_command_lists_every_face() {
 
 #[test]
 fn help_lists_the_text_commands() {
-    let o = bin().arg("--help").output().unwrap();
+    let o = Command::new(common::bin()).arg("--help").output().unwrap();
     let help = String::from_utf8_lossy(&o.stdout);
     assert!(help.contains("text") && help.contains("fonts"), "{help}");
-    let o = bin().args(["text", "--help"]).output().unwrap();
+    let o = Command::new(common::bin()).args(["text", "--help"]).output().unwrap();
     let help = String::from_utf8_lossy(&o.stdout);
     for flag in ["--font", "--size", "--align", "--slant", "--letter-spacing", "--line-spacing"] {
         assert!(help.contains(flag), "{flag}");

@@ -384,7 +384,7 @@ pub fn stream_units(
     }
     rep.min_free = size;
     // The model, before any plot data is buffered (OI answers only after what precedes it).
-    link.send(b"OI;")?;
+    link.send(crate::lang::hpgl::ASK_MODEL)?;
     match link.line(opts.reply_timeout) {
         Ok(m) => {
             let m = m.trim().to_string();
@@ -416,7 +416,7 @@ pub fn stream_units(
         link.patience = opts.reply_timeout;
         let _ = link.send(b"\x1b.K");
         std::thread::sleep(Duration::from_millis(50));
-        let _ = link.send(b"PU;SP0;");
+        let _ = link.send(crate::lang::hpgl::PUT_PEN_AWAY);
         return Err(e);
     }
     monitor.confirmed(first + units.len().saturating_sub(preamble));
@@ -781,7 +781,7 @@ pub fn stream_hpgl(
 /// units. Drum plotters such as the 7585B report the sheet actually loaded.
 pub fn query_hard_clip(port: &mut dyn ReadWrite, timeout: Duration) -> Result<([i64; 2], [i64; 2])> {
     let mut link = HpLink::new(port);
-    link.send(b"OH;")?;
+    link.send(crate::lang::hpgl::ASK_HARD_CLIP)?;
     let line = link.line(timeout)?;
     let v: Vec<i64> = line.split(',').filter_map(|s| s.trim().parse().ok()).collect();
     if v.len() != 4 || v[0] >= v[2] || v[1] >= v[3] {

@@ -28,6 +28,13 @@ use crate::geom::{Point, Rect};
 /// still consumed).
 pub const MAX_LABEL: usize = 65_536;
 
+/// What ends every interrupted plot: the pen lifted and put away (`PU;SP0;`).
+pub const PUT_PEN_AWAY: &[u8] = b"PU;SP0;";
+/// The output instruction asking the plotter's model (`OI`).
+pub const ASK_MODEL: &[u8] = b"OI;";
+/// The output instruction asking the hard-clip limits (`OH`).
+pub const ASK_HARD_CLIP: &[u8] = b"OH;";
+
 /// What the bytes fed to an [`Interpreter`] do.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Event<'a> {
