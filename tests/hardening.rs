@@ -386,3 +386,26 @@ fn plot_fits_onto_the_devices_paper_when_asked() {
         .iter()
         .all(|p| (0.0..=11040.0).contains(&p.x) && (0.0..=7721.0).contains(&p.y)));
 }
+
+/// draw.io writes formatted labels as HTML in a `foreignObject`, with a fallback text beside it in
+/// a `<switch>`: the HTML is not drawn, the fallback is, and the user is told so.
+#[test]
+fn a_foreign_object_label_is_reported_not_silently_replaced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let svg = r#"<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="50mm" viewBox="0 0 100 50">
+<rect x="5" y="5" width="90" height="40" fill="none" stroke="black"/>
+<switch><foreignObject x="10" y="10" width="80" height="30" requiredFeatures="http://www.w3.org/TR/SVG11/feature#Extensibility"><div xmlns="http://www.w3.org/1999/xhtml"><font style="font-size: 12px">Hello</font></div></foreignObject>
+<text x="50" y="30" text-anchor="middle" font-size="6">[Not supported by viewer]</text></switch></svg>"#;
+    write(d, "drawio.svg", svg);
+    let o = run(&["stats", "drawio.svg", "--json"], d);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    let w: Vec<&str> = err.lines().filter(|l| l.contains("foreignObject")).collect();
+    assert_eq!(w.len(), 1, "{err}");
+    assert!(w[0].contains("drawio.svg: 1 foreignObject element(s)") && w[0].contains("fallback"), "{err}");
+    // A plain SVG says nothing of the kind.
+    write(d, "plain.svg", page_rect_svg(100.0, 50.0));
+    let o = run(&["stats", "plain.svg", "--json"], d);
+    assert!(!stderr(&o).contains("foreignObject"), "{}", stderr(&o));
+}

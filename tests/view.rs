@@ -681,3 +681,21 @@ fn a_device_name_of_markup_is_served_escaped_to_the_page() {
     assert!(page.contains("${esc(d.device)}"), "the summary escapes the device's name");
     assert!(!page.contains("${d.device}"));
 }
+
+/// A drawing beyond the paper is counted on the page, not only drawn past the dashed line; the
+/// tolerance field names no scene for an SVG.
+#[test]
+fn the_page_counts_what_lies_beyond_the_paper() {
+    let tmp = tempfile::tempdir().unwrap();
+    // 400 mm wide: past an A4 7475A's plottable area; one line inside, one beyond its right edge.
+    let svg = r#"<svg xmlns="http://www.w3.org/2000/svg" width="400mm" height="100mm" viewBox="0 0 400 100"><path d="M100 10 L150 10" stroke="black"/><path d="M20 50 L390 50" stroke="black"/></svg>"#;
+    std::fs::write(tmp.path().join("wide.svg"), svg).unwrap();
+    let v = view(&["wide.svg", "--device", "hp7475a"], tmp.path());
+    let (_, page) = get(&v.url, "/");
+    assert!(page.contains("beyond the paper's plottable area") && !page.contains("placeholder=\"scene\""));
+    let d = json(&get(&v.url, "/drawing.json?ready=1").1);
+    assert_eq!(d["outside"], 1, "{}", d["clip"]);
+    // With --fit (the page's fit box) nothing is beyond it.
+    let d = json(&get(&v.url, "/drawing.json?ready=1&fit=1").1);
+    assert_eq!(d["outside"], 0);
+}

@@ -142,7 +142,7 @@ pub fn read_svg(
     let text = std::str::from_utf8(data).map_err(|e| {
         Error::input(format!("{name}: not UTF-8 text at byte {} (is it an SVG file?)", e.valid_up_to()))
     })?;
-    let (text, layers, image_elements) = mark_layers(text, name)?;
+    let (text, layers, image_elements, foreign_objects) = mark_layers(text, name)?;
     let text = fixups::nested_svg_transforms(&text).unwrap_or(text);
     let empty_clips = fixups::empty_clip_paths(&text);
     let mut uopt = usvg::Options::default();
@@ -216,6 +216,13 @@ pub fn read_svg(
         ctx.report.warnings.push(format!(
             "{name}: {} mask(s) drawn as clips by their shapes' areas: their gradients, strokes, images or translucent groups are not followed exactly",
             painting.masks_approximated
+        ));
+    }
+    if foreign_objects > 0 {
+        // draw.io writes its formatted labels as HTML in a foreignObject, with a fallback text
+        // (the label, or "[Not supported by viewer]") beside it in a <switch>.
+        ctx.report.warnings.push(format!(
+            "{name}: {foreign_objects} foreignObject element(s) (HTML content, as draw.io writes formatted labels) not drawn; their fallback text, if any, is drawn instead: turn off formatted text in the drawing, or convert the labels to SVG text before plotting"
         ));
     }
     if painting.empty_clips + empty_clips > 0 {
@@ -391,7 +398,9 @@ struct LayerGroup {
 
 /// Finds the top-level Inkscape layers and gives each an id usvg will keep (usvg keeps every `<g>`
 /// with its id), returning the edited text, and counts the `<image>` elements.
-fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>, usize)> {
+/// Inkscape's layers given ids, with the `<image>` and `<foreignObject>` elements counted (neither
+/// is drawn).
+fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>, usize, usize)> {
     // The XML parser and usvg's converter both recurse per level: refuse nesting that would
     // exhaust the stack, before either runs.
     if let Some(depth) = nesting_over(text.as_bytes(), MAX_DEPTH) {
@@ -431,9 +440,11 @@ fn mark_layers(text: &str, name: &str) -> Result<(String, Vec<LayerGroup>, usize
         last = pos;
     }
     out.push_str(&text[last..]);
-    let images = root.descendants().filter(|n| n.is_element() && n.tag_name().name() == "image").count();
+    let count =
+        |tag: &str| root.descendants().filter(|n| n.is_element() && n.tag_name().name() == tag).count();
+    let (images, foreign) = (count("image"), count("foreignObject"));
     check_text_work(&root, name)?;
-    Ok((out, layers, images))
+    Ok((out, layers, images, foreign))
 }
 
 /// The most work text layout may cost, in characters × styled pieces of one run (a run: the

@@ -703,14 +703,28 @@ pub fn drawing_json(drawing: &Drawing, input: &str, opts: &Options, warnings: &[
     use serde_json::{json, Value};
     use std::fmt::Write as _;
     let device = crate::job::device(opts)?;
-    let clip = match &device {
+    let clip_rect = match &device {
         Some(p) => {
             let paper = p.paper_for_page(opts.paper.as_deref(), drawing.page)?;
-            let r = crate::profile::PlotterMap::new(p, paper, drawing.page).clip_rect();
-            json!([r.min.x, r.min.y, r.max.x, r.max.y])
+            Some(crate::profile::PlotterMap::new(p, paper, drawing.page).clip_rect())
         }
-        None => Value::Null,
+        None => None,
     };
+    let clip = clip_rect.map_or(Value::Null, |r| json!([r.min.x, r.min.y, r.max.x, r.max.y]));
+    // The segments the plotter cannot draw whole: an end beyond its hard-clip area (they would be
+    // cut), counted so the page can say so rather than only show them past the dashed line.
+    let outside = clip_rect.map_or(0, |r| {
+        let within = |p: &crate::geom::Point| {
+            p.x >= r.min.x - 1e-9 && p.x <= r.max.x + 1e-9 && p.y >= r.min.y - 1e-9 && p.y <= r.max.y + 1e-9
+        };
+        drawing
+            .layers
+            .iter()
+            .flat_map(|l| &l.paths)
+            .flat_map(|p| p.points.windows(2))
+            .filter(|w| !(within(&w[0]) && within(&w[1])))
+            .count()
+    });
     let total = crate::job::stats(sent, opts)?;
     let mut layers = String::new();
     let mut prev: Option<crate::geom::Point> = None;
@@ -762,6 +776,7 @@ pub fn drawing_json(drawing: &Drawing, input: &str, opts: &Options, warnings: &[
         "input": input,
         "page": [drawing.page.width, drawing.page.height],
         "clip": clip,
+        "outside": outside,
         "device": device.as_ref().map(|p| p.name.clone()),
         "paper": opts.paper,
         "tolerance": opts.tolerance,
