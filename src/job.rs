@@ -56,6 +56,9 @@ pub struct Options {
     /// Filled SVG shapes hide what they cover, in paint order (`--occlude`); for a scene, the
     /// default of its `[[svg]]` items.
     pub occlude: bool,
+    /// Cut what lies beyond the paper's plottable area (`--clip`); without it such a drawing is
+    /// refused, on every device, with the ways to make it fit.
+    pub clip: bool,
 }
 
 impl Default for Options {
@@ -76,6 +79,7 @@ impl Default for Options {
             text: Default::default(),
             dashes: Default::default(),
             occlude: false,
+            clip: false,
         }
     }
 }
@@ -310,6 +314,39 @@ fn paper_mm(p: &Profile) -> crate::geom::Point {
     )
 }
 
+/// One policy for every device: a drawing with segments beyond the paper's plottable area is
+/// refused with the ways to make it fit (`--fit`, a larger `--paper`), or, with `--clip`, cut to
+/// it and said so. Segments within half a plotter unit of the edge are inside (the writers round
+/// to units).
+fn within_paper<'a>(
+    drawing: &'a Drawing,
+    map: &PlotterMap,
+    paper: &str,
+    profile: &Profile,
+    opts: &Options,
+    warnings: &mut Vec<String>,
+) -> Result<std::borrow::Cow<'a, Drawing>> {
+    let rect = map.clip_rect();
+    let outside = ops::clip::count_outside(drawing, &rect, 0.5 * profile.unit_mm);
+    if outside == 0 {
+        return Ok(std::borrow::Cow::Borrowed(drawing));
+    }
+    let (w, h) = (rect.max.x - rect.min.x, rect.max.y - rect.min.y);
+    if !opts.clip {
+        return Err(Error::input(format!(
+            "{outside} segment(s) lie beyond the {paper} paper's plottable area of {} ({w:.0} × {h:.0} mm): give --fit to scale the drawing onto it, a larger --paper (see `penplot devices`), or --clip to cut what lies beyond",
+            profile.name
+        )));
+    }
+    let mut cut = drawing.clone();
+    ops::clip::clip_drawing(&mut cut, &rect);
+    warnings.push(format!(
+        "{outside} segment(s) beyond the {paper} paper's plottable area of {} were cut (--clip)",
+        profile.name
+    ));
+    Ok(std::borrow::Cow::Owned(cut))
+}
+
 /// What a writer's report says to the user: segments clipped at the paper's hard-clip area.
 /// (Strokes left out as smaller than one step of the device are counted in the report but not
 /// warned about: they draw nothing a pen could show, and saying so for every drawing is noise.)
@@ -403,6 +440,8 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
             profile.name
         ))),
         Language::Hpgl | Language::Hpgl2 => {
+            let mut policy = Vec::new();
+            let drawing = &*within_paper(drawing, &map, &paper.name, &profile, opts, &mut policy)?;
             // (bytes, clipped segments, dropped strokes, labels drawn as strokes)
             let (bytes, clipped, dropped, as_strokes) = if profile.language == Language::Hpgl2 {
                 let base = if opts.pe_base32 { output::PeBase::B32 } else { output::PeBase::B64 };
@@ -412,7 +451,8 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
                 let (text, r) = output::write_hpgl(drawing, &profile, &map);
                 (text.into_bytes(), r.clipped_segments, r.dropped_strokes, r.labels_as_strokes)
             };
-            let mut w = writer_warnings(clipped, dropped, &paper.name, &profile);
+            let mut w = policy;
+            w.extend(writer_warnings(clipped, dropped, &paper.name, &profile));
             w.extend(label_warning(as_strokes, &paper.name));
             Ok((bytes, w))
         }
@@ -458,8 +498,11 @@ pub fn to_gcode(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<Strin
     }
     let paper = profile.paper_for_page(opts.paper.as_deref(), drawing.page)?;
     let map = PlotterMap::new(&profile, paper, drawing.page);
+    let mut w = Vec::new();
+    let drawing = &*within_paper(drawing, &map, &paper.name, &profile, opts, &mut w)?;
     let (text, r) = output::gcode::write_gcode_report(drawing, &profile, &map, opts.arcs);
-    Ok((text.into_bytes(), writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile)))
+    w.extend(writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile));
+    Ok((text.into_bytes(), w))
 }
 
 /// EBB commands for a drawing on an EBB device (AxiDraw), planned on the host
@@ -470,7 +513,12 @@ pub fn to_ebb_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resul
     }
     let paper = profile.paper_for_page(opts.paper.as_deref(), drawing.page)?;
     let map = PlotterMap::new(profile, paper, drawing.page);
-    output::ebb::write_ebb(drawing, profile, paper, &map)
+    let mut w = Vec::new();
+    let drawing = &*within_paper(drawing, &map, &paper.name, profile, opts, &mut w)?;
+    let mut job = output::ebb::write_ebb(drawing, profile, paper, &map)?;
+    w.append(&mut job.warnings);
+    job.warnings = w;
+    Ok(job)
 }
 
 /// Renders a drawing into the bytes of the format `out` names.

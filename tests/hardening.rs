@@ -125,9 +125,16 @@ fn batch_conversion_names_files_and_never_overwrites_an_input() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     write(d, "a.svg", page_rect_svg(100.0, 100.0));
-    // A drawing the default plotter's paper cannot hold: a clip warning, which must name its file.
+    // A drawing the default plotter's paper cannot hold: refused, naming its file, while the batch
+    // goes on; cut when asked, with a warning that names its file.
     write(d, "b.svg", page_rect_svg(600.0, 600.0));
     let o = run(&["convert", "a.svg", "b.svg", "-o", "out/"], d);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.lines().any(|l| l.contains("b.svg") && l.contains("--fit")), "{err}");
+    assert!(!err.lines().any(|l| l.contains("a.svg") && l.contains("error")), "{err}");
+    assert!(d.join("out/a.hpgl").exists() && !d.join("out/b.hpgl").exists(), "{err}");
+    let o = run(&["convert", "a.svg", "b.svg", "-o", "out2/", "--clip"], d);
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
     let warnings: Vec<&str> = err.lines().filter(|l| l.contains("warning")).collect();

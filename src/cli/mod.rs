@@ -585,6 +585,9 @@ struct DeviceArgs {
     /// Paper of the device (default: the profile's first).
     #[arg(long, value_name = "P")]
     paper: Option<String>,
+    /// Cut what lies beyond the paper's plottable area (without it, such a drawing is refused).
+    #[arg(long)]
+    clip: bool,
 }
 
 /// `--allow-outside-files`, a global flag, set once by `main`.

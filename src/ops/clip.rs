@@ -17,6 +17,26 @@ pub fn clip_drawing(drawing: &mut Drawing, rect: &Rect) -> usize {
     cut
 }
 
+/// The segments of `drawing`'s strokes with an end beyond `rect` (by more than `eps`): what a
+/// plotter with that hard-clip area could not draw whole.
+///
+/// ```
+/// use penplot::geom::{Drawing, PageSize, Point, Polyline, Rect};
+/// let mut d = Drawing::new(PageSize::new(100.0, 100.0));
+/// d.add(1, Polyline::new(vec![Point::new(10.0, 10.0), Point::new(20.0, 10.0), Point::new(200.0, 10.0)]));
+/// let r = Rect::from_corners(Point::ZERO, Point::splat(100.0));
+/// assert_eq!(penplot::ops::clip::count_outside(&d, &r, 1e-6), 1);
+/// ```
+pub fn count_outside(drawing: &Drawing, rect: &Rect, eps: f64) -> usize {
+    drawing
+        .layers
+        .iter()
+        .flat_map(|l| &l.paths)
+        .flat_map(|p| p.points.windows(2))
+        .filter(|w| !(rect.contains(w[0], eps) && rect.contains(w[1], eps)))
+        .count()
+}
+
 /// Clips one stroke to `rect`, pushing the pieces inside to `out`; returns the number of segments that
 /// were cut or dropped.
 pub fn clip_polyline(path: &Polyline, rect: &Rect, out: &mut Vec<Polyline>) -> usize {

@@ -713,19 +713,10 @@ pub fn drawing_json(drawing: &Drawing, input: &str, opts: &Options, warnings: &[
     let clip = clip_rect.map_or(Value::Null, |r| json!([r.min.x, r.min.y, r.max.x, r.max.y]));
     // The segments the plotter cannot draw whole: an end beyond its hard-clip area (they would be
     // cut), counted so the page can say so rather than only show them past the dashed line.
-    let outside = clip_rect.map_or(0, |r| {
-        let within = |p: &crate::geom::Point| {
-            p.x >= r.min.x - 1e-9 && p.x <= r.max.x + 1e-9 && p.y >= r.min.y - 1e-9 && p.y <= r.max.y + 1e-9
-        };
-        drawing
-            .layers
-            .iter()
-            .flat_map(|l| &l.paths)
-            .flat_map(|p| p.points.windows(2))
-            .filter(|w| !(within(&w[0]) && within(&w[1])))
-            .count()
-    });
-    let total = crate::job::stats(sent, opts)?;
+    let outside = clip_rect.map_or(0, |r| crate::ops::clip::count_outside(drawing, &r, 1e-9));
+    // The statistics of what would be plotted: the part within the paper (the count above says
+    // what lies beyond it, which `plot` refuses unless asked to cut).
+    let total = crate::job::stats(sent, &Options { clip: true, ..opts.clone() })?;
     let mut layers = String::new();
     let mut prev: Option<crate::geom::Point> = None;
     for (i, layer) in drawing.layers.iter().enumerate() {
