@@ -5,8 +5,12 @@ mod common;
 
 use common::{run, write};
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Output;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
 
 fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().expect("temp dir")
@@ -172,6 +176,158 @@ fn a_drawing_beyond_the_paper_is_refused_on_every_device_and_cut_only_when_asked
     assert_eq!(xs, vec![0.0, 11040.0]);
     let o = run(&["stats", "wide.toml", "--device", "axidraw-v3", "--clip"], d);
     assert!(o.status.success() && stderr(&o).contains("were cut"), "{}", stderr(&o));
+}
+
+fn assert_bad(args: &[&str], dir: &Path, code: i32, needle: &str, output: &str) {
+    let o = run(args, dir);
+    assert_eq!(o.status.code(), Some(code), "{args:?}: {}", stderr(&o));
+    let err = stderr(&o);
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(needle), "{args:?}: `{err}` lacks `{needle}`");
+    assert!(!dir.join(output).exists(), "{output} left behind");
+    let leftovers: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left behind");
+}
+
+#[test]
+fn bad_input_gives_one_line_exit_1_and_no_output() {
+    let dir = tmp();
+    let d = dir.path();
+    let cases: &[(&str, &str, &str)] = &[
+        ("malformed.toml", "[page\nsize = 1\n", "malformed.toml:1:"),
+        (
+            "unknown.toml",
+            "[[curve]]\ntype = \"circle\"\ncenter = [1, 2]\nradius = 3\ncolour = \"red\"\n",
+            "unknown.toml:5: curve #1 (circle): unknown key `colour`",
+        ),
+        (
+            "wrongtype.toml",
+            "[[curve]]\ntype = \"circle\"\ncenter = [1, 2]\nradius = \"big\"\n",
+            "wrongtype.toml:4: curve #1 (circle): key `radius`: expected a number",
+        ),
+        (
+            "missing.toml",
+            "\n[[curve]]\ntype = \"bezier\"\n",
+            "missing.toml:2: curve #1 (bezier): missing key `points`",
+        ),
+        (
+            "nan.toml",
+            "[[curve]]\ntype = \"polyline\"\npoints = [[0, 0], [nan, 1]]\n",
+            "nan.toml:3: curve #1 (polyline): key `points`: point 2",
+        ),
+        (
+            "huge.toml",
+            "[[curve]]\ntype = \"polyline\"\npoints = [[0, 0], [1e300, 1]]\n",
+            "huge.toml:3: curve #1 (polyline): key `points`: point 2 is out of range",
+        ),
+        (
+            "badtype.toml",
+            "[[curve]]\ntype = \"spiral\"\npoints = [[0, 0], [1, 1]]\n",
+            "badtype.toml:2: curve #1 (spiral): key `type`: unknown curve type",
+        ),
+        ("tol.toml", "tolerance = -1\n", "tol.toml:1: scene: key `tolerance`"),
+        ("page.toml", "[page]\nsize = \"a11\"\n", "page.toml:2: scene page: key `size`: unknown paper"),
+    ];
+    for (file, text, needle) in cases {
+        write(d, file, text);
+        assert_bad(&["render", file, "-o", "out.svg"], d, 1, needle, "out.svg");
+    }
+    assert_bad(&["render", "nothere.toml", "-o", "out.svg"], d, 1, "nothere.toml", "out.svg");
+    write(d, "ok.toml", RECT_AND_CIRCLE);
+    assert_bad(
+        &["render", "ok.toml", "-o", "out.hpgl", "--device", "hp9999"],
+        d,
+        1,
+        "unknown device `hp9999`",
+        "out.hpgl",
+    );
+    assert_bad(&["render", "ok.toml", "-o", "out.xyz"], d, 2, "unknown output format", "out.xyz");
+    assert_bad(&["render", "ok.toml", "-o", "out.hpgl", "--paper", "a0"], d, 2, "no paper `a0`", "out.hpgl");
+    assert_bad(&["render", "ok.toml", "-o", "out.svg", "--tolerance", "0"], d, 2, "--tolerance", "out.svg");
+    // An existing output survives a failed run untouched.
+    std::fs::write(d.join("keep.svg"), "old").unwrap();
+    let o = run(&["render", "missing.toml", "-o", "keep.svg"], d);
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(std::fs::read_to_string(d.join("keep.svg")).unwrap(), "old");
+}
+
+#[test]
+fn preview_of_hpgl_and_png() {
+    let dir = tmp();
+    let d = dir.path();
+    write(d, "rc.toml", RECT_AND_CIRCLE);
+    assert!(run(&["render", "rc.toml", "-o", "rc.plt"], d).status.success());
+    let o = run(&["preview", "rc.plt", "-o", "rc.svg", "--travel"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(d.join("rc.svg")).unwrap();
+    assert!(svg.contains("id=\"travel\""));
+    let (len, n) = svg_length(&svg);
+    assert_eq!(n, 2);
+    assert!((len / (300.0 + 60.0 * std::f64::consts::PI) - 1.0).abs() < 1e-3);
+    let o = run(&["preview", "rc.toml", "-o", "rc.png", "--dpi", "50"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let png = std::fs::read(d.join("rc.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    // 297 mm at 50 dpi is 585 px wide.
+    let w = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
+    assert_eq!(w, 585);
+}
+
+#[test]
+fn devices_lists_the_shipped_profile() {
+    let o = run(&["devices"], Path::new("."));
+    assert!(o.status.success());
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("hp7475a") && s.contains("a4 (0–11040 × 0–7721)"), "{s}");
+}
+
+/// Messages that name the fix (#34): a misspelt key is said at its own line with the key it should
+/// be; an out-of-range number says so; `plot` without a plotter names `--simulate`; unknown choices
+/// list the known ones with the nearest; languages print as their users write them.
+#[test]
+fn messages_name_the_fix() {
+    let d = tmp();
+    std::fs::write(
+        d.path().join("typo.toml"),
+        "[page]\nsize = \"a4\"\n\n[[fractal]]\ntype = \"koch\"\ndepht = 3\n",
+    )
+    .unwrap();
+    let e = stderr(&run(&["stats", "typo.toml"], d.path()));
+    assert!(e.contains("typo.toml:6:") && e.contains("`depht`") && e.contains("did you mean `depth`"), "{e}");
+    std::fs::write(
+        d.path().join("unk.toml"),
+        "[page]\nsize = \"a4\"\n\n[[fractal]]\ntype = \"koch\"\ndepth = 3\nsead = 4\n",
+    )
+    .unwrap();
+    let e = stderr(&run(&["stats", "unk.toml"], d.path()));
+    assert!(e.contains("unknown key `sead`") && e.contains("did you mean `seed`"), "{e}");
+    let demo = root().join("examples/demo.toml");
+    let demo = demo.to_str().unwrap();
+    let o = run(
+        &["plot", demo, "--device", "hp7475a", "--baud", "999999999999", "--simulate", "x.svg"],
+        d.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("out of range"), "{}", stderr(&o));
+    let o = run(&["plot", demo, "--device", "hp7475a"], d.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--simulate") && stderr(&o).contains("--port"), "{}", stderr(&o));
+    for (body, want) in [
+        ("[[wireframe]]\nmodel = \"cubee\"\n", "did you mean `cube`"),
+        ("[[wireframe]]\nmodel = \"cube\"\nprojection = \"isometrik\"\n", "did you mean `isometric`"),
+    ] {
+        std::fs::write(d.path().join("w.toml"), format!("[page]\nsize = \"a4\"\n\n{body}")).unwrap();
+        let e = stderr(&run(&["stats", "w.toml"], d.path()));
+        assert!(e.contains(want) && e.contains("use one of"), "{e}");
+        assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    }
+    let out = String::from_utf8(run(&["devices"], d.path()).stdout).unwrap();
+    assert!(out.contains("HP-GL") && out.contains("G-code") && out.contains("EBB"), "{out}");
+    assert!(!out.contains("Hpgl") && !out.contains("Gcode") && !out.contains(" Ebb "), "{out}");
 }
 
 /// The scene's page chooses the device's paper (#34): an A3 scene on the HP 7475A is drawn on its
