@@ -273,25 +273,33 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
         .check_range(crate::scene::COORDINATE_LIMIT)
         .map_err(|m| Error::input(format!("{path}: {m}: the file holds a number too large to plot")))?;
     if opts.fit {
-        let page = match device(opts)? {
-            // On a device, the page is the paper's plottable (hard-clip) area, so nothing fitted
-            // to it is clipped.
+        // On a device, the drawing is fitted into the paper's plottable (hard-clip) area, on a
+        // page the size of that paper, so the writer finds the same paper again and nothing
+        // fitted is cut.
+        let (area, page) = match device(opts)? {
             Some(p) => {
                 let paper = p.paper_for_page(opts.paper.as_deref(), drawing.page)?;
-                crate::geom::PageSize::new(
-                    (paper.x_range[1] - paper.x_range[0]) as f64 * p.unit_mm,
-                    (paper.y_range[1] - paper.y_range[0]) as f64 * p.unit_mm,
-                )
+                let page = crate::geom::PageSize::new(paper.size_mm[0], paper.size_mm[1]);
+                (PlotterMap::new(&p, paper, page).clip_rect(), page)
             }
-            None => drawing.page,
+            None => (
+                crate::geom::Rect::from_corners(
+                    crate::geom::Point::ZERO,
+                    crate::geom::Point::new(drawing.page.width, drawing.page.height),
+                ),
+                drawing.page,
+            ),
         };
-        if 2.0 * opts.margin >= page.width.min(page.height) || opts.margin < 0.0 {
+        let (w, h) = (area.max.x - area.min.x, area.max.y - area.min.y);
+        if 2.0 * opts.margin >= w.min(h) || opts.margin < 0.0 {
             return Err(Error::usage(format!(
-                "--margin {} mm does not fit the {} × {} mm page",
-                opts.margin, page.width, page.height
+                "--margin {} mm does not fit the {w:.1} × {h:.1} mm plottable area",
+                opts.margin
             )));
         }
-        ops::layout::fit(&mut drawing, page, opts.margin, true);
+        ops::layout::fit(&mut drawing, crate::geom::PageSize::new(w, h), opts.margin, true);
+        drawing.transform(&crate::geom::Affine::from_translation(area.min));
+        drawing.page = page;
     }
     if opts.optimize && !matches!(kind, InputKind::Hpgl | InputKind::Gcode) {
         let mut o = opts.ops.clone();
@@ -428,7 +436,6 @@ pub fn to_hpgl(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<String
 /// [`to_hpgl`] for a given profile (for example one whose paper limits were read from the plotter).
 pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Result<(Vec<u8>, Vec<String>)> {
     let profile = profile.clone();
-    check_pens(drawing, &profile)?;
     let paper = profile.paper_for_page(opts.paper.as_deref(), drawing.page)?;
     let map = PlotterMap::new(&profile, paper, drawing.page);
     match profile.language {
@@ -440,6 +447,7 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
             profile.name
         ))),
         Language::Hpgl | Language::Hpgl2 => {
+            check_pens(drawing, &profile)?;
             let mut policy = Vec::new();
             let drawing = &*within_paper(drawing, &map, &paper.name, &profile, opts, &mut policy)?;
             // (bytes, clipped segments, dropped strokes, labels drawn as strokes)
@@ -493,8 +501,21 @@ pub fn to_gcode(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<Strin
         Some(p) => p,
         None => Profile::find(DEFAULT_GCODE_DEVICE)?,
     };
-    if profile.language != Language::Gcode {
-        return Err(Error::usage(format!("device `{}` speaks HP-GL: write a .hpgl file", profile.name)));
+    match profile.language {
+        Language::Gcode => {}
+        Language::Ebb => {
+            return Err(Error::usage(format!(
+                "device `{}` speaks EBB commands, planned on the host: plot to it (`penplot plot`)",
+                profile.name
+            )))
+        }
+        Language::Hpgl | Language::Hpgl2 => {
+            return Err(Error::usage(format!(
+                "device `{}` speaks {}: write a .hpgl file",
+                profile.name,
+                if profile.language == Language::Hpgl2 { "HP-GL/2" } else { "HP-GL" }
+            )))
+        }
     }
     let paper = profile.paper_for_page(opts.paper.as_deref(), drawing.page)?;
     let map = PlotterMap::new(&profile, paper, drawing.page);

@@ -360,3 +360,23 @@ fn the_page_chooses_the_paper_and_stats_warns_as_render_does() {
         assert!(e.contains("beyond the a4 paper") && e.contains("--fit"), "{args:?}: {e}");
     }
 }
+
+/// `--fit` fits onto the paper the page chose (#34, found by a new user): an A3 SVG on the 7475A
+/// is fitted into the A3 sheet's plottable area, whole, not cut to the A4 of the first paper.
+#[test]
+fn fit_uses_the_paper_the_page_chose() {
+    let d = tmp();
+    let svg = r#"<svg xmlns="http://www.w3.org/2000/svg" width="420mm" height="297mm" viewBox="0 0 420 297"><path d="M0 0 L420 297 M0 297 L420 0" stroke="black"/></svg>"#;
+    write(d.path(), "a3.svg", svg);
+    let o = run(&["convert", "a3.svg", "-o", "a3.hpgl", "--device", "hp7475a", "--fit"], d.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let plot = penplot::input::parse_hpgl(&std::fs::read(d.path().join("a3.hpgl")).unwrap());
+    let xs: Vec<f64> = plot.strokes.iter().flat_map(|s| s.1.iter().map(|p| p.x)).collect();
+    let ys: Vec<f64> = plot.strokes.iter().flat_map(|s| s.1.iter().map(|p| p.y)).collect();
+    let (x0, x1) = (xs.iter().cloned().fold(f64::MAX, f64::min), xs.iter().cloned().fold(f64::MIN, f64::max));
+    let (y0, y1) = (ys.iter().cloned().fold(f64::MAX, f64::min), ys.iter().cloned().fold(f64::MIN, f64::max));
+    // Within A3's hard-clip range (0–16158 × 0–11040), wider than A4's (11040), its 10 mm margin kept.
+    assert!(x0 >= 0.0 && y0 >= 0.0 && x1 <= 16158.0 && y1 <= 11040.0, "{x0} {y0} {x1} {y1}");
+    assert!(x1 - x0 > 12000.0, "fitted onto A3, not A4: {x0}–{x1}");
+    assert!(x0 > 300.0 && y0 > 300.0, "the margin: {x0}, {y0}");
+}

@@ -33,13 +33,14 @@ fn start_viewer(listen: &str, input: &str, opts: Options, no_open: bool) -> Resu
 
 pub(super) fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Render { scene, output, dev, tolerance, no_optimize, dpi, fmt, ops } => {
+        Command::Render { scene, output, dev, tolerance, no_optimize, fit, dpi, fmt, ops } => {
             if penplot::job::input_kind(&scene)? != penplot::job::InputKind::Scene {
                 return Err(Error::usage(format!(
                     "{scene}: `render` takes a scene (.toml); use `preview` for HP-GL files"
                 )));
             }
             let mut opts = options(dev, tolerance, no_optimize);
+            fit.apply(&mut opts);
             fmt.apply(&mut opts)?;
             ops.apply(&mut opts)?;
             let out = if output == "-" { "-.svg" } else { output.as_str() };
@@ -79,6 +80,7 @@ pub(super) fn run(cli: Cli) -> Result<()> {
             dev,
             json,
             no_optimize,
+            fit,
             dimension,
             tsplib,
             tour_bound,
@@ -87,6 +89,7 @@ pub(super) fn run(cli: Cli) -> Result<()> {
             svg,
         } => {
             let mut opts = options(dev, tolerance, no_optimize);
+            fit.apply(&mut opts);
             ops.apply(&mut opts)?;
             svg.apply(&mut opts)?;
             let loaded = job::load_full(&input, &opts)?;

@@ -40,6 +40,8 @@ enum Command {
         /// Keep the items in file order and direction (no stroke sorting).
         #[arg(long)]
         no_optimize: bool,
+        #[command(flatten)]
+        fit: FitArgs,
         /// PNG resolution in dots per inch.
         #[arg(long, default_value_t = 150.0, value_name = "N", value_parser = dpi, allow_negative_numbers = true)]
         dpi: f64,
@@ -115,6 +117,8 @@ enum Command {
         /// Keep the items in file order (as `render --no-optimize`).
         #[arg(long)]
         no_optimize: bool,
+        #[command(flatten)]
+        fit: FitArgs,
         /// Also estimate the drawing's box-counting dimension.
         #[arg(long)]
         dimension: bool,
@@ -582,12 +586,30 @@ struct DeviceArgs {
     /// Device profile: a name from `penplot devices` or a path to a .toml profile.
     #[arg(long, short = 'd', value_name = "D")]
     device: Option<String>,
-    /// Paper of the device (default: the profile's first).
+    /// Paper of the device (default: the one the size of the drawing's page, else the profile's first).
     #[arg(long, value_name = "P")]
     paper: Option<String>,
     /// Cut what lies beyond the paper's plottable area (without it, such a drawing is refused).
     #[arg(long)]
     clip: bool,
+}
+
+/// `--fit` and `--margin` for the commands that have no fit of their own (`render`, `stats`).
+#[derive(clap::Args)]
+struct FitArgs {
+    /// Scale and centre the drawing onto the device's paper (its plottable area), within --margin.
+    #[arg(long)]
+    fit: bool,
+    /// Margin for --fit, mm.
+    #[arg(long, default_value_t = penplot::job::DEFAULT_MARGIN_MM, value_name = "MM", value_parser = non_negative, allow_negative_numbers = true)]
+    margin: f64,
+}
+
+impl FitArgs {
+    fn apply(&self, o: &mut Options) {
+        o.fit = self.fit;
+        o.margin = self.margin;
+    }
 }
 
 /// `--allow-outside-files`, a global flag, set once by `main`.
