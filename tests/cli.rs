@@ -380,3 +380,24 @@ fn fit_uses_the_paper_the_page_chose() {
     assert!(x1 - x0 > 12000.0, "fitted onto A3, not A4: {x0}–{x1}");
     assert!(x0 > 300.0 && y0 > 300.0, "the margin: {x0}, {y0}");
 }
+
+/// A plotter file for a device of another language names the device's own language, before
+/// anything about its pens (found by a new user: an EBB device was said to speak HP-GL).
+#[test]
+fn a_file_for_another_language_names_the_devices_own() {
+    let d = tmp();
+    let demo = root().join("examples/demo.toml");
+    let demo = demo.to_str().unwrap();
+    for (out, device, says) in [
+        ("x.gcode", "axidraw-v3", "speaks EBB commands"),
+        ("x.hpgl", "axidraw-v3", "speaks EBB commands"),
+        ("x.hpgl", "grbl-z", "speaks G-code: write a .gcode file"),
+        ("x.gcode", "draftmaster", "speaks HP-GL/2: write a .hpgl file"),
+        ("x.gcode", "hp7475a", "speaks HP-GL: write a .hpgl file"),
+    ] {
+        let o = run(&["render", demo, "-o", out, "--device", device], d.path());
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{device} {out}: {e}");
+        assert!(e.contains(says) && !e.contains("pens"), "{device} {out}: {e}");
+    }
+}

@@ -149,11 +149,24 @@ fn the_page_gets_the_drawing_the_pipeline_makes_with_the_options_it_asks_for() {
     assert!((d["stats"]["plot_time_s"].as_f64().unwrap() - s["plot_time_s"].as_f64().unwrap()).abs() < 1e-9);
     assert!((drawn_mm(&d) - s["pen_down_mm"].as_f64().unwrap()).abs() < 1e-3 * 431.0);
     assert!((d["stats"]["pen_up_mm"].as_f64().unwrap() - s["pen_up_mm"].as_f64().unwrap()).abs() < 1e-9);
-    // --fit onto the device's paper: the page becomes its plottable area, the hard-clip box.
+    // --fit onto the device's paper: the page is the paper (A4), the drawing within its plottable
+    // area (the hard-clip box), nothing beyond it.
     let d = json(&get(&v.url, "/drawing.json?ready=1&device=hp7475a&fit=1").1);
     let (page, clip) = (&d["page"], &d["clip"]);
-    assert!((page[0].as_f64().unwrap() - clip[2].as_f64().unwrap()).abs() < 1e-6, "{page} {clip}");
-    assert!((page[1].as_f64().unwrap() - clip[3].as_f64().unwrap()).abs() < 1e-6, "{page} {clip}");
+    assert_eq!(page, &serde_json::json!([297.0, 210.0]), "{page} {clip}");
+    assert_eq!(d["outside"], 0, "{clip}");
+    let c: Vec<f64> = clip.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    for layer in d["layers"].as_array().unwrap() {
+        for path in layer["paths"].as_array().unwrap() {
+            let xy: Vec<f64> = path.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            for p in xy.chunks(2) {
+                assert!(
+                    p[0] >= c[0] - 1e-3 && p[0] <= c[2] + 1e-3 && p[1] >= c[1] - 1e-3 && p[1] <= c[3] + 1e-3,
+                    "{p:?} {clip}"
+                );
+            }
+        }
+    }
     // A bad option is said, with the last good drawing kept.
     let d = json(&get(&v.url, "/drawing.json?ready=1&tolerance=-1").1);
     assert!(d["error"].as_str().unwrap().contains("tolerance"), "{d}");
