@@ -9,12 +9,11 @@
 // Pseudo-terminals stand for the serial link: Unix only.
 #![cfg(unix)]
 
+mod common;
+
+use common::{demo_gcode, expected_sheet, polylines, root};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// Grbl's scripts folder (`$PENPLOT_GRBL_FIRMWARE/doc/script`, as tests/firmware.rs finds the
 /// firmware).
@@ -110,27 +109,6 @@ fn split_comment(line: &str) -> (&str, &str) {
     (line, "")
 }
 
-/// Renders the demo's G-code for grbl-servo into `dir`.
-fn demo_gcode(dir: &Path) -> (PathBuf, String) {
-    let out = dir.join("demo.gcode");
-    let o = Command::new(env!("CARGO_BIN_EXE_penplot"))
-        .args(["render", root().join("examples/demo.toml").to_str().unwrap(), "--device", "grbl-servo", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "render: {}", String::from_utf8_lossy(&o.stderr));
-    let text = std::fs::read_to_string(&out).unwrap();
-    (out, text)
-}
-
-/// The polylines of an SVG sheet, as their `points`.
-fn polylines(svg: &str) -> Vec<String> {
-    svg.split("<polyline")
-        .skip(1)
-        .filter_map(|p| p.split("points=\"").nth(1).and_then(|q| q.split('"').next()).map(str::to_string))
-        .collect()
-}
-
 /// Runs `script` (already made Python 3) with `args` against `penplot simulate --device
 /// grbl-servo`; returns what the script printed and the simulator's sheet. `{port}` and
 /// `{gcode}` in `args` are the simulator's port and the G-code file.
@@ -181,20 +159,10 @@ fn drive(dir: &Path, name: &str, script: &str, args: &[&str], gcode: &Path) -> (
     (printed, std::fs::read_to_string(&sheet).unwrap(), rest)
 }
 
-/// The sheet the G-code itself draws on grbl-servo's paper.
-fn expected_sheet(gcode: &str) -> String {
-    let profile = penplot::profile::Profile::find("grbl-servo").unwrap();
-    let paper = profile.paper(None).unwrap();
-    let page = penplot::geom::PageSize::new(paper.size_mm[0], paper.size_mm[1]);
-    let map = penplot::profile::PlotterMap::new(&profile, paper, page);
-    let d = penplot::session::drawn_sheet(&profile, &map, page, gcode.as_bytes());
-    penplot::output::write_svg(&d, false)
-}
-
 /// Checks a sheet against the G-code's own strokes: all 15 of the demo, each where the G-code
 /// puts it.
 fn same_strokes(name: &str, sheet: &str, gcode: &str) {
-    let want = polylines(&expected_sheet(gcode));
+    let want = polylines(&expected_sheet(gcode, "grbl-servo"));
     let got = polylines(sheet);
     assert_eq!(want.len(), 15, "the demo's strokes");
     assert_eq!(got, want, "{name}: the sheet's strokes are not the G-code's");
@@ -204,7 +172,7 @@ fn same_strokes(name: &str, sheet: &str, gcode: &str) {
 #[ignore = "needs python3 with pyserial from PyPI; .ci/run runs them"]
 fn grbls_stream_py_streams_the_demo_by_character_counting() {
     let dir = tempfile::tempdir().unwrap();
-    let (gcode, text) = demo_gcode(dir.path());
+    let (gcode, text) = demo_gcode(dir.path(), "grbl-servo");
     let script = python3(&std::fs::read_to_string(scripts().join("stream.py")).unwrap(), &[]);
     let (printed, sheet, said) = drive(dir.path(), "stream.py", &script, &["{gcode}", "{port}"], &gcode);
     assert!(printed.contains("G-code streaming finished!"), "{printed}");
@@ -217,7 +185,7 @@ fn grbls_stream_py_streams_the_demo_by_character_counting() {
 #[ignore = "needs python3 with pyserial from PyPI; .ci/run runs them"]
 fn grbls_stream_py_streams_the_demo_by_send_and_response() {
     let dir = tempfile::tempdir().unwrap();
-    let (gcode, text) = demo_gcode(dir.path());
+    let (gcode, text) = demo_gcode(dir.path(), "grbl-servo");
     let script = python3(&std::fs::read_to_string(scripts().join("stream.py")).unwrap(), &[]);
     let (printed, sheet, said) =
         drive(dir.path(), "stream.py", &script, &["-s", "{gcode}", "{port}"], &gcode);
@@ -231,7 +199,7 @@ fn grbls_stream_py_streams_the_demo_by_send_and_response() {
 #[ignore = "needs python3 with pyserial from PyPI; .ci/run runs them"]
 fn grbls_simple_stream_py_streams_the_demo() {
     let dir = tempfile::tempdir().unwrap();
-    let (gcode, text) = demo_gcode(dir.path());
+    let (gcode, text) = demo_gcode(dir.path(), "grbl-servo");
     // It names its port and file in its text: take them from the command line instead.
     let script = python3(
         &std::fs::read_to_string(scripts().join("simple_stream.py")).unwrap(),

@@ -10,8 +10,7 @@
 
 mod common;
 
-use common::root;
-use std::path::{Path, PathBuf};
+use common::{demo_gcode, expected_sheet, polylines, root};
 use std::process::{Command, Stdio};
 
 /// The Python with printrun: `$MARLIN_PYTHON`, else the venv `.ci/run` makes in
@@ -66,37 +65,6 @@ print("== errors: %r" % [l for l in got if l.startswith("Error")])
 p.disconnect()
 "#;
 
-/// Renders the demo's G-code for the marlin profile into `dir`.
-fn demo_gcode(dir: &Path) -> (PathBuf, String) {
-    let out = dir.join("demo.gcode");
-    let o = Command::new(env!("CARGO_BIN_EXE_penplot"))
-        .args(["render", root().join("examples/demo.toml").to_str().unwrap(), "--device", "marlin", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "render: {}", String::from_utf8_lossy(&o.stderr));
-    let text = std::fs::read_to_string(&out).unwrap();
-    (out, text)
-}
-
-/// The polylines of an SVG sheet, as their `points`.
-fn polylines(svg: &str) -> Vec<String> {
-    svg.split("<polyline")
-        .skip(1)
-        .filter_map(|p| p.split("points=\"").nth(1).and_then(|q| q.split('"').next()).map(str::to_string))
-        .collect()
-}
-
-/// The sheet the G-code itself draws on the marlin profile's paper.
-fn expected_sheet(gcode: &str) -> String {
-    let profile = penplot::profile::Profile::find("marlin").unwrap();
-    let paper = profile.paper(None).unwrap();
-    let page = penplot::geom::PageSize::new(paper.size_mm[0], paper.size_mm[1]);
-    let map = penplot::profile::PlotterMap::new(&profile, paper, page);
-    let d = penplot::session::drawn_sheet(&profile, &map, page, gcode.as_bytes());
-    penplot::output::write_svg(&d, false)
-}
-
 /// The lines printed after `== cmd` up to the next `==`.
 fn answer<'a>(printed: &'a str, cmd: &str) -> Vec<&'a str> {
     let head = format!("== {cmd}\n");
@@ -108,7 +76,7 @@ fn answer<'a>(printed: &'a str, cmd: &str) -> Vec<&'a str> {
 #[ignore = "needs python3 with printrun 2.2.0 and pyserial from PyPI; .ci/run runs it"]
 fn printcore_queries_and_prints_the_demo_on_the_simulated_marlin() {
     let dir = tempfile::tempdir().unwrap();
-    let (gcode, text) = demo_gcode(dir.path());
+    let (gcode, text) = demo_gcode(dir.path(), "marlin");
     let host = dir.path().join("host.py");
     std::fs::write(&host, HOST).unwrap();
     let link = dir.path().join("marlin.tty");
@@ -166,7 +134,7 @@ fn printcore_queries_and_prints_the_demo_on_the_simulated_marlin() {
     assert!(printed.contains("== printed\n") && printed.contains("== errors: []"), "{printed}");
 
     // Every stroke drawn where the G-code puts it.
-    let want = polylines(&expected_sheet(&text));
+    let want = polylines(&expected_sheet(&text, "marlin"));
     assert_eq!(want.len(), 15, "the demo's strokes");
     assert_eq!(polylines(&std::fs::read_to_string(&sheet).unwrap()), want, "{rest}");
 }

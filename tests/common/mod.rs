@@ -88,3 +88,34 @@ pub fn wait_for_file(path: &Path, child: &mut std::process::Child) {
         std::thread::sleep(Duration::from_millis(5));
     }
 }
+
+/// Renders the demo scene for `device` into `dir`: the file and its text.
+pub fn demo_gcode(dir: &Path, device: &str) -> (PathBuf, String) {
+    let out = dir.join("demo.gcode");
+    let o = Command::new(bin())
+        .args(["render", root().join("examples/demo.toml").to_str().unwrap(), "--device", device, "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "render: {}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    (out, text)
+}
+
+/// The polylines of an SVG sheet, as their `points`.
+pub fn polylines(svg: &str) -> Vec<String> {
+    svg.split("<polyline")
+        .skip(1)
+        .filter_map(|p| p.split("points=\"").nth(1).and_then(|q| q.split('"').next()).map(str::to_string))
+        .collect()
+}
+
+/// The sheet `gcode` itself draws on `device`'s first paper, as the simulators write theirs.
+pub fn expected_sheet(gcode: &str, device: &str) -> String {
+    let profile = penplot::profile::Profile::find(device).unwrap();
+    let paper = profile.paper(None).unwrap();
+    let page = penplot::geom::PageSize::new(paper.size_mm[0], paper.size_mm[1]);
+    let map = penplot::profile::PlotterMap::new(&profile, paper, page);
+    let d = penplot::session::drawn_sheet(&profile, &map, page, gcode.as_bytes());
+    penplot::output::write_svg(&d, false)
+}

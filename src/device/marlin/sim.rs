@@ -58,6 +58,9 @@ impl MarlinMotors {
 /// queue in front of the planner is not simulated, so fewer than [`super::MARLIN_QUEUE`] are held).
 pub const MARLIN_PLANNER: usize = 16;
 
+/// Marlin's longest command line, with its terminator (`MAX_CMD_SIZE`).
+const MAX_CMD_SIZE: usize = 96;
+
 /// What a simulated Marlin did with its motors.
 #[derive(Clone, Debug, Default)]
 pub struct MarlinCarriage {
@@ -350,7 +353,10 @@ impl MarlinSim {
                     }
                 }
                 if b0 != b'\n' && b0 != b'\r' {
-                    line.push(b0);
+                    // Marlin keeps MAX_CMD_SIZE − 1 bytes of a line and skips the rest.
+                    if line.len() < MAX_CMD_SIZE - 1 {
+                        line.push(b0);
+                    }
                     continue;
                 }
                 let mut l = std::mem::take(&mut line);
