@@ -114,7 +114,15 @@ pub fn convert_one(input: &str, out: &str, format: Format, opts: &Options) -> Re
     let mut opts = opts.clone();
     opts.resolve_device_for(format);
     let (drawing, mut warnings) = job::load(input, &opts)?;
-    let (bytes, w) = job::emit_format(&drawing, format, &opts, false, 150.0)?;
+    // What the drawing cannot be written as (too big for the paper, more pens than the device)
+    // is said of the input, so a batch's messages each name their file.
+    let (bytes, w) = job::emit_format(&drawing, format, &opts, false, 150.0).map_err(|e| {
+        if e.kind == crate::error::ErrorKind::Input && !e.message.contains(input) {
+            e.context(input)
+        } else {
+            e
+        }
+    })?;
     warnings.extend(w);
     crate::output::write_atomic(out, &bytes)?;
     Ok(job::name_warnings(input, warnings))

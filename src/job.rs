@@ -8,6 +8,7 @@ use crate::ops::{self, Stats};
 use crate::output::{self, Format, PlotterMap};
 use crate::profile::{Language, Profile};
 use crate::scene::Scene;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The device used when HP-GL is written without `--device`.
@@ -59,6 +60,9 @@ pub struct Options {
     /// Cut what lies beyond the paper's plottable area (`--clip`); without it such a drawing is
     /// refused, on every device, with the ways to make it fit.
     pub clip: bool,
+    /// Fold the drawing's layers onto the pens the device has (`--fold-pens`, see
+    /// [`ops::fold`]); without it a drawing with more pens than an HP-GL device's is refused.
+    pub fold_pens: bool,
 }
 
 impl Default for Options {
@@ -80,6 +84,7 @@ impl Default for Options {
             dashes: Default::default(),
             occlude: false,
             clip: false,
+            fold_pens: false,
         }
     }
 }
@@ -447,8 +452,8 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
             profile.name
         ))),
         Language::Hpgl | Language::Hpgl2 => {
-            check_pens(drawing, &profile)?;
             let mut policy = Vec::new();
+            let drawing = &*on_pens(drawing, &profile, opts, &mut policy)?;
             let drawing = &*within_paper(drawing, &map, &paper.name, &profile, opts, &mut policy)?;
             // (bytes, clipped segments, dropped strokes, labels drawn as strokes)
             let (bytes, clipped, dropped, as_strokes) = if profile.language == Language::Hpgl2 {
@@ -467,6 +472,54 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
     }
 }
 
+/// The drawing on the pens the device has. With `--fold-pens` its layers are folded onto them
+/// ([`ops::fold::fold_pens`]) and the warnings say which went where. Without it, an HP-GL
+/// drawing with a pen the carousel lacks is refused ([`check_pens`]); on a one-pen machine the
+/// layers are drawn one after another — the AxiDraw pauses for each pen, a G-code machine is
+/// warned of, as it would draw them all with the one pen without a pause.
+fn on_pens<'a>(
+    drawing: &'a Drawing,
+    profile: &Profile,
+    opts: &Options,
+    warnings: &mut Vec<String>,
+) -> Result<std::borrow::Cow<'a, Drawing>> {
+    let used: Vec<u32> = drawing
+        .layers
+        .iter()
+        .filter(|l| !l.paths.is_empty() || !l.labels.is_empty())
+        .map(|l| l.pen)
+        .collect();
+    let fits = used.iter().all(|&p| p >= 1 && p <= profile.pens);
+    if opts.fold_pens && (!fits || (profile.pens == 1 && used.len() > 1)) {
+        let mut folded = drawing.clone();
+        let moves = ops::fold::fold_pens(&mut folded, profile.pens.max(1));
+        let mut by_pen: BTreeMap<u32, Vec<String>> = BTreeMap::new();
+        for m in &moves {
+            by_pen.entry(m.to).or_default().push(m.name.clone().unwrap_or_else(|| format!("pen {}", m.from)));
+        }
+        let list: Vec<String> =
+            by_pen.iter().map(|(p, names)| format!("pen {p}: {}", names.join(", "))).collect();
+        warnings.push(format!(
+            "{} layers folded onto the {} of `{}` (--fold-pens): {}",
+            moves.len(),
+            if profile.pens <= 1 { "one pen".to_string() } else { format!("{} pens", profile.pens) },
+            profile.name,
+            list.join("; ")
+        ));
+        return Ok(std::borrow::Cow::Owned(folded));
+    }
+    match profile.language {
+        Language::Hpgl | Language::Hpgl2 => check_pens(drawing, profile)?,
+        Language::Gcode if used.len() > profile.pens as usize => warnings.push(format!(
+            "the drawing has {} layers (pens) but `{}` holds one pen: they are drawn one after another with it, without a pause to change pens; give --fold-pens to say that is meant",
+            used.len(),
+            profile.name,
+        )),
+        _ => {}
+    }
+    Ok(std::borrow::Cow::Borrowed(drawing))
+}
+
 /// Refuses a drawing that uses a pen the HP-GL device does not have: `SP7` on a six-pen carousel
 /// would fail on the plotter, so it never reaches it. (Dashed hidden lines of a wireframe go on
 /// the item's pen + 1, and an SVG's layers on consecutive pens.)
@@ -477,8 +530,11 @@ pub fn check_pens(drawing: &Drawing, profile: &Profile) -> Result<()> {
         .find(|l| (!l.paths.is_empty() || !l.labels.is_empty()) && (l.pen == 0 || l.pen > profile.pens))
     {
         return Err(Error::input(format!(
-            "the drawing uses pen {} but `{}` has pens 1–{}: for an SVG, `--layers single` draws every colour with pen 1; for a scene, renumber the items' `pen` (dashed hidden lines use pen + 1); or give a device with more pens",
-            l.pen, profile.name, profile.pens
+            "the drawing has {} layers (pens up to {}) but `{}` has pens 1–{}: give --fold-pens to fold them onto its pens (nearest colours together), --layers single to draw all with pen 1, or a device with more pens; in a scene, an item's `pen` chooses it (dashed hidden lines use pen + 1)",
+            drawing.layers.iter().filter(|l| !l.paths.is_empty() || !l.labels.is_empty()).count(),
+            drawing.layers.iter().map(|l| l.pen).max().unwrap_or(l.pen),
+            profile.name,
+            profile.pens
         )));
     }
     Ok(())
@@ -520,6 +576,7 @@ pub fn to_gcode(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<Strin
     let paper = profile.paper_for_page(opts.paper.as_deref(), drawing.page)?;
     let map = PlotterMap::new(&profile, paper, drawing.page);
     let mut w = Vec::new();
+    let drawing = &*on_pens(drawing, &profile, opts, &mut w)?;
     let drawing = &*within_paper(drawing, &map, &paper.name, &profile, opts, &mut w)?;
     let (text, r) = output::gcode::write_gcode_report(drawing, &profile, &map, opts.arcs);
     w.extend(writer_warnings(r.clipped_segments, r.dropped_strokes, &paper.name, &profile));
@@ -535,6 +592,7 @@ pub fn to_ebb_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resul
     let paper = profile.paper_for_page(opts.paper.as_deref(), drawing.page)?;
     let map = PlotterMap::new(profile, paper, drawing.page);
     let mut w = Vec::new();
+    let drawing = &*on_pens(drawing, profile, opts, &mut w)?;
     let drawing = &*within_paper(drawing, &map, &paper.name, profile, opts, &mut w)?;
     let mut job = output::ebb::write_ebb(drawing, profile, paper, &map)?;
     w.append(&mut job.warnings);

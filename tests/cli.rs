@@ -144,6 +144,86 @@ fn rectangle_and_circle_pen_down_length_everywhere() {
 /// it fit, on HP-GL, G-code and EBB devices alike; `--clip` cuts it at the paper's edge, says so,
 /// and nothing outside is sent.
 #[test]
+fn more_colours_than_pens_are_refused_by_name_or_folded_onto_the_pens_there_are() {
+    let dir = tmp();
+    let d = dir.path();
+    // Eight colours, one line each, for a six-pen carousel: two near-blacks, two near-reds.
+    let colours = ["#000000", "#ff0000", "#00ff00", "#0000ff", "#ffff00", "#00ffff", "#101010", "#f00000"];
+    let mut svg = String::from(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="200mm" height="200mm" viewBox="0 0 200 200">"#,
+    );
+    for (k, c) in colours.iter().enumerate() {
+        svg += &format!(r#"<line x1="20" y1="{y}" x2="180" y2="{y}" stroke="{c}"/>"#, y = 20 + 15 * k);
+    }
+    svg += "</svg>";
+    write(d, "eight.svg", svg);
+    let o = run(&["convert", "eight.svg", "-o", "eight.hpgl", "--layers", "color", "--device", "hp7475a"], d);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    for says in ["eight.svg", "8 layers", "pens 1–6", "--fold-pens", "--layers single"] {
+        assert!(e.contains(says), "{says} not in {e}");
+    }
+    assert!(!d.join("eight.hpgl").exists());
+    // `stats` decides as `convert` does.
+    let o = run(&["stats", "eight.svg", "--layers", "color", "--device", "hp7475a"], d);
+    assert!(o.status.code() == Some(1) && stderr(&o).contains("--fold-pens"), "{}", stderr(&o));
+    let o = run(&["stats", "eight.svg", "--layers", "color", "--device", "hp7475a", "--fold-pens"], d);
+    assert!(o.status.success() && stderr(&o).contains("folded onto the 6 pens"), "{}", stderr(&o));
+    {
+        let cmd = "convert";
+        let o = run(
+            &[
+                "convert",
+                "eight.svg",
+                "-o",
+                "eight.hpgl",
+                "--layers",
+                "color",
+                "--device",
+                "hp7475a",
+                "--fold-pens",
+            ],
+            d,
+        );
+        assert!(o.status.success(), "{cmd}: {}", stderr(&o));
+        assert!(stderr(&o).contains("8 layers folded onto the 6 pens of `hp7475a`"), "{}", stderr(&o));
+        let plot = penplot::input::parse_hpgl(&std::fs::read(d.join("eight.hpgl")).unwrap());
+        // Every line drawn once; the near-blacks share a pen, the near-reds another, on pens 1–6.
+        assert_eq!(plot.strokes.len(), 8, "{cmd}");
+        // HP-GL's y runs up the page: the first SVG line (y = 20) is the highest.
+        let mut lines: Vec<(f64, u32)> = plot.strokes.iter().map(|(pen, p)| (p[0].y, *pen)).collect();
+        lines.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let pens: Vec<u32> = lines.iter().map(|l| l.1).collect();
+        assert_eq!(pens[0], pens[6], "{cmd}: {pens:?}");
+        assert_eq!(pens[1], pens[7], "{cmd}: {pens:?}");
+        let mut distinct = pens.clone();
+        distinct.sort();
+        distinct.dedup();
+        assert_eq!(distinct, [1, 2, 3, 4, 5, 6], "{cmd}: {pens:?}");
+    }
+    // A one-pen G-code machine draws every layer with its pen: it says so, unless asked to fold.
+    let o =
+        run(&["convert", "eight.svg", "-o", "eight.gcode", "--layers", "color", "--device", "grbl-servo"], d);
+    assert!(o.status.success() && stderr(&o).contains("holds one pen"), "{}", stderr(&o));
+    let o = run(
+        &[
+            "convert",
+            "eight.svg",
+            "-o",
+            "eight.gcode",
+            "--layers",
+            "color",
+            "--device",
+            "grbl-servo",
+            "--fold-pens",
+        ],
+        d,
+    );
+    assert!(o.status.success() && !stderr(&o).contains("holds one pen"), "{}", stderr(&o));
+}
+
+#[test]
 fn a_drawing_beyond_the_paper_is_refused_on_every_device_and_cut_only_when_asked() {
     let dir = tmp();
     let d = dir.path();

@@ -309,6 +309,12 @@ fn scene_files_stay_in_the_scenes_folder_unless_allowed() {
     let v = json(&run(&["stats", "s.toml", "--json", "--allow-outside-files"], &inner));
     // usvg computes in single precision.
     assert!((v["pen_down_mm"].as_f64().unwrap() - 40.0).abs() < 1e-4, "{v}");
+    // A misspelt path says which file it looked for and what to check.
+    write(&inner, "typo.toml", "[page]\nsize = \"a4\"\n[[wireframe]]\nmodel = \"modles/teapot.obj\"\n");
+    let o = run(&["stats", "typo.toml"], &inner);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("modles/teapot.obj") && e.contains("check the path") && e.contains("`model`"), "{e}");
 }
 
 #[test]

@@ -256,6 +256,8 @@ fn bad_shade_tables_are_one_line_errors_naming_the_key() {
         ("lights = [{ direction = [inf, 0, 1] }]", "direction"),
         ("lights = [{ direction = [0, 1] }]", "direction"),
         ("lights = [{ intensity = 1 }]", "direction"),
+        // No light draws every face dark: refused, not a page of black.
+        ("lights = []", "at least one"),
         ("lights = [{ direction = [0, 0, 1], intensty = 1 }]", "did you mean `intensity`"),
         ("ambient = 2", "ambient"),
         ("ambient = -0.1", "ambient"),

@@ -143,6 +143,36 @@ fn every_face_has_its_95_records_and_capitals_one_cap_height_tall() {
     }
 }
 
+#[test]
+fn the_ascii_hyphen_is_short_and_the_apostrophe_straight_in_every_latin_face() {
+    use penplot::text::Script;
+    // Hershey drew `-` as a minus, as wide as an en dash (18 units), and `'` in some faces as a
+    // closing quote; text fonts draw a hyphen about a quarter em and a typewriter's `'` straight.
+    let straight = |g: &penplot::text::Glyph| {
+        g.strokes.iter().all(|s| s.windows(3).all(|w| (w[1].y - w[0].y) * (w[2].y - w[1].y) >= 0.0))
+    };
+    for f in penplot::text::faces().iter().filter(|f| f.script == Script::Latin) {
+        let hyphen = f.glyph('-').unwrap();
+        let en = f.glyph('\u{2013}').unwrap();
+        assert!(
+            hyphen.advance() < 0.7 * en.advance(),
+            "{}: {} against {}",
+            f.name,
+            hyphen.advance(),
+            en.advance()
+        );
+        assert!(close(hyphen.bounds().width(), 7.0 / 21.0, 1e-9), "{}", f.name);
+        assert_eq!(f.glyph('\u{2010}'), Some(hyphen.clone()), "{}", f.name);
+        assert_eq!(f.glyph('\u{2212}').map(|g| g.advance()), Some(en.advance()), "{}", f.name);
+        assert!(straight(&f.glyph('\'').unwrap()), "{}: {:?}", f.name, f.glyph('\''));
+    }
+    // Hershey's sans `'` is comma-shaped: that shape stays for `’` only.
+    let sans = Face::by_name("hershey-sans").unwrap();
+    let (quote, closing) = (sans.glyph('\'').unwrap(), sans.glyph('\u{2019}').unwrap());
+    assert!(!straight(&closing) && quote != closing);
+    assert_eq!(quote.strokes, vec![vec![Point::new(0.0, 1.0), Point::new(0.0, 14.0 / 21.0)]]);
+}
+
 // ---------------------------------------------------------------------------------------------
 // [[text]] scene items.
 

@@ -8,6 +8,7 @@ fn options(dev: DeviceArgs, tolerance: Option<f64>, no_optimize: bool) -> Option
         device: dev.device,
         paper: dev.paper,
         clip: dev.clip,
+        fold_pens: dev.fold_pens,
         tolerance,
         optimize: !no_optimize,
         allow_outside_files: ALLOW_OUTSIDE_FILES.load(std::sync::atomic::Ordering::Relaxed),
@@ -292,7 +293,8 @@ fn fonts(json: bool, sample: Option<&str>) -> Result<()> {
         let (d, w) = penplot::text::specimen(&all, None)?;
         warn(&w);
         let path = if out == "-" { "-.svg" } else { out };
-        let mut opts = options(DeviceArgs { device: None, paper: None, clip: false }, None, true);
+        let mut opts =
+            options(DeviceArgs { device: None, paper: None, clip: false, fold_pens: false }, None, true);
         opts.resolve_device_for(penplot::output::Format::from_path(path)?);
         let (bytes, w) = job::emit(&d, path, &opts, false, 150.0)?;
         warn(&w);

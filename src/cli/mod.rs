@@ -482,6 +482,9 @@ impl RenderFormatArgs {
 /// How SVG input is painted (issue #18): dashes, occlusion by fills; and how text is drawn.
 #[derive(clap::Args)]
 struct SvgArgs {
+    /// SVG layers: inkscape (top-level Inkscape layers), color (by stroke colour), single.
+    #[arg(long, default_value = "inkscape", value_name = "MODE")]
+    layers: String,
     /// SVG dashed strokes: `pattern` (default, the dashes as a browser draws them) or `solid`.
     #[arg(long, default_value = "pattern", value_name = "MODE")]
     dashes: String,
@@ -497,6 +500,12 @@ struct SvgArgs {
 
 impl SvgArgs {
     fn apply(&self, o: &mut Options) -> Result<()> {
+        o.layers = match self.layers.as_str() {
+            "inkscape" => penplot::input::LayerMode::Inkscape,
+            "color" | "colour" => penplot::input::LayerMode::Color,
+            "single" => penplot::input::LayerMode::Single,
+            other => return Err(Error::usage(format!("--layers {other}: use inkscape, color or single"))),
+        };
         o.text = text_mode(&self.text)?;
         o.dashes = match self.dashes.as_str() {
             "pattern" => penplot::input::DashMode::Pattern,
@@ -510,9 +519,6 @@ impl SvgArgs {
 
 #[derive(clap::Args)]
 struct FormatArgs {
-    /// SVG layers: inkscape (top-level Inkscape layers), color (by stroke colour), single.
-    #[arg(long, default_value = "inkscape", value_name = "MODE")]
-    layers: String,
     /// Flattening tolerance for SVG and scene curves, mm.
     #[arg(long, value_name = "MM", value_parser = tolerance_mm, allow_negative_numbers = true)]
     tolerance: Option<f64>,
@@ -543,12 +549,6 @@ struct FormatArgs {
 
 impl FormatArgs {
     fn apply(&self, o: &mut Options) -> Result<()> {
-        o.layers = match self.layers.as_str() {
-            "inkscape" => penplot::input::LayerMode::Inkscape,
-            "color" | "colour" => penplot::input::LayerMode::Color,
-            "single" => penplot::input::LayerMode::Single,
-            other => return Err(Error::usage(format!("--layers {other}: use inkscape, color or single"))),
-        };
         o.tolerance = self.tolerance;
         o.arcs = self.arcs;
         o.pe_base32 = self.pe_base32;
@@ -592,6 +592,9 @@ struct DeviceArgs {
     /// Cut what lies beyond the paper's plottable area (without it, such a drawing is refused).
     #[arg(long)]
     clip: bool,
+    /// Fold the drawing's layers onto the pens the device has (nearest colours together).
+    #[arg(long)]
+    fold_pens: bool,
 }
 
 /// `--fit` and `--margin` for the commands that have no fit of their own (`render`, `stats`).

@@ -241,6 +241,13 @@ pub fn read_svg(
             l.name = label.clone();
         }
     }
+    // Layers by colour are named by it (`#ff0000`): previews show it, and `--fold-pens` joins
+    // the nearest colours.
+    for (&(r, g, b), pen) in &ctx.colors {
+        if let Some(l) = drawing.layers.iter_mut().find(|l| l.pen == *pen) {
+            l.name = Some(format!("#{r:02x}{g:02x}{b:02x}"));
+        }
+    }
     report.warnings.extend(text_warnings);
     if texts > 0 {
         report.warnings.push(format!("{name}: {texts} text element(s) not drawn: no font found for them (install a font such as fonts-dejavu, or convert text to paths)"));

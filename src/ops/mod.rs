@@ -6,6 +6,7 @@ pub mod dash;
 pub mod dedupe;
 pub mod dimension;
 pub mod eta;
+pub mod fold;
 pub mod hatch;
 pub mod layout;
 pub mod merge;

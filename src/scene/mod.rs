@@ -146,7 +146,7 @@ pub(crate) fn read_item_file(item: &Item, key: &str, rel: &str) -> Result<(Vec<u
     };
     let full = base.join(rel);
     let shown = full.display().to_string();
-    let canon = full.canonicalize().map_err(|e| item.key_error(key, format!("{shown}: {e}")))?;
+    let canon = full.canonicalize().map_err(|e| item.key_error(key, Error::io(&shown, &e).message))?;
     if !src.allow_outside {
         let inside = base.canonicalize().map(|b| canon.starts_with(b)).unwrap_or(false);
         if !inside {

@@ -677,6 +677,12 @@ fn parse_shade(t: &Item) -> Result<(crate::wire::shade::Shading, String)> {
             li.finish(&["direction", "intensity"])?;
             s.lights.push(light);
         }
+        if s.lights.is_empty() {
+            return Err(t.key_error(
+                "lights",
+                "an empty list lights nothing, so every face would be drawn dark: give at least one { direction = [x, y, z], intensity = 1.0 }, or leave `lights` out for the default light",
+            ));
+        }
         if s.lights.len() > 64 {
             return Err(t.key_error("lights", format!("{} lights: give at most 64", s.lights.len())));
         }

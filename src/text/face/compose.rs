@@ -485,6 +485,52 @@ fn zip(a: &'static str, b: &'static str) -> impl Iterator<Item = (char, char)> {
     a.chars().zip(b.chars())
 }
 
+/// Gives a Latin face's ASCII `-` and `'` the shapes they have in text fonts, keeping Hershey's
+/// own glyphs for the characters they really are.
+///
+/// Hershey drew `-` as a minus sign, 18 units long, as wide as an en dash: set as a hyphen it
+/// opens gaps in hyphenated words. It becomes a bar of [`HYPHEN_INK`] units (about a quarter em,
+/// as DejaVu and Times draw theirs) with the face's bearings; U+2010 and U+2011 follow it, and the
+/// long bar stays for the en dash, the figure dash and the minus sign (U+2013, U+2012, U+2212),
+/// which `extras` built from it. Some faces drew `'` as a closing quote (a comma shape): it
+/// becomes one mark of the face's own straight `"`, as a typewriter's apostrophe is; `’` (U+2019)
+/// keeps the curly glyph.
+pub(crate) fn typewriter_marks(ascii: &mut [Glyph], extra: &mut HashMap<char, (Glyph, Coverage)>) {
+    let index = |c: char| (c as usize) - 32;
+    if let Some(minus) = ascii.get(index('-')).cloned() {
+        let b = minus.bounds();
+        if !b.is_empty() && b.width() > HYPHEN_INK * U {
+            let (m, k) = (b.center().x, HYPHEN_INK * U / b.width());
+            let side = 3.0 * U;
+            let mut hyphen = minus.mapped(|p| Point::new(m + (p.x - m) * k, p.y));
+            hyphen.left = m - HYPHEN_INK * U / 2.0 - side;
+            hyphen.right = m + HYPHEN_INK * U / 2.0 + side;
+            for c in ['\u{2010}', '\u{2011}'] {
+                extra.insert(c, (hyphen.clone(), Coverage::Composed));
+            }
+            ascii[index('-')] = hyphen;
+        }
+    }
+    let (Some(quote), Some(pair)) = (ascii.get(index('\'')).cloned(), ascii.get(index('"'))) else {
+        return;
+    };
+    let pb = pair.bounds();
+    let left: Vec<Vec<Point>> =
+        pair.strokes.iter().filter(|s| s.iter().all(|p| p.x < pb.center().x)).cloned().collect();
+    // A straight mark's strokes run one way down; a comma-shaped one turns back up at its head.
+    let straight = |s: &[Point]| s.windows(3).all(|w| (w[1].y - w[0].y) * (w[2].y - w[1].y) >= 0.0);
+    if left.is_empty() || quote.strokes.iter().all(|s| straight(s)) {
+        return;
+    }
+    let mut mark = Glyph { strokes: left, left: quote.left, right: quote.right };
+    let (from, to) = (mark.bounds().center().x, (quote.left + quote.right) / 2.0);
+    mark = mark.mapped(|p| Point::new(p.x - from + to, p.y));
+    ascii[index('\'')] = mark;
+}
+
+/// The ink of a hyphen, Hershey units (a bar about a quarter em long).
+const HYPHEN_INK: f64 = 7.0;
+
 /// The characters beyond printable ASCII that `face` covers, built from its records `ascii` (and
 /// from its sibling faces, for a Latin face), each with how it was found.
 pub(crate) fn extras(face: &Face, ascii: &[Glyph]) -> HashMap<char, (Glyph, Coverage)> {

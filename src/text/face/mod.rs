@@ -426,6 +426,9 @@ impl Face {
                 Ok(raw) if raw.len() >= ASCII_RECORDS => {
                     data.ascii = raw[..ASCII_RECORDS].iter().map(normalise).collect();
                     data.extra = compose::extras(self, &data.ascii);
+                    if self.script == Script::Latin {
+                        compose::typewriter_marks(&mut data.ascii, &mut data.extra);
+                    }
                 }
                 Ok(raw) => {
                     data.error =
