@@ -712,3 +712,28 @@ fn the_page_counts_what_lies_beyond_the_paper() {
     let d = json(&get(&v.url, "/drawing.json?ready=1&fit=1").1);
     assert_eq!(d["outside"], 0);
 }
+
+/// The page's occlude and hatch boxes re-render the drawing as `--occlude` and `--fill hatch`.
+#[test]
+fn the_occlude_and_hatch_boxes_re_render_the_drawing() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A 180 mm line, and above it a filled 100 × 60 mm square across its middle.
+    let svg = r#"<svg xmlns="http://www.w3.org/2000/svg" width="200mm" height="100mm" viewBox="0 0 200 100"><path d="M10 50 L190 50" stroke="black"/><rect x="50" y="20" width="100" height="60" fill="white" stroke="black"/></svg>"#;
+    std::fs::write(tmp.path().join("cover.svg"), svg).unwrap();
+    let v = view(&["cover.svg"], tmp.path());
+    let (_, page) = get(&v.url, "/");
+    assert!(page.contains("id=\"occlude\"") && page.contains("id=\"hatch\""));
+    let plain = json(&get(&v.url, "/drawing.json?ready=1").1);
+    assert_eq!((plain["occlude"].as_bool(), plain["hatch"].as_bool()), (Some(false), Some(false)));
+    // usvg computes in single precision.
+    assert!((drawn_mm(&plain) - 500.0).abs() < 1e-3, "{}", drawn_mm(&plain));
+    // Occluded: the square hides the line's middle 100 mm.
+    let hidden = json(&get(&v.url, "/drawing.json?ready=1&occlude=1").1);
+    assert_eq!(hidden["occlude"].as_bool(), Some(true));
+    assert!((drawn_mm(&hidden) - 400.0).abs() < 1e-3, "{}", drawn_mm(&hidden));
+    // Hatched at 0.5 mm and 45°: the square's area over the spacing, about 12,000 mm of lines.
+    let hatched = json(&get(&v.url, "/drawing.json?ready=1&hatch=1").1);
+    assert_eq!(hatched["hatch"].as_bool(), Some(true));
+    let lines = drawn_mm(&hatched) - 500.0;
+    assert!((lines - 100.0 * 60.0 / 0.5).abs() < 0.02 * 12_000.0, "{lines}");
+}

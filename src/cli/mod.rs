@@ -532,7 +532,7 @@ struct FormatArgs {
     #[arg(long, default_value = "outline", value_name = "MODE")]
     fill: String,
     /// Hatch line spacing, mm.
-    #[arg(long, default_value_t = 0.5, value_name = "MM", value_parser = hatch_spacing, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = penplot::ops::hatch::DEFAULT_SPACING_MM, value_name = "MM", value_parser = hatch_spacing, allow_negative_numbers = true)]
     hatch_spacing: f64,
     /// Hatch angle, degrees.
     #[arg(long, default_value_t = 45.0, value_name = "DEG", value_parser = finite, allow_negative_numbers = true)]

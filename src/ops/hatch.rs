@@ -27,6 +27,10 @@ pub struct Hatch {
     pub link: bool,
 }
 
+/// The hatch spacing `--fill hatch` uses unless told (`--hatch-spacing`), mm: lines a fine
+/// pen (0.3–0.5 mm) lays close to touching.
+pub const DEFAULT_SPACING_MM: f64 = 0.5;
+
 impl Default for Hatch {
     fn default() -> Self {
         Hatch { spacing: 1.0, angle: 45.0, cross: false, rule: FillRule::EvenOdd, link: true }

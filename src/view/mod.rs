@@ -1,7 +1,8 @@
 //! The viewer: `penplot view INPUT` serves a page on the loopback interface that shows the drawing
 //! as it will be plotted — the paper and the device's hard-clip area, each pen's layer in its
 //! colour with its own statistics, the pen-up moves, the plot order played back — and re-renders
-//! it with other options (tolerance, optimisation, device, paper, `--fit`) or when the input
+//! it with other options (tolerance, optimisation, device, paper, `--fit`, `--occlude`, hatched
+//! fills) or when the input
 //! changes on disk.
 //!
 //! It is served by penplot itself over plain HTTP/1.1 ([`http`]), one thread per connection, to
@@ -10,7 +11,7 @@
 //! it without a GPU toolkit. Its requests:
 //!
 //! - `GET /` — the page;
-//! - `GET /drawing.json?tolerance=MM&optimize=0|1&device=D&paper=P&fit=0|1[&ready=1]` — the drawing loaded
+//! - `GET /drawing.json?tolerance=MM&optimize=0|1&device=D&paper=P&fit=0|1&occlude=0|1&hatch=0|1[&ready=1]` — the drawing loaded
 //!   through the same pipeline as `render` ([`crate::job::load`]) with those options over the
 //!   command line's, as [`drawing_json`] writes it; while the input does not load (it vanished, or
 //!   is being written), the last good drawing with the error. A drawing to be optimised is served
@@ -367,6 +368,11 @@ struct Query {
     device: Option<String>,
     paper: Option<String>,
     fit: Option<bool>,
+    /// `occlude=0|1`: filled SVG shapes hide what they cover (`--occlude`).
+    occlude: Option<bool>,
+    /// `hatch=0|1`: filled SVG shapes are hatched (`--fill hatch`, at the command line's spacing
+    /// or [`crate::ops::hatch::DEFAULT_SPACING_MM`]).
+    hatch: Option<bool>,
     /// `ready=1`: only the ordered drawing, waited for (for tests and benchmarks).
     ready: bool,
 }
@@ -387,6 +393,8 @@ impl Query {
                 }
                 "optimize" => q.optimize = Some(flag(&v)?),
                 "fit" => q.fit = Some(flag(&v)?),
+                "occlude" => q.occlude = Some(flag(&v)?),
+                "hatch" => q.hatch = Some(flag(&v)?),
                 "device" => q.device = Some(v).filter(|v| !v.is_empty()),
                 "paper" => q.paper = Some(v).filter(|v| !v.is_empty()),
                 "ready" => q.ready = flag(&v)?,
@@ -432,6 +440,19 @@ fn load_json(input: &str, base: &Options, q: &Query, order: bool) -> Result<Stri
     }
     if let Some(f) = q.fit {
         opts.fit = f;
+    }
+    if let Some(o) = q.occlude {
+        opts.occlude = o;
+    }
+    match q.hatch {
+        Some(false) => opts.fill_hatch = None,
+        Some(true) if opts.fill_hatch.is_none() => {
+            opts.fill_hatch = Some(crate::ops::hatch::Hatch {
+                spacing: crate::ops::hatch::DEFAULT_SPACING_MM,
+                ..Default::default()
+            })
+        }
+        _ => {}
     }
     if let Some(name) = &q.device {
         opts.device = Some(known_device(name, base)?);
@@ -773,6 +794,8 @@ pub fn drawing_json(drawing: &Drawing, input: &str, opts: &Options, warnings: &[
         "tolerance": opts.tolerance,
         "optimize": opts.optimize,
         "fit": opts.fit,
+        "occlude": opts.occlude,
+        "hatch": opts.fill_hatch.is_some(),
         "warnings": warnings,
         "stats": serde_json::to_value(&total).map_err(|e| Error::input(e.to_string()))?,
     })
