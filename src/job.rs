@@ -475,8 +475,9 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
 /// The drawing on the pens the device has. With `--fold-pens` its layers are folded onto them
 /// ([`ops::fold::fold_pens`]) and the warnings say which went where. Without it, an HP-GL
 /// drawing with a pen the carousel lacks is refused ([`check_pens`]); on a one-pen machine the
-/// layers are drawn one after another — the AxiDraw pauses for each pen, a G-code machine is
-/// warned of, as it would draw them all with the one pen without a pause.
+/// layers are drawn one after another, pausing for each pen: the AxiDraw's plan parks for it, and
+/// the G-code parks and waits where `penplot plot` asks for the pen — the warning says so, as
+/// another sender would not ask.
 fn on_pens<'a>(
     drawing: &'a Drawing,
     profile: &Profile,
@@ -511,7 +512,7 @@ fn on_pens<'a>(
     match profile.language {
         Language::Hpgl | Language::Hpgl2 => check_pens(drawing, profile)?,
         Language::Gcode if used.len() > profile.pens as usize => warnings.push(format!(
-            "the drawing has {} layers (pens) but `{}` holds one pen: they are drawn one after another with it, without a pause to change pens; give --fold-pens to say that is meant",
+            "the drawing has {} layers (pens) and `{}` holds one pen: before each new pen the G-code parks the carriage at the origin and waits for it (`; pen N` marks the change); `penplot plot` asks for the pen there, another sender goes straight on (--fold-pens draws every layer with the one pen)",
             used.len(),
             profile.name,
         )),
@@ -530,9 +531,12 @@ pub fn check_pens(drawing: &Drawing, profile: &Profile) -> Result<()> {
         .find(|l| (!l.paths.is_empty() || !l.labels.is_empty()) && (l.pen == 0 || l.pen > profile.pens))
     {
         return Err(Error::input(format!(
-            "the drawing has {} layers (pens up to {}) but `{}` has pens 1–{}: give --fold-pens to fold them onto its pens (nearest colours together), --layers single to draw all with pen 1, or a device with more pens; in a scene, an item's `pen` chooses it (dashed hidden lines use pen + 1)",
-            drawing.layers.iter().filter(|l| !l.paths.is_empty() || !l.labels.is_empty()).count(),
-            drawing.layers.iter().map(|l| l.pen).max().unwrap_or(l.pen),
+            "the drawing uses pen {} ({} in all) but `{}` has pens 1–{}: give --fold-pens to fold the layers onto its pens (nearest colours together), --layers single to draw all with pen 1, or a device with more pens; in a scene, an item's `pen` chooses it (dashed hidden lines use pen + 1)",
+            drawing.layers.iter().filter(|l| !l.paths.is_empty() || !l.labels.is_empty()).map(|l| l.pen).max().unwrap_or(l.pen),
+            match drawing.layers.iter().filter(|l| !l.paths.is_empty() || !l.labels.is_empty()).count() {
+                1 => "1 layer".to_string(),
+                n => format!("{n} layers"),
+            },
             profile.name,
             profile.pens
         )));

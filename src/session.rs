@@ -254,7 +254,12 @@ pub fn plot(req: PlotRequest, obs: &mut dyn Observer) -> Result<PlotOutcome> {
         total: 0,
         plotted: None,
     };
-    let pen_changes = ebb_job.as_ref().map(|j| j.pen_changes.clone()).unwrap_or_default();
+    // A one-pen machine pauses for each pen (a carousel changes its own).
+    let pen_changes = match &ebb_job {
+        Some(j) => j.pen_changes.clone(),
+        None if gcode && profile.pens <= 1 => job.pen_changes.clone(),
+        None => Vec::new(),
+    };
     let result =
         stream(&mut *port, &units, preamble, start, flow, &profile, line_rate, &pen_changes, &mut mon);
     let drawn = device.map(SimulatedDevice::finish).transpose()?;

@@ -10,7 +10,7 @@
 #![cfg(unix)]
 
 use penplot::device::grbl::{stream_grbl_units, GrblOptions, GRBL_PLANNER, GRBL_SEGMENTS};
-use penplot::device::marlin::{stream_marlin_units, MARLIN_QUEUE};
+use penplot::device::marlin::{stream_marlin_units, MarlinOptions, MARLIN_QUEUE};
 use penplot::device::{
     stream_units, Faults, Flow, GrblSim, MarlinSim, PlotJob, Recorder, SimConfig, Simulator, StreamOptions,
 };
@@ -378,8 +378,18 @@ fn marlin_survives_seeded_fault_runs() {
                 MarlinSim { corrupt_every: 40, seed, faults, motors: None }
                     .run(&mut master, || s2.load(Ordering::SeqCst))
             });
-            let r =
-                stream_marlin_units(&mut slave, units, pre, start, Duration::from_millis(600), pen_up, rec);
+            let r = stream_marlin_units(
+                &mut slave,
+                units,
+                pre,
+                start,
+                &MarlinOptions {
+                    timeout: Duration::from_millis(600),
+                    pen_up: pen_up.to_vec(),
+                    pen_changes: Vec::new(),
+                },
+                rec,
+            );
             stop.store(true, Ordering::SeqCst);
             let executed = sim.join().unwrap();
             drop(slave);

@@ -3,6 +3,8 @@
 // Pseudo-terminals stand for the serial link: Unix only.
 #![cfg(unix)]
 
+mod common;
+
 use penplot::device::{stream_hpgl, SimConfig, Simulator, StreamOptions};
 use penplot::input::parse_hpgl;
 use serialport::{SerialPort, TTYPort};
@@ -798,4 +800,71 @@ fn ctrl_c_stops_a_marlin_ahead_of_its_queue_and_resume_redraws_at_most_the_queue
         drawn - job
     );
     println!("resumed: {:.1} mm drawn again (the queue holds at most {most:.1} mm)", drawn - job);
+}
+
+/// A one-pen G-code machine (Grbl, Marlin) stops for each pen after the first, as the AxiDraw
+/// does: the G-code parks the carriage and waits for its moves (`G0 X0 Y0`, `G4 P0`), the stream
+/// waits for every line's answer and asks for the pen; refusing pen 3 stops the plot with the
+/// checkpoint at the change, and the resume asks for it again and draws the rest, each stroke once.
+#[test]
+fn a_one_pen_gcode_machine_parks_and_asks_for_each_pen_and_a_refused_pen_resumes() {
+    use penplot::session::{plot, Observer, PlotRequest, Target};
+    #[derive(Default)]
+    struct Pens {
+        asked: Vec<u32>,
+        refuse: Option<u32>,
+    }
+    impl Observer for Pens {
+        fn pen_change(&mut self, pen: u32) -> bool {
+            self.asked.push(pen);
+            self.refuse != Some(pen)
+        }
+    }
+    let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/demo.toml");
+    for device in ["grbl-servo", "marlin"] {
+        let dir = tempfile::tempdir().unwrap();
+        let options = penplot::job::Options { device: Some(device.into()), ..Default::default() };
+        let (drawing, _) = penplot::job::load(demo, &options).unwrap();
+        let profile = penplot::profile::Profile::find(device).unwrap();
+        let gcode = String::from_utf8(penplot::job::to_gcode(&drawing, &options).unwrap().0).unwrap();
+        // The demo's three layers: before pens 2 and 3, pen up, park, wait.
+        let job = penplot::device::PlotJob::gcode(&gcode, profile.gcode.as_ref());
+        assert_eq!(job.pen_changes.iter().map(|c| c.1).collect::<Vec<_>>(), [2, 3], "{device}");
+        for &(u, _) in &job.pen_changes {
+            let before: Vec<String> =
+                job.units[u - 3..u].iter().map(|l| String::from_utf8_lossy(l).trim().to_string()).collect();
+            let pen_up = &profile.gcode.as_ref().unwrap().pen_up;
+            assert!(pen_up.contains(&before[0]) || before[0].starts_with("G4"), "{device}: {before:?}");
+            assert!(before[1].starts_with("G0 X0 Y0") && before[2] == "G4 P0", "{device}: {before:?}");
+        }
+        let sheet = dir.path().join("s.svg").to_string_lossy().into_owned();
+        let checkpoint = dir.path().join("cp").to_string_lossy().into_owned();
+        let req = |resume: bool| PlotRequest {
+            input: "demo.toml".into(),
+            drawing: drawing.clone(),
+            profile: profile.clone(),
+            paper: profile.paper(None).unwrap().name.clone(),
+            options: options.clone(),
+            target: Target::Simulator { sheet: sheet.clone(), speed: 200.0 },
+            baud: None,
+            flow: None,
+            checkpoint: Some(checkpoint.clone()),
+            resume,
+        };
+        let mut first = Pens { refuse: Some(3), ..Pens::default() };
+        let e = plot(req(false), &mut first).unwrap_err();
+        assert_eq!(e.exit_code(), 130, "{device}: {}", e.message);
+        assert!(e.message.contains("change to pen 3"), "{device}: {}", e.message);
+        assert_eq!(first.asked, [2, 3], "{device}");
+        let cp = std::fs::read_to_string(&checkpoint).unwrap();
+        assert!(cp.contains(&format!("confirmed = {}\n", job.pen_changes[1].0)), "{device}: {cp}");
+        let mut second = Pens::default();
+        plot(req(true), &mut second).unwrap();
+        assert_eq!(second.asked, [3], "{device}: the resume asks for the pen it stopped at");
+        let mut drawn = common::polylines(&std::fs::read_to_string(&sheet).unwrap());
+        let mut want = common::polylines(&common::expected_sheet(&gcode, device));
+        drawn.sort();
+        want.sort();
+        assert_eq!(drawn, want, "{device}: every stroke once");
+    }
 }

@@ -42,25 +42,53 @@ pub struct PlotJob {
     pub units: Vec<Vec<u8>>,
     /// Their language.
     pub language: JobLanguage,
+    /// Where the user changes pens on a one-pen machine: before unit `.0`, load pen `.1`. G-code
+    /// marks them with a `; pen N` comment line after the first (as penplot writes it, after the
+    /// carriage is parked and a `G4 P0` has waited for the moves); the EBB writer gives its own.
+    pub pen_changes: Vec<(usize, u32)>,
 }
 
 impl PlotJob {
     /// HP-GL cut at instruction ends (coordinate lists longer than `max_instruction` bytes are
     /// re-issued in parts, see [`crate::lang::hpgl::split`]).
     pub fn hpgl(data: &[u8], max_instruction: usize) -> PlotJob {
-        PlotJob { units: hpgl::split(data, max_instruction), language: JobLanguage::Hpgl }
+        PlotJob {
+            units: hpgl::split(data, max_instruction),
+            language: JobLanguage::Hpgl,
+            pen_changes: Vec::new(),
+        }
     }
 
-    /// G-code cut into lines, comments (`;…`, `(…)`), line numbers and blank lines dropped.
+    /// G-code cut into lines, comments (`;…`, `(…)`), line numbers and blank lines dropped; each
+    /// `; pen N` comment line after the first is a pen change before the next line.
+    ///
+    /// ```
+    /// let job = penplot::device::PlotJob::gcode("; pen 1\nG1 X1\nG4 P0\n; pen 2\nG1 X2\n", None);
+    /// assert_eq!(job.units.len(), 3);
+    /// assert_eq!(job.pen_changes, [(2, 2)]);
+    /// ```
     pub fn gcode(text: &str, dialect: Option<&GcodeDialect>) -> PlotJob {
-        let units = text
-            .lines()
-            .map(gcode::strip)
-            .filter(|l| !l.is_empty())
-            .map(|l| format!("{l}\n").into_bytes())
-            .collect();
+        let mut units = Vec::new();
+        let mut pen_changes = Vec::new();
+        // A change needs something drawn since the last mark (a layer with nothing is no pen).
+        let (mut marked, mut drawn) = (false, false);
+        for line in text.lines() {
+            let pen = line.trim().strip_prefix(';').and_then(|c| c.trim().strip_prefix("pen "));
+            if let Some(pen) = pen.and_then(|p| p.trim().parse::<u32>().ok()) {
+                if marked && drawn {
+                    pen_changes.push((units.len(), pen));
+                }
+                (marked, drawn) = (true, false);
+                continue;
+            }
+            let l = gcode::strip(line);
+            if !l.is_empty() {
+                units.push(format!("{l}\n").into_bytes());
+                drawn = true;
+            }
+        }
         let (pen_up, pen_down) = dialect.map(|d| (d.pen_up.clone(), d.pen_down.clone())).unwrap_or_default();
-        PlotJob { units, language: JobLanguage::Gcode { pen_up, pen_down } }
+        PlotJob { units, language: JobLanguage::Gcode { pen_up, pen_down }, pen_changes }
     }
 
     /// EBB commands cut at their `\r` ends.
@@ -71,7 +99,7 @@ impl PlotJob {
             .filter(|l| !l.is_empty())
             .map(|l| format!("{l}\r").into_bytes())
             .collect();
-        PlotJob { units, language: JobLanguage::Ebb { limits } }
+        PlotJob { units, language: JobLanguage::Ebb { limits }, pen_changes: Vec::new() }
     }
 
     /// Total bytes of the units.

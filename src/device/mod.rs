@@ -36,7 +36,8 @@ pub use hpgl::sim::{hp7475a_scaling_points, SimConfig, SimReport, Simulator, HP7
 pub use hpgl::{query_hard_clip, split_instructions, stream_hpgl, stream_units, StreamOptions, StreamReport};
 pub use job::{Checkpoint, PlotJob};
 pub use marlin::{
-    numbered, stream_marlin, MarlinCarriage, MarlinMotors, MarlinReport, MarlinSim, MARLIN_PLANNER,
+    numbered, stream_marlin, MarlinCarriage, MarlinMotors, MarlinOptions, MarlinReport, MarlinSim,
+    MARLIN_PLANNER,
 };
 pub use protocol::{Drawn, Protocol, SimSetup, StreamSetup, Streamed};
 pub use sim::{Carriage, Faults, Motors};

@@ -83,10 +83,21 @@ pub fn write_gcode_report(
     };
     let use_arcs = arcs && dialect.arcs;
     let arc_tol = unit.max(0.001) * 2.0;
+    // A one-pen machine stops for each pen after the first: the carriage parks at the origin
+    // (the pen is up) and `G4 P0` — a dwell, which Grbl and Marlin both begin by waiting for
+    // every move planned — holds the next line until it is there; `penplot plot` pauses at the
+    // `; pen N` line for the user to load the pen.
+    let park = profile.pens <= 1;
+    let mut drawn = false;
     for layer in &d.layers {
         if d.layers.len() > 1 {
+            if park && drawn {
+                let _ = writeln!(out, "G0 X0 Y0 F{}", fmt(feed_up));
+                let _ = writeln!(out, "G4 P0");
+            }
             let _ = writeln!(out, "; pen {}", layer.pen);
         }
+        drawn |= !layer.paths.is_empty();
         for path in &layer.paths {
             if path.points.is_empty() {
                 continue;

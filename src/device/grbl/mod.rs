@@ -77,6 +77,10 @@ pub struct GrblOptions {
     pub rapid_mm_min: f64,
     /// Acceleration in mm/s² for the motion estimate: no higher than the machine's.
     pub accel_mm_s2: f64,
+    /// Pen changes (before job unit `.0`, pen `.1`; see [`crate::device::PlotJob::pen_changes`]):
+    /// the stream waits there until Grbl has answered every line and is at rest, then asks
+    /// [`Monitor::pen_change`].
+    pub pen_changes: Vec<(usize, u32)>,
 }
 
 impl Default for GrblOptions {
@@ -88,6 +92,7 @@ impl Default for GrblOptions {
             hold_timeout: Duration::from_secs(10),
             rapid_mm_min: 1000.0,
             accel_mm_s2: 100.0,
+            pen_changes: Vec::new(),
         }
     }
 }
@@ -577,7 +582,32 @@ fn stream_lines(
     let mut next = 0usize;
     let mut acked_at = Instant::now();
     let mut holding = false;
+    // The pen changes ahead, as indices into `lines` (past the preamble), in order.
+    let mut changes: VecDeque<(usize, u32)> = opts
+        .pen_changes
+        .iter()
+        .filter(|c| c.0 >= first)
+        .map(|&(u, pen)| (preamble + (u - first), pen))
+        .filter(|c| c.0 < lines.len())
+        .collect();
     loop {
+        let change_next = changes.front().filter(|c| c.0 == next).map(|c| c.1);
+        if let Some(pen) = change_next {
+            // Every line before the change answered (the `G4 P0` before it is answered once the
+            // moves are done) and the machine at rest: the pen is up and parked.
+            if inflight.is_empty() && (link.reports == 0 || link.at_rest()) {
+                monitor.confirmed(first + next.saturating_sub(preamble));
+                if !monitor.pen_change(pen) {
+                    return Err((
+                        Error::interrupted(format!("stopped at the change to pen {pen}")),
+                        Stop::PenUp,
+                    ));
+                }
+                changes.pop_front();
+                acked_at = Instant::now();
+                continue;
+            }
+        }
         let given = Duration::from_secs_f64(ends[next] - ends[rep.lines.saturating_sub(in_flight)]);
         if next >= lines.len() && inflight.is_empty() && (link.reports == 0 || link.at_rest()) {
             return Ok(());
@@ -608,7 +638,11 @@ fn stream_lines(
         }
         // The line and its newline must fit in the buffer, one byte kept spare: ≤ 127 bytes in flight.
         let mut batch = Vec::new();
-        while !holding && next < lines.len() && used + lines[next].len() < GRBL_RX - 1 {
+        while !holding
+            && next < lines.len()
+            && used + lines[next].len() < GRBL_RX - 1
+            && changes.front().is_none_or(|c| c.0 != next)
+        {
             let n = lines[next].len() + 1;
             batch.extend_from_slice(lines[next].as_bytes());
             batch.push(b'\n');
@@ -620,7 +654,9 @@ fn stream_lines(
         if !batch.is_empty() {
             link.write(&batch).map_err(link_down)?;
         }
-        if link.reports > 0 && (!inflight.is_empty() || next >= lines.len() || holding) {
+        if link.reports > 0
+            && (!inflight.is_empty() || next >= lines.len() || holding || change_next.is_some())
+        {
             link.poll(opts.poll).map_err(link_down)?;
         }
         let r = link.line(Instant::now() + Duration::from_millis(50)).map_err(link_down)?;
@@ -767,7 +803,7 @@ impl crate::device::Protocol for Grbl {
         monitor: &mut dyn Monitor,
     ) -> Result<crate::device::Streamed> {
         let pen_up = setup.profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
-        let o = GrblOptions { pen_up, ..Default::default() };
+        let o = GrblOptions { pen_up, pen_changes: setup.pen_changes.to_vec(), ..Default::default() };
         let r = stream_grbl_units(port, units, preamble, start, &o, monitor)?;
         Ok(crate::device::Streamed {
             summary: format!("{} lines", r.lines),

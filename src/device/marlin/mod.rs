@@ -22,6 +22,25 @@ fn read_line(
     crate::device::transport::read_protocol_line(port, pending, deadline, "Marlin")
 }
 
+/// Streaming settings for Marlin.
+#[derive(Clone, Debug)]
+pub struct MarlinOptions {
+    /// How long Marlin may stay silent beyond the motion its queue holds (no reply, no `busy`
+    /// keep-alive) before the link is given up.
+    pub timeout: Duration,
+    /// The dialect's pen-up lines, sent after a stop.
+    pub pen_up: Vec<String>,
+    /// Pen changes (before job unit `.0`, pen `.1`; see [`crate::device::PlotJob::pen_changes`]):
+    /// the stream asks [`crate::device::Monitor::pen_change`] once every line before is answered.
+    pub pen_changes: Vec<(usize, u32)>,
+}
+
+impl Default for MarlinOptions {
+    fn default() -> Self {
+        MarlinOptions { timeout: Duration::from_secs(10), pen_up: Vec::new(), pen_changes: Vec::new() }
+    }
+}
+
 /// What a Marlin stream reports.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MarlinReport {
@@ -50,10 +69,10 @@ pub fn stream_marlin_units(
     units: &[Vec<u8>],
     preamble: usize,
     first: usize,
-    timeout: Duration,
-    pen_up: &[String],
+    opts: &MarlinOptions,
     monitor: &mut dyn crate::device::Monitor,
 ) -> Result<MarlinReport> {
+    let (timeout, pen_up, pen_changes) = (opts.timeout, &opts.pen_up, &opts.pen_changes);
     let mut lines: Vec<String> = vec!["M110 N0".into()];
     lines.extend(
         units.iter().map(|u| String::from_utf8_lossy(u).trim().to_string()).filter(|l| !l.is_empty()),
@@ -65,6 +84,13 @@ pub fn stream_marlin_units(
     let mut rep = MarlinReport::default();
     let mut i = 0usize;
     let mut awaiting = false;
+    // The pen changes ahead, as indices into `lines` (after `M110` and the preamble).
+    let changes: Vec<(usize, u32)> = pen_changes
+        .iter()
+        .filter(|c| c.0 >= first)
+        .map(|&(u, pen)| (1 + preamble + (u - first), pen))
+        .filter(|c| c.0 < job_lines)
+        .collect();
     let r = stream_lines(
         port,
         &lines,
@@ -72,6 +98,7 @@ pub fn stream_marlin_units(
         preamble,
         first,
         timeout,
+        &changes,
         monitor,
         &mut pending,
         &mut rep,
@@ -191,6 +218,7 @@ fn stream_lines(
     preamble: usize,
     first: usize,
     timeout: Duration,
+    changes: &[(usize, u32)],
     monitor: &mut dyn crate::device::Monitor,
     pending: &mut Vec<u8>,
     rep: &mut MarlinReport,
@@ -223,10 +251,20 @@ fn stream_lines(
     // firmware bug) must not keep the plot in a loop: the streak of resends without progress is
     // bounded.
     let (mut furthest, mut streak) = (0usize, 0usize);
+    let mut changed = 0usize;
     while *i < lines.len() {
         *awaiting = false;
         if monitor.cancelled() {
             return Err(Error::interrupted("stopped by Ctrl-C"));
+        }
+        // A pen change: every line before it answered, the `G4 P0` before it only once the moves
+        // were done (Marlin's dwell waits for the planner first), so the pen is up and parked.
+        if let Some(&(_, pen)) = changes.get(changed).filter(|c| c.0 == *i) {
+            monitor.confirmed(first + (*i - 1).saturating_sub(preamble));
+            if !monitor.pen_change(pen) {
+                return Err(Error::interrupted(format!("stopped at the change to pen {pen}")));
+            }
+            changed += 1;
         }
         // Line 0 is `N0 M110 N0*…`: it resets Marlin's counter, checksummed like the rest.
         let msg = numbered(*i, &lines[*i]);
@@ -335,15 +373,8 @@ pub fn stream_marlin(
     progress: impl FnMut(usize, usize),
 ) -> Result<MarlinReport> {
     let job = crate::device::PlotJob::gcode(text, None);
-    stream_marlin_units(
-        port,
-        &job.units,
-        0,
-        0,
-        timeout,
-        &[],
-        &mut crate::device::control::OnProgress(progress),
-    )
+    let opts = MarlinOptions { timeout, pen_up: Vec::new(), pen_changes: job.pen_changes.clone() };
+    stream_marlin_units(port, &job.units, 0, 0, &opts, &mut crate::device::control::OnProgress(progress))
 }
 
 /// The most resend requests in a row without a new line confirmed before the stream gives up.
@@ -368,7 +399,8 @@ impl crate::device::Protocol for Marlin {
         monitor: &mut dyn crate::device::Monitor,
     ) -> Result<crate::device::Streamed> {
         let pen_up = setup.profile.gcode.as_ref().map(|d| d.pen_up.clone()).unwrap_or_default();
-        let r = stream_marlin_units(port, units, preamble, start, Duration::from_secs(10), &pen_up, monitor)?;
+        let opts = MarlinOptions { pen_up, pen_changes: setup.pen_changes.to_vec(), ..Default::default() };
+        let r = stream_marlin_units(port, units, preamble, start, &opts, monitor)?;
         Ok(crate::device::Streamed { summary: format!("{} lines", r.lines), notes: Vec::new() })
     }
 
