@@ -135,9 +135,11 @@ fn marlin_demo(profile: &Profile) {
     stream_marlin(&mut slave, &text, Duration::from_secs(10), |_, _| {}).unwrap();
     done.store(true, Ordering::SeqCst);
     let out = th.join().unwrap().unwrap();
-    let lines: Vec<&str> =
+    let mut lines: Vec<&str> =
         text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with(';')).collect();
-    assert_eq!(out.executed, lines, "every line, once, in order");
+    // The stream ends with its own `M400`: done once the last move is.
+    lines.push("M400");
+    assert!(out.executed == lines, "every line, once, in order");
     // The carriage is where the job's last move ends, in whole steps (µm).
     let plot = penplot::input::parse_gcode(&text, profile.gcode.as_ref());
     let last = plot.strokes.iter().flat_map(|s| s.iter()).last().copied();
@@ -156,4 +158,65 @@ fn marlin_demo(profile: &Profile) {
         "the machine took {:.2} s, the model says {model_s:.2} s",
         out.carriage.seconds
     );
+}
+
+/// What a Marlin's motors draw of `program`, sent in one write as a host that does not wait
+/// would, the strokes in micrometres.
+fn marlin_draws(program: &str) -> Vec<Vec<(i64, i64)>> {
+    use penplot::device::{MarlinMotors, MarlinSim};
+    use std::io::{Read, Write};
+    let profile = Profile::find("marlin").unwrap();
+    let (mut master, mut slave) = TTYPort::pair().expect("a pseudo-terminal");
+    master.set_timeout(Duration::from_millis(2)).unwrap();
+    slave.set_timeout(Duration::from_millis(20)).unwrap();
+    let sim = MarlinSim {
+        corrupt_every: 0,
+        seed: 0,
+        faults: Default::default(),
+        motors: Some(MarlinMotors::of(&profile, 100.0)),
+    };
+    let done = Arc::new(AtomicBool::new(false));
+    let d2 = done.clone();
+    let th = std::thread::spawn(move || sim.run_motors(&mut master, || d2.load(Ordering::SeqCst)));
+    slave.write_all(program.as_bytes()).unwrap();
+    // Every line answered (the last, M400, once the moves are done).
+    let lines = program.lines().filter(|l| !l.trim().is_empty()).count();
+    let (mut got, mut oks, mut buf) = (Vec::new(), 0, [0u8; 256]);
+    while oks < lines {
+        match slave.read(&mut buf) {
+            Ok(n) => got.extend_from_slice(&buf[..n]),
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+            Err(e) => panic!("{e}"),
+        }
+        oks = String::from_utf8_lossy(&got).lines().filter(|l| l.starts_with("ok")).count();
+    }
+    done.store(true, Ordering::SeqCst);
+    let out = th.join().unwrap().unwrap();
+    parse_hpgl(&out.carriage.drawn)
+        .strokes
+        .iter()
+        .map(|(_, pts)| pts.iter().map(|p| (p.x.round() as i64, p.y.round() as i64)).collect())
+        .collect()
+}
+
+/// Marlin turns the servo as it reads `M280` (Marlin/src/gcode/control/M280.cpp: no
+/// `planner.synchronize()` outside POLARGRAPH builds), not after the moves before it: the
+/// simulated Marlin does the same, so a program that lowers the pen straight after a travel
+/// inks the travel; the profile's pen lines wait with `M400` first, and its G-code draws
+/// exactly its strokes.
+#[test]
+fn marlin_turns_the_servo_as_it_reads_m280_so_the_profiles_pen_lines_wait_with_m400() {
+    let unsynced =
+        "G21\nG90\nG0 X10 Y10\nM280 P0 S30\nG4 P200\nG1 X100 Y10 F3000\nM280 P0 S90\nG4 P200\nM400\n";
+    assert_eq!(
+        marlin_draws(unsynced),
+        vec![vec![(0, 0), (10_000, 10_000)]],
+        "the travel is inked, the stroke is not"
+    );
+    let synced = "G21\nG90\nG0 X10 Y10\nM400\nM280 P0 S30\nG4 P200\nG1 X100 Y10 F3000\nM400\nM280 P0 S90\nG4 P200\nM400\n";
+    assert_eq!(marlin_draws(synced), vec![vec![(10_000, 10_000), (100_000, 10_000)]]);
+    let profile = Profile::find("marlin").unwrap();
+    let dialect = profile.gcode.as_ref().unwrap();
+    assert_eq!(dialect.pen_down, ["M400", "M280 P0 S30"]);
+    assert_eq!(dialect.pen_up, ["M400", "M280 P0 S90"]);
 }

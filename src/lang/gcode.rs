@@ -291,12 +291,24 @@ pub struct Interpreter {
 impl Interpreter {
     /// A controller at its origin, with the pen commands of `dialect` (or the generic rules).
     pub fn new(dialect: Option<&GcodeDialect>) -> Interpreter {
+        // A line in both lists (Marlin's `M400`, which waits for the moves before the servo
+        // turns) moves no pen: the pen lines are those of one list only.
         let mut pens = Vec::new();
+        let mut model = None;
         if let Some(d) = dialect {
-            pens.extend(d.pen_down.iter().filter_map(|l| word_set(l)).map(|w| (w, true)));
-            pens.extend(d.pen_up.iter().filter_map(|l| word_set(l)).map(|w| (w, false)));
+            let sets = |lines: &[String]| -> Vec<Vec<(char, u64)>> {
+                lines.iter().filter_map(|l| word_set(l)).collect()
+            };
+            let (down, up) = (sets(&d.pen_down), sets(&d.pen_up));
+            pens.extend(down.iter().filter(|w| !up.contains(w)).cloned().map(|w| (w, true)));
+            pens.extend(up.iter().filter(|w| !down.contains(w)).cloned().map(|w| (w, false)));
+            let own = |lines: &[String], other: &[Vec<(char, u64)>]| {
+                lines.iter().find(|l| word_set(l).is_some_and(|w| !other.contains(&w))).cloned()
+            };
+            if let (Some(dl), Some(ul)) = (own(&d.pen_down, &up), own(&d.pen_up, &down)) {
+                model = PenModel::of_lines(&dl, &ul);
+            }
         }
-        let model = dialect.and_then(|d| PenModel::of_lines(d.pen_down.first()?, d.pen_up.first()?));
         Interpreter {
             state: GcodeState::default(),
             pens,

@@ -78,9 +78,11 @@ struct Queued {
 
 #[derive(Clone, Copy)]
 enum Action {
-    /// A move to a point (mm) at a speed (mm/s; infinite for a rapid), drawing or not.
-    Move(Point, f64, bool),
-    /// Wait for the queue to empty, then change the pen.
+    /// A move to a point (mm) at a speed (mm/s; infinite for a rapid), drawing if the pen is
+    /// down when it runs.
+    Move(Point, f64),
+    /// Wait for the queue to empty, then change the pen (a pen command Marlin synchronises, such
+    /// as `M3`/`M5`; `M280` is not one: see [`Machine::servo_now`]).
     Pen(bool),
     /// Wait for the queue to empty, then wait this long.
     Dwell(f64),
@@ -98,6 +100,8 @@ struct Machine {
     /// After a quick stop, Marlin drops the moves planned for a second (its planner's
     /// `cleaning_buffer_counter`): until then, a line's moves are discarded.
     cleaning_until: Option<Instant>,
+    /// Where the pen is now (the servo's side of its two angles).
+    pen_down: bool,
 }
 
 impl Machine {
@@ -112,6 +116,7 @@ impl Machine {
             prev: None,
             out: MarlinCarriage::default(),
             cleaning_until: None,
+            pen_down: false,
         }
     }
 
@@ -126,11 +131,9 @@ impl Machine {
         for e in events {
             match e {
                 GcodeEvent::Move { .. } if cleaning => {}
-                GcodeEvent::Move { to, rapid, down, .. } => actions.push(Action::Move(
-                    to,
-                    if rapid { f64::INFINITY } else { feed.unwrap_or(0.0) },
-                    down,
-                )),
+                GcodeEvent::Move { to, rapid, .. } => {
+                    actions.push(Action::Move(to, if rapid { f64::INFINITY } else { feed.unwrap_or(0.0) }))
+                }
                 GcodeEvent::PenState(d) => actions.push(Action::Pen(d)),
                 GcodeEvent::Dwell(s) => actions.push(Action::Dwell(s)),
                 GcodeEvent::Z { .. } => {}
@@ -151,12 +154,13 @@ impl Machine {
         let Some(line) = self.queue.pop_front() else { return };
         for (k, a) in line.actions.iter().enumerate() {
             match *a {
-                Action::Move(to, _, down) => {
+                Action::Move(to, _) => {
+                    let down = self.pen_down;
                     // The moves queued behind this one, up to the next wait.
                     let ahead = line.actions[k..]
                         .iter()
                         .chain(self.queue.iter().flat_map(|q| q.actions.iter()))
-                        .map_while(|a| if let Action::Move(p, v, _) = *a { Some((p, v)) } else { None });
+                        .map_while(|a| if let Action::Move(p, v) = *a { Some((p, v)) } else { None });
                     let moves: Vec<(Point, f64)> = ahead.take(4 * MARLIN_PLANNER).collect();
                     let planned =
                         crate::motion::front_of_queue(&self.m.limits, self.at, self.speed, self.prev, &moves);
@@ -187,6 +191,7 @@ impl Machine {
                 Action::Pen(d) => {
                     self.rest();
                     self.out.carriage.pen(d);
+                    self.pen_down = d;
                 }
                 Action::Dwell(s) => {
                     self.rest();
@@ -202,6 +207,23 @@ impl Machine {
             }
         }
         self.out.executed.push(line.text);
+    }
+
+    /// `M280 P… S…` as Marlin carries it out: the servo turns as the command is read
+    /// (Marlin/src/gcode/control/M280.cpp synchronises with the planner only in POLARGRAPH
+    /// builds), while the moves queued before it are still to run — they then draw, or not, with
+    /// the pen where the servo put it. A host that wants the pen to follow its moves sends `M400`
+    /// first.
+    fn servo_now(&mut self, text: &str) {
+        let mut events = Vec::new();
+        self.g.line(text, &mut |e| events.push(e));
+        for e in events {
+            if let GcodeEvent::PenState(d) = e {
+                self.out.carriage.pen(d);
+                self.pen_down = d;
+            }
+        }
+        self.out.executed.push(text.to_string());
     }
 
     /// `M410`: the steppers stop where they are and the planned moves are dropped.
@@ -421,6 +443,9 @@ impl MarlinSim {
                                             carry_out(m, port, &mut early, &mut stops_done);
                                         }
                                         keep_alive.set(None);
+                                        if code == Some(('M', 400)) {
+                                            m.out.executed.push(cmd.to_string());
+                                        }
                                     }
                                     if code == Some(('M', 114)) {
                                         let (pos, count) = match machine.as_ref() {
@@ -453,6 +478,7 @@ impl MarlinSim {
                                         }
                                     }
                                     match machine.as_mut() {
+                                        Some(m) if code == Some(('M', 280)) => m.servo_now(cmd),
                                         Some(m) => {
                                             // Into the queue; with it full, the first line goes first.
                                             keep_alive.set(Some(Instant::now() + keep_alive_wall(m)));
@@ -461,6 +487,16 @@ impl MarlinSim {
                                             }
                                             keep_alive.set(None);
                                             m.push(cmd);
+                                            if code == Some(('G', 4)) {
+                                                // G4's handler waits for the planner to empty
+                                                // (`planner.synchronize()`), then dwells: it is
+                                                // answered once both are done.
+                                                keep_alive.set(Some(Instant::now() + keep_alive_wall(m)));
+                                                while !m.queue.is_empty() {
+                                                    carry_out(m, port, &mut early, &mut stops_done);
+                                                }
+                                                keep_alive.set(None);
+                                            }
                                         }
                                         None => executed.push(cmd.to_string()),
                                     }
