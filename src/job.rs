@@ -211,6 +211,7 @@ pub fn load_full(path: &str, opts: &Options) -> Result<Loaded> {
                 dashes: opts.dashes,
                 occlude: opts.occlude,
                 hatch: opts.fill_hatch,
+                text_widths: crate::input::svg::text::TextWidths::Font,
             };
             let base = Path::new(path).parent();
             let (d, report) = crate::input::read_svg(&bytes, path, base, &svg_opts)?;

@@ -6,6 +6,8 @@ mod common;
 use common::{run, write};
 
 use penplot::geom::{Point, Rect};
+use penplot::input::svg::font_match::matched_font;
+use penplot::input::svg::text::TextWidths;
 use penplot::input::svg::TextMode;
 use penplot::input::{read_svg, SvgOptions};
 use penplot::text::{layout, layout_on_path, Align, Anchor, Face, TextStyle};
@@ -338,8 +340,19 @@ fn svg_text_cut_into_thousands_of_tspans_is_refused_before_layout() {
 // SVG <text>.
 
 fn read(svg: &str) -> (Vec<Vec<Point>>, Vec<String>) {
-    let (d, r) = read_svg(svg.as_bytes(), "t.svg", None, &SvgOptions::default()).unwrap();
+    read_with(svg, &SvgOptions::default())
+}
+
+fn read_with(svg: &str, opts: &SvgOptions) -> (Vec<Vec<Point>>, Vec<String>) {
+    let (d, r) = read_svg(svg.as_bytes(), "t.svg", None, opts).unwrap();
     (d.paths().map(|p| p.points.clone()).collect(), r.warnings)
+}
+
+/// Read with the Hershey faces' own widths, where a test works the geometry out by hand (by
+/// default text runs as wide as the installed font a browser would choose sets it, which
+/// depends on the machine's fonts).
+fn read_hershey(svg: &str) -> (Vec<Vec<Point>>, Vec<String>) {
+    read_with(svg, &SvgOptions { text_widths: TextWidths::Hershey, ..SvgOptions::default() })
 }
 
 /// An SVG page 200 × 100 mm whose user unit is one millimetre.
@@ -353,7 +366,7 @@ fn page(body: &str) -> String {
 fn svg_text_anchor_middle_lands_centred() {
     // font-size 30 → cap height 0.7 em = 21 mm: one font unit a millimetre, as above.
     let (strokes, warnings) =
-        read(&page(r#"<text x="100" y="50" font-size="30" text-anchor="middle">HHH</text>"#));
+        read_hershey(&page(r#"<text x="100" y="50" font-size="30" text-anchor="middle">HHH</text>"#));
     assert!(warnings.is_empty(), "{warnings:?}");
     assert_eq!(strokes.len(), 9);
     let b = bounds(&strokes);
@@ -361,10 +374,17 @@ fn svg_text_anchor_middle_lands_centred() {
     assert!(close(b.min.x, 71.0, eps) && close(b.max.x, 129.0, eps), "{b:?}");
     assert!(close(b.max.y, 50.0, eps) && close(b.min.y, 29.0, eps), "{b:?}");
     // `end` ends the advance at x; `start` begins it there.
-    let end = bounds(&read(&page(r#"<text x="100" y="50" font-size="30" text-anchor="end">HHH</text>"#)).0);
+    let end =
+        bounds(&read_hershey(&page(r#"<text x="100" y="50" font-size="30" text-anchor="end">HHH</text>"#)).0);
     assert!(close(end.max.x, 96.0, eps), "{end:?}");
-    let start = bounds(&read(&page(r#"<text x="100" y="50" font-size="30">HHH</text>"#)).0);
+    let start = bounds(&read_hershey(&page(r#"<text x="100" y="50" font-size="30">HHH</text>"#)).0);
     assert!(close(start.min.x, 104.0, eps), "{start:?}");
+    // In the installed font's widths (the default) the H's cells are scaled alike: still centred.
+    let (strokes, warnings) =
+        read(&page(r#"<text x="100" y="50" font-size="30" text-anchor="middle">HHH</text>"#));
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let b = bounds(&strokes);
+    assert!(close(b.center().x, 100.0, eps) && close(b.max.y, 50.0, eps), "{b:?}");
 }
 
 #[test]
@@ -379,14 +399,18 @@ fn svg_text_through_the_binary_is_centred_too() {
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let b: Vec<f64> = v["bounds_mm"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-    assert!(close((b[0] + b[2]) / 2.0, 100.0, 1e-3) && close(b[2] - b[0], 58.0, 1e-3), "{b:?}");
+    // As wide as the library sets it on this machine (58 mm in the Hershey widths; in the width
+    // of the installed font a browser would choose where there is one).
+    let lib =
+        bounds(&read(&page(r#"<text x="100" y="50" font-size="30" text-anchor="middle">HHH</text>"#)).0);
+    assert!(close((b[0] + b[2]) / 2.0, 100.0, 1e-3) && close(b[2] - b[0], lib.width(), 1e-3), "{b:?}");
 }
 
 #[test]
 fn svg_text_keeps_transforms_tspans_spacing_and_uses() {
     let eps = 1e-3;
     // A transform on the text itself and on its group: the group's translate and the text's scale.
-    let (s, _) = read(&page(
+    let (s, _) = read_hershey(&page(
         r#"<g transform="translate(10 0)"><text transform="scale(2)" x="10" y="20" font-size="15">H</text></g>"#,
     ));
     let b = bounds(&s);
@@ -398,7 +422,7 @@ fn svg_text_keeps_transforms_tspans_spacing_and_uses() {
         "{b:?}"
     );
     // A tspan with its own position and size.
-    let (s, _) = read(&page(
+    let (s, _) = read_hershey(&page(
         r#"<text x="10" y="20" font-size="30">H<tspan x="100" y="80" font-size="15">H</tspan></text>"#,
     ));
     assert_eq!(s.len(), 6);
@@ -409,17 +433,18 @@ fn svg_text_keeps_transforms_tspans_spacing_and_uses() {
             && close(second.height(), 10.5, eps)
     );
     // Letter spacing widens each advance by its amount: the second H 5 mm further right.
-    let plain = bounds(&read(&page(r#"<text x="10" y="50" font-size="30">HH</text>"#)).0);
-    let spaced = bounds(&read(&page(r#"<text x="10" y="50" font-size="30" letter-spacing="5">HH</text>"#)).0);
+    let plain = bounds(&read_hershey(&page(r#"<text x="10" y="50" font-size="30">HH</text>"#)).0);
+    let spaced =
+        bounds(&read_hershey(&page(r#"<text x="10" y="50" font-size="30" letter-spacing="5">HH</text>"#)).0);
     assert!(close(spaced.width() - plain.width(), 5.0, eps), "{plain:?} {spaced:?}");
     // A `use` of a text in <defs>, moved by its x.
-    let (s, _) = read(&page(
+    let (s, _) = read_hershey(&page(
         r##"<defs><text id="t" x="10" y="50" font-size="30">H</text></defs><use xlink:href="#t" x="50"/>"##,
     ));
     let b = bounds(&s);
     assert!(close(b.min.x, 64.0, eps), "{b:?}");
     // Invisible text is not drawn.
-    let (s, _) = read(&page(
+    let (s, _) = read_hershey(&page(
         r#"<text x="10" y="50" font-size="30" fill="none">H</text><text visibility="hidden" x="1" y="9">H</text>"#,
     ));
     assert!(s.is_empty());
@@ -453,6 +478,164 @@ fn svg_text_on_a_path_and_outline_mode() {
     let opts = SvgOptions { text: TextMode::Outline, ..SvgOptions::default() };
     let (d, r) = read_svg(page("<text x=\"10\" y=\"50\">H</text>").as_bytes(), "o.svg", None, &opts).unwrap();
     assert!(d.path_count() > 0 || r.warnings.iter().any(|w| w.contains("no font found")));
+}
+
+/// An SVG page 1200 × 300 px whose user unit is the CSS pixel.
+fn page_px(body: &str) -> String {
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1200\" height=\"300\" viewBox=\"0 0 1200 300\">{body}</svg>"
+    )
+}
+
+const MM_PER_PX: f64 = 25.4 / 96.0;
+
+/// The advance width (px) of one text chunk as drawn: where its strokes start with
+/// `text-anchor="start"` less where they start with `end` — the same strokes moved by the
+/// chunk's width, whatever the glyphs' side bearings. `None` when nothing is drawn.
+fn drawn_advance(attrs: &str, text: &str, opts: &SvgOptions) -> Option<f64> {
+    let left = |anchor: &str| {
+        let body = format!(r#"<text x="600" y="150" {attrs} text-anchor="{anchor}">{text}</text>"#);
+        let (s, _) = read_with(&page_px(&body), opts);
+        (!s.is_empty()).then(|| bounds(&s).min.x / MM_PER_PX)
+    };
+    Some(left("start")? - left("end")?)
+}
+
+fn outline() -> SvgOptions {
+    SvgOptions { text: TextMode::Outline, ..SvgOptions::default() }
+}
+
+/// Issue #34: text set in single strokes keeps to the width the SVG's own font gives it — the
+/// installed font a browser would choose, as usvg lays it out in `--text outline` (rustybuzz's
+/// shaping: an independent reference) — not the Hershey face's own (11 % wider than DejaVu Serif
+/// for the Times case). On a machine with no font the Hershey widths are kept.
+#[test]
+fn svg_stroke_text_runs_as_wide_as_the_font_a_browser_chooses() {
+    let text = "Hardware Abstraction Layer";
+    let hershey = SvgOptions { text_widths: TextWidths::Hershey, ..SvgOptions::default() };
+    for attrs in [
+        r#"font-family="Times, serif" font-size="24""#,
+        r#"font-family="Arial, Helvetica, sans-serif" font-size="24""#,
+        r#"font-family="Times, serif" font-size="24" font-weight="bold""#,
+        r#"font-family="Courier New, monospace" font-size="20" font-style="italic""#,
+        r#"font-size="30""#,
+        r#"font-family="Verdana, sans-serif" font-size="24" word-spacing="6" letter-spacing="1.5""#,
+    ] {
+        let stroke = drawn_advance(attrs, text, &SvgOptions::default()).unwrap();
+        let own = drawn_advance(attrs, text, &hershey).unwrap();
+        match drawn_advance(attrs, text, &outline()) {
+            Some(font) => {
+                assert!(
+                    (stroke - font).abs() <= 0.01 * font,
+                    "{attrs}: strokes {stroke} px, the font {font} px"
+                );
+            }
+            None => {
+                // No font installed: nothing to measure, the faces' own widths.
+                assert!(matched_font(&["serif"], 400, false).is_none(), "{attrs}: outline mode drew nothing");
+                assert!((stroke - own).abs() < 1e-6, "{attrs}: {stroke} px, the Hershey widths {own} px");
+            }
+        }
+    }
+}
+
+/// Issue #34: a table's cells (graphviz, laid out in Times) and a label cut into chunks by
+/// `tspan` positions (Affinity Designer, in Arial), excerpts of the Rust documentation's figures
+/// (tests/data/rust-docs). In the Hershey widths "capacity" ran into the next cell's "5"; set in
+/// the width of the font a browser would choose, no chunk runs into the next further than that
+/// font's own outlines do (on this machine, or none where a font metric-compatible with Times
+/// and Arial, such as Liberation, is installed).
+#[test]
+fn svg_text_chunks_in_table_cells_no_longer_run_into_each_other() {
+    let data =
+        std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/rust-docs/table_text.svg"))
+            .unwrap();
+    let by_pen = |opts: &SvgOptions| -> Vec<(u32, Rect)> {
+        let opts = SvgOptions { layers: penplot::input::LayerMode::Color, ..opts.clone() };
+        let (d, _) = read_svg(&data, "table_text.svg", None, &opts).unwrap();
+        d.layers
+            .iter()
+            .map(|l| {
+                let mut r = Rect::EMPTY;
+                l.paths.iter().flat_map(|p| p.points.iter()).for_each(|p| r.include(*p));
+                (l.pen, r)
+            })
+            .collect()
+    };
+    // Chunks in a row, by pen (the polygons are pen 1, the chunks' colours 2–8 in order).
+    let pairs =
+        [(2, 3, "name | value"), (4, 5, "capacity | 5"), (6, 7, "Hardware | A"), (7, 8, "b | straction")];
+    let overlaps = |layers: &[(u32, Rect)]| -> Vec<f64> {
+        let find = |pen: u32| layers.iter().find(|(p, _)| *p == pen).map(|(_, r)| *r).unwrap();
+        pairs.iter().map(|(a, b, _)| (find(*a).max.x - find(*b).min.x) / MM_PER_PX).collect()
+    };
+    let stroke = overlaps(&by_pen(&SvgOptions::default()));
+    let outline_layers = by_pen(&outline());
+    if outline_layers.iter().all(|(p, _)| *p == 1) {
+        // No font installed: the Hershey widths, as before.
+        assert!(matched_font(&["serif"], 400, false).is_none());
+        let hershey = SvgOptions { text_widths: TextWidths::Hershey, ..SvgOptions::default() };
+        assert_eq!(stroke, overlaps(&by_pen(&hershey)));
+        return;
+    }
+    let font = overlaps(&outline_layers);
+    for ((s, f), (_, _, what)) in stroke.iter().zip(&font).zip(&pairs) {
+        // One pixel of slack: the strokes' glyphs are not the font's, their side bearings differ.
+        assert!(
+            *s <= f.max(0.0) + 1.0,
+            "{what}: the strokes run {s:.1} px into the next chunk, the font's outlines {f:.1} px"
+        );
+    }
+}
+
+/// The font chosen for SVG text (measured, and drawn by `--text outline`) is the one fontconfig
+/// chooses: `fc-match`, the independent reference, for common families, generics and a family
+/// no machine has, regular, bold and italic.
+#[test]
+#[ignore = "needs fc-match (apt-get install fontconfig); .ci/run installs it and runs the ignored tests"]
+fn svg_font_choice_agrees_with_fc_match() {
+    let fc =
+        |pattern: &str| Command::new("fc-match").args(["-f", "%{family[0]}:%{style[0]}", pattern]).output();
+    assert!(fc("serif").is_ok(), "this test needs fc-match (apt-get install fontconfig)");
+    let families = [
+        "Times",
+        "Times New Roman",
+        "Arial",
+        "Helvetica",
+        "Courier",
+        "Courier New",
+        "Georgia",
+        "serif",
+        "sans-serif",
+        "monospace",
+        "Some Unknown Font",
+    ];
+    for family in families {
+        for (weight, italic) in [(400, false), (700, false), (400, true), (700, true)] {
+            let pattern = format!(
+                "{family}{}{}",
+                if weight >= 700 { ":bold" } else { "" },
+                if italic { ":italic" } else { "" }
+            );
+            let o = fc(&pattern).unwrap();
+            let out = String::from_utf8_lossy(&o.stdout).to_string();
+            let (fc_family, fc_style) = out.split_once(':').unwrap_or(("", ""));
+            let ours = matched_font(&[family], weight, italic);
+            let Some(ours) = ours else {
+                assert!(fc_family.is_empty(), "{pattern}: fc-match chose {out}, penplot no font");
+                continue;
+            };
+            assert_eq!(ours.family, fc_family, "{pattern}: fc-match chose {out}, penplot {ours:?}");
+            let fc_bold =
+                fc_style.contains("Bold") || fc_style.contains("Black") || fc_style.contains("Heavy");
+            let fc_italic = fc_style.contains("Italic") || fc_style.contains("Oblique");
+            assert_eq!(
+                (ours.weight >= 600, ours.italic),
+                (fc_bold, fc_italic),
+                "{pattern}: fc-match chose {out}, penplot {ours:?}"
+            );
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -21,6 +21,7 @@ use crate::ops::clip::clip_drawing;
 use std::collections::HashMap;
 use std::path::Path;
 
+pub mod font_match;
 mod stand_in_font;
 pub mod text;
 
@@ -77,6 +78,9 @@ pub struct SvgOptions {
     /// Hatch filled shapes with these settings (`--fill hatch`); the hatching is clipped and
     /// occluded as the shape's outline is.
     pub hatch: Option<crate::ops::hatch::Hatch>,
+    /// How wide text set in single strokes runs (`--text stroke` and `native`): as the font a
+    /// browser would choose sets it (the default), or in the Hershey faces' own widths.
+    pub text_widths: text::TextWidths,
 }
 
 impl Default for SvgOptions {
@@ -88,6 +92,7 @@ impl Default for SvgOptions {
             dashes: DashMode::Pattern,
             occlude: false,
             hatch: None,
+            text_widths: text::TextWidths::Font,
         }
     }
 }
@@ -181,7 +186,7 @@ pub fn read_svg(
         report: &mut report,
         texts_without_glyphs: 0,
         images: 0,
-        text: text::TextSetter::default(),
+        text: text::TextSetter::new(opts.text_widths),
         painting: paint::Painting::default(),
     };
     ctx.group(tree.root(), 1, usvg::Transform::identity(), &mut drawing);
@@ -334,7 +339,7 @@ fn nesting_over(t: &[u8], limit: usize) -> Option<usize> {
 }
 
 /// Gives usvg the stand-in font for every text (see [`stand_in_font`]), so it keeps the text for
-/// penplot to set in single-stroke faces; unstyled text reads as `hershey-sans`.
+/// penplot to set in single-stroke faces; unstyled text reads as [`font_match::DEFAULT_FAMILY`].
 fn stand_in_font(uopt: &mut usvg::Options) {
     let db = uopt.fontdb_mut();
     db.load_font_data(stand_in_font::stand_in_font());
@@ -346,49 +351,20 @@ fn stand_in_font(uopt: &mut usvg::Options) {
         select_font: Box::new(move |_, _| id),
         select_fallback: Box::new(|_, _, _| None),
     };
-    uopt.font_family = "hershey-sans".into();
+    uopt.font_family = font_match::DEFAULT_FAMILY.into();
 }
 
-/// Loads the system's fonts and maps the generic families (`serif`, `sans-serif`, `monospace`, and
-/// the default for text with no family) to fonts that are installed, so such text is drawn wherever
-/// any font is; fontdb's own defaults name fonts (Times New Roman, Arial) most Linux systems lack.
+/// Gives usvg the system's fonts (loaded once per process: [`font_match::system_fonts`]) and
+/// chooses among them as fontconfig does ([`font_match`]), generics and text with no family
+/// included (a browser's default, [`font_match::DEFAULT_FAMILY`]); a character the chosen face lacks
+/// comes from another face, as usvg's fallback finds it.
 fn load_fonts(uopt: &mut usvg::Options) {
-    let db = uopt.fontdb_mut();
-    db.load_system_fonts();
-    let families: Vec<String> = db.faces().flat_map(|f| f.families.iter().map(|(n, _)| n.clone())).collect();
-    let pick = |wanted: &[&str], fallback: &dyn Fn(&str) -> bool| -> Option<String> {
-        wanted
-            .iter()
-            .find_map(|w| families.iter().find(|f| f.eq_ignore_ascii_case(w)).cloned())
-            .or_else(|| families.iter().find(|f| fallback(f)).cloned())
-            .or_else(|| families.first().cloned())
+    uopt.fontdb = std::sync::Arc::clone(font_match::system_fonts());
+    uopt.font_resolver = usvg::FontResolver {
+        select_font: Box::new(|font, db| font_match::select(font, db)),
+        select_fallback: usvg::FontResolver::default_fallback_selector(),
     };
-    let sans =
-        pick(&["DejaVu Sans", "Liberation Sans", "Noto Sans", "Arial", "Helvetica", "FreeSans"], &|f| {
-            f.contains("Sans") && !f.contains("Mono")
-        });
-    let serif =
-        pick(&["DejaVu Serif", "Liberation Serif", "Noto Serif", "Times New Roman", "FreeSerif"], &|f| {
-            f.contains("Serif") && !f.contains("Sans")
-        });
-    let mono =
-        pick(&["DejaVu Sans Mono", "Liberation Mono", "Noto Sans Mono", "Courier New", "FreeMono"], &|f| {
-            f.contains("Mono")
-        });
-    if let Some(f) = &sans {
-        db.set_sans_serif_family(f.clone());
-        db.set_cursive_family(f.clone());
-        db.set_fantasy_family(f.clone());
-    }
-    if let Some(f) = &serif {
-        db.set_serif_family(f.clone());
-    }
-    if let Some(f) = &mono {
-        db.set_monospace_family(f.clone());
-    }
-    if let Some(f) = serif.or(sans) {
-        uopt.font_family = f;
-    }
+    uopt.font_family = font_match::DEFAULT_FAMILY.into();
 }
 
 struct LayerGroup {

@@ -9,6 +9,7 @@
 //! path is placed glyph by glyph at its arc length from `startOffset`, rotated to the path's
 //! direction there; as SVG renders it, a glyph whose middle falls off the path is not drawn.
 
+use super::font_match;
 use super::PX_PER_MM;
 use crate::curve::{Bezier, Flattener, Segment};
 use crate::geom::{Affine, Label, Point, Polyline};
@@ -22,12 +23,26 @@ pub const CAP_PER_EM: f64 = 0.7;
 /// The slant given to a face with no italic of its own when the SVG asks for italic, degrees.
 pub const SYNTHETIC_ITALIC_DEG: f64 = 12.0;
 
+/// How wide SVG text set in single strokes runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TextWidths {
+    /// Each span as wide as the installed font a browser would choose for it sets it
+    /// ([`font_match`]), the Hershey cells stretched or narrowed to that width (the default);
+    /// the Hershey faces' own widths where no font is installed.
+    #[default]
+    Font,
+    /// The Hershey faces' own advances.
+    Hershey,
+}
+
 /// An RGB colour, to sort text into layers by colour.
 pub type Rgb = (u8, u8, u8);
 
 /// Sets the text elements of one SVG and keeps what to warn about.
 #[derive(Default)]
 pub struct TextSetter {
+    /// How wide the text runs.
+    pub(crate) widths: TextWidths,
     setters: BTreeMap<&'static str, Setter<'static>>,
     off_path: usize,
     vertical: usize,
@@ -48,6 +63,11 @@ struct Cell {
     rotate: f64,
     visible: bool,
     color: Option<Rgb>,
+    /// The character set (line breaks and tabs as spaces), its span, and the horizontal scale
+    /// that brings its span to the width the span's font gives it.
+    ch: char,
+    span: usize,
+    stretch: f64,
 }
 
 /// The broad families the SVG's fonts are mapped to.
@@ -265,6 +285,11 @@ fn page_map(t: usvg::Transform) -> Affine {
 }
 
 impl TextSetter {
+    /// A setter whose text runs as `widths` says.
+    pub fn new(widths: TextWidths) -> TextSetter {
+        TextSetter { widths, ..TextSetter::default() }
+    }
+
     fn slot(&mut self, face: &'static Face, c: char) -> Slot<'static> {
         self.setters.entry(face.name).or_insert_with(|| Setter::new(face)).slot(c)
     }
@@ -330,6 +355,9 @@ impl TextSetter {
                     rotate: rot.get(i).copied().unwrap_or(0.0) as f64,
                     visible: span.is_visible() && colour.is_some(),
                     color: colour.flatten(),
+                    ch: c,
+                    span: k,
+                    stretch: 1.0,
                 });
                 let spacing =
                     span.letter_spacing() as f64 + if c == ' ' { span.word_spacing() as f64 } else { 0.0 };
@@ -342,6 +370,9 @@ impl TextSetter {
                         _ => decorations.push((cells.len() - 1, cells.len(), span, em)),
                     }
                 }
+            }
+            if self.widths == TextWidths::Font {
+                x += fit_widths(spans, &mut cells);
             }
             let width = x - trailing;
             let shift = match chunk.anchor() {
@@ -374,6 +405,7 @@ impl TextSetter {
                         let m = page
                             * Affine::from_translation(at)
                             * Affine::from_angle(cell.rotate.to_radians())
+                            * Affine::from_scale(Point::new(cell.stretch, 1.0))
                             * cell_map(g, cell.size, cell.slant, 0.0, 0.0);
                         let mut strokes = Vec::new();
                         push_glyph(g, &m, &mut strokes);
@@ -432,7 +464,8 @@ impl TextSetter {
                         let (p, angle) = m.frame(mid, half);
                         let t = Affine::from_translation(p)
                             * Affine::from_angle(angle + cell.rotate.to_radians())
-                            * cell_map(g, cell.size * k, cell.slant, -half, cell.y * k);
+                            * Affine::from_scale(Point::new(cell.stretch, 1.0))
+                            * cell_map(g, cell.size * k, cell.slant, -half / cell.stretch, cell.y * k);
                         let mut strokes = Vec::new();
                         push_glyph(g, &t, &mut strokes);
                         out.extend(strokes.into_iter().map(|s| (cell.color, s)));
@@ -468,6 +501,41 @@ impl TextSetter {
         }
         w
     }
+}
+
+/// Brings each span's cells to the width the installed font a browser would choose sets the
+/// span's text in ([`font_match::advance`]): the cells' advances and glyphs scaled horizontally
+/// by one factor per span, the cells after them moved along. Returns how much longer the chunk
+/// became (negative: shorter). Where no font is installed the cells are kept.
+fn fit_widths(spans: &[usvg::TextSpan], cells: &mut [Cell]) -> f64 {
+    let mut delta = 0.0;
+    let mut i = 0;
+    while i < cells.len() {
+        let k = cells[i].span;
+        let j = cells[i..].iter().position(|c| c.span != k).map_or(cells.len(), |n| i + n);
+        let run = &mut cells[i..j];
+        i = j;
+        let text: String = run.iter().map(|c| c.ch).collect();
+        let own: f64 = run.iter().map(|c| c.advance).sum();
+        let Some(span) = spans.get(k) else { continue };
+        let font = font_match::Run {
+            font: span.font(),
+            size: span.font_size().get() as f64,
+            kerning: span.apply_kerning(),
+            small_caps: span.small_caps(),
+        };
+        let stretch = match font_match::advance(&font, &text) {
+            Some(w) if own > 0.0 && w > 0.0 && w.is_finite() => w / own,
+            _ => 1.0,
+        };
+        for c in run {
+            c.x += delta;
+            delta += (stretch - 1.0) * c.advance;
+            c.advance *= stretch;
+            c.stretch = stretch;
+        }
+    }
+    delta
 }
 
 /// A usvg path's points mapped to page mm by `page` and flattened within `tolerance` mm (all its
