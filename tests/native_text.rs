@@ -324,11 +324,24 @@ fn a_resumed_job_draws_its_labels_as_the_whole_job_does() {
     assert_eq!(checked, 3, "every label resumed from its own LB");
 }
 
+/// The advance width (mm) of one SVG text chunk set in strokes: where its strokes start with
+/// `text-anchor="start"` less where they start with `end`.
+fn chunk_advance_mm(attrs: &str, text: &str) -> f64 {
+    let left = |anchor: &str| {
+        let svg = format!(
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="200mm" height="100mm" viewBox="0 0 200 100"><text x="100" y="50" {attrs} text-anchor="{anchor}">{text}</text></svg>"#
+        );
+        let (d, _) = penplot::input::read_svg(svg.as_bytes(), "t.svg", None, &Default::default()).unwrap();
+        d.paths().flat_map(|p| p.points.iter().map(|q| q.x)).fold(f64::INFINITY, f64::min)
+    };
+    left("start") - left("end")
+}
+
 /// SVG `<text>` with `--text native`: a chunk in one style becomes a label with `text-anchor` as
 /// its origin (`middle` → LO 4) and the SVG transform as its direction; a chunk of two `tspan`
 /// colours, and text beyond the viewport, are drawn as strokes (clipped). hp2xx draws the centred
 /// label centred on its point, its capitals 0.7 em tall on the baseline, as long as the chunk set
-/// in hershey-sans.
+/// in hershey-sans (in the width the installed font gives it).
 #[test]
 #[ignore = "needs hp2xx (apt-get install hp2xx); .ci/run installs it and runs the ignored tests"]
 fn svg_text_becomes_labels_where_a_label_draws_it_as_svg_places_it() {
@@ -360,9 +373,10 @@ fn svg_text_becomes_labels_where_a_label_draws_it_as_svg_places_it() {
     let f = *boxes.iter().max_by(|a, b| (a[3] - a[1]).total_cmp(&(b[3] - b[1]))).unwrap();
     let s = (f[3] - f[1]) / 80.0;
     let shift = Point::new(-f[0], -f[1]);
-    // 10 mm text: 7 mm capitals, a label as long as seven H of hershey-sans (22/21 of the cap
-    // height each), centred on x = 100.
-    let (h, l) = (7.0 * s, 7.0 * 22.0 / 21.0 * 7.0 * s);
+    // 10 mm text: 7 mm capitals, a label as long as the chunk set in hershey-sans — in the width
+    // the installed sans-serif font gives it (seven H of hershey-sans, 22/21 of the cap height
+    // each, where no font is installed) — centred on x = 100.
+    let (h, l) = (7.0 * s, chunk_advance_mm(r#"font-size="10" font-family="sans-serif""#, "HHHHHHH") * s);
     let (cx, base) = (90.0 * s, 40.0 * s);
     let e = [cx - l / 2.0, base, cx + l / 2.0, base + h];
     let w = l / 10.0;

@@ -1,8 +1,9 @@
 //! SVG input through usvg: the full SVG model (nested `svg`, viewBox and preserveAspectRatio, units,
 //! transforms, `use`/`symbol`/`defs`, CSS, every shape, text) resolved into paths, which are
 //! flattened into page millimetres with the curve flattener. Text is set in single-stroke faces
-//! ([`TextMode::Stroke`], the default: see [`text`]) or drawn as the outlines of system fonts
-//! ([`TextMode::Outline`]).
+//! ([`TextMode::Stroke`], the default: see [`text`]) each run as wide as the installed font a
+//! browser would choose sets it, or drawn as the outlines of that font ([`TextMode::Outline`]),
+//! chosen as fontconfig chooses ([`font_match`]).
 //!
 //! Every visible shape's outline is drawn, whether it is stroked or filled (as vpype does); hidden
 //! elements are not; what lies outside the outermost viewport is clipped, as a browser shows it.
@@ -43,7 +44,8 @@ pub enum TextMode {
     /// Set in the nearest single-stroke face (what a pen should draw): see [`text`].
     #[default]
     Stroke,
-    /// The outlines of a system font, as a browser fills them (drawn as contours).
+    /// The outlines of the system font fontconfig's rules choose ([`font_match`]), as a browser
+    /// fills them (drawn as contours).
     Outline,
     /// Labels the plotter draws in its own font (HP-GL `LB`) where the output is HP-GL; drawn as
     /// that font's strokes elsewhere ([`crate::text::native`]).

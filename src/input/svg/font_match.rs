@@ -403,7 +403,23 @@ fn stretch_of(s: usvg::FontStretch) -> Stretch {
 /// `--text outline`, and the face text is measured in otherwise.
 pub fn select(font: &usvg::Font, db: &Database) -> Option<ID> {
     let families: Vec<Wanted> = font.families().iter().map(Wanted::from_usvg).collect();
-    choose(db, &families, font.weight(), style_of(font.style()), stretch_of(font.stretch()))
+    let (weight, style, stretch) = (font.weight(), style_of(font.style()), stretch_of(font.stretch()));
+    if !std::ptr::eq(db, &**system_fonts()) {
+        return choose(db, &families, weight, style, stretch);
+    }
+    // The system's fonts do not change within the process: each font is chosen once.
+    type Key = (Vec<String>, u16, Style, Stretch);
+    static CHOSEN: OnceLock<Mutex<HashMap<Key, Option<ID>>>> = OnceLock::new();
+    let key: Key = (families.iter().map(|f| format!("{f:?}")).collect(), weight, style, stretch);
+    let chosen = CHOSEN.get_or_init(Default::default);
+    if let Some(id) = chosen.lock().ok().and_then(|m| m.get(&key).copied()) {
+        return id;
+    }
+    let id = choose(db, &families, weight, style, stretch);
+    if let Ok(mut m) = chosen.lock() {
+        m.insert(key, id);
+    }
+    id
 }
 
 /// An installed face, as [`matched_font`] names it.

@@ -4,8 +4,11 @@
 //! `text-anchor`, letter and word spacing, visibility) into chunks — runs that start at an
 //! absolute position — of spans with one style each; penplot sets each chunk itself: the nearest
 //! Hershey face to the span's family, weight and style ([`face_for`]), a cap height of
-//! [`CAP_PER_EM`] × `font-size`, the glyphs' own advances. A chunk's width is the sum of its
-//! advances and spacings, so `text-anchor="middle"` centres it on its position exactly. Text on a
+//! [`CAP_PER_EM`] × `font-size`, each span's cells (advances and glyphs) scaled horizontally to
+//! the width the installed font a browser would choose gives the span's text
+//! ([`font_match`], [`TextWidths::Font`]; the glyphs' own advances where no font is installed, or
+//! with [`TextWidths::Hershey`]). A chunk's width is the sum of its advances and spacings, so
+//! `text-anchor="middle"` centres it on its position exactly. Text on a
 //! path is placed glyph by glyph at its arc length from `startOffset`, rotated to the path's
 //! direction there; as SVG renders it, a glyph whose middle falls off the path is not drawn.
 
