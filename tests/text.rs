@@ -588,6 +588,45 @@ fn svg_text_chunks_in_table_cells_no_longer_run_into_each_other() {
     }
 }
 
+/// Bold reaches the bold faces however the SVG says it — an attribute, on the text or a parent
+/// group, `style`, a CSS class, the `font` shorthand, a number — and a family that names a
+/// Hershey face keeps the face's own widths (issue #34: neither figure of the report has bold
+/// text at all; every form of it is drawn bold).
+#[test]
+fn bold_reaches_the_bold_faces_however_the_svg_says_it() {
+    let strokes = |text: &str| {
+        let body = format!(r#"<style>.b {{ font-weight: bold }}</style>{text}"#);
+        read(&page(&body)).0.len()
+    };
+    let regular = strokes(r#"<text x="5" y="50" font-size="14" font-family="Times,serif">Hamburg</text>"#);
+    let bold = strokes(
+        r#"<text x="5" y="50" font-size="14" font-family="Times,serif" font-weight="bold">Hamburg</text>"#,
+    );
+    assert_ne!(regular, bold);
+    for form in [
+        r#"<g font-weight="bold"><text x="5" y="50" font-size="14" font-family="Times,serif">Hamburg</text></g>"#,
+        r#"<text x="5" y="50" font-size="14" font-family="Times,serif" style="font-weight:bold">Hamburg</text>"#,
+        r#"<text x="5" y="50" font-size="14" font-family="Times,serif" class="b">Hamburg</text>"#,
+        r#"<text x="5" y="50" style="font: bold 14px Times, serif">Hamburg</text>"#,
+        r#"<text x="5" y="50" font-size="14" font-family="Times,serif" font-weight="700">Hamburg</text>"#,
+        r#"<text x="5" y="50" font-size="14" font-family="Times,serif"><tspan font-weight="bolder">Hamburg</tspan></text>"#,
+    ] {
+        assert_eq!(strokes(form), bold, "{form}");
+    }
+    let width = |opts: &SvgOptions| {
+        bounds(
+            &read_with(
+                &page(r#"<text x="5" y="50" font-size="14" font-family="hershey-script">Hamburg</text>"#),
+                opts,
+            )
+            .0,
+        )
+        .width()
+    };
+    let own = SvgOptions { text_widths: TextWidths::Hershey, ..SvgOptions::default() };
+    assert_eq!(width(&SvgOptions::default()), width(&own));
+}
+
 /// The font chosen for SVG text (measured, and drawn by `--text outline`) is the one fontconfig
 /// chooses: `fc-match`, the independent reference, for common families, generics and a family
 /// no machine has, regular, bold and italic.

@@ -6,8 +6,8 @@
 //! Hershey face to the span's family, weight and style ([`face_for`]), a cap height of
 //! [`CAP_PER_EM`] × `font-size`, each span's cells (advances and glyphs) scaled horizontally to
 //! the width the installed font a browser would choose gives the span's text
-//! ([`font_match`], [`TextWidths::Font`]; the glyphs' own advances where no font is installed, or
-//! with [`TextWidths::Hershey`]). A chunk's width is the sum of its advances and spacings, so
+//! ([`font_match`], [`TextWidths::Font`]; the glyphs' own advances where no font is installed,
+//! for a family that names a Hershey face, or with [`TextWidths::Hershey`]). A chunk's width is the sum of its advances and spacings, so
 //! `text-anchor="middle"` centres it on its position exactly. Text on a
 //! path is placed glyph by glyph at its arc length from `startOffset`, rotated to the path's
 //! direction there; as SVG renders it, a glyph whose middle falls off the path is not drawn.
@@ -509,7 +509,8 @@ impl TextSetter {
 /// Brings each span's cells to the width the installed font a browser would choose sets the
 /// span's text in ([`font_match::advance`]): the cells' advances and glyphs scaled horizontally
 /// by one factor per span, the cells after them moved along. Returns how much longer the chunk
-/// became (negative: shorter). Where no font is installed the cells are kept.
+/// became (negative: shorter). Where no font is installed, and in a span whose family names a
+/// Hershey face (`font-family="hershey-script"`), the cells are kept.
 fn fit_widths(spans: &[usvg::TextSpan], cells: &mut [Cell]) -> f64 {
     let mut delta = 0.0;
     let mut i = 0;
@@ -521,6 +522,9 @@ fn fit_widths(spans: &[usvg::TextSpan], cells: &mut [Cell]) -> f64 {
         let text: String = run.iter().map(|c| c.ch).collect();
         let own: f64 = run.iter().map(|c| c.advance).sum();
         let Some(span) = spans.get(k) else { continue };
+        if names_a_face(span.font()) {
+            continue;
+        }
         let font = font_match::Run {
             font: span.font(),
             size: span.font_size().get() as f64,
@@ -539,6 +543,13 @@ fn fit_widths(spans: &[usvg::TextSpan], cells: &mut [Cell]) -> f64 {
         }
     }
     delta
+}
+
+/// Whether a font's first family names a Hershey face itself (`hershey-script`): written for
+/// penplot, which no browser has, so the face keeps its own widths.
+fn names_a_face(font: &usvg::Font) -> bool {
+    matches!(font.families().first(), Some(usvg::FontFamily::Named(n))
+        if n.trim().to_lowercase().starts_with("hershey") && Face::by_name(n).is_some())
 }
 
 /// A usvg path's points mapped to page mm by `page` and flattened within `tolerance` mm (all its
