@@ -648,6 +648,9 @@ fn svg_font_choice_agrees_with_fc_match() {
         "sans-serif",
         "monospace",
         "Some Unknown Font",
+        "ArialMT,Times",
+        "Some Unknown Font,serif",
+        "Verdana,monospace",
     ];
     for family in families {
         for (weight, italic) in [(400, false), (700, false), (400, true), (700, true)] {
@@ -659,7 +662,8 @@ fn svg_font_choice_agrees_with_fc_match() {
             let o = fc(&pattern).unwrap();
             let out = String::from_utf8_lossy(&o.stdout).to_string();
             let (fc_family, fc_style) = out.split_once(':').unwrap_or(("", ""));
-            let ours = matched_font(&[family], weight, italic);
+            let list: Vec<&str> = family.split(',').collect();
+            let ours = matched_font(&list, weight, italic);
             let Some(ours) = ours else {
                 assert!(fc_family.is_empty(), "{pattern}: fc-match chose {out}, penplot no font");
                 continue;

@@ -14,7 +14,8 @@
 //!    DejaVu Sans Mono, Inconsolata, …).
 //! 2. Then the generic family each named family belongs to (fontconfig's `45-latin.conf` table:
 //!    Times, Georgia, Cambria… are serif, Arial, Verdana, Tahoma… sans-serif, Courier, Consolas…
-//!    monospace), a name the table does not know counting as `sans-serif` (`49-sansserif.conf`).
+//!    monospace; a name the table does not know says nothing), `sans-serif` where nothing in the
+//!    list says which (`49-sansserif.conf`).
 //! 3. Then `sans-serif`'s list, then any installed family.
 //!
 //! The first of these families that is installed (compared as fontconfig compares names:
@@ -165,8 +166,8 @@ const METRIC_GROUPS: &[&[&str]] = &[
 ];
 
 /// The generic family of a named family (`45-latin.conf`; a family of [`METRIC_GROUPS`] is its
-/// group's), `sans-serif` for the rest (`49-sansserif.conf`).
-fn generic_of(name: &str) -> Generic {
+/// group's), `None` for a name the table does not know.
+fn generic_of(name: &str) -> Option<Generic> {
     const SERIF: &[&str] = &[
         "Bitstream Vera Serif",
         "Cambria",
@@ -210,23 +211,45 @@ fn generic_of(name: &str) -> Generic {
         "Terminal",
         "Noto Sans Mono",
     ];
+    const SANS: &[&str] = &[
+        "Albany AMT",
+        "Albany",
+        "Arial Unicode MS",
+        "Arial",
+        "Bitstream Vera Sans",
+        "Britannic",
+        "Calibri",
+        "Candara",
+        "Century Gothic",
+        "Corbel",
+        "DejaVu Sans",
+        "Helvetica",
+        "Haettenschweiler",
+        "Liberation Sans",
+        "MS Sans Serif",
+        "Nimbus Sans L",
+        "Nimbus Sans",
+        "Luxi Sans",
+        "Tahoma",
+        "Trebuchet MS",
+        "Twentieth Century",
+        "Verdana",
+        "Noto Sans",
+    ];
     const FANTASY: &[&str] = &["Bauhaus Std", "Cooper Std", "Copperplate Gothic Std", "Impact"];
     const CURSIVE: &[&str] = &["Comic Sans MS", "ITC Zapf Chancery Std", "Zapfino", "ITC Zapf Chancery"];
     let n = fold(name);
     // A family of a metric group is classed as its group's first family.
     let lead = METRIC_GROUPS.iter().find(|g| g.iter().any(|f| fold(f) == n)).map(|g| fold(g[0]));
     let is = |list: &[&str]| list.iter().any(|f| fold(f) == n || lead.as_ref() == Some(&fold(f)));
-    if is(SERIF) {
-        Generic::Serif
-    } else if is(MONO) {
-        Generic::Mono
-    } else if is(FANTASY) {
-        Generic::Fantasy
-    } else if is(CURSIVE) {
-        Generic::Cursive
-    } else {
-        Generic::Sans
-    }
+    let classes: [(&[&str], Generic); 5] = [
+        (SERIF, Generic::Serif),
+        (MONO, Generic::Mono),
+        (FANTASY, Generic::Fantasy),
+        (CURSIVE, Generic::Cursive),
+        (SANS, Generic::Sans),
+    ];
+    classes.iter().find(|(list, _)| is(list)).map(|(_, g)| *g)
 }
 
 /// A family name as fontconfig compares it: lower case, without spaces.
@@ -307,15 +330,18 @@ fn candidates(families: &[Wanted]) -> Vec<String> {
                 for m in group.into_iter().flat_map(|g| g.iter()) {
                     push(&mut out, m);
                 }
-                defaults.push(generic_of(n));
+                defaults.extend(generic_of(n));
             }
             g => {
+                defaults.extend(g.generic());
                 for m in g.generic().map_or(&[][..], preferred) {
                     push(&mut out, m);
                 }
             }
         }
     }
+    // Where the list says nothing of its class, sans-serif (`49-sansserif.conf`); and after
+    // everything, sans-serif's list too.
     defaults.push(Generic::Sans);
     for g in defaults {
         for m in preferred(g) {
@@ -555,9 +581,14 @@ mod tests {
         assert!(pos("DejaVu Serif") < pos("DejaVu Sans"), "{c:?}");
         let u = candidates(&[Wanted::Named("Some Unknown Font")]);
         assert_eq!(u[1], "Noto Sans", "{u:?}");
-        assert_eq!(generic_of("courier new"), Generic::Mono);
-        assert_eq!(generic_of("Tinos"), Generic::Serif);
-        assert_eq!(generic_of("Arimo"), Generic::Sans);
-        assert_eq!(generic_of("TeX Gyre Pagella"), Generic::Serif);
+        assert_eq!(generic_of("courier new"), Some(Generic::Mono));
+        assert_eq!(generic_of("Tinos"), Some(Generic::Serif));
+        assert_eq!(generic_of("Arimo"), Some(Generic::Sans));
+        assert_eq!(generic_of("TeX Gyre Pagella"), Some(Generic::Serif));
+        assert_eq!(generic_of("ArialMT"), None);
+        // An unknown name says nothing of the class: the serif of a family after it decides.
+        let c = candidates(&[Wanted::Named("ArialMT"), Wanted::Named("Times")]);
+        let pos = |n: &str| c.iter().position(|m| *m == n).unwrap();
+        assert!(pos("DejaVu Serif") < pos("DejaVu Sans"), "{c:?}");
     }
 }
