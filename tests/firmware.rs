@@ -1628,7 +1628,15 @@ fn demo_on_the_simulator(work: &Path) -> (f64, String) {
     assert!(said.contains("listening") && link.exists(), "{said}");
     let demo = root().join("examples/demo.toml");
     let o = Command::new(env!("CARGO_BIN_EXE_penplot"))
-        .args(["plot", demo.to_str().unwrap(), "--device", "grbl-servo", "--port", link.to_str().unwrap()])
+        .args([
+            "plot",
+            demo.to_str().unwrap(),
+            "--device",
+            "grbl-servo",
+            "--fold-pens",
+            "--port",
+            link.to_str().unwrap(),
+        ])
         .current_dir(work)
         .output()
         .unwrap();
@@ -1656,8 +1664,11 @@ fn the_simulated_grbl_takes_the_demo_in_the_firmwares_time() {
     let fw = Firmware::start(build, &[]);
     let work = tempfile::tempdir().unwrap();
     let demo = root().join("examples/demo.toml");
-    let (code, err) =
-        finish(fw.penplot(&["plot", demo.to_str().unwrap(), "--device", "grbl-servo"], work.path()));
+    // One pen: a pen change waits for the host, which the simulator's clock (first move to rest)
+    // counts and the firmware's execution log does not; the motion is what is compared.
+    let (code, err) = finish(
+        fw.penplot(&["plot", demo.to_str().unwrap(), "--device", "grbl-servo", "--fold-pens"], work.path()),
+    );
     assert_eq!(code, 0, "{err}");
     let log = fw.wait_log("the end of the job", Log::finished);
     let fw_s = log.executed_seconds();

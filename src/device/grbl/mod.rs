@@ -593,9 +593,10 @@ fn stream_lines(
     loop {
         let change_next = changes.front().filter(|c| c.0 == next).map(|c| c.1);
         if let Some(pen) = change_next {
-            // Every line before the change answered (the `G4 P0` before it is answered once the
-            // moves are done) and the machine at rest: the pen is up and parked.
-            if inflight.is_empty() && (link.reports == 0 || link.at_rest()) {
+            // Every line before the change answered: the `G4 P0` before it is answered only
+            // once the moves are done (Grbl's dwell synchronises first), so the pen is up and
+            // parked — no status report needs to say so.
+            if inflight.is_empty() {
                 monitor.confirmed(first + next.saturating_sub(preamble));
                 if !monitor.pen_change(pen) {
                     return Err((
