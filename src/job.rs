@@ -477,8 +477,8 @@ pub fn to_hpgl_for(drawing: &Drawing, profile: &Profile, opts: &Options) -> Resu
 /// ([`ops::fold::fold_pens`]) and the warnings say which went where. Without it, an HP-GL
 /// drawing with a pen the carousel lacks is refused ([`check_pens`]); on a one-pen machine the
 /// layers are drawn one after another, pausing for each pen: the AxiDraw's plan parks for it, and
-/// the G-code parks and waits where `penplot plot` asks for the pen — the warning says so, as
-/// another sender would not ask.
+/// the G-code parks and waits where `penplot plot` asks for the pen (a G-code file says so in a
+/// warning, as another sender would not ask).
 fn on_pens<'a>(
     drawing: &'a Drawing,
     profile: &Profile,
@@ -510,16 +510,20 @@ fn on_pens<'a>(
         ));
         return Ok(std::borrow::Cow::Owned(folded));
     }
-    match profile.language {
-        Language::Hpgl | Language::Hpgl2 => check_pens(drawing, profile)?,
-        Language::Gcode if used.len() > profile.pens as usize => warnings.push(format!(
-            "the drawing has {} layers (pens) and `{}` holds one pen: before each new pen the G-code parks the carriage at the origin and waits for it (`; pen N` marks the change); `penplot plot` asks for the pen there, another sender goes straight on (--fold-pens draws every layer with the one pen)",
-            used.len(),
-            profile.name,
-        )),
-        _ => {}
+    if matches!(profile.language, Language::Hpgl | Language::Hpgl2) {
+        check_pens(drawing, profile)?;
     }
     Ok(std::borrow::Cow::Borrowed(drawing))
+}
+
+/// What to say of a G-code *file* for a one-pen machine with several layers: `penplot plot`
+/// asks for each pen itself, but another sender does not (see [`on_pens`]).
+fn one_pen_file_warning(drawing: &Drawing, profile: &Profile, opts: &Options) -> Option<String> {
+    let used = drawing.layers.iter().filter(|l| !l.paths.is_empty() || !l.labels.is_empty()).count();
+    (profile.language == Language::Gcode && profile.pens <= 1 && used > 1 && !opts.fold_pens).then(|| format!(
+        "the drawing has {used} layers (pens) and `{}` holds one pen: before each new pen the G-code parks the carriage at the origin and waits for it (`; pen N` marks the change); `penplot plot` asks for the pen there, another sender goes straight on (--fold-pens draws every layer with the one pen)",
+        profile.name,
+    ))
 }
 
 /// Refuses a drawing that uses a pen the HP-GL device does not have: `SP7` on a six-pen carousel
@@ -629,7 +633,13 @@ pub fn emit_format(
         Format::Svg => Ok((output::write_svg(drawing, travel).into_bytes(), Vec::new())),
         Format::Png => Ok((output::write_png(drawing, dpi, travel)?, Vec::new())),
         Format::Hpgl => to_hpgl(drawing, opts),
-        Format::Gcode => to_gcode(drawing, opts),
+        Format::Gcode => {
+            let (bytes, mut w) = to_gcode(drawing, opts)?;
+            if let Some(p) = device(opts)? {
+                w.extend(one_pen_file_warning(drawing, &p, opts));
+            }
+            Ok((bytes, w))
+        }
     }
 }
 
@@ -645,7 +655,11 @@ pub fn stats_with_warnings(drawing: &Drawing, opts: &Options) -> Result<(Stats, 
     let mut warnings = Vec::new();
     if let Some(p) = device(opts)? {
         let (bytes, w) = match p.language {
-            Language::Gcode => to_gcode(drawing, opts)?,
+            Language::Gcode => {
+                let (bytes, mut w) = to_gcode(drawing, opts)?;
+                w.extend(one_pen_file_warning(drawing, &p, opts));
+                (bytes, w)
+            }
             Language::Ebb => {
                 let j = to_ebb_for(drawing, &p, opts)?;
                 (j.text.into_bytes(), j.warnings)
