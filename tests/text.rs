@@ -854,3 +854,14 @@ fn weight_and_style_choose_the_family_faces_whatever_names_it() {
     };
     assert!(slanted("").abs() < 1e-6 && slanted(r#"font-style="italic""#).abs() > 0.5);
 }
+
+/// `font-family="Symbol"` is the Symbol font, Greek letters on Latin keys (`a` is α), not
+/// Hershey's symbol face, whose short name is also `symbol`.
+#[test]
+fn the_symbol_font_sets_greek_on_latin_keys() {
+    let (symbol, _) = read_hershey(&page(r#"<text x="10" y="50" font-family="Symbol">abg</text>"#));
+    let (greek, _) =
+        read_hershey(&page(r#"<text x="10" y="50" font-family="hershey-greek-symbol">abg</text>"#));
+    assert!(!symbol.is_empty());
+    assert_eq!(symbol, greek);
+}

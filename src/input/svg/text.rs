@@ -91,6 +91,11 @@ fn face(name: &str) -> &'static Face {
 /// font's family by its name (`Times New Roman` → serif, `Arial` → sans, `Symbol` → Greek on the
 /// Symbol font's keys). `None` for names that say nothing.
 fn named_family(name: &str) -> Option<Family> {
+    // Before the faces' own names: `symbol` is also the short name of Hershey's symbol face, but
+    // in an SVG it names the Symbol font, Greek letters on Latin keys.
+    if name.trim().eq_ignore_ascii_case("symbol") {
+        return Some(Family::Exact(face("hershey-greek-symbol")));
+    }
     if let Some(f) = Face::by_name(name) {
         // A family's regular face (by its name or an alias: `hershey-sans`, `Times`) is the
         // family, so that `font-weight` and `font-style` choose among its variants as CSS does.
@@ -104,9 +109,6 @@ fn named_family(name: &str) -> Option<Family> {
     }
     let n = name.to_lowercase();
     let any = |words: &[&str]| words.iter().any(|w| n.contains(w));
-    if n.trim() == "symbol" {
-        return Some(Family::Exact(face("hershey-greek-symbol")));
-    }
     if any(&["script", "brush", "hand", "cursive", "chancery", "comic"]) {
         Some(Family::Script)
     } else if any(&["fraktur", "blackletter", "old english", "textura"]) {
