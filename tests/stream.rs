@@ -868,3 +868,71 @@ fn a_one_pen_gcode_machine_parks_and_asks_for_each_pen_and_a_refused_pen_resumes
         assert_eq!(drawn, want, "{device}: every stroke once");
     }
 }
+
+/// At a pen change on a terminal, a key pressed before the question does not answer it, and
+/// the end of input (Ctrl-D) stops the plot there, resumably; the question names the pen's colour.
+#[test]
+fn a_pen_change_question_ignores_keys_typed_before_it_and_ctrl_d_stops() {
+    use std::io::{BufRead, Write};
+    use std::os::fd::FromRawFd;
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("two.svg"),
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" viewBox="0 0 100 100"><line x1="10" y1="10" x2="90" y2="10" stroke="#ff0000"/><line x1="10" y1="30" x2="90" y2="30" stroke="#0000ff"/><line x1="10" y1="50" x2="90" y2="50" stroke="#008000"/></svg>"##,
+    )
+    .unwrap();
+    // A pseudo-terminal in its default (canonical) mode for standard input: Ctrl-D is the end of input.
+    let (mut master, mut slave) = (0, 0);
+    // SAFETY: openpty writes the two descriptors; the name, termios and size are left to it.
+    let r = unsafe {
+        libc::openpty(&mut master, &mut slave, std::ptr::null_mut(), std::ptr::null(), std::ptr::null())
+    };
+    assert_eq!(r, 0, "openpty");
+    // SAFETY: both descriptors were just opened and are owned here alone.
+    let (mut master, slave) =
+        unsafe { (std::fs::File::from_raw_fd(master), std::fs::File::from_raw_fd(slave)) };
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_penplot"))
+        .args([
+            "plot",
+            "two.svg",
+            "--layers",
+            "color",
+            "--device",
+            "grbl-servo",
+            "--simulate",
+            "s.svg",
+            "--checkpoint",
+            "cp",
+            "--speed",
+            "50",
+        ])
+        .current_dir(dir.path())
+        .stdin(slave)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Pressed long before the first pen change is asked about (the first stroke takes seconds).
+    master.write_all(b"\n").unwrap();
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut said = Vec::new();
+    loop {
+        let mut buf = Vec::new();
+        if err.read_until(b':', &mut buf).unwrap() == 0 {
+            break;
+        }
+        said.extend_from_slice(&buf);
+        if String::from_utf8_lossy(&said).contains("then press Enter") {
+            break;
+        }
+    }
+    let text = String::from_utf8_lossy(&said).into_owned();
+    assert!(text.contains("load pen 2 (#0000ff)"), "{text}");
+    master.write_all(&[4]).unwrap();
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{text}{rest}");
+    // Stopped at pen 2: the early Enter did not answer its question.
+    assert!(rest.contains("stopped at the change to pen 2"), "{rest}");
+    assert!(dir.path().join("cp").exists());
+}

@@ -378,7 +378,8 @@ fn plot(a: PlotArgs) -> Result<()> {
         indicatif::ProgressStyle::with_template("{bar:40} {bytes}/{total_bytes}  {elapsed} elapsed, {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let mut term = Terminal { bar, live: live.clone() };
+    let pen_names = drawing.layers.iter().filter_map(|l| Some((l.pen, l.name.clone()?))).collect();
+    let mut term = Terminal { bar, live: live.clone(), pen_names };
     let name = profile.name.clone();
     let sheet = match &target {
         Target::Simulator { sheet, .. } => Some(sheet.clone()),

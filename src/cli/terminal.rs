@@ -65,7 +65,23 @@ pub(super) struct Terminal {
     pub(super) bar: indicatif::ProgressBar,
     /// The page following the plot (`--view`): its Pause and Stop, and where the plot is.
     pub(super) live: Option<std::sync::Arc<penplot::view::Live>>,
+    /// Each pen's layer name (its colour with `--layers color`, an Inkscape label), for the
+    /// pen-change question.
+    pub(super) pen_names: std::collections::BTreeMap<u32, String>,
 }
+
+/// Drops what was typed at the terminal and not yet read, so that a key pressed while the plot
+/// ran does not answer the question asked next.
+#[cfg(unix)]
+fn discard_typed_ahead() {
+    // SAFETY: tcflush only discards the queued input of descriptor 0; it touches no memory.
+    unsafe {
+        libc::tcflush(0, libc::TCIFLUSH);
+    }
+}
+
+#[cfg(not(unix))]
+fn discard_typed_ahead() {}
 
 impl penplot::session::Observer for Terminal {
     fn cancelled(&self) -> bool {
@@ -95,17 +111,23 @@ impl penplot::session::Observer for Terminal {
         // input that is not a terminal or has ended goes on at once).
         use std::io::IsTerminal;
         if !std::io::stdin().is_terminal() {
-            self.note(&format!("pen change: pen {pen} (not asked: standard input is not a terminal)"));
+            let what = self.pen_names.get(&pen).map(|n| format!(" ({n})")).unwrap_or_default();
+            self.note(&format!("pen change: pen {pen}{what} (not asked: standard input is not a terminal)"));
             return true;
         }
+        let what = self.pen_names.get(&pen).map(|n| format!(" ({n})")).unwrap_or_default();
         let mut line = String::new();
+        let mut read = Ok(0);
         self.bar.suspend(|| {
+            discard_typed_ahead();
             say_part!(
-                "penplot: load pen {pen}, then press Enter (q and Enter stops; --resume goes on from here): "
+                "penplot: load pen {pen}{what}, then press Enter (q and Enter, or Ctrl-D, stops; --resume goes on from here): "
             );
-            let _ = std::io::stdin().read_line(&mut line);
+            read = std::io::stdin().read_line(&mut line);
         });
-        !CANCEL.load(std::sync::atomic::Ordering::SeqCst) && line.trim() != "q"
+        // The end of input (Ctrl-D) or a read that failed answers nothing: stop, resumably.
+        let answered = matches!(read, Ok(n) if n > 0);
+        answered && !CANCEL.load(std::sync::atomic::Ordering::SeqCst) && line.trim() != "q"
     }
 }
 
