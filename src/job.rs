@@ -129,8 +129,12 @@ pub fn input_kind(path: &str) -> Result<InputKind> {
         "svg" | "svgz" => Ok(InputKind::Svg),
         "gcode" | "nc" | "ngc" => Ok(InputKind::Gcode),
         _ if path == "-" => Ok(InputKind::Scene),
+        _ if Path::new(path).is_dir() => Err(Error::usage(format!(
+            "{path}: a folder: give the files in it (`{}/*.svg`)",
+            path.trim_end_matches('/')
+        ))),
         _ => Err(Error::usage(format!(
-            "{path}: unknown input type `.{ext}`: give a scene (.toml), SVG (.svg) or HP-GL (.hpgl, .plt)"
+            "{path}: unknown input type `.{ext}`: give a scene (.toml), SVG (.svg, .svgz), HP-GL (.hpgl, .plt, .hp, .hpg) or G-code (.gcode, .nc, .ngc)"
         ))),
     }
 }
@@ -629,6 +633,20 @@ pub fn emit_format(
     dpi: f64,
 ) -> Result<(Vec<u8>, Vec<String>)> {
     drawing.check_range(crate::scene::COORDINATE_LIMIT).map_err(Error::input)?;
+    let (bytes, mut warnings) = emit_drawing(drawing, format, opts, travel, dpi)?;
+    if drawing.path_count() == 0 && drawing.label_count() == 0 {
+        warnings.push("nothing to draw: the drawing has no strokes (the file holds only the set-up)".into());
+    }
+    Ok((bytes, warnings))
+}
+
+fn emit_drawing(
+    drawing: &Drawing,
+    format: Format,
+    opts: &Options,
+    travel: bool,
+    dpi: f64,
+) -> Result<(Vec<u8>, Vec<String>)> {
     match format {
         Format::Svg => Ok((output::write_svg(drawing, travel).into_bytes(), Vec::new())),
         Format::Png => Ok((output::write_png(drawing, dpi, travel)?, Vec::new())),

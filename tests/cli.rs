@@ -481,3 +481,54 @@ fn a_file_for_another_language_names_the_devices_own() {
         assert!(e.contains(says) && !e.contains("pens"), "{device} {out}: {e}");
     }
 }
+
+/// What a new user met in the third trial (#34), each answered in one line with the fix: a folder
+/// as input, a plotter file asked of `preview` or an SVG of `render`, a simulated sheet named
+/// `.png`, a misspelt flag or command (clap's suggestion kept), an empty drawing.
+#[test]
+fn new_user_mistakes_are_answered_with_the_fix() {
+    let d = tmp();
+    std::fs::create_dir(d.path().join("svgs")).unwrap();
+    write(
+        d.path(),
+        "svgs/a.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="50mm" height="50mm" viewBox="0 0 50 50"><path d="M5 5 L45 45" stroke="black"/></svg>"#,
+    );
+    write(
+        d.path(),
+        "empty.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="50mm" height="50mm" viewBox="0 0 50 50"></svg>"#,
+    );
+    let cases: &[(&[&str], i32, &str)] = &[
+        (&["convert", "svgs", "-o", "out/"], 2, "a folder: give the files in it (`svgs/*.svg`)"),
+        (&["preview", "svgs/a.svg", "-o", "a.hpgl"], 2, "`convert`"),
+        (&["render", "svgs/a.svg", "-o", "a.hpgl"], 2, "use `convert` for SVG"),
+        (
+            &["plot", "svgs/a.svg", "--device", "hp7475a", "--simulate", "out.png"],
+            2,
+            "give a name ending in .svg",
+        ),
+        (
+            &["convert", "svgs/a.svg", "-o", "a.hpgl", "--devise", "hp7475a"],
+            2,
+            "a similar argument exists: '--device'",
+        ),
+        (&["covert", "svgs/a.svg"], 2, "'convert'"),
+    ];
+    for (args, code, says) in cases {
+        let o = run(args, d.path());
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(*code), "{args:?}: {e}");
+        assert_eq!(e.trim_end().lines().count(), 1, "{args:?}: {e}");
+        assert!(e.contains(says), "{args:?}: `{says}` not in {e}");
+    }
+    assert!(!d.path().join("out.png").exists());
+    let o = run(&["convert", "empty.svg", "-o", "empty.hpgl"], d.path());
+    assert!(o.status.success() && stderr(&o).contains("empty.svg: nothing to draw"), "{}", stderr(&o));
+    // A batch with a failure says its tally once, as the error.
+    let o = run(&["convert", "svgs/a.svg", "empty.svg", "missing.svg", "-o", "outdir/"], d.path());
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert_eq!(e.matches("of 3 files").count(), 1, "{e}");
+    assert!(e.contains("converted 2 of 3 files; 1 could not be"), "{e}");
+}

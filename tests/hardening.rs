@@ -422,3 +422,20 @@ fn a_foreign_object_label_is_reported_not_silently_replaced() {
     let o = run(&["stats", "plain.svg", "--json"], d);
     assert!(!stderr(&o).contains("foreignObject"), "{}", stderr(&o));
 }
+
+/// What shows nothing on white paper draws nothing: graphviz's background polygon (white fill,
+/// `stroke="transparent"`) and an invisible stroke are not drawn as frames; a white shape with a
+/// black stroke and a coloured fill are.
+#[test]
+fn a_white_or_transparent_shape_without_a_visible_stroke_is_not_drawn() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    write(
+        d,
+        "bg.svg",
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" viewBox="0 0 100 100"><polygon fill="white" stroke="transparent" points="0,0 100,0 100,100 0,100"/><rect x="10" y="10" width="20" height="20" fill="white" stroke="black"/><rect x="40" y="10" width="20" height="20" fill="#ff0000"/><rect x="70" y="10" width="20" height="20" fill="none" stroke="black" stroke-opacity="0"/><rect x="10" y="40" width="20" height="20" fill="black" fill-opacity="0"/></svg>"##,
+    );
+    let v = json(&run(&["stats", "bg.svg", "--json"], d));
+    assert_eq!(v["paths"], 2, "{v}");
+    assert!((v["pen_down_mm"].as_f64().unwrap() - 160.0).abs() < 1e-3, "{v}");
+}

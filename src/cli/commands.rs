@@ -37,7 +37,7 @@ pub(super) fn run(cli: Cli) -> Result<()> {
         Command::Render { scene, output, dev, tolerance, no_optimize, fit, dpi, fmt, ops } => {
             if penplot::job::input_kind(&scene)? != penplot::job::InputKind::Scene {
                 return Err(Error::usage(format!(
-                    "{scene}: `render` takes a scene (.toml); use `preview` for HP-GL files"
+                    "{scene}: `render` takes a scene (.toml); use `convert` for SVG, HP-GL and G-code files (`preview` to look at one)"
                 )));
             }
             let mut opts = options(dev, tolerance, no_optimize);
@@ -60,8 +60,9 @@ pub(super) fn run(cli: Cli) -> Result<()> {
             opts.margin = margin;
             convert(&inputs, &output, &opts, format.as_deref(), jobs)
         }
-        Command::Preview { input, output, travel, tolerance, dpi, dev, svg } => {
+        Command::Preview { input, output, travel, tolerance, dpi, dev, fit, svg } => {
             let mut opts = options(dev, tolerance, false);
+            fit.apply(&mut opts);
             svg.apply(&mut opts)?;
             let (drawing, w) = job::load(&input, &opts)?;
             warn(&w);
@@ -69,7 +70,7 @@ pub(super) fn run(cli: Cli) -> Result<()> {
                 penplot::output::Format::Svg | penplot::output::Format::Png => {}
                 _ => {
                     return Err(Error::usage(format!(
-                        "{output}: a preview is .svg or .png; use `render` for plotter files"
+                        "{output}: a preview is .svg or .png; write plotter files with `convert` (or `render` for a scene)"
                     )))
                 }
             }
@@ -225,7 +226,15 @@ pub(super) fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Devices => {
-            for (origin, p) in Profile::all() {
+            let all = Profile::all();
+            // The name column as wide as the longest name (a user's profile may be longer).
+            let w = all
+                .iter()
+                .filter_map(|(_, p)| p.as_ref().ok())
+                .map(|p| p.name.chars().count())
+                .max()
+                .unwrap_or(12);
+            for (origin, p) in all {
                 match p {
                     Ok(p) => {
                         let papers: Vec<String> = p
@@ -238,8 +247,8 @@ pub(super) fn run(cli: Cli) -> Result<()> {
                                 )
                             })
                             .collect();
-                        out!("{:<12} {:<8} {}", p.name, p.language.to_string(), p.description);
-                        out!("{:<12} papers: {}   [{origin}]", "", papers.join(", "));
+                        out!("{:<w$} {:<8} {}", p.name, p.language.to_string(), p.description);
+                        out!("{:<w$} papers: {}   [{origin}]", "", papers.join(", "));
                     }
                     Err(e) => say!("penplot: warning: {origin}: {e}"),
                 }
@@ -365,7 +374,7 @@ fn plot(a: PlotArgs) -> Result<()> {
     };
     let target = match (a.port, a.simulate) {
         (Some(path), _) => Target::Port(path),
-        (None, Some(sheet)) => Target::Simulator { sheet, speed: a.speed },
+        (None, Some(sheet)) => Target::Simulator { sheet: svg_sheet(&sheet, "--simulate")?, speed: a.speed },
         (None, None) => {
             return Err(Error::usage(
                 "plot needs a plotter: give --port PATH (see `penplot ports`), or --simulate OUT.svg to plot on a simulated one",
@@ -429,6 +438,7 @@ fn control(dev: DeviceArgs, port: &str, action: penplot::device::ebb::EbbAction)
 /// ([`penplot::session::serve`]).
 #[cfg(unix)]
 fn simulate(dev: DeviceArgs, link: Option<&str>, out: &str, idle: f64, speed: f64) -> Result<()> {
+    let out = &svg_sheet(out, "--render")?;
     let opts = options(dev, None, false);
     let profile =
         job::device(&opts)?.ok_or_else(|| Error::usage("simulate needs --device (see `penplot devices`)"))?;
@@ -519,14 +529,25 @@ fn convert(
     });
     bar.finish_and_clear();
     let n = plan.jobs.len();
-    say!(
-        "penplot: converted {} of {n} files{}",
-        n - failures,
-        if failures == 0 { String::new() } else { format!(", {failures} failed") }
-    );
     if failures == 0 {
+        say!("penplot: converted {n} of {n} files");
         Ok(())
     } else {
-        Err(Error::input(format!("{failures} of {n} files could not be converted (see above)")))
+        Err(Error::input(format!(
+            "converted {} of {n} files; {failures} could not be (see above)",
+            n - failures
+        )))
+    }
+}
+
+/// The simulated sheet's file: an SVG, so a name that says otherwise (`out.png`) is refused
+/// rather than filled with SVG.
+fn svg_sheet(path: &str, flag: &str) -> Result<String> {
+    match penplot::output::Format::from_path(path) {
+        Ok(penplot::output::Format::Svg) => Ok(path.to_string()),
+        _ if path == "/dev/null" => Ok(path.to_string()),
+        _ => Err(Error::usage(format!(
+            "{flag} {path}: the simulated sheet is written as SVG: give a name ending in .svg (then `penplot preview` it to PNG)"
+        ))),
     }
 }

@@ -102,6 +102,8 @@ enum Command {
         #[command(flatten)]
         dev: DeviceArgs,
         #[command(flatten)]
+        fit: FitArgs,
+        #[command(flatten)]
         svg: SvgArgs,
     },
     /// Print statistics: strokes, segments, pen-down and pen-up lengths, bounds; with --device also
@@ -693,7 +695,14 @@ fn usage_error(e: clap::Error) -> ExitCode {
         .collect();
     let first = first.join(" ");
     let first = first.trim_start_matches("error: ");
-    say!("penplot: error: {first} (see `penplot --help`)");
+    // clap's suggestion for a misspelt command or flag (`tip: a similar argument exists: '--device'`).
+    let tips: Vec<&str> = text
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("tip: "))
+        .filter(|t| t.contains("similar"))
+        .collect();
+    let tip = if tips.is_empty() { String::new() } else { format!("; {}", tips.join("; ")) };
+    say!("penplot: error: {first}{tip} (see `penplot --help`)");
     ExitCode::from(2)
 }
 

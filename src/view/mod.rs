@@ -734,7 +734,9 @@ pub fn drawing_json(drawing: &Drawing, input: &str, opts: &Options, warnings: &[
     let clip = clip_rect.map_or(Value::Null, |r| json!([r.min.x, r.min.y, r.max.x, r.max.y]));
     // The segments the plotter cannot draw whole: an end beyond its hard-clip area (they would be
     // cut), counted so the page can say so rather than only show them past the dashed line.
-    let outside = clip_rect.map_or(0, |r| crate::ops::clip::count_outside(drawing, &r, 1e-9));
+    // Within half a plotter unit of the edge is inside, as the writers' refusal counts it.
+    let slack = device.as_ref().map_or(1e-9, |p| 0.5 * p.unit_mm);
+    let outside = clip_rect.map_or(0, |r| crate::ops::clip::count_outside(drawing, &r, slack));
     // The statistics of what would be plotted: the part within the paper (the count above says
     // what lies beyond it, which `plot` refuses unless asked to cut).
     let total = crate::job::stats(sent, &Options { clip: true, ..opts.clone() })?;

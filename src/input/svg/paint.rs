@@ -67,6 +67,11 @@ fn rule(r: usvg::FillRule) -> FillRule {
 }
 
 /// Whether a paint covers what lies under it wholly (a colour, or a gradient of opaque stops).
+/// A paint that leaves white paper as it is: plain white.
+fn paper_white(p: &usvg::Paint) -> bool {
+    matches!(p, usvg::Paint::Color(c) if (c.red, c.green, c.blue) == (255, 255, 255))
+}
+
 fn opaque_paint(p: &usvg::Paint) -> bool {
     match p {
         usvg::Paint::Color(_) => true,
@@ -376,7 +381,16 @@ impl Walk<'_> {
                     .collect()
             }
         };
-        if let (Some(h), Some(_)) = (&self.opts.hatch, p.fill()) {
+        // What shows nothing on white paper draws nothing: a shape with no stroke to see (none,
+        // or fully transparent, as graphviz's `stroke="transparent"`) whose fill is white or
+        // transparent — the background rectangle of a diagram. Under --occlude it still hides
+        // what it covers.
+        let stroked = p.stroke().is_some_and(|s| s.opacity().get() > 0.0);
+        let inked = p.fill().is_some_and(|f| f.opacity().get() > 0.0 && !paper_white(f.paint()));
+        if !stroked && !inked {
+            lines.clear();
+        }
+        if let (Some(h), Some(_), true) = (&self.opts.hatch, p.fill(), inked) {
             let rings: Vec<Polyline> = subpaths.iter().filter(|s| s.points.len() >= 3).cloned().collect();
             match crate::ops::hatch::hatch_within(&rings, h) {
                 Ok(rows) => lines.extend(rows),
