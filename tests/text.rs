@@ -865,3 +865,23 @@ fn the_symbol_font_sets_greek_on_latin_keys() {
     assert!(!symbol.is_empty());
     assert_eq!(symbol, greek);
 }
+
+/// A font the SVG names that is not installed is said, with the font its text was measured in
+/// (as a browser here would set it), once per file; a generic family or no family says nothing.
+#[test]
+fn a_named_font_that_is_not_installed_is_said_with_the_one_measured_instead() {
+    let svg = page(
+        r#"<text x="10" y="20" font-family="Nobody Has This Font, serif">one</text><text x="10" y="40" font-family="Nobody Has This Font, serif">two</text><text x="10" y="60" font-family="serif">three</text><text x="10" y="80">four</text>"#,
+    );
+    let (_, warnings) = read(&svg);
+    let said: Vec<&String> = warnings.iter().filter(|w| w.contains("not installed")).collect();
+    match penplot::input::svg::font_match::matched_font(&["Nobody Has This Font", "serif"], 400, false) {
+        Some(f) => {
+            assert_eq!(said.len(), 1, "{warnings:?}");
+            assert!(said[0].contains(&format!("`Nobody Has This Font` in {}", f.family)), "{}", said[0]);
+            assert!(!said[0].contains("`serif`"), "{}", said[0]);
+        }
+        // No font at all: the Hershey widths are kept, and there is nothing to say.
+        None => assert!(said.is_empty(), "{warnings:?}"),
+    }
+}

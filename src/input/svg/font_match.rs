@@ -448,6 +448,29 @@ pub fn select(font: &usvg::Font, db: &Database) -> Option<ID> {
     id
 }
 
+/// The font a usvg font asks for first by name, and the installed family chosen for it, where
+/// they differ and their widths differ too (not the same family, nor one metric group): text then
+/// runs to the chosen font's widths, as a browser here would set it, not the layout's author's.
+/// `None` where the first family is generic, is installed, or no font is.
+pub fn substitute(font: &usvg::Font) -> Option<(String, String)> {
+    let usvg::FontFamily::Named(wanted) = font.families().first()? else { return None };
+    if wanted == DEFAULT_FAMILY {
+        return None;
+    }
+    let db = system_fonts();
+    let face = db.face(select(font, db)?)?;
+    let chosen = face
+        .families
+        .iter()
+        .find(|(_, l)| *l == fontdb::Language::English_UnitedStates)
+        .or(face.families.first())
+        .map(|(n, _)| n.clone())?;
+    let (w, c) = (fold(wanted), fold(&chosen));
+    let same_widths = w == c
+        || METRIC_GROUPS.iter().any(|g| g.iter().any(|f| fold(f) == w) && g.iter().any(|f| fold(f) == c));
+    (!same_widths).then(|| (wanted.trim().to_string(), chosen))
+}
+
 /// An installed face, as [`matched_font`] names it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct MatchedFont {

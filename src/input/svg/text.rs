@@ -51,6 +51,9 @@ pub struct TextSetter {
     vertical: usize,
     /// With `--text native`: the chunks drawn as strokes instead of labels, by why.
     pub(crate) not_labels: BTreeMap<&'static str, usize>,
+    /// Fonts the SVG names that are not installed, and the font measured instead
+    /// ([`font_match::substitute`]).
+    substitutes: std::collections::BTreeSet<(String, String)>,
 }
 
 /// One character of a chunk, placed along the chunk's line (user units from its start).
@@ -377,7 +380,7 @@ impl TextSetter {
                 }
             }
             if self.widths == TextWidths::Font {
-                x += fit_widths(spans, &mut cells);
+                x += fit_widths(spans, &mut cells, &mut self.substitutes);
             }
             let width = x - trailing;
             let shift = match chunk.anchor() {
@@ -496,6 +499,13 @@ impl TextSetter {
                 self.vertical
             ));
         }
+        if !self.substitutes.is_empty() {
+            let subs: Vec<String> = self.substitutes.iter().map(|(a, b)| format!("`{a}` in {b}")).collect();
+            w.push(format!(
+                "{name}: text: fonts not installed here, their text measured as a browser here would set it: {} — words run to that font's widths and may not fit the drawing's layout; install the fonts (for Times, Arial, Helvetica and Courier, the Liberation fonts have their widths)",
+                subs.join(", ")
+            ));
+        }
         if !self.not_labels.is_empty() {
             let n: usize = self.not_labels.values().sum();
             let why: Vec<String> = self.not_labels.iter().map(|(r, k)| format!("{r} ({k})")).collect();
@@ -513,7 +523,11 @@ impl TextSetter {
 /// by one factor per span, the cells after them moved along. Returns how much longer the chunk
 /// became (negative: shorter). Where no font is installed, and in a span whose family names a
 /// Hershey face (`font-family="hershey-script"`), the cells are kept.
-fn fit_widths(spans: &[usvg::TextSpan], cells: &mut [Cell]) -> f64 {
+fn fit_widths(
+    spans: &[usvg::TextSpan],
+    cells: &mut [Cell],
+    substitutes: &mut std::collections::BTreeSet<(String, String)>,
+) -> f64 {
     let mut delta = 0.0;
     let mut i = 0;
     while i < cells.len() {
@@ -534,7 +548,10 @@ fn fit_widths(spans: &[usvg::TextSpan], cells: &mut [Cell]) -> f64 {
             small_caps: span.small_caps(),
         };
         let stretch = match font_match::advance(&font, &text) {
-            Some(w) if own > 0.0 && w > 0.0 && w.is_finite() => w / own,
+            Some(w) if own > 0.0 && w > 0.0 && w.is_finite() => {
+                substitutes.extend(font_match::substitute(span.font()));
+                w / own
+            }
             _ => 1.0,
         };
         for c in run {
