@@ -52,7 +52,8 @@ fn no_output_replaces_an_input() {
         let o = run_capped(args, d, LIMIT);
         assert!(matches!(o.code, Some(1 | 2)), "{args:?}: {:?} {}", o.code, o.stderr);
         one_line(&format!("{args:?}"), &o.stderr);
-        assert!(o.stderr.contains("input"), "{args:?}: {}", o.stderr);
+        // (A sheet must be named .svg, so `--simulate in.hpgl` is refused for that first.)
+        assert!(o.stderr.contains("input") || o.stderr.contains("ending in .svg"), "{args:?}: {}", o.stderr);
         let after: Vec<Vec<u8>> = ["a.svg", "in.hpgl", "item.svg", "scene.toml"]
             .iter()
             .map(|f| std::fs::read(d.join(f)).unwrap())

@@ -442,8 +442,9 @@ fn a_matplotlib_figure_draws_as_the_browser_shows_it() {
             d.layers.iter().filter(|l| l.pen == pen).flat_map(|l| &l.paths).map(|p| p.length()).sum()
         };
         let count = |pen: u32| d.layers.iter().filter(|l| l.pen == pen).map(|l| l.paths.len()).sum::<usize>();
-        // Patches: the figure's outline 400, the axes' 280 (lines above them are not hidden).
-        near(len(1), 400.0 + 280.0, 1e-9);
+        // Patches: white fills without a stroke, which show nothing on white paper, draw
+        // nothing (the browser shows no frame either); with --occlude they still hide.
+        near(len(1), 0.0, 1e-9);
         // Grid: each line 60 mm = 14 periods of 4.24 (59.36) and a dash of 0.64: 15 dashes,
         // 14 · 2.96 + 0.64 on.
         assert_eq!(count(2), 3 * 15);
@@ -603,7 +604,8 @@ fn single_stroke_text_is_clipped_and_occluded_like_paths() {
     let o = SvgOptions { occlude: true, ..opts() };
     let above = read_with(&format!("{text}{cover}"), &o).0;
     let below = read_with(&format!("{cover}{text}"), &o).0;
-    // The filled rectangle's outline (400 mm) is drawn either way, as filled shapes' outlines are.
-    near(total(&above), 400.0, 1e-4);
-    near(total(&below), 400.0 + total(&whole), 1e-4);
+    // The white rectangle itself draws nothing (it shows nothing on white paper); it hides what
+    // lies under it.
+    near(total(&above), 0.0, 1e-4);
+    near(total(&below), total(&whole), 1e-4);
 }
