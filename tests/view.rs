@@ -718,7 +718,7 @@ fn the_page_counts_what_lies_beyond_the_paper() {
 fn the_occlude_and_hatch_boxes_re_render_the_drawing() {
     let tmp = tempfile::tempdir().unwrap();
     // A 180 mm line, and above it a filled 100 × 60 mm square across its middle.
-    let svg = r#"<svg xmlns="http://www.w3.org/2000/svg" width="200mm" height="100mm" viewBox="0 0 200 100"><path d="M10 50 L190 50" stroke="black"/><rect x="50" y="20" width="100" height="60" fill="white" stroke="black"/></svg>"#;
+    let svg = r##"<svg xmlns="http://www.w3.org/2000/svg" width="200mm" height="100mm" viewBox="0 0 200 100"><path d="M10 50 L190 50" stroke="black"/><rect x="50" y="20" width="100" height="60" fill="#cccccc" stroke="black"/></svg>"##;
     std::fs::write(tmp.path().join("cover.svg"), svg).unwrap();
     let v = view(&["cover.svg"], tmp.path());
     let (_, page) = get(&v.url, "/");
