@@ -6,7 +6,7 @@
 //!   hidden lines, shading as hatching), [`text`] (single-stroke fonts), [`scene`] (scene files into
 //!   drawings); [`input`] reads SVG, HP-GL and G-code;
 //! - **flatten**: [`curve::flatten`] within a guaranteed tolerance, into a [`geom::Drawing`];
-//! - **optimise**: [`ops`] (merge, the pen-up tour, simplify, clip, hatch, stats);
+//! - **optimise**: [`ops`] (merge, the pen-up tour, simplify, clip, hatch, folding layers onto pens, stats);
 //! - **emit**: [`output`] writes SVG, PNG, HP-GL, HP-GL/2 and G-code; [`lang`] is each plotter
 //!   language's one interpreter; [`motion`] the machines' time models;
 //! - **stream**: [`device`] (one folder per protocol: HP-GL, Grbl, Marlin, EBB, each with its
