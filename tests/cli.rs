@@ -523,6 +523,9 @@ fn new_user_mistakes_are_answered_with_the_fix() {
         assert!(e.contains(says), "{args:?}: `{says}` not in {e}");
     }
     assert!(!d.path().join("out.png").exists());
+    // The plotter's badge spells it HP7475A.
+    let o = run(&["stats", "svgs/a.svg", "--device", "HP7475A"], d.path());
+    assert!(o.status.success(), "{}", stderr(&o));
     let o = run(&["convert", "empty.svg", "-o", "empty.hpgl"], d.path());
     assert!(o.status.success() && stderr(&o).contains("empty.svg: nothing to draw"), "{}", stderr(&o));
     // A batch with a failure says its tally once, as the error.

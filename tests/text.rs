@@ -885,3 +885,18 @@ fn a_named_font_that_is_not_installed_is_said_with_the_one_measured_instead() {
         None => assert!(said.is_empty(), "{warnings:?}"),
     }
 }
+
+/// `∞` (the Rust book's figures use it) is set in every Latin face: the face's 8 on its side,
+/// wider than tall, about the middle of the small letters.
+#[test]
+fn infinity_is_the_faces_eight_on_its_side() {
+    use penplot::text::{Coverage, Script};
+    for f in penplot::text::faces().iter().filter(|f| f.script == Script::Latin) {
+        assert_eq!(f.coverage('∞'), Coverage::Composed, "{}", f.name);
+        let b = f.glyph('∞').unwrap().bounds();
+        let eight = f.glyph('8').unwrap().bounds();
+        assert!(b.width() > b.height(), "{}: {b:?}", f.name);
+        assert!(close(b.width(), 0.9 * eight.height(), 1e-9), "{}: {b:?}", f.name);
+        assert!(close(b.center().y, penplot::text::X_HEIGHT / 2.0, 1e-9), "{}: {b:?}", f.name);
+    }
+}

@@ -584,8 +584,9 @@ impl Profile {
                 return Profile::parse(&text, &shown);
             }
         }
-        if let Some((_, text)) = SHIPPED.iter().find(|(n, _)| *n == name) {
-            return Profile::parse(text, &format!("profiles/{name}.toml"));
+        // Shipped names are lower case; `HP7475A` as the plotter's badge spells it is the same.
+        if let Some((n, text)) = SHIPPED.iter().find(|(n, _)| n.eq_ignore_ascii_case(name)) {
+            return Profile::parse(text, &format!("profiles/{n}.toml"));
         }
         let known: Vec<&str> = SHIPPED.iter().map(|(n, _)| *n).collect();
         Err(Error::input(format!(

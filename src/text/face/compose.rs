@@ -454,6 +454,23 @@ impl Ctx<'_> {
             '»' => self.parts(&[('>', 0.55, 0.1), ('>', 0.55, 0.1)]),
             '‹' => self.parts(&[('<', 0.55, 0.1)]),
             '›' => self.parts(&[('>', 0.55, 0.1)]),
+            '∞' => {
+                // The face's 8 on its side, at the height of the small letters' middle.
+                let g = self.get('8')?;
+                let b = g.bounds();
+                if b.is_empty() {
+                    return None;
+                }
+                let (m, k) = (b.center(), 0.9);
+                let mut inf = g.mapped(|p| {
+                    let d = p - m;
+                    Point::new(-d.y * k, X_HEIGHT / 2.0 + d.x * k)
+                });
+                let half = b.height() * k / 2.0;
+                inf.left = -half - 2.0 * U;
+                inf.right = half + 2.0 * U;
+                Some(inf)
+            }
             '—' | '―' => {
                 let g = self.get('-')?;
                 Some(Glyph {
