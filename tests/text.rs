@@ -900,3 +900,19 @@ fn infinity_is_the_faces_eight_on_its_side() {
         assert!(close(b.center().y, penplot::text::X_HEIGHT / 2.0, 1e-9), "{}: {b:?}", f.name);
     }
 }
+
+/// A font name of the kind SVG files use (`helvetica`, `Arial`) in a scene or `text --font` names
+/// the single-stroke face SVG text in it is set in, first, rather than only the list of faces.
+#[test]
+fn a_familiar_font_name_is_answered_with_the_nearest_face() {
+    let dir = tmp();
+    write(
+        dir.path(),
+        "f.toml",
+        "[page]\nsize = \"a4\"\n[[text]]\ntext = \"Hi\"\nfont = \"helvetica\"\nat = [50, 50]\n",
+    );
+    let e = one_line_error(&run(&["render", "f.toml", "-o", "f.svg"], dir.path()), 1);
+    assert!(e.contains("f.toml:5") && e.contains("the nearest is `hershey-sans`"), "{e}");
+    let e = one_line_error(&run(&["text", "x", "-o", "o.svg", "--font", "Times New Roman"], dir.path()), 2);
+    assert!(e.contains("the nearest is `hershey-serif`"), "{e}");
+}

@@ -261,7 +261,19 @@ pub(super) fn run(cli: Cli) -> Result<()> {
 /// `penplot text`: a label on a page of its own, written as `render` writes.
 fn text(a: TextArgs) -> Result<()> {
     use penplot::text::{Align, Face, TextStyle};
-    let face = Face::find(&a.font).map_err(|e| Error::usage(format!("--font: {}", e.message)))?;
+    let face = Face::find(&a.font).map_err(|e| {
+        let message = match penplot::input::svg::text::nearest_face(&a.font) {
+            Some(f) => format!(
+                "unknown font `{}`: the nearest is `{}` (what SVG text in {} is set in); or {}",
+                a.font,
+                f.name,
+                a.font,
+                e.message.split_once(": ").map_or(e.message.as_str(), |(_, rest)| rest)
+            ),
+            None => e.message,
+        };
+        Error::usage(format!("--font: {message}"))
+    })?;
     let mut style = TextStyle::new(face, a.size);
     style.align = Align::parse(&a.align)
         .ok_or_else(|| Error::usage(format!("--align {}: use left, center or right", a.align)))?;

@@ -68,7 +68,7 @@ pub fn build_text(item: &mut Item, tolerance: f64) -> Result<SceneItem> {
     crate::text::check_length(text).map_err(|e| item.key_error("text", e.message))?;
     let face = match item.str("font")? {
         None => Face::default_face(),
-        Some(name) => Face::find(name).map_err(|e| item.key_error("font", e.message))?,
+        Some(name) => Face::find(name).map_err(|e| item.key_error("font", with_nearest(e.message, name)))?,
     };
     if matches!(item.raw("rotate").map(|v| v.get_ref()), Some(DeValue::Array(_))) {
         return Err(item.key_error("rotate", "expected a number of degrees (text turns in the page's plane)"));
@@ -230,5 +230,18 @@ impl TextItem {
             return Ok(self.strokes.clone());
         }
         self.set(tolerance).map(|(s, _)| s)
+    }
+}
+
+/// An unknown font's message, with the single-stroke face SVG text in that font is set in, where
+/// the name says which (`helvetica` → hershey-sans).
+pub(crate) fn with_nearest(message: String, name: &str) -> String {
+    match crate::input::svg::text::nearest_face(name) {
+        Some(f) => format!(
+            "unknown font `{name}`: the nearest is `{}` (what SVG text in {name} is set in); or {}",
+            f.name,
+            message.split_once(": ").map_or(message.as_str(), |(_, rest)| rest)
+        ),
+        None => message,
     }
 }

@@ -199,6 +199,25 @@ pub fn face_for(font: &usvg::Font) -> (&'static Face, f64) {
     }
 }
 
+/// The single-stroke face SVG text in the font `name` is set in (`Helvetica` → hershey-sans,
+/// `Times New Roman` → hershey-serif), for a message that names it where `name` is no face's;
+/// `None` for a name that says nothing of its family.
+///
+/// ```
+/// use penplot::input::svg::text::nearest_face;
+/// assert_eq!(nearest_face("Helvetica").map(|f| f.name), Some("hershey-sans"));
+/// assert_eq!(nearest_face("Georgia").map(|f| f.name), Some("hershey-serif"));
+/// ```
+pub fn nearest_face(name: &str) -> Option<&'static Face> {
+    Some(match named_family(name)? {
+        Family::Sans => face("hershey-sans"),
+        Family::Serif => face("hershey-serif"),
+        Family::Script => face("hershey-script"),
+        Family::Gothic => face("hershey-gothic"),
+        Family::Exact(f) => f,
+    })
+}
+
 /// The colour a span is drawn in: its stroke's, else its fill's; `None` when it has neither (it
 /// is invisible) or paints with a gradient or pattern (black then).
 fn paint(span: &usvg::TextSpan) -> Option<Option<Rgb>> {
