@@ -489,12 +489,7 @@ fn on_pens<'a>(
     opts: &Options,
     warnings: &mut Vec<String>,
 ) -> Result<std::borrow::Cow<'a, Drawing>> {
-    let used: Vec<u32> = drawing
-        .layers
-        .iter()
-        .filter(|l| !l.paths.is_empty() || !l.labels.is_empty())
-        .map(|l| l.pen)
-        .collect();
+    let used: Vec<u32> = drawing.layers.iter().filter(|l| !l.is_empty()).map(|l| l.pen).collect();
     let fits = used.iter().all(|&p| p >= 1 && p <= profile.pens);
     if opts.fold_pens && (!fits || (profile.pens == 1 && used.len() > 1)) {
         let mut folded = drawing.clone();
@@ -523,7 +518,7 @@ fn on_pens<'a>(
 /// What to say of a G-code *file* for a one-pen machine with several layers: `penplot plot`
 /// asks for each pen itself, but another sender does not (see [`on_pens`]).
 fn one_pen_file_warning(drawing: &Drawing, profile: &Profile, opts: &Options) -> Option<String> {
-    let used = drawing.layers.iter().filter(|l| !l.paths.is_empty() || !l.labels.is_empty()).count();
+    let used = drawing.layers.iter().filter(|l| !l.is_empty()).count();
     (profile.language == Language::Gcode && profile.pens <= 1 && used > 1 && !opts.fold_pens).then(|| format!(
         "the drawing has {used} layers (pens) and `{}` holds one pen: before each new pen the G-code parks the carriage at the origin and waits for it (`; pen N` marks the change); `penplot plot` asks for the pen there, another sender goes straight on (--fold-pens draws every layer with the one pen)",
         profile.name,
@@ -534,15 +529,11 @@ fn one_pen_file_warning(drawing: &Drawing, profile: &Profile, opts: &Options) ->
 /// would fail on the plotter, so it never reaches it. (Dashed hidden lines of a wireframe go on
 /// the item's pen + 1, and an SVG's layers on consecutive pens.)
 pub fn check_pens(drawing: &Drawing, profile: &Profile) -> Result<()> {
-    if let Some(l) = drawing
-        .layers
-        .iter()
-        .find(|l| (!l.paths.is_empty() || !l.labels.is_empty()) && (l.pen == 0 || l.pen > profile.pens))
-    {
+    if let Some(l) = drawing.layers.iter().find(|l| !l.is_empty() && (l.pen == 0 || l.pen > profile.pens)) {
         return Err(Error::input(format!(
             "the drawing uses pen {} ({} in all) but `{}` has pens 1–{}: give --fold-pens to fold the layers onto its pens (nearest colours together), --layers single to draw all with pen 1, or a device with more pens; in a scene, an item's `pen` chooses it (dashed hidden lines use pen + 1)",
-            drawing.layers.iter().filter(|l| !l.paths.is_empty() || !l.labels.is_empty()).map(|l| l.pen).max().unwrap_or(l.pen),
-            match drawing.layers.iter().filter(|l| !l.paths.is_empty() || !l.labels.is_empty()).count() {
+            drawing.layers.iter().filter(|l| !l.is_empty()).map(|l| l.pen).max().unwrap_or(l.pen),
+            match drawing.layers.iter().filter(|l| !l.is_empty()).count() {
                 1 => "1 layer".to_string(),
                 n => format!("{n} layers"),
             },
@@ -633,32 +624,26 @@ pub fn emit_format(
     dpi: f64,
 ) -> Result<(Vec<u8>, Vec<String>)> {
     drawing.check_range(crate::scene::COORDINATE_LIMIT).map_err(Error::input)?;
-    let (bytes, mut warnings) = emit_drawing(drawing, format, opts, travel, dpi)?;
+    let (bytes, mut warnings) = match format {
+        Format::Svg => (output::write_svg(drawing, travel).into_bytes(), Vec::new()),
+        Format::Png => (output::write_png(drawing, dpi, travel)?, Vec::new()),
+        Format::Hpgl => to_hpgl(drawing, opts)?,
+        Format::Gcode => to_gcode_file(drawing, opts)?,
+    };
     if drawing.path_count() == 0 && drawing.label_count() == 0 {
         warnings.push("nothing to draw: the drawing has no strokes (the file holds only the set-up)".into());
     }
     Ok((bytes, warnings))
 }
 
-fn emit_drawing(
-    drawing: &Drawing,
-    format: Format,
-    opts: &Options,
-    travel: bool,
-    dpi: f64,
-) -> Result<(Vec<u8>, Vec<String>)> {
-    match format {
-        Format::Svg => Ok((output::write_svg(drawing, travel).into_bytes(), Vec::new())),
-        Format::Png => Ok((output::write_png(drawing, dpi, travel)?, Vec::new())),
-        Format::Hpgl => to_hpgl(drawing, opts),
-        Format::Gcode => {
-            let (bytes, mut w) = to_gcode(drawing, opts)?;
-            if let Some(p) = device(opts)? {
-                w.extend(one_pen_file_warning(drawing, &p, opts));
-            }
-            Ok((bytes, w))
-        }
+/// [`to_gcode`] for a file, which another sender may stream: with what it says of a one-pen
+/// machine's pen changes ([`one_pen_file_warning`]).
+fn to_gcode_file(drawing: &Drawing, opts: &Options) -> Result<(Vec<u8>, Vec<String>)> {
+    let (bytes, mut w) = to_gcode(drawing, opts)?;
+    if let Some(p) = device(opts)? {
+        w.extend(one_pen_file_warning(drawing, &p, opts));
     }
+    Ok((bytes, w))
 }
 
 /// Statistics of a drawing; with a device, the plot-time estimate and the size of its plotter file.
@@ -673,11 +658,7 @@ pub fn stats_with_warnings(drawing: &Drawing, opts: &Options) -> Result<(Stats, 
     let mut warnings = Vec::new();
     if let Some(p) = device(opts)? {
         let (bytes, w) = match p.language {
-            Language::Gcode => {
-                let (bytes, mut w) = to_gcode(drawing, opts)?;
-                w.extend(one_pen_file_warning(drawing, &p, opts));
-                (bytes, w)
-            }
+            Language::Gcode => to_gcode_file(drawing, opts)?,
             Language::Ebb => {
                 let j = to_ebb_for(drawing, &p, opts)?;
                 (j.text.into_bytes(), j.warnings)

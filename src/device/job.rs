@@ -48,6 +48,23 @@ pub struct PlotJob {
     pub pen_changes: Vec<(usize, u32)>,
 }
 
+/// A job's pen changes (before job unit `.0`, pen `.1`) as indices into the units streamed from
+/// unit `first` on — its `preamble` units first, `count` units in all — in order; those before
+/// `first` are behind the stream.
+pub(crate) fn pen_changes_in_stream(
+    changes: &[(usize, u32)],
+    first: usize,
+    preamble: usize,
+    count: usize,
+) -> Vec<(usize, u32)> {
+    changes
+        .iter()
+        .filter(|c| c.0 >= first)
+        .map(|&(u, pen)| (preamble + (u - first), pen))
+        .filter(|c| c.0 < count)
+        .collect()
+}
+
 impl PlotJob {
     /// HP-GL cut at instruction ends (coordinate lists longer than `max_instruction` bytes are
     /// re-issued in parts, see [`crate::lang::hpgl::split`]).

@@ -19,6 +19,11 @@ impl Layer {
         Layer { pen, name: None, paths: Vec::new(), labels: Vec::new() }
     }
 
+    /// Whether it draws nothing: no strokes and no labels.
+    pub fn is_empty(&self) -> bool {
+        self.paths.is_empty() && self.labels.is_empty()
+    }
+
     /// The label shown for the layer.
     pub fn label(&self) -> String {
         self.name.clone().unwrap_or_else(|| format!("pen {}", self.pen))
@@ -146,6 +151,6 @@ impl Drawing {
         for l in &mut self.layers {
             l.paths.retain(|p| p.points.len() >= 2);
         }
-        self.layers.retain(|l| !l.paths.is_empty() || !l.labels.is_empty());
+        self.layers.retain(|l| !l.is_empty());
     }
 }

@@ -45,9 +45,8 @@ fn colour(name: &str) -> Option<[f64; 3]> {
 /// assert_eq!(d.layers.iter().map(|l| (l.pen, l.paths.len())).collect::<Vec<_>>(), [(1, 2), (2, 1)]);
 /// ```
 pub fn fold_pens(drawing: &mut Drawing, pens: u32) -> Vec<Folded> {
-    let (mut used, idle): (Vec<Layer>, Vec<Layer>) = std::mem::take(&mut drawing.layers)
-        .into_iter()
-        .partition(|l| !l.paths.is_empty() || !l.labels.is_empty());
+    let (mut used, idle): (Vec<Layer>, Vec<Layer>) =
+        std::mem::take(&mut drawing.layers).into_iter().partition(|l| !l.is_empty());
     let n = pens as usize;
     if n == 0 || used.len() <= n {
         used.extend(idle);

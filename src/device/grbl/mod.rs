@@ -583,13 +583,8 @@ fn stream_lines(
     let mut acked_at = Instant::now();
     let mut holding = false;
     // The pen changes ahead, as indices into `lines` (past the preamble), in order.
-    let mut changes: VecDeque<(usize, u32)> = opts
-        .pen_changes
-        .iter()
-        .filter(|c| c.0 >= first)
-        .map(|&(u, pen)| (preamble + (u - first), pen))
-        .filter(|c| c.0 < lines.len())
-        .collect();
+    let mut changes: VecDeque<(usize, u32)> =
+        crate::device::job::pen_changes_in_stream(&opts.pen_changes, first, preamble, lines.len()).into();
     loop {
         let change_next = changes.front().filter(|c| c.0 == next).map(|c| c.1);
         if let Some(pen) = change_next {

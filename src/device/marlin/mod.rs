@@ -85,12 +85,11 @@ pub fn stream_marlin_units(
     let mut i = 0usize;
     let mut awaiting = false;
     // The pen changes ahead, as indices into `lines` (after `M110` and the preamble).
-    let changes: Vec<(usize, u32)> = pen_changes
-        .iter()
-        .filter(|c| c.0 >= first)
-        .map(|&(u, pen)| (1 + preamble + (u - first), pen))
-        .filter(|c| c.0 < job_lines)
-        .collect();
+    let changes: Vec<(usize, u32)> =
+        crate::device::job::pen_changes_in_stream(pen_changes, first, preamble, job_lines - 1)
+            .into_iter()
+            .map(|(k, pen)| (k + 1, pen))
+            .collect();
     let r = stream_lines(
         port,
         &lines,

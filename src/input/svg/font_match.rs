@@ -458,17 +458,20 @@ pub fn substitute(font: &usvg::Font) -> Option<(String, String)> {
         return None;
     }
     let db = system_fonts();
-    let face = db.face(select(font, db)?)?;
-    let chosen = face
-        .families
-        .iter()
-        .find(|(_, l)| *l == fontdb::Language::English_UnitedStates)
-        .or(face.families.first())
-        .map(|(n, _)| n.clone())?;
+    let chosen = family_name(db.face(select(font, db)?)?)?;
     let (w, c) = (fold(wanted), fold(&chosen));
     let same_widths = w == c
         || METRIC_GROUPS.iter().any(|g| g.iter().any(|f| fold(f) == w) && g.iter().any(|f| fold(f) == c));
     (!same_widths).then(|| (wanted.trim().to_string(), chosen))
+}
+
+/// A face's family as fontconfig's `family[0]` gives it: its English name, else its first.
+fn family_name(face: &fontdb::FaceInfo) -> Option<String> {
+    face.families
+        .iter()
+        .find(|(_, l)| *l == fontdb::Language::English_UnitedStates)
+        .or(face.families.first())
+        .map(|(n, _)| n.clone())
 }
 
 /// An installed face, as [`matched_font`] names it.
@@ -497,12 +500,7 @@ pub fn matched_font(families: &[&str], weight: u16, italic: bool) -> Option<Matc
     let style = if italic { Style::Italic } else { Style::Normal };
     let id = choose(db, &wanted, weight, style, Stretch::Normal)?;
     let face = db.face(id)?;
-    let family = face
-        .families
-        .iter()
-        .find(|(_, l)| *l == fontdb::Language::English_UnitedStates)
-        .or(face.families.first())
-        .map(|(n, _)| n.clone())?;
+    let family = family_name(face)?;
     Some(MatchedFont { family, weight: face.weight.0, italic: face.style != Style::Normal })
 }
 
